@@ -1,0 +1,119 @@
+//! Evidence: one [`Database`] per world of a `.db` file.
+
+use crate::model::{ConstantId, Domain, DomainId, Model, PredicateId};
+use crate::span::Span;
+use std::collections::HashMap;
+
+/// A ground atom: a predicate applied to constants (each constant of the predicate's argument
+/// domain, ids as in [`Database::domains`]).
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct GroundAtom {
+    /// The predicate.
+    pub predicate: PredicateId,
+    /// One constant per argument.
+    pub args: Vec<ConstantId>,
+}
+
+/// One world of evidence: the constants of every domain, the atoms known true and the atoms
+/// known false (written `!P(..)`). Everything else is unknown; whether unknown means false
+/// (closed world) or a query variable (open world) is the grounder's choice, per predicate.
+///
+/// Invariants: `domains` has one entry per domain of the model it was checked against, in the
+/// same order; each starts with the model's constants under the same ids and continues with the
+/// constants this world adds (only to open domains). An atom is never both true and false, and
+/// no two true atoms share the values of all but a predicate's `!` argument.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Database {
+    /// The domains as this world sees them (model constants first, then evidence constants).
+    pub domains: Vec<Domain>,
+    /// Atoms given as true, in file order.
+    pub true_atoms: Vec<GroundAtom>,
+    /// Atoms given as false (`!P(..)`), in file order.
+    pub false_atoms: Vec<GroundAtom>,
+    /// Where this world starts in its file (None if built in code).
+    pub span: Option<Span>,
+    truth: HashMap<GroundAtom, bool>,
+    /// For predicates with a `!` argument: the true atom's arguments with the `!` argument
+    /// blanked out, to find a second true value in constant time.
+    block_keys: HashMap<GroundAtom, ConstantId>,
+}
+
+/// An inconsistency found when adding evidence in code.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum EvidenceError {
+    /// The atom is already given with the other truth value.
+    #[error("the atom is given both true and false")]
+    Contradiction,
+    /// Another value of the predicate's `!` argument is already true for the same other
+    /// arguments.
+    #[error("two values of a `!` argument are true for the same other arguments")]
+    BlockViolation,
+    /// Wrong number of arguments, or a constant id outside its domain.
+    #[error("wrong number of arguments or a constant outside its domain")]
+    BadAtom,
+}
+
+impl Database {
+    /// An empty world over the model's domains (a copy of them, ready to be extended).
+    pub fn new(model: &Model) -> Self {
+        Database {
+            domains: model.domains().to_vec(),
+            ..Database::default()
+        }
+    }
+
+    /// A domain of this world.
+    pub fn domain(&self, id: DomainId) -> &Domain {
+        &self.domains[id.index()]
+    }
+
+    /// The truth value the evidence gives an atom: `Some(true)`, `Some(false)`, or `None` if
+    /// the atom is not mentioned.
+    pub fn truth(&self, atom: &GroundAtom) -> Option<bool> {
+        self.truth.get(atom).copied()
+    }
+
+    /// Adds an atom with a truth value, checking arity, constant ranges, contradictions and
+    /// `!` arguments against `model`. Adding the same fact twice is harmless.
+    pub fn add(
+        &mut self,
+        model: &Model,
+        atom: GroundAtom,
+        value: bool,
+    ) -> Result<(), EvidenceError> {
+        let predicate = model.predicate(atom.predicate);
+        if predicate.args.len() != atom.args.len()
+            || predicate
+                .args
+                .iter()
+                .zip(&atom.args)
+                .any(|(d, c)| c.index() >= self.domains[d.index()].len())
+        {
+            return Err(EvidenceError::BadAtom);
+        }
+        match self.truth.get(&atom) {
+            Some(&v) if v == value => return Ok(()),
+            Some(_) => return Err(EvidenceError::Contradiction),
+            None => {}
+        }
+        if let (true, Some(block)) = (value, predicate.block) {
+            let mut key = atom.clone();
+            key.args[block] = ConstantId(u32::MAX);
+            match self.block_keys.get(&key) {
+                Some(&other) if other != atom.args[block] => {
+                    return Err(EvidenceError::BlockViolation);
+                }
+                _ => {
+                    self.block_keys.insert(key, atom.args[block]);
+                }
+            }
+        }
+        self.truth.insert(atom.clone(), value);
+        if value {
+            self.true_atoms.push(atom);
+        } else {
+            self.false_atoms.push(atom);
+        }
+        Ok(())
+    }
+}
