@@ -1,0 +1,157 @@
+//! MaxWalkSAT (Kautz, Selman & Jiang 1997) for MAP/MPE: local search for the state of least
+//! violated weight, with tries, flips, noise and a target cost.
+
+use crate::error::InferenceError;
+use crate::network::GroundNetwork;
+use crate::rng::Rng;
+use crate::search::Search;
+use crate::state::{State, random_values};
+
+/// MaxWalkSAT settings (Alchemy's `-tries`, `-mwsMaxSteps`, `-targetWt`; noise as WalkSAT's `p`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaxWalkSatConfig {
+    /// Independent restarts from random states.
+    pub tries: usize,
+    /// Flips per try.
+    pub max_flips: usize,
+    /// Probability of a random (instead of greedy) move.
+    pub noise: f64,
+    /// Stop as soon as the violated soft weight is at most this (and no hard factor is violated).
+    pub target_cost: f64,
+    /// Seed.
+    pub seed: u64,
+}
+
+impl Default for MaxWalkSatConfig {
+    fn default() -> Self {
+        MaxWalkSatConfig {
+            tries: 1,
+            max_flips: 100_000,
+            noise: 0.5,
+            target_cost: 0.0,
+            seed: 1,
+        }
+    }
+}
+
+/// A MAP state found by MaxWalkSAT (or by exact enumeration).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MapState {
+    /// One value per network atom.
+    pub values: Vec<bool>,
+    /// Soft weight of the violated factors and biases in that state.
+    pub cost: f64,
+    /// Number of hard factors violated (0 unless the hard part could not be satisfied).
+    pub hard_violations: usize,
+    /// Flips made over all tries.
+    pub flips: u64,
+}
+
+/// Soft cost of `values`: the weight of violated soft factors and biases.
+pub fn soft_cost(net: &GroundNetwork, values: &[bool]) -> (f64, usize) {
+    let mut cost = 0.0;
+    let mut hard = 0;
+    for f in 0..net.n_factors() {
+        if !net.factor_satisfied(f, values) {
+            if net.is_hard(f) {
+                hard += 1;
+            } else {
+                cost += net.weight(f);
+            }
+        }
+    }
+    for (a, &v) in values.iter().enumerate() {
+        let b = net.bias(a as u32);
+        if v != (b > 0.0) {
+            cost += b.abs();
+        }
+    }
+    (cost, hard)
+}
+
+/// Runs MaxWalkSAT on `net`.
+pub fn max_walk_sat(net: &GroundNetwork, cfg: &MaxWalkSatConfig) -> MapState {
+    let mut rng = Rng::new(cfg.seed);
+    let hard_cost = net.soft_weight_sum() + 1.0;
+    let mut best: Option<(f64, Vec<bool>)> = None;
+    let mut flips = 0u64;
+    'tries: for _ in 0..cfg.tries.max(1) {
+        let st = State::new(net, random_values(net, &mut rng));
+        let mut s = Search::new(st);
+        for f in 0..net.n_factors() {
+            s.cost[f] = if net.is_hard(f) {
+                hard_cost
+            } else {
+                net.weight(f)
+            };
+        }
+        for a in 0..net.n_atoms() {
+            s.atom_cost[a] = net.bias(a as u32).abs();
+        }
+        s.reset();
+        let eps = 1e-9 * (1.0 + net.soft_weight_sum());
+        let consider = |s: &Search, best: &mut Option<(f64, Vec<bool>)>| {
+            if best.as_ref().is_none_or(|(c, _)| s.total < *c - eps) {
+                *best = Some((s.total, s.st.values().to_vec()));
+            }
+        };
+        consider(&s, &mut best);
+        for _ in 0..cfg.max_flips {
+            if s.total <= cfg.target_cost + eps {
+                break 'tries;
+            }
+            if !s.walksat_step(&mut rng, cfg.noise) {
+                break;
+            }
+            flips += 1;
+            consider(&s, &mut best);
+        }
+        if best
+            .as_ref()
+            .is_some_and(|(c, _)| *c <= cfg.target_cost + eps)
+        {
+            break;
+        }
+    }
+    let values = best.map(|b| b.1).unwrap_or_default();
+    let (cost, hard_violations) = soft_cost(net, &values);
+    MapState {
+        values,
+        cost,
+        hard_violations,
+        flips,
+    }
+}
+
+/// A random state that satisfies every hard factor (WalkSAT on the hard factors only), for
+/// starting a chain.
+pub(crate) fn hard_satisfying_state(
+    net: &GroundNetwork,
+    rng: &mut Rng,
+    max_flips: usize,
+) -> Result<Vec<bool>, InferenceError> {
+    let st = State::new(net, random_values(net, rng));
+    let mut s = Search::new(st);
+    let mut any = false;
+    for f in 0..net.n_factors() {
+        if net.is_hard(f) {
+            s.cost[f] = 1.0;
+            any = true;
+        }
+    }
+    if !any {
+        return Ok(s.st.value);
+    }
+    s.reset();
+    let mut flips = 0;
+    while s.n_violated() > 0 {
+        if flips >= max_flips || !s.walksat_step(rng, 0.5) {
+            return Err(InferenceError::HardUnsatisfiable {
+                flips: flips as u64,
+                violated: s.n_violated(),
+            });
+        }
+        flips += 1;
+    }
+    Ok(s.st.value)
+}
