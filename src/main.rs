@@ -1,5 +1,7 @@
 //! `mlnc`: the command line of the MLN compiler and runtime.
 
+mod cmd;
+
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
@@ -12,9 +14,14 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Parse and check a model and evidence; print a summary or the errors.
+    Check(cmd::check::CheckArgs),
+}
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match cli.command {}
+    match cli.command {
+        Command::Check(args) => cmd::check::run(&args),
+    }
 }

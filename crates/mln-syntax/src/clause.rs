@@ -11,9 +11,10 @@
 //! expands it over the domain of `y` for the world at hand: the literal is true for a binding of
 //! the clause's free variables iff `F` is true for some constant(s) of the bound variables, i.e.
 //! it stands for the disjunction `F[y:=c1] v F[y:=c2] v ...`. ([`crate::eval`] evaluates it
-//! directly.) `!EXIST y F` becomes `FORALL y !F` in NNF, which is kept as a
-//! [`Literal::Forall`] when it occurs inside an existential, or dropped to free variables when
-//! it does not.
+//! directly.) A universal outside every existential (`FORALL y F`, or `!EXIST y F`, which is
+//! `FORALL y !F` in NNF) is dropped: its variables are grounded like free variables (they are
+//! listed in [`Clause::variables`]). A universal inside an existential stays in that
+//! existential's body.
 
 use crate::model::{Atom, FormulaId, Term, VarId, Weight};
 
@@ -61,14 +62,6 @@ pub enum Literal {
         /// The body, in negation normal form.
         body: crate::model::Formula,
     },
-    /// `FORALL vars (body)` inside an existential's scope (never at the top level of a clause,
-    /// where universals become free variables), body in negation normal form.
-    Forall {
-        /// The bound variables.
-        vars: Vec<VarId>,
-        /// The body, in negation normal form.
-        body: crate::model::Formula,
-    },
 }
 
 /// A disjunction of literals from one formula.
@@ -78,6 +71,9 @@ pub struct Clause {
     pub formula: FormulaId,
     /// The literals (no duplicates; a clause that is always true is dropped).
     pub literals: Vec<Literal>,
+    /// The variables to ground the clause over (free in the clause; may include variables
+    /// of dropped universal quantifiers), in id order.
+    pub variables: Vec<VarId>,
     /// Under [`Semantics::AlchemyClauses`]: the clause's share of the formula's weight
     /// (`Weight::Soft(w / n)`, or `Hard`/`Unspecified` as the formula's). Under
     /// [`Semantics::PerFormula`]: `None`, the weight belongs to the formula.
@@ -99,3 +95,308 @@ pub struct ClausalForm {
 /// The clause count above which a formula's conversion is refused (distribution is
 /// exponential in the worst case).
 pub const MAX_CLAUSES_PER_FORMULA: usize = 4096;
+
+use crate::model::{Formula, FormulaDef, Model};
+
+/// Why a formula could not be put in clausal form.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TooManyClauses {
+    /// The formula.
+    pub formula: FormulaId,
+}
+
+/// A formula in negation normal form, with existential literals as leaves.
+enum Nnf {
+    Lit(Literal),
+    And(Vec<Nnf>),
+    Or(Vec<Nnf>),
+}
+
+/// `f` (negated if `negate`) in negation normal form as a [`Formula`]: only atoms, equalities,
+/// `Not` directly above those, `And`, `Or`, `Exists`, `Forall`.
+pub fn negation_normal_form(f: &Formula, negate: bool) -> Formula {
+    match f {
+        Formula::Atom(_) | Formula::Equal(..) => {
+            if negate {
+                Formula::Not(Box::new(f.clone()))
+            } else {
+                f.clone()
+            }
+        }
+        Formula::Not(g) => negation_normal_form(g, !negate),
+        Formula::And(gs) | Formula::Or(gs) => {
+            let parts = gs.iter().map(|g| negation_normal_form(g, negate)).collect();
+            if matches!(f, Formula::And(_)) != negate {
+                Formula::And(parts)
+            } else {
+                Formula::Or(parts)
+            }
+        }
+        Formula::Implies(a, b) => {
+            // A => B is !A v B; its negation is A ^ !B.
+            let a = negation_normal_form(a, !negate);
+            let b = negation_normal_form(b, negate);
+            if negate {
+                Formula::And(vec![a, b])
+            } else {
+                Formula::Or(vec![a, b])
+            }
+        }
+        Formula::Equiv(a, b) => {
+            // A <=> B is (!A v B) ^ (A v !B); its negation is (A v B) ^ (!A v !B).
+            let (pa, na) = (
+                negation_normal_form(a, false),
+                negation_normal_form(a, true),
+            );
+            let (pb, nb) = (
+                negation_normal_form(b, false),
+                negation_normal_form(b, true),
+            );
+            if negate {
+                Formula::And(vec![Formula::Or(vec![pa, pb]), Formula::Or(vec![na, nb])])
+            } else {
+                Formula::And(vec![Formula::Or(vec![na, pb]), Formula::Or(vec![pa, nb])])
+            }
+        }
+        Formula::Exists(vars, body) | Formula::Forall(vars, body) => {
+            let body = Box::new(negation_normal_form(body, negate));
+            if matches!(f, Formula::Exists(..)) != negate {
+                Formula::Exists(vars.clone(), body)
+            } else {
+                Formula::Forall(vars.clone(), body)
+            }
+        }
+    }
+}
+
+/// Turns an NNF formula into the clause tree; universals outside existentials vanish (their
+/// variables are grounded like free ones), existentials become literals.
+fn to_tree(f: Formula) -> Nnf {
+    match f {
+        Formula::Atom(atom) => Nnf::Lit(Literal::Atom {
+            positive: true,
+            atom,
+        }),
+        Formula::Equal(left, right) => Nnf::Lit(Literal::Equal {
+            positive: true,
+            left,
+            right,
+        }),
+        Formula::Not(inner) => match *inner {
+            Formula::Atom(atom) => Nnf::Lit(Literal::Atom {
+                positive: false,
+                atom,
+            }),
+            Formula::Equal(left, right) => Nnf::Lit(Literal::Equal {
+                positive: false,
+                left,
+                right,
+            }),
+            other => unreachable!("not in negation normal form: !{other:?}"),
+        },
+        Formula::And(parts) => Nnf::And(parts.into_iter().map(to_tree).collect()),
+        Formula::Or(parts) => Nnf::Or(parts.into_iter().map(to_tree).collect()),
+        Formula::Forall(_, body) => to_tree(*body),
+        Formula::Exists(vars, body) => Nnf::Lit(Literal::Exists { vars, body: *body }),
+        Formula::Implies(..) | Formula::Equiv(..) => unreachable!("eliminated by NNF"),
+    }
+}
+
+/// Distributes `v` over `^`; `None` if more than [`MAX_CLAUSES_PER_FORMULA`] clauses result.
+fn distribute(n: Nnf) -> Option<Vec<Vec<Literal>>> {
+    match n {
+        Nnf::Lit(l) => Some(vec![vec![l]]),
+        Nnf::And(parts) => {
+            let mut clauses = Vec::new();
+            for p in parts {
+                clauses.extend(distribute(p)?);
+                if clauses.len() > MAX_CLAUSES_PER_FORMULA {
+                    return None;
+                }
+            }
+            Some(clauses)
+        }
+        Nnf::Or(parts) => {
+            let mut acc: Vec<Vec<Literal>> = vec![Vec::new()];
+            for p in parts {
+                let sub = distribute(p)?;
+                if acc.len().saturating_mul(sub.len()) > MAX_CLAUSES_PER_FORMULA {
+                    return None;
+                }
+                let mut next = Vec::with_capacity(acc.len() * sub.len());
+                for a in &acc {
+                    for s in &sub {
+                        let mut c = a.clone();
+                        c.extend(s.iter().cloned());
+                        next.push(c);
+                    }
+                }
+                acc = next;
+            }
+            Some(acc)
+        }
+    }
+}
+
+fn complementary(a: &Literal, b: &Literal) -> bool {
+    match (a, b) {
+        (
+            Literal::Atom {
+                positive: pa,
+                atom: x,
+            },
+            Literal::Atom {
+                positive: pb,
+                atom: y,
+            },
+        ) => pa != pb && x == y,
+        (
+            Literal::Equal {
+                positive: pa,
+                left: la,
+                right: ra,
+            },
+            Literal::Equal {
+                positive: pb,
+                left: lb,
+                right: rb,
+            },
+        ) => pa != pb && ((la == lb && ra == rb) || (la == rb && ra == lb)),
+        _ => false,
+    }
+}
+
+/// Removes duplicate and always-false literals; `None` if the clause is always true.
+fn simplify(literals: Vec<Literal>) -> Option<Vec<Literal>> {
+    let mut out: Vec<Literal> = Vec::with_capacity(literals.len());
+    for l in literals {
+        if let Literal::Equal {
+            positive,
+            left,
+            right,
+        } = &l
+        {
+            if left == right {
+                if *positive {
+                    return None; // x = x
+                }
+                continue; // x != x is false: drop the literal
+            }
+        }
+        if out.iter().any(|o| complementary(o, &l)) {
+            return None;
+        }
+        if !out.contains(&l) {
+            out.push(l);
+        }
+    }
+    Some(out)
+}
+
+/// The clauses of one formula (literal lists), without weights.
+pub fn formula_clauses(def: &FormulaDef) -> Option<Vec<Vec<Literal>>> {
+    let tree = to_tree(negation_normal_form(&def.formula, false));
+    let clauses = distribute(tree)?;
+    Some(clauses.into_iter().filter_map(simplify).collect())
+}
+
+/// The clausal form of every formula of `model`. Fails (naming the formulas) if a formula
+/// needs more than [`MAX_CLAUSES_PER_FORMULA`] clauses.
+pub fn clausal_form(
+    model: &Model,
+    semantics: Semantics,
+) -> Result<ClausalForm, Vec<TooManyClauses>> {
+    let mut clauses = Vec::new();
+    let mut formula_clauses_ranges = Vec::with_capacity(model.formulas.len());
+    let mut failures = Vec::new();
+    for (index, def) in model.formulas.iter().enumerate() {
+        let start = clauses.len();
+        match formula_clauses(def) {
+            Some(list) => {
+                let n = list.len();
+                for literals in list {
+                    let weight = match semantics {
+                        Semantics::PerFormula => None,
+                        Semantics::AlchemyClauses => Some(match def.weight {
+                            Weight::Soft(w) => Weight::Soft(w / n as f64),
+                            other => other,
+                        }),
+                    };
+                    clauses.push(Clause {
+                        formula: index,
+                        variables: clause_variables(&literals),
+                        literals,
+                        weight,
+                    });
+                }
+            }
+            None => failures.push(TooManyClauses { formula: index }),
+        }
+        formula_clauses_ranges.push(start..clauses.len());
+    }
+    if failures.is_empty() {
+        Ok(ClausalForm {
+            semantics,
+            clauses,
+            formula_clauses: formula_clauses_ranges,
+        })
+    } else {
+        Err(failures)
+    }
+}
+
+/// The variables a clause must be grounded over: those occurring in it outside the scope of
+/// its existential literals' own bound variables, in id order.
+pub fn clause_variables(literals: &[Literal]) -> Vec<VarId> {
+    fn term_vars(t: &Term, bound: &[VarId], out: &mut Vec<VarId>) {
+        if let Term::Var(v) = t {
+            if !bound.contains(v) && !out.contains(v) {
+                out.push(*v);
+            }
+        }
+    }
+    fn formula_vars(f: &Formula, bound: &mut Vec<VarId>, out: &mut Vec<VarId>) {
+        match f {
+            Formula::Atom(a) => a.args.iter().for_each(|t| term_vars(t, bound, out)),
+            Formula::Equal(l, r) => {
+                term_vars(l, bound, out);
+                term_vars(r, bound, out);
+            }
+            Formula::Not(g) => formula_vars(g, bound, out),
+            Formula::And(gs) | Formula::Or(gs) => {
+                gs.iter().for_each(|g| formula_vars(g, bound, out))
+            }
+            Formula::Implies(a, b) | Formula::Equiv(a, b) => {
+                formula_vars(a, bound, out);
+                formula_vars(b, bound, out);
+            }
+            Formula::Exists(vs, body) | Formula::Forall(vs, body) => {
+                let len = bound.len();
+                bound.extend(vs);
+                formula_vars(body, bound, out);
+                bound.truncate(len);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    let mut bound = Vec::new();
+    for l in literals {
+        match l {
+            Literal::Atom { atom, .. } => atom
+                .args
+                .iter()
+                .for_each(|t| term_vars(t, &bound, &mut out)),
+            Literal::Equal { left, right, .. } => {
+                term_vars(left, &bound, &mut out);
+                term_vars(right, &bound, &mut out);
+            }
+            Literal::Exists { vars, body } => {
+                bound.extend(vars);
+                formula_vars(body, &mut bound, &mut out);
+                bound.clear();
+            }
+        }
+    }
+    out.sort();
+    out
+}

@@ -143,13 +143,11 @@ impl fmt::Display for Error {
 
 /// Collects diagnostics with a per-file cap.
 #[derive(Debug, Default)]
-#[allow(dead_code)] // used by the parser, which lands next
 pub(crate) struct Diagnostics {
     pub(crate) list: Vec<Diagnostic>,
     pub(crate) omitted: usize,
 }
 
-#[allow(dead_code)]
 impl Diagnostics {
     pub(crate) fn push(&mut self, d: Diagnostic) {
         let in_same_file = self.list.iter().filter(|x| x.file == d.file).count();
@@ -160,11 +158,21 @@ impl Diagnostics {
         }
     }
 
+    /// Reports a problem at `span` of `file`; over the cap it is only counted (and the quoted
+    /// line is never computed, so hostile input with many errors stays fast).
+    pub(crate) fn report(&mut self, file: &SourceFile, span: Span, message: impl Into<String>) {
+        if self.full_for(&file.path) {
+            self.omitted += 1;
+        } else {
+            self.list.push(Diagnostic::at(file, span, message));
+        }
+    }
+
     pub(crate) fn is_empty(&self) -> bool {
         self.list.is_empty() && self.omitted == 0
     }
 
-    /// Number of diagnostics kept for `file`.
+    /// True once `file` has its quota of diagnostics.
     pub(crate) fn full_for(&self, file: &str) -> bool {
         self.list.iter().filter(|x| x.file == file).count() >= MAX_DIAGNOSTICS_PER_FILE
     }
@@ -178,12 +186,5 @@ impl Diagnostics {
                 omitted: self.omitted,
             })
         }
-    }
-
-    pub(crate) fn extend(&mut self, e: Error) {
-        for d in e.diagnostics {
-            self.push(d);
-        }
-        self.omitted += e.omitted;
     }
 }

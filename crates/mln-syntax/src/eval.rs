@@ -114,7 +114,6 @@ pub fn literal(
             right,
         } => (resolve(*left, binding) == resolve(*right, binding)) == *positive,
         Literal::Exists { vars, body } => quantified(ctx, vars, body, true, binding, world),
-        Literal::Forall { vars, body } => quantified(ctx, vars, body, false, binding, world),
     }
 }
 

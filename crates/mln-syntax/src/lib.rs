@@ -22,6 +22,13 @@ pub mod eval;
 pub mod model;
 pub mod span;
 
+pub mod expand;
+
+mod check;
+mod dbparse;
+mod lexer;
+mod load;
+mod parser;
 mod print;
 
 pub use clause::{ClausalForm, Clause, Literal, Semantics};
@@ -36,7 +43,7 @@ pub use span::{FileId, SourceFile, Span};
 use std::path::Path;
 
 /// Default limit on the nesting depth of a formula (parentheses, `!`, quantifiers).
-pub const DEFAULT_MAX_DEPTH: usize = 256;
+pub const DEFAULT_MAX_DEPTH: usize = 128;
 
 /// How to read `.mln` text.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -58,45 +65,74 @@ impl Default for ParseOptions {
 }
 
 /// Reads, parses and checks a `.mln` file; `#include "x.mln"` is resolved relative to the
-/// including file.
+/// including file (each file is read once, so include cycles and diamonds are harmless).
 pub fn load_model(path: impl AsRef<Path>, options: &ParseOptions) -> Result<Model, Error> {
-    let _ = (path.as_ref(), options);
-    Err(not_yet("load_model"))
+    load::load_from_path(path.as_ref(), options)
 }
 
 /// Parses and checks `.mln` text; `path` names it in messages and is the base for `#include`.
 pub fn parse_model(text: &str, path: &str, options: &ParseOptions) -> Result<Model, Error> {
-    let _ = (text, path, options);
-    Err(not_yet("parse_model"))
+    load::load_from_text(text, path, options)
+}
+
+/// Parses one `.mln` text into its syntax tree, without checking it or following `#include`.
+pub fn parse_ast(text: &str, path: &str, options: &ParseOptions) -> Result<ast::MlnFile, Error> {
+    let mut diags = error::Diagnostics::default();
+    let file = SourceFile::new(path, text);
+    let ast = parser::parse_mln(&file, FileId(0), options, &mut diags);
+    diags.into_result(ast)
 }
 
 /// Reads a `.db` file and checks each of its databases (separated by `---` lines) against
 /// `model`.
 pub fn load_databases(model: &Model, path: impl AsRef<Path>) -> Result<Vec<Database>, Error> {
-    let _ = (model, path.as_ref());
-    Err(not_yet("load_databases"))
+    let path = path.as_ref();
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::single(Diagnostic::in_file(&shown, format!("cannot read: {e}"))))?;
+    parse_databases(model, &text, &shown)
 }
 
-/// Parses `.db` text (several worlds separated by `---` lines) against `model`.
+/// Parses `.db` text (several worlds separated by `---` lines) against `model`. Each world
+/// starts from the model's domains; constants it mentions extend open domains (for that world
+/// only); a constant outside a closed domain is an error.
 pub fn parse_databases(model: &Model, text: &str, path: &str) -> Result<Vec<Database>, Error> {
-    let _ = (model, text, path);
-    Err(not_yet("parse_databases"))
+    let mut diags = error::Diagnostics::default();
+    let file = SourceFile::new(path, text);
+    let worlds = dbparse::parse_databases(model, &file, FileId(0), &mut diags);
+    diags.into_result(worlds)
 }
 
-/// The clausal form of every formula of `model`, weights attached per `semantics`.
+/// The clausal form of every formula of `model`, weights attached per `semantics`. Fails with
+/// a located error for a formula needing more than [`clause::MAX_CLAUSES_PER_FORMULA`] clauses.
 pub fn clausal_form(model: &Model, semantics: Semantics) -> Result<ClausalForm, Error> {
-    let _ = (model, semantics);
-    Err(not_yet("clausal_form"))
+    clause::clausal_form(model, semantics).map_err(|failures| {
+        let mut diags = error::Diagnostics::default();
+        for f in failures {
+            diags.push(model.diagnostic(
+                model.formulas[f.formula].span,
+                format!(
+                    "formula {} needs more than {} clauses in clausal form",
+                    f.formula,
+                    clause::MAX_CLAUSES_PER_FORMULA
+                ),
+            ));
+        }
+        diags.into_result(()).expect_err("at least one failure")
+    })
 }
 
 /// Expands every formula with `+x` variables into one formula per combination of constants of
-/// those variables' domains, taken from `domains` (indexed by [`DomainId`], e.g. a training
-/// [`Database::domains`], which extend the model's). Each expanded formula keeps the template's
-/// weight; `#unique` groups take pairwise distinct constants. The result's domains are
-/// `domains`. Formulas without `+` are kept as they are.
-pub fn expand_per_constant(model: &Model, domains: &[Domain]) -> Model {
-    let _ = domains;
-    model.clone()
+/// those variables' domains, taken from `domains` (indexed by [`DomainId`]: the model's own
+/// [`Model::domains`], or a training [`Database::domains`], which extend them). Each expanded
+/// formula keeps the template's weight and has the `+` variables replaced by constants;
+/// `#unique` groups take pairwise distinct constants. The result's domains are `domains`.
+/// Formulas without `+` are kept as they are.
+///
+/// Panics if `domains` does not have one entry per model domain.
+pub fn expand_per_constant(model: &Model, domains: &[Domain]) -> Result<Model, Error> {
+    expand::expand_per_constant(model, domains)
+        .map_err(|e| Error::single(model.diagnostic(model.formulas[e.formula].span, e.to_string())))
 }
 
 /// Writes `model` as `.mln` text in its own dialect; the text parses back to the same model
@@ -108,10 +144,4 @@ pub fn print_model(model: &Model) -> String {
 /// Writes `model` as `.mln` text in the given dialect.
 pub fn print_model_in(model: &Model, dialect: Dialect) -> String {
     print::print_model(model, dialect)
-}
-
-fn not_yet(what: &str) -> Error {
-    Error::single(Diagnostic::unlocated(format!(
-        "{what} is not implemented yet"
-    )))
 }

@@ -428,6 +428,18 @@ impl Model {
         Ok(id)
     }
 
+    /// Replaces all domains at once (same names in the same order, possibly more constants),
+    /// e.g. by a database's extended domains.
+    pub(crate) fn replace_domains(&mut self, domains: Vec<Domain>) {
+        debug_assert!(
+            domains
+                .iter()
+                .zip(&self.domains)
+                .all(|(a, b)| a.name() == b.name())
+        );
+        self.domains = domains;
+    }
+
     /// The domain of a term occurring in `formula`.
     pub fn term_domain(formula: &FormulaDef, term: Term) -> DomainId {
         match term {

@@ -1,8 +1,258 @@
-//! The printer: any [`Model`] back to `.mln` text.
+//! The printer: any [`Model`] back to `.mln` text that parses to the same model.
+//!
+//! Layout: closed domains (in id order), predicate declarations (in id order), then formulas.
+//! Sub-formulas that are not atoms, equalities or negated atoms are parenthesised, so the
+//! printed tree is exactly the model's tree (no reliance on precedence or associativity).
 
-use crate::model::{Dialect, Model};
+use crate::model::{Dialect, Formula, FormulaDef, Model, Term, Weight};
+use std::fmt::Write;
 
 pub(crate) fn print_model(model: &Model, dialect: Dialect) -> String {
-    let _ = (model, dialect);
-    String::new()
+    let mut out = String::new();
+    let closed: Vec<_> = model.domains().iter().filter(|d| d.closed).collect();
+    if !closed.is_empty() {
+        out.push_str("// domain declarations\n");
+        for d in closed {
+            let _ = writeln!(out, "{} = {{{}}}", d.name(), domain_values(d, dialect));
+        }
+        out.push('\n');
+    }
+    if !model.predicates().is_empty() {
+        out.push_str("// predicate declarations\n");
+        for p in model.predicates() {
+            let args: Vec<String> = p
+                .args
+                .iter()
+                .enumerate()
+                .map(|(i, d)| {
+                    let bang = if p.block == Some(i) { "!" } else { "" };
+                    format!("{}{bang}", model.domain(*d).name())
+                })
+                .collect();
+            let _ = writeln!(out, "{}({})", p.name, args.join(", "));
+        }
+        out.push('\n');
+    }
+    if !model.formulas.is_empty() {
+        out.push_str("// formulas\n");
+        for f in &model.formulas {
+            print_formula_def(&mut out, model, f, dialect);
+        }
+    }
+    out
+}
+
+fn domain_values(d: &crate::Domain, dialect: Dialect) -> String {
+    let ints: Option<Vec<i64>> = d.constants().iter().map(|c| integer_name(c)).collect();
+    if let Some(ints) = ints {
+        if ints.len() >= 3 && ints.windows(2).all(|w| w[1] == w[0] + 1) {
+            return format!("{},...,{}", ints[0], ints[ints.len() - 1]);
+        }
+    }
+    d.constants()
+        .iter()
+        .map(|c| constant_text(c, dialect, true))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The integer a constant name spells exactly (`"007"` is not `7`).
+fn integer_name(name: &str) -> Option<i64> {
+    let v: i64 = name.parse().ok()?;
+    (v.to_string() == name).then_some(v)
+}
+
+/// A constant as it must be written: bare if the lexer reads it back as one name, else quoted.
+fn constant_text(name: &str, dialect: Dialect, in_declaration: bool) -> String {
+    let ident_shaped = name
+        .chars()
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+    let bare = if integer_name(name).is_some() && !name.starts_with('-') {
+        true
+    } else if !ident_shaped || name == "v" {
+        false
+    } else if in_declaration || dialect == Dialect::Pracmln {
+        true
+    } else {
+        // In Alchemy formulas a lower-case name would read as a variable.
+        !crate::parser::is_alchemy_variable(name)
+    };
+    if bare {
+        name.to_string()
+    } else {
+        let escaped = name.replace('\\', "\\\\").replace('"', "\\\"");
+        format!("\"{escaped}\"")
+    }
+}
+
+fn weight_text(w: f64) -> String {
+    if w == f64::INFINITY {
+        "inf".into()
+    } else if w == f64::NEG_INFINITY {
+        "-inf".into()
+    } else {
+        // Rust prints the shortest decimal that reads back as the same f64 (`1e-7` style for
+        // very small or large magnitudes).
+        format!("{w:?}")
+    }
+}
+
+fn print_formula_def(out: &mut String, model: &Model, f: &FormulaDef, dialect: Dialect) {
+    if f.fixed_weight {
+        out.push_str("#fixweight\n");
+    }
+    for group in &f.unique {
+        let names: Vec<String> = group
+            .iter()
+            .map(|v| format!("+{}", var_text(&f.variables[v.index()].name, dialect)))
+            .collect();
+        let _ = writeln!(out, "#unique{{{}}}", names.join(","));
+    }
+    let p = Printer {
+        model,
+        def: f,
+        dialect,
+    };
+    let mut body = String::new();
+    p.formula(&mut body, &f.formula);
+    match f.weight {
+        Weight::Soft(w) => {
+            let _ = writeln!(out, "{} {body}", weight_text(w));
+        }
+        Weight::Hard => {
+            let _ = writeln!(out, "{body}.");
+        }
+        Weight::Unspecified => {
+            // A lone atom line would read as a predicate declaration: parenthesise it.
+            if matches!(f.formula, Formula::Atom(_)) {
+                let _ = writeln!(out, "({body})");
+            } else {
+                let _ = writeln!(out, "{body}");
+            }
+        }
+    }
+}
+
+fn var_text(name: &str, dialect: Dialect) -> String {
+    match dialect {
+        Dialect::Alchemy => name.to_string(),
+        Dialect::Pracmln => format!("?{name}"),
+    }
+}
+
+struct Printer<'a> {
+    model: &'a Model,
+    def: &'a FormulaDef,
+    dialect: Dialect,
+}
+
+impl Printer<'_> {
+    fn term(&self, out: &mut String, t: Term) {
+        match t {
+            Term::Var(v) => {
+                let var = &self.def.variables[v.index()];
+                if var.per_constant {
+                    out.push('+');
+                }
+                out.push_str(&var_text(&var.name, self.dialect));
+            }
+            Term::Const { domain, id } => {
+                let name = self.model.domain(domain).constant_name(id);
+                out.push_str(&constant_text(name, self.dialect, false));
+            }
+        }
+    }
+
+    /// Atoms, equalities and `!` of those print without parentheses.
+    fn is_simple(f: &Formula) -> bool {
+        match f {
+            Formula::Atom(_) | Formula::Equal(..) => true,
+            Formula::Not(inner) => Self::is_simple(inner),
+            _ => false,
+        }
+    }
+
+    fn operand(&self, out: &mut String, f: &Formula) {
+        if Self::is_simple(f) {
+            self.formula(out, f);
+        } else {
+            out.push('(');
+            self.formula(out, f);
+            out.push(')');
+        }
+    }
+
+    fn formula(&self, out: &mut String, f: &Formula) {
+        match f {
+            Formula::Atom(a) => {
+                out.push_str(&self.model.predicate(a.predicate).name);
+                out.push('(');
+                for (i, &t) in a.args.iter().enumerate() {
+                    if i > 0 {
+                        out.push_str(", ");
+                    }
+                    self.term(out, t);
+                }
+                out.push(')');
+            }
+            Formula::Equal(l, r) => {
+                self.term(out, *l);
+                out.push_str(" = ");
+                self.term(out, *r);
+            }
+            Formula::Not(inner) => {
+                if let Formula::Equal(l, r) = inner.as_ref() {
+                    self.term(out, *l);
+                    out.push_str(match self.dialect {
+                        Dialect::Alchemy => " != ",
+                        Dialect::Pracmln => " =/= ",
+                    });
+                    self.term(out, *r);
+                } else {
+                    out.push('!');
+                    self.operand(out, inner);
+                }
+            }
+            Formula::And(parts) | Formula::Or(parts) => {
+                let op = if matches!(f, Formula::And(_)) {
+                    " ^ "
+                } else {
+                    " v "
+                };
+                for (i, part) in parts.iter().enumerate() {
+                    if i > 0 {
+                        out.push_str(op);
+                    }
+                    self.operand(out, part);
+                }
+            }
+            Formula::Implies(a, b) | Formula::Equiv(a, b) => {
+                self.operand(out, a);
+                out.push_str(if matches!(f, Formula::Implies(..)) {
+                    " => "
+                } else {
+                    " <=> "
+                });
+                self.operand(out, b);
+            }
+            Formula::Exists(vars, body) | Formula::Forall(vars, body) => {
+                out.push_str(if matches!(f, Formula::Exists(..)) {
+                    "EXIST "
+                } else {
+                    "FORALL "
+                });
+                for (i, v) in vars.iter().enumerate() {
+                    if i > 0 {
+                        out.push(',');
+                    }
+                    out.push_str(&var_text(&self.def.variables[v.index()].name, self.dialect));
+                }
+                out.push_str(" (");
+                self.formula(out, body);
+                out.push(')');
+            }
+        }
+    }
 }

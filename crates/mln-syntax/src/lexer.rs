@@ -1,0 +1,342 @@
+//! The tokenizer shared by the `.mln` and `.db` parsers. Newlines are tokens (a formula or a
+//! declaration is one line); comments and other whitespace are skipped.
+
+use crate::error::Diagnostics;
+use crate::span::{FileId, SourceFile, Span};
+
+/// What a token is.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Tok {
+    /// A name: `Friends`, `x`, `v`, `EXIST`, `log`, `_a1`.
+    Ident(String),
+    /// `?x` (pracmln variable), without the `?`.
+    QVar(String),
+    /// A number as written (the text is kept: integers are also constants).
+    Number(String),
+    /// `"..."` or `'...'`, unescaped.
+    Str(String),
+    /// `#word`, without the `#`.
+    Directive(String),
+    LParen,
+    RParen,
+    LBrace,
+    RBrace,
+    Comma,
+    /// `=`
+    Eq,
+    /// `!=`
+    BangEq,
+    /// `=/=`
+    EqSlashEq,
+    /// `!`
+    Bang,
+    /// `^`
+    Caret,
+    /// `=>`
+    Implies,
+    /// `<=>`
+    Equiv,
+    Dot,
+    /// `...`
+    Ellipsis,
+    Plus,
+    Minus,
+    Star,
+    Slash,
+    Newline,
+}
+
+impl Tok {
+    /// How the token reads in a message.
+    pub(crate) fn describe(&self) -> String {
+        match self {
+            Tok::Ident(s) => format!("`{s}`"),
+            Tok::QVar(s) => format!("`?{s}`"),
+            Tok::Number(s) => format!("number `{s}`"),
+            Tok::Str(s) => format!("string {s:?}"),
+            Tok::Directive(s) => format!("`#{s}`"),
+            Tok::LParen => "`(`".into(),
+            Tok::RParen => "`)`".into(),
+            Tok::LBrace => "`{`".into(),
+            Tok::RBrace => "`}`".into(),
+            Tok::Comma => "`,`".into(),
+            Tok::Eq => "`=`".into(),
+            Tok::BangEq => "`!=`".into(),
+            Tok::EqSlashEq => "`=/=`".into(),
+            Tok::Bang => "`!`".into(),
+            Tok::Caret => "`^`".into(),
+            Tok::Implies => "`=>`".into(),
+            Tok::Equiv => "`<=>`".into(),
+            Tok::Dot => "`.`".into(),
+            Tok::Ellipsis => "`...`".into(),
+            Tok::Plus => "`+`".into(),
+            Tok::Minus => "`-`".into(),
+            Tok::Star => "`*`".into(),
+            Tok::Slash => "`/`".into(),
+            Tok::Newline => "the end of the line".into(),
+        }
+    }
+}
+
+/// A token and where it is.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Token {
+    pub(crate) tok: Tok,
+    pub(crate) span: Span,
+}
+
+struct Lexer<'a> {
+    text: &'a str,
+    bytes: &'a [u8],
+    pos: usize,
+    line: u32,
+    line_start: usize,
+    file: FileId,
+    /// The last column computed (position, column), so that long lines cost linear time.
+    column_cache: (usize, u32),
+}
+
+impl Lexer<'_> {
+    fn column_of(&mut self, pos: usize) -> u32 {
+        let (from, column) = if self.column_cache.0 >= self.line_start && self.column_cache.0 <= pos
+        {
+            self.column_cache
+        } else {
+            (self.line_start, 1)
+        };
+        let column = column + self.text[from..pos].chars().count() as u32;
+        self.column_cache = (pos, column);
+        column
+    }
+
+    fn span_from(&self, start: usize, line: u32, column: u32) -> Span {
+        Span {
+            file: self.file,
+            start: start as u32,
+            end: self.pos as u32,
+            line,
+            column,
+        }
+    }
+
+    fn peek(&self, ahead: usize) -> u8 {
+        self.bytes.get(self.pos + ahead).copied().unwrap_or(0)
+    }
+
+    fn newline(&mut self) {
+        // self.pos is just past the '\n'.
+        self.line += 1;
+        self.line_start = self.pos;
+    }
+}
+
+fn is_ident_start(b: u8) -> bool {
+    b.is_ascii_alphabetic() || b == b'_'
+}
+
+fn is_ident_char(b: u8) -> bool {
+    b.is_ascii_alphanumeric() || b == b'_'
+}
+
+/// Splits `file`'s text into tokens. Problems (a stray character, an unterminated string or
+/// comment) are reported to `diags` and skipped, so the parser still sees the rest.
+pub(crate) fn tokenize(file: &SourceFile, id: FileId, diags: &mut Diagnostics) -> Vec<Token> {
+    let text: &str = &file.text;
+    let mut lx = Lexer {
+        text,
+        bytes: text.as_bytes(),
+        pos: 0,
+        line: 1,
+        line_start: 0,
+        file: id,
+        column_cache: (0, 1),
+    };
+    let mut out = Vec::with_capacity(text.len() / 3);
+    while lx.pos < lx.bytes.len() {
+        let b = lx.bytes[lx.pos];
+        let start = lx.pos;
+        let line = lx.line;
+        let column = lx.column_of(start);
+        let error = |lx: &Lexer<'_>, diags: &mut Diagnostics, msg: String| {
+            diags.report(file, lx.span_from(start, line, column), msg);
+        };
+        let simple = |lx: &mut Lexer<'_>, len: usize, tok: Tok| {
+            lx.pos += len;
+            Token {
+                tok,
+                span: lx.span_from(start, line, column),
+            }
+        };
+        let token = match b {
+            b'\n' => {
+                let t = simple(&mut lx, 1, Tok::Newline);
+                lx.newline();
+                t
+            }
+            b' ' | b'\t' | b'\r' | 0x0c => {
+                lx.pos += 1;
+                continue;
+            }
+            b'/' if lx.peek(1) == b'/' => {
+                while lx.pos < lx.bytes.len() && lx.bytes[lx.pos] != b'\n' {
+                    lx.pos += 1;
+                }
+                continue;
+            }
+            b'/' if lx.peek(1) == b'*' => {
+                lx.pos += 2;
+                let mut closed = false;
+                while lx.pos < lx.bytes.len() {
+                    if lx.bytes[lx.pos] == b'*' && lx.peek(1) == b'/' {
+                        lx.pos += 2;
+                        closed = true;
+                        break;
+                    }
+                    lx.pos += 1;
+                    if lx.bytes[lx.pos - 1] == b'\n' {
+                        lx.newline();
+                    }
+                }
+                if !closed {
+                    diags.report(
+                        file,
+                        Span {
+                            file: id,
+                            start: start as u32,
+                            end: start as u32 + 2,
+                            line,
+                            column,
+                        },
+                        "unterminated `/*` comment: expected `*/` before the end of the file",
+                    );
+                }
+                continue;
+            }
+            b'(' => simple(&mut lx, 1, Tok::LParen),
+            b')' => simple(&mut lx, 1, Tok::RParen),
+            b'{' => simple(&mut lx, 1, Tok::LBrace),
+            b'}' => simple(&mut lx, 1, Tok::RBrace),
+            b',' => simple(&mut lx, 1, Tok::Comma),
+            b'^' => simple(&mut lx, 1, Tok::Caret),
+            b'+' => simple(&mut lx, 1, Tok::Plus),
+            b'-' => simple(&mut lx, 1, Tok::Minus),
+            b'*' => simple(&mut lx, 1, Tok::Star),
+            b'/' => simple(&mut lx, 1, Tok::Slash),
+            b'!' if lx.peek(1) == b'=' => simple(&mut lx, 2, Tok::BangEq),
+            b'!' => simple(&mut lx, 1, Tok::Bang),
+            b'=' if lx.peek(1) == b'>' => simple(&mut lx, 2, Tok::Implies),
+            b'=' if lx.peek(1) == b'/' && lx.peek(2) == b'=' => simple(&mut lx, 3, Tok::EqSlashEq),
+            b'=' => simple(&mut lx, 1, Tok::Eq),
+            b'<' if lx.peek(1) == b'=' && lx.peek(2) == b'>' => simple(&mut lx, 3, Tok::Equiv),
+            b'.' if lx.peek(1) == b'.' && lx.peek(2) == b'.' => simple(&mut lx, 3, Tok::Ellipsis),
+            b'.' if lx.peek(1).is_ascii_digit() => lex_number(&mut lx, start, line, column),
+            b'.' => simple(&mut lx, 1, Tok::Dot),
+            b'0'..=b'9' => lex_number(&mut lx, start, line, column),
+            b'"' | b'\'' => {
+                let quote = b;
+                lx.pos += 1;
+                let mut value = String::new();
+                let mut closed = false;
+                while lx.pos < lx.bytes.len() {
+                    let c = lx.bytes[lx.pos];
+                    if c == b'\n' {
+                        break;
+                    }
+                    if c == quote {
+                        lx.pos += 1;
+                        closed = true;
+                        break;
+                    }
+                    if c == b'\\' && lx.pos + 1 < lx.bytes.len() && lx.bytes[lx.pos + 1] != b'\n' {
+                        lx.pos += 1;
+                    }
+                    let ch = text[lx.pos..].chars().next().unwrap_or('\u{fffd}');
+                    value.push(ch);
+                    lx.pos += ch.len_utf8();
+                }
+                if !closed {
+                    error(
+                        &lx,
+                        diags,
+                        "unterminated string: expected a closing quote on the same line".into(),
+                    );
+                    continue;
+                }
+                Token {
+                    tok: Tok::Str(value),
+                    span: lx.span_from(start, line, column),
+                }
+            }
+            b'?' if is_ident_start(lx.peek(1)) => {
+                lx.pos += 1;
+                let name_start = lx.pos;
+                while lx.pos < lx.bytes.len() && is_ident_char(lx.bytes[lx.pos]) {
+                    lx.pos += 1;
+                }
+                Token {
+                    tok: Tok::QVar(text[name_start..lx.pos].to_string()),
+                    span: lx.span_from(start, line, column),
+                }
+            }
+            b'#' => {
+                lx.pos += 1;
+                let name_start = lx.pos;
+                while lx.pos < lx.bytes.len() && is_ident_char(lx.bytes[lx.pos]) {
+                    lx.pos += 1;
+                }
+                Token {
+                    tok: Tok::Directive(text[name_start..lx.pos].to_string()),
+                    span: lx.span_from(start, line, column),
+                }
+            }
+            b if is_ident_start(b) => {
+                while lx.pos < lx.bytes.len() && is_ident_char(lx.bytes[lx.pos]) {
+                    lx.pos += 1;
+                }
+                Token {
+                    tok: Tok::Ident(text[start..lx.pos].to_string()),
+                    span: lx.span_from(start, line, column),
+                }
+            }
+            _ => {
+                let ch = text[start..].chars().next().unwrap_or('\u{fffd}');
+                lx.pos += ch.len_utf8();
+                error(&lx, diags, format!("unexpected character {ch:?}"));
+                continue;
+            }
+        };
+        out.push(token);
+    }
+    out
+}
+
+/// `12`, `0.5`, `.5`, `1e-3`, `2.5E+10`.
+fn lex_number(lx: &mut Lexer<'_>, start: usize, line: u32, column: u32) -> Token {
+    while lx.pos < lx.bytes.len() && lx.bytes[lx.pos].is_ascii_digit() {
+        lx.pos += 1;
+    }
+    // A '.' is part of the number only if a digit follows ("3." ends a hard formula).
+    if lx.peek(0) == b'.' && lx.peek(1).is_ascii_digit() {
+        lx.pos += 1;
+        while lx.pos < lx.bytes.len() && lx.bytes[lx.pos].is_ascii_digit() {
+            lx.pos += 1;
+        }
+    }
+    if matches!(lx.peek(0), b'e' | b'E') {
+        let sign = usize::from(matches!(lx.peek(1), b'+' | b'-'));
+        if lx.peek(1 + sign).is_ascii_digit() {
+            lx.pos += 1 + sign;
+            while lx.pos < lx.bytes.len() && lx.bytes[lx.pos].is_ascii_digit() {
+                lx.pos += 1;
+            }
+        }
+    }
+    // Names such as `1st` or `2a`: an identifier glued to digits is one constant.
+    while lx.pos < lx.bytes.len() && is_ident_char(lx.bytes[lx.pos]) {
+        lx.pos += 1;
+    }
+    Token {
+        tok: Tok::Number(lx.text[start..lx.pos].to_string()),
+        span: lx.span_from(start, line, column),
+    }
+}

@@ -1,0 +1,146 @@
+//! `mlnc check model.mln [evidence.db ...]`: parse and check a model and its evidence, then
+//! print a summary, or the located errors (exit status 1).
+
+use mln_syntax::{Database, Dialect, Model, ParseOptions, Semantics, Weight};
+use std::fmt::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `mlnc check`.
+#[derive(clap::Args, Debug)]
+pub struct CheckArgs {
+    /// The `.mln` model (its `#include`s are read relative to it).
+    pub model: PathBuf,
+    /// Evidence `.db` files to check against the model.
+    pub evidence: Vec<PathBuf>,
+    /// Read the model in this dialect instead of detecting it per file.
+    #[arg(long, value_enum)]
+    pub dialect: Option<DialectArg>,
+}
+
+/// The `--dialect` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum DialectArg {
+    /// Alchemy syntax (lower-case variables, capitalised constants).
+    Alchemy,
+    /// pracmln's dialect (`?x` variables).
+    Pracmln,
+}
+
+/// Runs `mlnc check`.
+pub fn run(args: &CheckArgs) -> ExitCode {
+    let options = ParseOptions {
+        dialect: args.dialect.map(|d| match d {
+            DialectArg::Alchemy => Dialect::Alchemy,
+            DialectArg::Pracmln => Dialect::Pracmln,
+        }),
+        ..ParseOptions::default()
+    };
+    let mut failed = false;
+    let model = match mln_syntax::load_model(&args.model, &options) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let mut out = summary(&model);
+    match mln_syntax::clausal_form(&model, Semantics::PerFormula) {
+        Ok(cnf) => {
+            let _ = writeln!(out, "clauses: {}", cnf.clauses.len());
+        }
+        Err(e) => {
+            eprintln!("{e}");
+            failed = true;
+        }
+    }
+    for path in &args.evidence {
+        match mln_syntax::load_databases(&model, path) {
+            Ok(worlds) => database_summary(&mut out, &model, &path.display().to_string(), &worlds),
+            Err(e) => {
+                eprintln!("{e}");
+                failed = true;
+            }
+        }
+    }
+    print!("{out}");
+    if failed {
+        ExitCode::FAILURE
+    } else {
+        ExitCode::SUCCESS
+    }
+}
+
+fn summary(model: &Model) -> String {
+    let mut out = String::new();
+    let dialect = match model.dialect {
+        Dialect::Alchemy => "Alchemy",
+        Dialect::Pracmln => "pracmln",
+    };
+    let path = model.files.first().map(|f| f.path.as_str()).unwrap_or("");
+    let _ = writeln!(
+        out,
+        "model: {path} ({dialect} syntax, {} file(s))",
+        model.files.len()
+    );
+    let _ = writeln!(out, "domains: {}", model.domains().len());
+    for d in model.domains() {
+        let kind = if d.closed { "closed" } else { "open" };
+        let _ = writeln!(out, "  {} ({kind}): {} constant(s)", d.name(), d.len());
+    }
+    let _ = writeln!(out, "predicates: {}", model.predicates().len());
+    for p in model.predicates() {
+        let args: Vec<String> = p
+            .args
+            .iter()
+            .enumerate()
+            .map(|(i, d)| {
+                let bang = if p.block == Some(i) { "!" } else { "" };
+                format!("{}{bang}", model.domain(*d).name())
+            })
+            .collect();
+        let _ = writeln!(out, "  {}({})", p.name, args.join(", "));
+    }
+    let count =
+        |pred: fn(&Weight) -> bool| model.formulas.iter().filter(|f| pred(&f.weight)).count();
+    let per_constant = model
+        .formulas
+        .iter()
+        .filter(|f| f.has_per_constant_variables())
+        .count();
+    let _ = writeln!(
+        out,
+        "formulas: {} ({} soft, {} hard, {} unweighted, {} with `+` variables)",
+        model.formulas.len(),
+        count(|w| matches!(w, Weight::Soft(_))),
+        count(|w| matches!(w, Weight::Hard)),
+        count(|w| matches!(w, Weight::Unspecified)),
+        per_constant
+    );
+    out
+}
+
+fn database_summary(out: &mut String, model: &Model, path: &str, worlds: &[Database]) {
+    let _ = writeln!(out, "evidence: {path}: {} database(s)", worlds.len());
+    for (i, db) in worlds.iter().enumerate() {
+        let added: Vec<String> = db
+            .domains
+            .iter()
+            .zip(model.domains())
+            .filter(|(w, m)| w.len() > m.len())
+            .map(|(w, m)| format!("{} +{}", w.name(), w.len() - m.len()))
+            .collect();
+        let added = if added.is_empty() {
+            String::new()
+        } else {
+            format!("; new constants: {}", added.join(", "))
+        };
+        let _ = writeln!(
+            out,
+            "  database {}: {} true, {} false atom(s){added}",
+            i + 1,
+            db.true_atoms.len(),
+            db.false_atoms.len()
+        );
+    }
+}

@@ -1,0 +1,3 @@
+//! The subcommands of `mlnc`, one module each.
+
+pub mod check;
