@@ -13,6 +13,80 @@ use crate::state::State;
 pub struct GibbsChain<'n> {
     st: State<'n>,
     scratch: Vec<f64>,
+    /// Free atoms updated one at a time.
+    singles: Vec<AtomId>,
+    /// Small sets of free atoms tied by hard factors, updated jointly.
+    clusters: Vec<Vec<AtomId>>,
+}
+
+/// Largest set of atoms tied together by hard factors that is resampled jointly.
+///
+/// Single-site Gibbs cannot leave a state when every single flip violates a hard factor (e.g.
+/// `a <=> b v c` with `a` and `b` true): such atoms are resampled together, by enumerating
+/// the cluster's `2^k` states, when the cluster has at most this many atoms.
+pub const MAX_HARD_CLUSTER: usize = 12;
+
+/// Groups the free atoms into connected components of hard factors; components of at most
+/// [`MAX_HARD_CLUSTER`] atoms without block atoms become clusters, the rest stay single.
+fn hard_clusters(net: &GroundNetwork) -> (Vec<AtomId>, Vec<Vec<AtomId>>) {
+    let n = net.n_atoms();
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn find(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            p[x as usize] = p[p[x as usize] as usize];
+            x = p[x as usize];
+        }
+        x
+    }
+    let mut tied = vec![false; n];
+    for f in 0..net.n_factors() {
+        if !net.is_hard(f) {
+            continue;
+        }
+        let mut first = None;
+        for c in net.factor_clauses(f) {
+            for l in net.clause(c) {
+                let a = l.atom();
+                tied[a as usize] = true;
+                match first {
+                    None => first = Some(a),
+                    Some(r) => {
+                        let (x, y) = (find(&mut parent, r), find(&mut parent, a));
+                        if x != y {
+                            parent[x as usize] = y;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let mut groups: std::collections::BTreeMap<u32, Vec<AtomId>> = Default::default();
+    for a in 0..n as u32 {
+        if tied[a as usize] {
+            let r = find(&mut parent, a);
+            groups.entry(r).or_default().push(a);
+        }
+    }
+    let mut in_cluster = vec![false; n];
+    let mut clusters = Vec::new();
+    for (_, g) in groups {
+        if g.len() >= 2
+            && g.len() <= MAX_HARD_CLUSTER
+            && g.iter().all(|&a| net.block_of(a).is_none())
+        {
+            for &a in &g {
+                in_cluster[a as usize] = true;
+            }
+            clusters.push(g);
+        }
+    }
+    let singles = net
+        .free_atoms()
+        .iter()
+        .copied()
+        .filter(|&a| !in_cluster[a as usize])
+        .collect();
+    (singles, clusters)
 }
 
 impl<'n> GibbsChain<'n> {
@@ -22,9 +96,17 @@ impl<'n> GibbsChain<'n> {
             .map(|b| net.block(b).len())
             .max()
             .unwrap_or(0);
+        let (singles, clusters) = hard_clusters(net);
+        let max_cluster = clusters
+            .iter()
+            .map(|c| 1usize << c.len())
+            .max()
+            .unwrap_or(0);
         GibbsChain {
             st: State::new(net, values),
-            scratch: vec![0.0; max_block],
+            scratch: vec![0.0; max_block.max(max_cluster)],
+            singles,
+            clusters,
         }
     }
 
@@ -50,6 +132,59 @@ impl<'n> GibbsChain<'n> {
         if new != cur {
             self.st.flip(a);
         }
+    }
+
+    /// Resamples the atoms of cluster `c` jointly: visits its `2^k` states in Gray-code order,
+    /// keeping the soft log-weight and the number of violated hard factors incrementally, then
+    /// moves to a state drawn from the exact conditional.
+    pub fn update_cluster(&mut self, c: usize, rng: &mut Rng) {
+        let atoms = std::mem::take(&mut self.clusters[c]);
+        let k = atoms.len();
+        let w = &self.st.net.weight;
+        let mut energy = 0.0;
+        let mut hard = 0i32;
+        let mut max = 0.0f64;
+        // scratch[mask]: log-weight of the state that flips the atoms in `mask`.
+        self.scratch[0] = 0.0;
+        let mut mask = 0usize;
+        for i in 1..1usize << k {
+            let j = i.trailing_zeros() as usize;
+            let a = atoms[j];
+            let (d, _, _) = self.st.delta(a);
+            energy += if self.st.value[a as usize] { -d } else { d };
+            self.st.flip_with(a, |f, sat| {
+                if w[f as usize] == f64::INFINITY {
+                    hard += if sat { -1 } else { 1 };
+                }
+            });
+            mask ^= 1 << j;
+            let e = if hard == 0 { energy } else { f64::NEG_INFINITY };
+            self.scratch[mask] = e;
+            max = max.max(e);
+        }
+        let mut z = 0.0;
+        for e in &mut self.scratch[..1 << k] {
+            *e = (*e - max).exp();
+            z += *e;
+        }
+        let mut u = rng.next_f64() * z;
+        let mut pick = 0;
+        for (m, &p) in self.scratch[..1 << k].iter().enumerate() {
+            if p > 0.0 {
+                pick = m;
+                if u < p {
+                    break;
+                }
+                u -= p;
+            }
+        }
+        let mut diff = mask ^ pick;
+        while diff != 0 {
+            let j = diff.trailing_zeros() as usize;
+            self.st.flip(atoms[j]);
+            diff &= diff - 1;
+        }
+        self.clusters[c] = atoms;
     }
 
     /// Resamples which atom of block `b` is true.
@@ -121,8 +256,12 @@ impl Chain for GibbsChain<'_> {
     #[inline]
     fn step(&mut self, rng: &mut Rng) {
         let net = self.st.net;
-        for &a in net.free_atoms() {
+        for i in 0..self.singles.len() {
+            let a = self.singles[i];
             self.update_atom(a, rng);
+        }
+        for c in 0..self.clusters.len() {
+            self.update_cluster(c, rng);
         }
         for b in 0..net.n_blocks() {
             self.update_block(b, rng);

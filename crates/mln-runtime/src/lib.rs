@@ -25,6 +25,7 @@ pub mod chains;
 pub mod error;
 pub mod exact;
 pub mod gibbs;
+pub mod ground;
 pub mod maxwalksat;
 pub mod mcsat;
 pub mod network;

@@ -34,10 +34,10 @@ pub struct SampleSatConfig {
 impl Default for SampleSatConfig {
     fn default() -> Self {
         SampleSatConfig {
-            anneal_prob: 0.5,
-            temperature: 0.2,
+            anneal_prob: 0.9,
+            temperature: 0.4,
             noise: 0.5,
-            min_flips_per_atom: 1.0,
+            min_flips_per_atom: 2.0,
             max_flips: 1_000_000,
         }
     }

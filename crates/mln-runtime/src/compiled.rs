@@ -1,0 +1,545 @@
+//! Run-time support for the code that [`mln!`](crate::mln) generates: what is not specific to
+//! one model lives here, once.
+//!
+//! The generated module of a model holds its types (domains, predicate structs), its weights as
+//! constants and one specialised delta function per formula and predicate position. Everything
+//! else it borrows from here and from the rest of the runtime: the evidence store
+//! ([`EvidenceStore`]), the typed block distribution ([`Distribution`]), the join indexes
+//! ([`Csr`]), the single-site and block draws ([`draw_logistic`], [`draw_block`]), and the
+//! shared chain schedule ([`crate::run_chains`]) with its [`crate::Rng`].
+
+use crate::rng::Rng;
+use mln_syntax::{ConstantId, Database, EvidenceError, GroundAtom, Model};
+use std::collections::HashMap;
+use std::fmt;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// A typed ground atom of a generated model: `smoking::Friends(anna, bob)`.
+///
+/// Implemented by the generated predicate structs for their model's `Evidence` type `E`, so
+/// that `ev.assert(..)` accepts exactly that model's atoms.
+pub trait AtomOf<E> {
+    /// Records the atom in `ev` with truth `value`.
+    fn record(self, ev: &mut E, value: bool) -> Result<(), EvidenceError>;
+}
+
+/// A value of a domain of a generated model: an enum (closed domain) or a newtype over an
+/// interned constant (open domain). Dense indices `0..size`.
+pub trait DomainValue: Copy + 'static {
+    /// The value with dense index `i`.
+    fn from_index(i: usize) -> Self;
+    /// The dense index.
+    fn index(self) -> usize;
+}
+
+/// Constants of an enum domain as the model spells them.
+pub trait EnumDomain: DomainValue + fmt::Display {
+    /// Every value, in declaration order.
+    const ALL: &'static [Self];
+    /// The model's spelling of the constant.
+    fn name(self) -> &'static str;
+}
+
+/// A `FromStr` failure: the text is not a constant of the domain.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("`{text}` is not a constant of domain `{domain}`")]
+pub struct UnknownConstant {
+    /// The domain's name in the model.
+    pub domain: &'static str,
+    /// The text that was looked up.
+    pub text: String,
+}
+
+/// The marginal distribution of a `!` argument: one probability per value of its domain.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Distribution<T> {
+    probs: Vec<f64>,
+    _t: std::marker::PhantomData<T>,
+}
+
+impl<T: DomainValue> Distribution<T> {
+    /// A distribution from one probability per dense value index.
+    pub fn from_probs(probs: Vec<f64>) -> Self {
+        Distribution {
+            probs,
+            _t: std::marker::PhantomData,
+        }
+    }
+
+    /// The probability of `value`.
+    pub fn prob(&self, value: T) -> f64 {
+        self.probs.get(value.index()).copied().unwrap_or(0.0)
+    }
+
+    /// The most probable value and its probability (the first on ties). Panics on an empty
+    /// domain.
+    pub fn argmax(&self) -> (T, f64) {
+        let (i, p) = self
+            .probs
+            .iter()
+            .copied()
+            .enumerate()
+            .fold((0, f64::NEG_INFINITY), |b, (i, p)| if p > b.1 { (i, p) } else { b });
+        assert!(!self.probs.is_empty(), "argmax of an empty distribution");
+        (T::from_index(i), p)
+    }
+
+    /// Every value with its probability, in domain order.
+    pub fn iter(&self) -> impl Iterator<Item = (T, f64)> + '_ {
+        self.probs
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| (T::from_index(i), p))
+    }
+
+    /// The probabilities by dense value index.
+    pub fn probs(&self) -> &[f64] {
+        &self.probs
+    }
+}
+
+/// Names of an open domain's constants, interned to dense indices in order of arrival.
+#[derive(Clone, Debug, Default)]
+pub struct Interner {
+    names: Vec<String>,
+    index: HashMap<String, u32>,
+}
+
+impl Interner {
+    /// An interner holding `names` first (the model's own constants of the domain).
+    pub fn with_names(names: &[&str]) -> Self {
+        let mut i = Interner::default();
+        for n in names {
+            i.intern(n);
+        }
+        i
+    }
+    /// The index of `name`, added if new.
+    pub fn intern(&mut self, name: &str) -> u32 {
+        if let Some(&i) = self.index.get(name) {
+            return i;
+        }
+        let i = self.names.len() as u32;
+        self.names.push(name.to_string());
+        self.index.insert(name.to_string(), i);
+        i
+    }
+    /// The index of `name`, if known.
+    pub fn get(&self, name: &str) -> Option<u32> {
+        self.index.get(name).copied()
+    }
+    /// The name of index `i`.
+    pub fn name(&self, i: u32) -> &str {
+        &self.names[i as usize]
+    }
+    /// Number of constants.
+    pub fn len(&self) -> usize {
+        self.names.len()
+    }
+    /// True when no constant is known.
+    pub fn is_empty(&self) -> bool {
+        self.names.is_empty()
+    }
+}
+
+/// What the generated code tells the runtime about its model's names (metadata only; the
+/// model's logic is compiled, not described here).
+#[derive(Debug)]
+pub struct Schema {
+    /// Domains in the model's order.
+    pub domains: &'static [DomainSchema],
+    /// Predicates in the model's order.
+    pub predicates: &'static [PredicateSchema],
+}
+
+/// A domain's name, and its constants if it is an enum.
+#[derive(Debug)]
+pub struct DomainSchema {
+    /// Name in the model.
+    pub name: &'static str,
+    /// `Some` for an enum domain (constants fixed at compile time), `None` for an open one.
+    pub constants: Option<&'static [&'static str]>,
+}
+
+/// A predicate's name, argument domains and `!` argument.
+#[derive(Debug)]
+pub struct PredicateSchema {
+    /// Name in the model.
+    pub name: &'static str,
+    /// Domain index of each argument.
+    pub args: &'static [usize],
+    /// The `!` argument.
+    pub block: Option<usize>,
+}
+
+/// Evidence of a generated model: constants of open domains, and the atoms given true or
+/// false. The generated `Evidence` type wraps one.
+#[derive(Clone, Debug)]
+pub struct EvidenceStore {
+    schema: &'static Schema,
+    /// One interner per domain (unused for enum domains).
+    pub domains: Vec<Interner>,
+    /// Per predicate: the atoms given, argument indices -> truth.
+    pub facts: Vec<HashMap<Vec<u32>, bool, FastHash>>,
+    /// Per predicate with a `!` argument: the other arguments of a true atom -> its value.
+    blocks: Vec<HashMap<Vec<u32>, u32, FastHash>>,
+}
+
+impl EvidenceStore {
+    /// Empty evidence for `schema`.
+    pub fn new(schema: &'static Schema) -> Self {
+        EvidenceStore {
+            schema,
+            domains: schema
+                .domains
+                .iter()
+                .map(|d| Interner::with_names(d.constants.unwrap_or(&[])))
+                .collect(),
+            facts: vec![HashMap::default(); schema.predicates.len()],
+            blocks: vec![HashMap::default(); schema.predicates.len()],
+        }
+    }
+
+    /// The schema.
+    pub fn schema(&self) -> &'static Schema {
+        self.schema
+    }
+
+    /// Number of constants of domain `d` in this evidence.
+    pub fn domain_size(&self, d: usize) -> usize {
+        self.domains[d].len()
+    }
+
+    /// Records `pred(args) = value`, checking contradictions and `!` blocks.
+    pub fn set(&mut self, pred: usize, args: &[u32], value: bool) -> Result<(), EvidenceError> {
+        match self.facts[pred].get(args) {
+            Some(&v) if v == value => return Ok(()),
+            Some(_) => return Err(EvidenceError::Contradiction),
+            None => {}
+        }
+        if let (true, Some(b)) = (value, self.schema.predicates[pred].block) {
+            let mut key = args.to_vec();
+            key[b] = u32::MAX;
+            match self.blocks[pred].get(&key) {
+                Some(&other) if other != args[b] => return Err(EvidenceError::BlockViolation),
+                _ => {
+                    self.blocks[pred].insert(key, args[b]);
+                }
+            }
+        }
+        self.facts[pred].insert(args.to_vec(), value);
+        Ok(())
+    }
+
+    /// The evidence as a [`Database`] of `model` (the same `.mln` parsed at run time), for the
+    /// interpreted engine: constants are matched by name, open-domain constants appended.
+    pub fn to_database(&self, model: &Model) -> Result<Database, EvidenceError> {
+        let mut db = Database::new(model);
+        let mut maps: Vec<Vec<ConstantId>> = Vec::new();
+        for (d, ds) in self.schema.domains.iter().enumerate() {
+            let id = model.domain_id(ds.name).ok_or(EvidenceError::BadAtom)?;
+            let dom = &mut db.domains[id.index()];
+            maps.push(
+                (0..self.domains[d].len() as u32)
+                    .map(|i| dom.intern(self.domains[d].name(i)))
+                    .collect(),
+            );
+        }
+        let mut list: Vec<(GroundAtom, bool)> = Vec::new();
+        for (p, ps) in self.schema.predicates.iter().enumerate() {
+            let pid = model.predicate_id(ps.name).ok_or(EvidenceError::BadAtom)?;
+            for (args, &v) in &self.facts[p] {
+                let args = args
+                    .iter()
+                    .zip(ps.args)
+                    .map(|(&a, &d)| maps[d][a as usize])
+                    .collect();
+                list.push((
+                    GroundAtom {
+                        predicate: pid,
+                        args,
+                    },
+                    v,
+                ));
+            }
+        }
+        list.sort_by(|a, b| a.0.cmp(&b.0));
+        for (atom, v) in list {
+            db.add(model, atom, v)?;
+        }
+        Ok(db)
+    }
+
+    /// Evidence from a [`Database`] of `model` (e.g. a `.db` file read with
+    /// [`mln_syntax::load_databases`]): constants matched by name. Fails on a constant that an
+    /// enum domain does not have.
+    pub fn from_database(
+        schema: &'static Schema,
+        model: &Model,
+        db: &Database,
+    ) -> Result<Self, EvidenceError> {
+        let mut ev = EvidenceStore::new(schema);
+        let mut pred_map = HashMap::new();
+        for (p, ps) in schema.predicates.iter().enumerate() {
+            if let Some(id) = model.predicate_id(ps.name) {
+                pred_map.insert(id, p);
+            }
+        }
+        let mut dom_of = Vec::new();
+        for ds in schema.domains {
+            dom_of.push(model.domain_id(ds.name).ok_or(EvidenceError::BadAtom)?);
+        }
+        // Domain constants the database declares come first, in its order.
+        for (d, ds) in schema.domains.iter().enumerate() {
+            let dom = db.domain(dom_of[d]);
+            for name in dom.constants() {
+                if ds.constants.is_some() {
+                    if ev.domains[d].get(name).is_none() {
+                        return Err(EvidenceError::BadAtom);
+                    }
+                } else {
+                    ev.domains[d].intern(name);
+                }
+            }
+        }
+        for (atoms, value) in [(&db.true_atoms, true), (&db.false_atoms, false)] {
+            for atom in atoms {
+                let p = *pred_map.get(&atom.predicate).ok_or(EvidenceError::BadAtom)?;
+                let args: Vec<u32> = atom
+                    .args
+                    .iter()
+                    .zip(schema.predicates[p].args)
+                    .map(|(c, &d)| {
+                        let name = db.domain(dom_of[d]).constant_name(*c);
+                        ev.domains[d].get(name).ok_or(EvidenceError::BadAtom)
+                    })
+                    .collect::<Result<_, _>>()?;
+                ev.set(p, &args, value)?;
+            }
+        }
+        Ok(ev)
+    }
+}
+
+/// FxHash-style hasher for small integer keys (evidence lookups while preparing a chain).
+#[derive(Default, Clone, Copy, Debug)]
+pub struct FxHasher(u64);
+
+impl Hasher for FxHasher {
+    #[inline]
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+    #[inline]
+    fn write_u32(&mut self, i: u32) {
+        self.write_u64(i as u64);
+    }
+    #[inline]
+    fn write_usize(&mut self, i: usize) {
+        self.write_u64(i as u64);
+    }
+    #[inline]
+    fn write_u64(&mut self, i: u64) {
+        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    #[inline]
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+/// The hasher builder of the evidence maps.
+pub type FastHash = BuildHasherDefault<FxHasher>;
+
+/// A compressed sparse row table: for each key `0..n`, a run of `u32` items, each item being
+/// `width` consecutive words. Used for the join indexes over evidence (true atoms of a
+/// closed-world predicate by some of their arguments) and for the per-atom grounding caches.
+#[derive(Clone, Debug, Default)]
+pub struct Csr {
+    /// `start[k]..start[k + 1]` is key `k`'s run, in items.
+    pub start: Vec<u32>,
+    /// The items, `width` words each.
+    pub items: Vec<u32>,
+    /// Words per item.
+    pub width: usize,
+}
+
+impl Csr {
+    /// Builds the table from `(key, item)` pairs (`item.len() == width`), keys `< n`; items of
+    /// one key keep their order.
+    pub fn build(n: usize, width: usize, pairs: &[(u32, Vec<u32>)]) -> Self {
+        let mut count = vec![0u32; n + 1];
+        for (k, _) in pairs {
+            count[*k as usize + 1] += 1;
+        }
+        for i in 0..n {
+            count[i + 1] += count[i];
+        }
+        let mut fill = count.clone();
+        let mut items = vec![0u32; pairs.len() * width];
+        for (k, item) in pairs {
+            let at = fill[*k as usize] as usize * width;
+            items[at..at + width].copy_from_slice(item);
+            fill[*k as usize] += 1;
+        }
+        Csr {
+            start: count,
+            items,
+            width,
+        }
+    }
+
+    /// The words of key `k`'s items (`width` words per item).
+    #[inline(always)]
+    pub fn run(&self, k: usize) -> &[u32] {
+        let (lo, hi) = (self.start[k] as usize, self.start[k + 1] as usize);
+        &self.items[lo * self.width..hi * self.width]
+    }
+}
+
+/// A [`Csr`] filled key by key, in key order (the per-atom grounding caches).
+#[derive(Clone, Debug)]
+pub struct CsrBuilder {
+    csr: Csr,
+    n: u32,
+}
+
+impl CsrBuilder {
+    /// An empty table of items of `width` words (0 is allowed: items are then only counted).
+    pub fn new(width: usize) -> Self {
+        CsrBuilder {
+            csr: Csr {
+                start: vec![0],
+                items: Vec::new(),
+                width,
+            },
+            n: 0,
+        }
+    }
+    /// Appends an item (`width` words) to the current key.
+    #[inline]
+    pub fn push(&mut self, item: &[u32]) {
+        debug_assert_eq!(item.len(), self.csr.width);
+        self.csr.items.extend_from_slice(item);
+        self.n += 1;
+    }
+    /// Closes the current key.
+    #[inline]
+    pub fn end_key(&mut self) {
+        self.csr.start.push(self.n);
+    }
+    /// The table.
+    pub fn finish(self) -> Csr {
+        self.csr
+    }
+}
+
+impl Csr {
+    /// Number of items of key `k`.
+    #[inline(always)]
+    pub fn count(&self, k: usize) -> usize {
+        (self.start[k + 1] - self.start[k]) as usize
+    }
+}
+
+/// Marks "no evidence": the atom is unknown.
+pub const UNKNOWN: u8 = 2;
+
+/// Resamples a single atom whose log-odds are `d` (energy with the atom true minus with it
+/// false): the same draw as the interpreted [`crate::GibbsChain`].
+#[inline(always)]
+pub fn draw_logistic(rng: &mut Rng, d: f64) -> bool {
+    rng.next_f64() * (1.0 + (-d).exp()) < 1.0
+}
+
+/// `P(true)` as a 64-bit threshold for [`draw_threshold`]: the precomputed form of
+/// [`draw_logistic`] for log-odds known in advance.
+pub fn threshold(d: f64) -> u64 {
+    let p = 1.0 / (1.0 + (-d).exp());
+    if p >= 1.0 {
+        u64::MAX
+    } else if p <= 0.0 || p.is_nan() {
+        0
+    } else {
+        (p * 18_446_744_073_709_551_616.0) as u64
+    }
+}
+
+/// True with the probability that `t` encodes (see [`threshold`]).
+#[inline(always)]
+pub fn draw_threshold(rng: &mut Rng, t: u64) -> bool {
+    rng.next_u64() < t
+}
+
+/// Picks one value of a block from per-value log-weights `energy` (`-inf` = infeasible);
+/// returns `None` when no value is feasible. Same scheme as the interpreted block update.
+pub fn draw_block(rng: &mut Rng, energy: &mut [f64]) -> Option<usize> {
+    let max = energy.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if max == f64::NEG_INFINITY {
+        return None;
+    }
+    let mut z = 0.0;
+    for e in energy.iter_mut() {
+        *e = (*e - max).exp();
+        z += *e;
+    }
+    let mut u = rng.next_f64() * z;
+    let mut pick = None;
+    for (i, &p) in energy.iter().enumerate() {
+        if p > 0.0 {
+            pick = Some(i);
+            if u < p {
+                break;
+            }
+            u -= p;
+        }
+    }
+    pick
+}
+
+/// Mixed-radix index of `args` with per-argument sizes `dims` (row-major).
+#[inline(always)]
+pub fn dense_index(args: &[u32], dims: &[usize]) -> usize {
+    let mut i = 0usize;
+    for (a, d) in args.iter().zip(dims) {
+        i = i * d + *a as usize;
+    }
+    i
+}
+
+/// Total number of atoms of a predicate with argument sizes `dims`; panics past `limit`.
+pub fn dense_size(name: &str, dims: &[usize], limit: usize) -> usize {
+    let mut n = 1usize;
+    for d in dims {
+        n = n
+            .checked_mul(*d)
+            .filter(|&n| n <= limit)
+            .unwrap_or_else(|| {
+                panic!("predicate `{name}` has more than {limit} ground atoms for this evidence")
+            });
+    }
+    n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csr_runs() {
+        let c = Csr::build(3, 1, &[(2, vec![7]), (0, vec![1]), (2, vec![8])]);
+        assert_eq!(c.run(0), &[1]);
+        assert_eq!(c.run(1), &[] as &[u32]);
+        assert_eq!(c.run(2), &[7, 8]);
+    }
+
+    #[test]
+    fn thresholds() {
+        assert_eq!(threshold(f64::INFINITY), u64::MAX);
+        assert_eq!(threshold(f64::NEG_INFINITY), 0);
+        let t = threshold(0.0);
+        assert!((t as f64 / 2f64.powi(64) - 0.5).abs() < 1e-12);
+    }
+}

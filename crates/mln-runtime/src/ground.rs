@@ -1,0 +1,1277 @@
+//! Grounding: from a checked [`Model`] and one [`Database`] to the [`GroundNetwork`] that the
+//! query needs.
+//!
+//! - The network is the Markov-blanket closure of the query atoms (Richardson & Domingos):
+//!   starting from the unknown query atoms, every grounding of a formula that contains a
+//!   reached unknown atom is built; its unknown atoms are reached in turn. Evidence atoms stop
+//!   the closure.
+//! - World assumption per predicate: closed world (an atom not given is false) for evidence
+//!   predicates, open world (an atom not given is unknown) for query predicates, as Alchemy;
+//!   [`GroundOptions::closed_world`] and [`GroundOptions::open_world`] override.
+//! - Each grounding is evaluated against the evidence as it is built: true and false atoms
+//!   become constants, `EXIST`/`FORALL` are expanded over the world's constants, and what is
+//!   left is put in CNF. A grounding whose value the evidence fixes is dropped; a hard one that
+//!   the evidence makes false is reported with the formula and the atoms.
+//! - Groundings are enumerated through a *guard* where the formula has one: an atom of a
+//!   closed-world predicate whose falsity fixes the formula's value (`Friends(x, y)` in
+//!   `Friends(x, y) => (Smokes(x) <=> Smokes(y))`), so only the guard's true atoms are visited.
+//! - The number of groundings is estimated before anything is built; above
+//!   [`GroundOptions::max_ground_clauses`] grounding stops with the estimate.
+
+use crate::network::{AtomId, GroundNetwork, Lit, NetworkBuilder, NetworkError};
+use mln_syntax::{
+    Atom, ConstantId, Database, Formula, FormulaDef, GroundAtom, Literal, Model, PredicateId,
+    Semantics, Term, VarId,
+};
+use std::collections::{HashMap, HashSet};
+use std::hash::{BuildHasherDefault, Hasher};
+use std::rc::Rc;
+
+/// Default limit on ground formulas (estimated and built).
+pub const DEFAULT_MAX_GROUND_CLAUSES: u64 = 20_000_000;
+
+/// Most clauses one grounding may expand into when put in CNF.
+const MAX_CNF_CLAUSES: usize = 4096;
+
+/// What to ground and how.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GroundOptions {
+    /// Query atoms: a predicate name (`Smokes`) or a partially ground atom (`Cancer(Anna)`,
+    /// `Friends(Anna, y)`: arguments that are not constants of the domain are variables).
+    pub queries: Vec<String>,
+    /// How weights attach to formulas.
+    pub semantics: Semantics,
+    /// Predicates forced to closed world (Alchemy's `-cw`).
+    pub closed_world: Vec<String>,
+    /// Predicates forced to open world (Alchemy's `-ow`).
+    pub open_world: Vec<String>,
+    /// Limit on the number of ground formulas, estimated before grounding.
+    pub max_ground_clauses: u64,
+}
+
+impl Default for GroundOptions {
+    fn default() -> Self {
+        GroundOptions {
+            queries: Vec::new(),
+            semantics: Semantics::PerFormula,
+            closed_world: Vec::new(),
+            open_world: Vec::new(),
+            max_ground_clauses: DEFAULT_MAX_GROUND_CLAUSES,
+        }
+    }
+}
+
+/// Why grounding failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GroundError {
+    /// The estimated (or built) number of ground formulas exceeds the limit.
+    #[error(
+        "the ground network would have about {estimate} ground formulas, more than the limit of {limit}; raise it with --max-ground-clauses"
+    )]
+    TooLarge {
+        /// The estimate.
+        estimate: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// The evidence makes a hard formula false.
+    #[error(
+        "the evidence contradicts hard formula #{formula} `{text}`: with {} it is false",
+        atoms.join(", ")
+    )]
+    Contradiction {
+        /// Index of the formula in the model.
+        formula: usize,
+        /// The formula as written (or its location).
+        text: String,
+        /// The evidence atoms of the violated grounding, with their values (`!P(A)` if false).
+        atoms: Vec<String>,
+    },
+    /// A query names an unknown predicate or is malformed.
+    #[error("bad query `{0}`: {1}")]
+    BadQuery(String, String),
+    /// A `-cw`/`-ow` name is not a predicate.
+    #[error("unknown predicate `{0}` in -cw/-ow")]
+    UnknownPredicate(String),
+    /// The evidence leaves a `!` block with no possible true value.
+    #[error("the evidence makes every value of `{0}` false, but one must be true")]
+    EmptyBlock(String),
+    /// A grounding is too large to put in CNF.
+    #[error("a grounding of formula #{0} needs more than {MAX_CNF_CLAUSES} clauses in CNF")]
+    CnfTooLarge(usize),
+    /// The clausal form could not be computed.
+    #[error("{0}")]
+    Syntax(String),
+    /// The network could not be built.
+    #[error(transparent)]
+    Network(#[from] NetworkError),
+}
+
+/// Figures about one grounding.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GroundStats {
+    /// The estimate made before grounding (an upper bound on the groundings visited).
+    pub estimate: u64,
+    /// Groundings visited.
+    pub visited: u64,
+    /// Groundings kept as factors (before merging duplicates).
+    pub kept: u64,
+}
+
+/// A ground network together with the ground atom behind each network atom.
+#[derive(Clone, Debug)]
+pub struct Grounding {
+    /// The network over the unknown atoms.
+    pub network: GroundNetwork,
+    /// The ground atom of each network atom.
+    pub atoms: Vec<GroundAtom>,
+    /// The network atoms that are query atoms, in query order (then enumeration order).
+    pub query: Vec<AtomId>,
+    /// Query atoms fixed by the evidence, with their values (not inferred).
+    pub query_evidence: Vec<(GroundAtom, bool)>,
+    /// Figures.
+    pub stats: GroundStats,
+    names: Vec<String>,
+}
+
+impl Grounding {
+    /// The text of network atom `a`, `Pred(C1,C2)`.
+    pub fn atom_name(&self, a: AtomId) -> &str {
+        &self.names[a as usize]
+    }
+}
+
+/// Writes `P(A,B)`.
+pub fn format_atom(model: &Model, db: &Database, atom: &GroundAtom) -> String {
+    let p = model.predicate(atom.predicate);
+    let mut s = p.name.clone();
+    s.push('(');
+    for (i, (c, d)) in atom.args.iter().zip(&p.args).enumerate() {
+        if i > 0 {
+            s.push(',');
+        }
+        s.push_str(db.domain(*d).constant_name(*c));
+    }
+    s.push(')');
+    s
+}
+
+/// A small fast hasher for integer keys (FxHash's multiply-rotate).
+#[derive(Default, Clone, Copy)]
+struct FxHasher(u64);
+
+impl Hasher for FxHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+    fn write_u32(&mut self, i: u32) {
+        self.write_u64(i as u64);
+    }
+    fn write_u64(&mut self, i: u64) {
+        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    fn write_u128(&mut self, i: u128) {
+        self.write_u64(i as u64);
+        self.write_u64((i >> 64) as u64);
+    }
+    fn write_usize(&mut self, i: usize) {
+        self.write_u64(i as u64);
+    }
+}
+
+type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
+type FxSet<K> = HashSet<K, BuildHasherDefault<FxHasher>>;
+
+/// A ground atom packed as `(predicate, mixed-radix index of its arguments)`.
+type Key = (u32, u128);
+
+/// The truth of a ground atom given the evidence and the world assumption.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Truth {
+    True,
+    False,
+    Unknown,
+}
+
+/// A grounded formula over local atom indices, simplified as it is built.
+#[derive(Clone, Debug)]
+enum Prop {
+    T,
+    F,
+    /// A literal over a local atom index.
+    L(u32, bool),
+    And(Vec<Prop>),
+    Or(Vec<Prop>),
+}
+
+fn and(mut parts: Vec<Prop>) -> Prop {
+    if parts.iter().any(|p| matches!(p, Prop::F)) {
+        return Prop::F;
+    }
+    parts.retain(|p| !matches!(p, Prop::T));
+    match parts.len() {
+        0 => Prop::T,
+        1 => parts.pop().unwrap(),
+        _ => Prop::And(parts),
+    }
+}
+
+fn or(mut parts: Vec<Prop>) -> Prop {
+    if parts.iter().any(|p| matches!(p, Prop::T)) {
+        return Prop::T;
+    }
+    parts.retain(|p| !matches!(p, Prop::F));
+    match parts.len() {
+        0 => Prop::F,
+        1 => parts.pop().unwrap(),
+        _ => Prop::Or(parts),
+    }
+}
+
+/// CNF of a proposition by distribution; `None` if it exceeds [`MAX_CNF_CLAUSES`].
+fn cnf(p: &Prop) -> Option<Vec<Vec<Lit>>> {
+    Some(match p {
+        Prop::T => vec![],
+        Prop::F => vec![vec![]],
+        Prop::L(a, s) => vec![vec![Lit::new(*a, *s)]],
+        Prop::And(ps) => {
+            let mut out = Vec::new();
+            for q in ps {
+                out.extend(cnf(q)?);
+                if out.len() > MAX_CNF_CLAUSES {
+                    return None;
+                }
+            }
+            out
+        }
+        Prop::Or(ps) => {
+            let mut out: Vec<Vec<Lit>> = vec![vec![]];
+            for q in ps {
+                let c = cnf(q)?;
+                if out.len() * c.len() > MAX_CNF_CLAUSES {
+                    return None;
+                }
+                let mut next = Vec::with_capacity(out.len() * c.len());
+                for a in &out {
+                    for b in &c {
+                        let mut x = a.clone();
+                        x.extend_from_slice(b);
+                        next.push(x);
+                    }
+                }
+                out = next;
+            }
+            out
+        }
+    })
+}
+
+/// One weighted first-order factor to ground.
+struct Template {
+    formula: usize,
+    weight: f64,
+    /// The whole formula, or one clause of its clausal form as a disjunction.
+    body: Rc<Formula>,
+    /// The free variables its groundings assign, in order.
+    vars: Vec<VarId>,
+    /// Per variable of the formula: whether it is one of `vars`.
+    free: Vec<bool>,
+    /// Atoms (free variables and constants only) whose falsity fixes the body's value.
+    guards: Vec<Atom>,
+}
+
+/// Per closed-world guard predicate: its true atoms and an index by (argument, constant).
+struct TrueIndex {
+    atoms: Vec<Vec<ConstantId>>,
+    by_arg: Vec<FxMap<u32, Vec<u32>>>,
+}
+
+/// A callback over complete bindings (or matching ground atoms' arguments).
+type Visit<'v, 'a> = &'v mut dyn FnMut(&mut Grounder<'a>, &[ConstantId]) -> Result<(), GroundError>;
+
+struct Grounder<'a> {
+    model: &'a Model,
+    db: &'a Database,
+    sizes: Vec<usize>,
+    closed: Vec<bool>,
+    evidence: FxMap<Key, bool>,
+    /// Block predicates: the key with the `!` argument set to 0 -> the true value.
+    block_true: FxMap<Key, u32>,
+    index: FxMap<u32, TrueIndex>,
+    templates: Vec<Template>,
+    /// Predicate -> (template, atom occurrence) pairs.
+    occurrences: Vec<Vec<(usize, Atom)>>,
+    registry: FxMap<Key, AtomId>,
+    atoms: Vec<GroundAtom>,
+    queue: Vec<AtomId>,
+    blocks: Vec<Vec<AtomId>>,
+    block_seen: FxSet<Key>,
+    seen: Vec<FxSet<Box<[u32]>>>,
+    factors: Vec<(f64, u32, Vec<Vec<Lit>>)>,
+    stats: GroundStats,
+    limit: u64,
+    /// Scratch: the atoms of the grounding being built.
+    local: Vec<GroundAtom>,
+    /// Scratch: the evidence atoms the grounding being built read.
+    trace: Vec<(GroundAtom, bool)>,
+}
+
+/// Grounds `model` on world `db` for `opts.queries`.
+pub fn ground(
+    model: &Model,
+    db: &Database,
+    opts: &GroundOptions,
+) -> Result<Grounding, GroundError> {
+    let expanded;
+    let model = if model
+        .formulas
+        .iter()
+        .any(|f| f.has_per_constant_variables())
+    {
+        expanded = mln_syntax::expand_per_constant(model, &db.domains)
+            .map_err(|e| GroundError::Syntax(e.to_string()))?;
+        &expanded
+    } else {
+        model
+    };
+    let queries = parse_queries(model, db, &opts.queries)?;
+    let np = model.predicates().len();
+    let mut closed = vec![true; np];
+    for (p, _) in &queries {
+        closed[p.index()] = false;
+    }
+    for name in &opts.open_world {
+        let p = model
+            .predicate_id(name)
+            .ok_or_else(|| GroundError::UnknownPredicate(name.clone()))?;
+        closed[p.index()] = false;
+    }
+    for name in &opts.closed_world {
+        let p = model
+            .predicate_id(name)
+            .ok_or_else(|| GroundError::UnknownPredicate(name.clone()))?;
+        closed[p.index()] = true;
+    }
+    let sizes: Vec<usize> = db.domains.iter().map(|d| d.len()).collect();
+    let mut g = Grounder {
+        model,
+        db,
+        sizes,
+        closed,
+        evidence: FxMap::default(),
+        block_true: FxMap::default(),
+        index: FxMap::default(),
+        templates: Vec::new(),
+        occurrences: vec![Vec::new(); np],
+        registry: FxMap::default(),
+        atoms: Vec::new(),
+        queue: Vec::new(),
+        blocks: Vec::new(),
+        block_seen: FxSet::default(),
+        seen: Vec::new(),
+        factors: Vec::new(),
+        stats: GroundStats::default(),
+        limit: opts.max_ground_clauses,
+        local: Vec::new(),
+        trace: Vec::new(),
+    };
+    g.load_evidence();
+    g.make_templates(opts.semantics)?;
+    g.stats.estimate = g.estimate();
+    if g.stats.estimate > g.limit {
+        return Err(GroundError::TooLarge {
+            estimate: g.stats.estimate,
+            limit: g.limit,
+        });
+    }
+    g.check_hard()?;
+
+    // Seed the closure with the unknown query atoms.
+    let mut query = Vec::new();
+    let mut query_evidence = Vec::new();
+    for (p, pattern) in &queries {
+        let mut args = vec![ConstantId(0); pattern.len()];
+        g.each_match(*p, pattern, 0, &mut args, &mut |g, args| {
+            let atom = GroundAtom {
+                predicate: *p,
+                args: args.to_vec(),
+            };
+            match g.truth(&atom) {
+                Truth::Unknown => {
+                    let id = g.register(&atom)?;
+                    query.push(id);
+                }
+                Truth::True => query_evidence.push((atom, true)),
+                Truth::False => query_evidence.push((atom, false)),
+            }
+            Ok(())
+        })?;
+    }
+    let mut seen_q = FxSet::default();
+    query.retain(|a| seen_q.insert(*a));
+
+    let mut next = 0;
+    while next < g.queue.len() {
+        let a = g.queue[next];
+        next += 1;
+        g.expand(a)?;
+    }
+
+    let mut b = NetworkBuilder::new();
+    b.add_atoms(g.atoms.len());
+    for blk in &g.blocks {
+        b.add_block(blk);
+    }
+    for (w, o, c) in std::mem::take(&mut g.factors) {
+        b.add_factor(w, c, o);
+    }
+    let network = b.build()?;
+    let names = g.atoms.iter().map(|a| format_atom(model, db, a)).collect();
+    Ok(Grounding {
+        network,
+        atoms: g.atoms,
+        query,
+        query_evidence,
+        stats: g.stats,
+        names,
+    })
+}
+
+/// A query pattern: per argument, a constant or a wildcard.
+type Pattern = Vec<Option<ConstantId>>;
+
+fn parse_queries(
+    model: &Model,
+    db: &Database,
+    queries: &[String],
+) -> Result<Vec<(PredicateId, Pattern)>, GroundError> {
+    let mut out = Vec::new();
+    for q in split_queries(queries) {
+        let bad = |why: &str| GroundError::BadQuery(q.clone(), why.to_string());
+        let (name, args) = match q.find('(') {
+            None => (q.trim(), None),
+            Some(i) => {
+                let inner = q[i + 1..]
+                    .trim_end()
+                    .strip_suffix(')')
+                    .ok_or_else(|| bad("missing `)`"))?;
+                (q[..i].trim(), Some(inner))
+            }
+        };
+        let p = model
+            .predicate_id(name)
+            .ok_or_else(|| bad("no such predicate"))?;
+        let pred = model.predicate(p);
+        let pattern = match args {
+            None => vec![None; pred.arity()],
+            Some(inner) => {
+                let parts: Vec<&str> = inner.split(',').map(|s| s.trim()).collect();
+                if parts.len() != pred.arity() {
+                    return Err(bad(&format!("`{name}` takes {} arguments", pred.arity())));
+                }
+                let mut pat = Vec::new();
+                for (s, d) in parts.iter().zip(&pred.args) {
+                    let s = s.trim_matches('"');
+                    match db.domain(*d).constant_id(s) {
+                        Some(c) => pat.push(Some(c)),
+                        None if is_variable(s) => pat.push(None),
+                        None => {
+                            return Err(bad(&format!(
+                                "`{s}` is not a constant of domain `{}`",
+                                db.domain(*d).name()
+                            )));
+                        }
+                    }
+                }
+                pat
+            }
+        };
+        out.push((p, pattern));
+    }
+    Ok(out)
+}
+
+/// Splits `Smokes,Cancer(Anna),Friends(A,B)` at the commas outside parentheses.
+fn split_queries(queries: &[String]) -> Vec<String> {
+    let mut out = Vec::new();
+    for q in queries {
+        let mut depth = 0;
+        let mut cur = String::new();
+        for ch in q.chars() {
+            match ch {
+                '(' => depth += 1,
+                ')' => depth -= 1,
+                ',' if depth == 0 => {
+                    if !cur.trim().is_empty() {
+                        out.push(cur.trim().to_string());
+                    }
+                    cur.clear();
+                    continue;
+                }
+                _ => {}
+            }
+            cur.push(ch);
+        }
+        if !cur.trim().is_empty() {
+            out.push(cur.trim().to_string());
+        }
+    }
+    out
+}
+
+fn is_variable(s: &str) -> bool {
+    s.starts_with('?') || s.chars().next().is_some_and(|c| c.is_lowercase())
+}
+
+/// Free variables of a formula that occur in it (quantified ones excluded), in id order.
+fn formula_vars(def: &FormulaDef, f: &Formula, out: &mut Vec<VarId>) {
+    let visit_atom = |a: &Atom, out: &mut Vec<VarId>| {
+        for t in &a.args {
+            if let Term::Var(v) = t {
+                if !def.variables[v.index()].quantified && !out.contains(v) {
+                    out.push(*v);
+                }
+            }
+        }
+    };
+    match f {
+        Formula::Atom(a) => visit_atom(a, out),
+        Formula::Equal(a, b) => {
+            for t in [a, b] {
+                if let Term::Var(v) = t {
+                    if !def.variables[v.index()].quantified && !out.contains(v) {
+                        out.push(*v);
+                    }
+                }
+            }
+        }
+        Formula::Not(x) | Formula::Exists(_, x) | Formula::Forall(_, x) => {
+            formula_vars(def, x, out)
+        }
+        Formula::And(xs) | Formula::Or(xs) => xs.iter().for_each(|x| formula_vars(def, x, out)),
+        Formula::Implies(a, b) | Formula::Equiv(a, b) => {
+            formula_vars(def, a, out);
+            formula_vars(def, b, out);
+        }
+    }
+}
+
+/// The literal as a formula (for uniform grounding).
+fn literal_formula(l: &Literal) -> Formula {
+    match l {
+        Literal::Atom { positive, atom } => {
+            let a = Formula::Atom(atom.clone());
+            if *positive {
+                a
+            } else {
+                Formula::Not(Box::new(a))
+            }
+        }
+        Literal::Equal {
+            positive,
+            left,
+            right,
+        } => {
+            let e = Formula::Equal(*left, *right);
+            if *positive {
+                e
+            } else {
+                Formula::Not(Box::new(e))
+            }
+        }
+        Literal::Exists { vars, body } => Formula::Exists(vars.clone(), Box::new(body.clone())),
+    }
+}
+
+/// Every atom occurrence of `f`.
+fn atoms_of<'f>(f: &'f Formula, out: &mut Vec<&'f Atom>) {
+    match f {
+        Formula::Atom(a) => out.push(a),
+        Formula::Equal(..) => {}
+        Formula::Not(x) | Formula::Exists(_, x) | Formula::Forall(_, x) => atoms_of(x, out),
+        Formula::And(xs) | Formula::Or(xs) => xs.iter().for_each(|x| atoms_of(x, out)),
+        Formula::Implies(a, b) | Formula::Equiv(a, b) => {
+            atoms_of(a, out);
+            atoms_of(b, out);
+        }
+    }
+}
+
+/// Kleene evaluation of `f` with atom `g` false and every other atom unknown (`None`).
+fn kleene(f: &Formula, g: &Atom) -> Option<bool> {
+    match f {
+        Formula::Atom(a) => (a == g).then_some(false),
+        Formula::Equal(..) => None,
+        Formula::Not(x) => kleene(x, g).map(|v| !v),
+        Formula::And(xs) => {
+            let mut all = Some(true);
+            for x in xs {
+                match kleene(x, g) {
+                    Some(false) => return Some(false),
+                    None => all = None,
+                    Some(true) => {}
+                }
+            }
+            all
+        }
+        Formula::Or(xs) => {
+            let mut any = Some(false);
+            for x in xs {
+                match kleene(x, g) {
+                    Some(true) => return Some(true),
+                    None => any = None,
+                    Some(false) => {}
+                }
+            }
+            any
+        }
+        Formula::Implies(a, b) => match (kleene(a, g), kleene(b, g)) {
+            (Some(false), _) | (_, Some(true)) => Some(true),
+            (Some(true), Some(false)) => Some(false),
+            _ => None,
+        },
+        Formula::Equiv(a, b) => match (kleene(a, g), kleene(b, g)) {
+            (Some(x), Some(y)) => Some(x == y),
+            _ => None,
+        },
+        Formula::Exists(_, x) | Formula::Forall(_, x) => {
+            // The guard holds only free variables, so its value does not vary with the
+            // bound ones: the quantifier has the body's value when that is fixed.
+            kleene(x, g)
+        }
+    }
+}
+
+impl<'a> Grounder<'a> {
+    fn key(&self, p: PredicateId, args: &[ConstantId]) -> Key {
+        let pred = self.model.predicate(p);
+        let mut k: u128 = 0;
+        for (c, d) in args.iter().zip(&pred.args) {
+            k = k * (self.sizes[d.index()].max(1) as u128) + c.0 as u128;
+        }
+        (p.0, k)
+    }
+
+    fn block_key(&self, p: PredicateId, args: &[ConstantId], block: usize) -> Key {
+        let mut a = args.to_vec();
+        a[block] = ConstantId(0);
+        self.key(p, &a)
+    }
+
+    fn load_evidence(&mut self) {
+        let db = self.db;
+        for (atoms, v) in [(&db.true_atoms, true), (&db.false_atoms, false)] {
+            for a in atoms {
+                let k = self.key(a.predicate, &a.args);
+                self.evidence.insert(k, v);
+                if v {
+                    if let Some(b) = self.model.predicate(a.predicate).block {
+                        let bk = self.block_key(a.predicate, &a.args, b);
+                        self.block_true.insert(bk, a.args[b].0);
+                    }
+                }
+            }
+        }
+    }
+
+    fn truth(&self, a: &GroundAtom) -> Truth {
+        let k = self.key(a.predicate, &a.args);
+        if let Some(&v) = self.evidence.get(&k) {
+            return if v { Truth::True } else { Truth::False };
+        }
+        if let Some(b) = self.model.predicate(a.predicate).block {
+            if self
+                .block_true
+                .contains_key(&self.block_key(a.predicate, &a.args, b))
+            {
+                return Truth::False;
+            }
+        }
+        if self.closed[a.predicate.index()] {
+            Truth::False
+        } else {
+            Truth::Unknown
+        }
+    }
+
+    fn make_templates(&mut self, semantics: Semantics) -> Result<(), GroundError> {
+        let model = self.model;
+        let cf = match semantics {
+            Semantics::PerFormula => None,
+            Semantics::AlchemyClauses => Some(
+                mln_syntax::clausal_form(model, semantics)
+                    .map_err(|e| GroundError::Syntax(e.to_string()))?,
+            ),
+        };
+        for (i, def) in model.formulas.iter().enumerate() {
+            let bodies: Vec<(f64, Formula, Option<Vec<VarId>>)> = match &cf {
+                None => vec![(def.weight.value(), def.formula.clone(), None)],
+                Some(cf) => cf.formula_clauses[i]
+                    .clone()
+                    .map(|c| {
+                        let clause = &cf.clauses[c];
+                        let w = clause.weight.unwrap_or(def.weight).value();
+                        let ls = &clause.literals;
+                        let f = if ls.len() == 1 {
+                            literal_formula(&ls[0])
+                        } else {
+                            Formula::Or(ls.iter().map(literal_formula).collect())
+                        };
+                        (w, f, Some(clause.variables.clone()))
+                    })
+                    .collect(),
+            };
+            for (weight, f, clause_vars) in bodies {
+                if weight == 0.0 || weight.is_nan() {
+                    continue;
+                }
+                let vars = clause_vars.unwrap_or_else(|| {
+                    let mut vars = Vec::new();
+                    formula_vars(def, &f, &mut vars);
+                    vars.sort();
+                    vars
+                });
+                let mut free = vec![false; def.variables.len()];
+                for v in &vars {
+                    free[v.index()] = true;
+                }
+                let mut occ = Vec::new();
+                atoms_of(&f, &mut occ);
+                let mut guards: Vec<Atom> = Vec::new();
+                for a in &occ {
+                    let only_free = a.args.iter().all(|t| match t {
+                        Term::Var(v) => free[v.index()],
+                        Term::Const { .. } => true,
+                    });
+                    if only_free
+                        && self.closed[a.predicate.index()]
+                        && model.predicate(a.predicate).block.is_none()
+                        && !guards.contains(a)
+                        && kleene(&f, a).is_some()
+                    {
+                        guards.push((*a).clone());
+                    }
+                }
+                let t = self.templates.len();
+                for a in occ {
+                    if !self.closed[a.predicate.index()] {
+                        self.occurrences[a.predicate.index()].push((t, a.clone()));
+                    }
+                }
+                for gd in &guards {
+                    self.ensure_index(gd.predicate);
+                }
+                self.templates.push(Template {
+                    formula: i,
+                    weight,
+                    body: Rc::new(f),
+                    vars,
+                    free,
+                    guards,
+                });
+                self.seen.push(FxSet::default());
+            }
+        }
+        Ok(())
+    }
+
+    fn ensure_index(&mut self, p: PredicateId) {
+        if self.index.contains_key(&p.0) {
+            return;
+        }
+        let arity = self.model.predicate(p).arity();
+        let mut idx = TrueIndex {
+            atoms: Vec::new(),
+            by_arg: vec![FxMap::default(); arity],
+        };
+        for a in self.db.true_atoms.iter().filter(|a| a.predicate == p) {
+            let i = idx.atoms.len() as u32;
+            for (pos, c) in a.args.iter().enumerate() {
+                idx.by_arg[pos].entry(c.0).or_default().push(i);
+            }
+            idx.atoms.push(a.args.clone());
+        }
+        self.index.insert(p.0, idx);
+    }
+
+    fn def(&self, t: usize) -> &'a FormulaDef {
+        &self.model.formulas[self.templates[t].formula]
+    }
+
+    /// Upper bound on the groundings of every template.
+    fn estimate(&self) -> u64 {
+        let mut total: u128 = 0;
+        for (t, tpl) in self.templates.iter().enumerate() {
+            let def = self.def(t);
+            let size = |v: &VarId| self.sizes[def.variables[v.index()].domain.index()] as u128;
+            let full: u128 = tpl.vars.iter().map(size).product();
+            let best = tpl
+                .guards
+                .iter()
+                .map(|g| {
+                    let n = self.index[&g.predicate.0].atoms.len() as u128;
+                    let rest: u128 = tpl
+                        .vars
+                        .iter()
+                        .filter(|v| !g.args.contains(&Term::Var(**v)))
+                        .map(size)
+                        .product();
+                    n.saturating_mul(rest)
+                })
+                .min()
+                .unwrap_or(full);
+            total = total.saturating_add(best.min(full));
+        }
+        total.min(u64::MAX as u128) as u64
+    }
+
+    /// Checks every grounding of every hard template against the evidence.
+    fn check_hard(&mut self) -> Result<(), GroundError> {
+        for t in 0..self.templates.len() {
+            if self.templates[t].weight.is_finite() {
+                continue;
+            }
+            let n = self.def(t).variables.len();
+            let mut binding = vec![None; n];
+            self.enumerate(t, &mut binding, &mut |g, full| {
+                let p = g.ground_template(t, full);
+                let violated = matches!(
+                    (&p, g.templates[t].weight > 0.0),
+                    (Prop::F, true) | (Prop::T, false)
+                );
+                if violated {
+                    return Err(g.contradiction(t));
+                }
+                Ok(())
+            })?;
+        }
+        Ok(())
+    }
+
+    fn contradiction(&self, t: usize) -> GroundError {
+        let tpl = &self.templates[t];
+        let def = self.def(t);
+        let text = match def.span {
+            Some(span) => {
+                let d = self.model.diagnostic(Some(span), "");
+                let snippet: String = self
+                    .model
+                    .files
+                    .get(span.file.0 as usize)
+                    .and_then(|f| f.text.get(span.start as usize..span.end as usize))
+                    .unwrap_or("")
+                    .to_string();
+                format!("{} (at {}:{}:{})", snippet.trim(), d.file, d.line, d.column)
+            }
+            None => format!("formula {}", tpl.formula),
+        };
+        let atoms = self
+            .trace
+            .iter()
+            .map(|(a, v)| {
+                let s = format_atom(self.model, self.db, a);
+                if *v { s } else { format!("!{s}") }
+            })
+            .collect();
+        GroundError::Contradiction {
+            formula: tpl.formula,
+            text,
+            atoms,
+        }
+    }
+
+    /// Calls `each(args)` for every ground atom of `p` matching `pattern`.
+    fn each_match(
+        &mut self,
+        p: PredicateId,
+        pattern: &[Option<ConstantId>],
+        i: usize,
+        args: &mut Vec<ConstantId>,
+        each: Visit<'_, 'a>,
+    ) -> Result<(), GroundError> {
+        if i == pattern.len() {
+            let a = args.clone();
+            return each(self, &a);
+        }
+        if let Some(c) = pattern[i] {
+            args[i] = c;
+            return self.each_match(p, pattern, i + 1, args, each);
+        }
+        let d = self.model.predicate(p).args[i];
+        for c in 0..self.sizes[d.index()] as u32 {
+            args[i] = ConstantId(c);
+            self.each_match(p, pattern, i + 1, args, each)?;
+        }
+        Ok(())
+    }
+
+    /// Registers an unknown atom (and the rest of its block); returns its id.
+    fn register(&mut self, a: &GroundAtom) -> Result<AtomId, GroundError> {
+        let k = self.key(a.predicate, &a.args);
+        if let Some(&id) = self.registry.get(&k) {
+            return Ok(id);
+        }
+        let id = self.new_atom(k, a.clone());
+        if let Some(b) = self.model.predicate(a.predicate).block {
+            let bk = self.block_key(a.predicate, &a.args, b);
+            if self.block_seen.insert(bk) {
+                let d = self.model.predicate(a.predicate).args[b];
+                let mut members = Vec::new();
+                for c in 0..self.sizes[d.index()] as u32 {
+                    let mut other = a.clone();
+                    other.args[b] = ConstantId(c);
+                    if other.args == a.args {
+                        members.push(id);
+                    } else if self.truth(&other) == Truth::Unknown {
+                        let ok = self.key(other.predicate, &other.args);
+                        let oid = self.new_atom(ok, other);
+                        members.push(oid);
+                    }
+                }
+                if members.is_empty() {
+                    let name = self.model.predicate(a.predicate).name.clone();
+                    return Err(GroundError::EmptyBlock(name));
+                }
+                self.blocks.push(members);
+            }
+        }
+        Ok(id)
+    }
+
+    fn new_atom(&mut self, k: Key, a: GroundAtom) -> AtomId {
+        let id = self.atoms.len() as AtomId;
+        self.registry.insert(k, id);
+        self.atoms.push(a);
+        self.queue.push(id);
+        id
+    }
+
+    /// Builds every grounding that contains network atom `a`.
+    fn expand(&mut self, a: AtomId) -> Result<(), GroundError> {
+        let atom = self.atoms[a as usize].clone();
+        let occs = std::mem::take(&mut self.occurrences[atom.predicate.index()]);
+        let r = (|| {
+            for (t, occ) in &occs {
+                let def = self.def(*t);
+                let mut binding: Vec<Option<ConstantId>> = vec![None; def.variables.len()];
+                let mut ok = true;
+                for (term, &c) in occ.args.iter().zip(&atom.args) {
+                    match *term {
+                        Term::Const { id, .. } => ok &= id == c,
+                        Term::Var(v) if !self.templates[*t].free[v.index()] => {}
+                        Term::Var(v) => match binding[v.index()] {
+                            Some(b) => ok &= b == c,
+                            None => binding[v.index()] = Some(c),
+                        },
+                    }
+                }
+                if !ok {
+                    continue;
+                }
+                let t = *t;
+                self.enumerate(t, &mut binding, &mut |g, full| g.add_grounding(t, full))?;
+            }
+            Ok(())
+        })();
+        self.occurrences[atom.predicate.index()] = occs;
+        r
+    }
+
+    /// Enumerates the completions of `binding` over the template's free variables, through
+    /// a guard's true atoms when there is one.
+    fn enumerate(
+        &mut self,
+        t: usize,
+        binding: &mut [Option<ConstantId>],
+        each: Visit<'_, 'a>,
+    ) -> Result<(), GroundError> {
+        // Pick the guard with the fewest candidates given what is bound.
+        let mut best: Option<(usize, Vec<u32>)> = None;
+        let mut best_n = usize::MAX;
+        for (gi, g) in self.templates[t].guards.iter().enumerate() {
+            let idx = &self.index[&g.predicate.0];
+            let mut n = idx.atoms.len();
+            let mut via = None;
+            for (pos, term) in g.args.iter().enumerate() {
+                let c = match *term {
+                    Term::Const { id, .. } => Some(id),
+                    Term::Var(v) => binding[v.index()],
+                };
+                if let Some(c) = c {
+                    let m = idx.by_arg[pos].get(&c.0).map_or(0, |l| l.len());
+                    if m < n {
+                        n = m;
+                        via = Some((pos, c));
+                    }
+                }
+            }
+            if n < best_n {
+                best_n = n;
+                let cands = match via {
+                    Some((pos, c)) => idx.by_arg[pos].get(&c.0).cloned().unwrap_or_default(),
+                    None => (0..idx.atoms.len() as u32).collect(),
+                };
+                best = Some((gi, cands));
+            }
+        }
+        let vars = self.templates[t].vars.clone();
+        let mut full = vec![ConstantId(0); binding.len()];
+        match best {
+            None => self.product(t, &vars, 0, binding, &mut full, each),
+            Some((gi, cands)) => {
+                let g = self.templates[t].guards[gi].clone();
+                for ci in cands {
+                    let args = self.index[&g.predicate.0].atoms[ci as usize].clone();
+                    let mut b2 = binding.to_vec();
+                    let mut ok = true;
+                    for (term, &c) in g.args.iter().zip(&args) {
+                        match *term {
+                            Term::Const { id, .. } => ok &= id == c,
+                            Term::Var(v) => match b2[v.index()] {
+                                Some(x) => ok &= x == c,
+                                None => b2[v.index()] = Some(c),
+                            },
+                        }
+                    }
+                    if ok {
+                        self.product(t, &vars, 0, &mut b2, &mut full, each)?;
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn product(
+        &mut self,
+        t: usize,
+        vars: &[VarId],
+        i: usize,
+        binding: &mut [Option<ConstantId>],
+        full: &mut Vec<ConstantId>,
+        each: Visit<'_, 'a>,
+    ) -> Result<(), GroundError> {
+        if i == vars.len() {
+            self.stats.visited += 1;
+            return each(self, full);
+        }
+        let v = vars[i];
+        if let Some(c) = binding[v.index()] {
+            full[v.index()] = c;
+            return self.product(t, vars, i + 1, binding, full, each);
+        }
+        let d = self.def(t).variables[v.index()].domain;
+        for c in 0..self.sizes[d.index()] as u32 {
+            full[v.index()] = ConstantId(c);
+            binding[v.index()] = Some(ConstantId(c));
+            let r = self.product(t, vars, i + 1, binding, full, each);
+            binding[v.index()] = None;
+            r?;
+        }
+        Ok(())
+    }
+
+    /// Grounds template `t` under `full`, evaluating evidence; atoms are local indices into
+    /// `self.local`, evidence read is recorded in `self.trace`.
+    fn ground_template(&mut self, t: usize, full: &[ConstantId]) -> Prop {
+        self.local.clear();
+        self.trace.clear();
+        let def = self.def(t);
+        let f = Rc::clone(&self.templates[t].body);
+        let mut binding = full.to_vec();
+        self.ground(def, &f, &mut binding, true)
+    }
+
+    fn ground(
+        &mut self,
+        def: &FormulaDef,
+        f: &Formula,
+        binding: &mut Vec<ConstantId>,
+        positive: bool,
+    ) -> Prop {
+        match f {
+            Formula::Atom(a) => {
+                let args: Vec<ConstantId> = a
+                    .args
+                    .iter()
+                    .map(|t| match *t {
+                        Term::Var(v) => binding[v.index()],
+                        Term::Const { id, .. } => id,
+                    })
+                    .collect();
+                let ga = GroundAtom {
+                    predicate: a.predicate,
+                    args,
+                };
+                match self.truth(&ga) {
+                    Truth::True => {
+                        self.trace.push((ga, true));
+                        if positive { Prop::T } else { Prop::F }
+                    }
+                    Truth::False => {
+                        self.trace.push((ga, false));
+                        if positive { Prop::F } else { Prop::T }
+                    }
+                    Truth::Unknown => {
+                        let i = match self.local.iter().position(|x| *x == ga) {
+                            Some(i) => i,
+                            None => {
+                                self.local.push(ga);
+                                self.local.len() - 1
+                            }
+                        };
+                        Prop::L(i as u32, positive)
+                    }
+                }
+            }
+            Formula::Equal(a, b) => {
+                let r = |t: &Term| match *t {
+                    Term::Var(v) => binding[v.index()],
+                    Term::Const { id, .. } => id,
+                };
+                if (r(a) == r(b)) == positive {
+                    Prop::T
+                } else {
+                    Prop::F
+                }
+            }
+            Formula::Not(x) => self.ground(def, x, binding, !positive),
+            Formula::And(xs) | Formula::Or(xs) => {
+                let conj = matches!(f, Formula::And(_)) == positive;
+                let mut parts = Vec::with_capacity(xs.len());
+                for x in xs {
+                    let p = self.ground(def, x, binding, positive);
+                    // Short-circuit on a deciding constant.
+                    match (&p, conj) {
+                        (Prop::F, true) => return Prop::F,
+                        (Prop::T, false) => return Prop::T,
+                        _ => parts.push(p),
+                    }
+                }
+                if conj { and(parts) } else { or(parts) }
+            }
+            Formula::Implies(a, b) => {
+                if positive {
+                    let pa = self.ground(def, a, binding, false);
+                    if matches!(pa, Prop::T) {
+                        return Prop::T;
+                    }
+                    let pb = self.ground(def, b, binding, true);
+                    or(vec![pa, pb])
+                } else {
+                    let pa = self.ground(def, a, binding, true);
+                    if matches!(pa, Prop::F) {
+                        return Prop::F;
+                    }
+                    let pb = self.ground(def, b, binding, false);
+                    and(vec![pa, pb])
+                }
+            }
+            Formula::Equiv(a, b) => {
+                // a <=> b is (!a v b) ^ (a v !b); its negation (a v b) ^ (!a v !b).
+                let pa = self.ground(def, a, binding, true);
+                let na = self.ground(def, a, binding, false);
+                let pb = self.ground(def, b, binding, positive);
+                let nb = self.ground(def, b, binding, !positive);
+                and(vec![or(vec![na, pb]), or(vec![pa, nb])])
+            }
+            Formula::Exists(vars, body) | Formula::Forall(vars, body) => {
+                let exists = matches!(f, Formula::Exists(..));
+                let conj = exists != positive;
+                let mut parts = Vec::new();
+                let decided = self.quantify(def, vars, body, binding, positive, conj, &mut parts);
+                if let Some(p) = decided {
+                    return p;
+                }
+                if conj { and(parts) } else { or(parts) }
+            }
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn quantify(
+        &mut self,
+        def: &FormulaDef,
+        vars: &[VarId],
+        body: &Formula,
+        binding: &mut Vec<ConstantId>,
+        positive: bool,
+        conj: bool,
+        parts: &mut Vec<Prop>,
+    ) -> Option<Prop> {
+        let Some((&v, rest)) = vars.split_first() else {
+            let p = self.ground(def, body, binding, positive);
+            match (&p, conj) {
+                (Prop::F, true) => return Some(Prop::F),
+                (Prop::T, false) => return Some(Prop::T),
+                _ => parts.push(p),
+            }
+            return None;
+        };
+        let size = self.sizes[def.variables[v.index()].domain.index()];
+        for c in 0..size as u32 {
+            binding[v.index()] = ConstantId(c);
+            if let Some(p) = self.quantify(def, rest, body, binding, positive, conj, parts) {
+                return Some(p);
+            }
+        }
+        None
+    }
+
+    /// Grounds template `t` under `full` and keeps it as a factor if it is not fixed.
+    fn add_grounding(&mut self, t: usize, full: &[ConstantId]) -> Result<(), GroundError> {
+        let key: Box<[u32]> = self.templates[t]
+            .vars
+            .iter()
+            .map(|v| full[v.index()].0)
+            .collect();
+        if !self.seen[t].insert(key) {
+            return Ok(());
+        }
+        let p = self.ground_template(t, full);
+        let w = self.templates[t].weight;
+        match p {
+            Prop::T | Prop::F => {
+                let violated = matches!(p, Prop::F) == (w > 0.0);
+                if w.is_infinite() && violated {
+                    return Err(self.contradiction(t));
+                }
+                return Ok(());
+            }
+            _ => {}
+        }
+        let Some(clauses) = cnf(&p) else {
+            return Err(GroundError::CnfTooLarge(self.templates[t].formula));
+        };
+        let local = std::mem::take(&mut self.local);
+        let mut ids = Vec::with_capacity(local.len());
+        for a in &local {
+            ids.push(self.register(a)?);
+        }
+        self.local = local;
+        let clauses = clauses
+            .into_iter()
+            .map(|c| {
+                c.into_iter()
+                    .map(|l| Lit::new(ids[l.atom() as usize], l.is_positive()))
+                    .collect()
+            })
+            .collect();
+        self.stats.kept += 1;
+        if self.stats.kept > self.limit {
+            return Err(GroundError::TooLarge {
+                estimate: self.stats.estimate.max(self.stats.kept),
+                limit: self.limit,
+            });
+        }
+        self.factors
+            .push((w, self.templates[t].formula as u32, clauses));
+        Ok(())
+    }
+}
