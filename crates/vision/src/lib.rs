@@ -2,3 +2,22 @@
 //! sensor capture into MLN evidence.
 //!
 //! Architecture invariant: vision depends on no MLN crate; it writes evidence as text.
+
+// Index loops over parallel per-point and per-pixel arrays read more clearly than zipped
+// iterators in this numeric code.
+#![allow(clippy::needless_range_loop)]
+
+pub mod cloud;
+pub mod depth;
+pub mod eval;
+mod font;
+pub mod geom;
+pub mod grid;
+pub mod lzf;
+pub mod normals;
+pub mod pcd;
+pub mod ransac;
+pub mod render;
+pub mod segment;
+
+pub use cloud::PointCloud;

@@ -1,0 +1,720 @@
+//! Support-plane and object segmentation.
+//!
+//! 1. [`find_support_plane`]: RANSAC the largest planes and take the first whose normal points
+//!    up (towards `-y`, camera up) or, failing that, the largest; normal turned to face the
+//!    sensor.
+//! 2. Object candidates: points above the plane (between `min_height` and `max_height`) whose
+//!    projection onto it falls inside the convex hull of its inliers.
+//! 3. Objects: [`Method::RegionGrowing`] (default) grows smooth surface patches on the image grid
+//!    (normal angle, seeds continue only where curvature is low, as PCL's region growing) and
+//!    then merges patches whose connection is convex or flat (LCCP's criterion), so touching
+//!    objects stay apart along concave seams; [`Method::Euclidean`] is PCL's Euclidean
+//!    clustering (kd-tree radius search), the baseline and the fallback for clouds without a
+//!    grid.
+
+use crate::cloud::PointCloud;
+use crate::geom::{V3, convex_hull, in_convex, plane_frame, v3};
+use crate::grid::{EMPTY, Grid};
+use crate::normals::{NormalCurv, build_tree, grid_normals, has_normal};
+use crate::ransac::{Data, Plane, RansacParams, ransac};
+use kiddo::SquaredEuclidean;
+use std::collections::HashMap;
+
+/// Which object segmentation to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Smooth-patch region growing plus convexity merging (needs a grid; else Euclidean).
+    RegionGrowing,
+    /// PCL's Euclidean cluster extraction.
+    Euclidean,
+}
+
+/// Segmentation settings (distances in metres).
+#[derive(Debug, Clone)]
+pub struct SegmentParams {
+    /// RANSAC settings of the support plane (threshold = inlier distance).
+    pub plane: RansacParams,
+    /// Planes tried when looking for one that faces up.
+    pub max_planes: usize,
+    /// Minimum share of valid points a support plane must hold.
+    pub min_plane_share: f64,
+    /// Objects start this far above the plane.
+    pub min_height: f64,
+    /// And end this far above it.
+    pub max_height: f64,
+    /// The segmentation method.
+    pub method: Method,
+    /// Euclidean clustering tolerance.
+    pub cluster_tolerance: f32,
+    /// Segments with fewer points are dropped.
+    pub min_segment: usize,
+    /// Normal window radius in pixels.
+    pub normal_radius: usize,
+    /// Neighbouring pixels are connected when their distance is below this times depth.
+    pub connect_jump: f32,
+    /// Region growing: maximum angle between neighbouring normals (degrees).
+    pub smooth_angle: f64,
+    /// Region growing: points above this curvature join a region but do not grow it.
+    pub curvature: f32,
+    /// Patches smaller than this are absorbed by their largest neighbour.
+    pub min_patch: usize,
+    /// Convexity merging: patches whose normals differ by less than this are "flat" (degrees).
+    pub flat_angle: f64,
+    /// Convexity merging: tolerance of the convexity test (degrees).
+    pub convex_tolerance: f64,
+    /// Convexity merging: a connection needs at least this many neighbouring pixel pairs.
+    pub min_boundary: usize,
+    /// Convexity merging: tile size in pixels.
+    pub tile: usize,
+    /// Convexity merging: parallel tiles offset along their normal by more than this angle
+    /// are a step, not one surface (degrees).
+    pub step_angle: f64,
+    /// Convexity merging: share of a seam's pixel pairs that must be convex.
+    pub convex_share: f64,
+}
+
+impl Default for SegmentParams {
+    fn default() -> Self {
+        SegmentParams {
+            plane: RansacParams {
+                threshold: 0.01,
+                max_iterations: 1000,
+                min_iterations: 64,
+                confidence: 0.9999,
+                seed: 0x7ab1e,
+                refits: 4,
+            },
+            max_planes: 3,
+            min_plane_share: 0.1,
+            min_height: 0.015,
+            max_height: 1.0,
+            method: Method::RegionGrowing,
+            cluster_tolerance: 0.02,
+            min_segment: 200,
+            normal_radius: 4,
+            connect_jump: 0.02,
+            smooth_angle: 7.0,
+            curvature: 0.04,
+            min_patch: 40,
+            flat_angle: 10.0,
+            convex_tolerance: 10.0,
+            min_boundary: 8,
+            tile: 8,
+            step_angle: 20.0,
+            convex_share: 0.5,
+        }
+    }
+}
+
+/// Why no segmentation could be made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SegmentError {
+    /// The cloud has no point.
+    #[error("the cloud is empty")]
+    Empty,
+    /// Every point has a NaN or infinite coordinate.
+    #[error("all {0} points are NaN or infinite")]
+    AllInvalid(usize),
+    /// No plane holds enough points to be a support.
+    #[error(
+        "no supporting plane: the largest plane holds {inliers} of {valid} valid points (needs {needed})"
+    )]
+    NoPlane {
+        /// Inliers of the best plane.
+        inliers: usize,
+        /// Valid points.
+        valid: usize,
+        /// Inliers required.
+        needed: usize,
+    },
+}
+
+/// The support plane.
+#[derive(Debug, Clone)]
+pub struct SupportPlane {
+    /// Plane with its normal towards the sensor.
+    pub plane: Plane,
+    /// Inlier point indices.
+    pub inliers: Vec<u32>,
+    /// Convex hull of the inliers in the plane frame (`u`, `v`).
+    pub hull: Vec<[f64; 2]>,
+    /// In-plane axis u.
+    pub u: V3,
+    /// In-plane axis v.
+    pub v: V3,
+    /// RANSAC hypotheses tried (all planes).
+    pub iterations: usize,
+}
+
+impl SupportPlane {
+    /// Whether point `p` projects inside the plane's hull.
+    pub fn over(&self, p: &V3) -> bool {
+        in_convex(&self.hull, [p.dot(&self.u), p.dot(&self.v)])
+    }
+}
+
+/// One object segment.
+#[derive(Debug, Clone)]
+pub struct Segment {
+    /// Point indices.
+    pub points: Vec<u32>,
+    /// Centroid.
+    pub centroid: V3,
+    /// Pixel position of the centroid on the grid (if any): column, row.
+    pub pixel: Option<[f64; 2]>,
+}
+
+/// The result of segmentation.
+#[derive(Debug, Clone)]
+pub struct Segmentation {
+    /// The support plane.
+    pub plane: SupportPlane,
+    /// Segments in item order (left to right on the image, then top to bottom).
+    pub segments: Vec<Segment>,
+    /// Per point: 0 = no segment, 1 = support plane, 2.. = segments in item order.
+    pub point_labels: Vec<u32>,
+    /// The grid, if the cloud has or projects to one.
+    pub grid: Option<Grid>,
+    /// Per grid pixel label (same convention), if there is a grid.
+    pub label_image: Option<Vec<u32>>,
+    /// Object candidate points (above the plane, within its hull).
+    pub candidates: usize,
+    /// Seconds spent: plane, objects.
+    pub timings: [f64; 2],
+}
+
+/// Indices of the points with finite coordinates.
+pub fn valid_indices(cloud: &PointCloud) -> Vec<u32> {
+    (0..cloud.len() as u32)
+        .filter(|&i| cloud.is_valid(i as usize))
+        .collect()
+}
+
+/// Finds the support plane among the valid points `valid`.
+pub fn find_support_plane(
+    cloud: &PointCloud,
+    valid: &[u32],
+    params: &SegmentParams,
+) -> Result<SupportPlane, SegmentError> {
+    if cloud.is_empty() {
+        return Err(SegmentError::Empty);
+    }
+    if valid.is_empty() {
+        return Err(SegmentError::AllInvalid(cloud.len()));
+    }
+    let needed = ((params.min_plane_share * valid.len() as f64) as usize).max(3);
+    let up = V3::new(0.0, -1.0, 0.0);
+    let origin = V3::zeros();
+    let mut rest: Vec<u32> = valid.to_vec();
+    let mut found: Vec<(Plane, Vec<u32>)> = Vec::new();
+    let mut iterations = 0;
+    let mut best_seen = 0;
+    for round in 0..params.max_planes.max(1) {
+        let data = Data {
+            points: &cloud.points,
+            normals: None,
+            indices: &rest,
+        };
+        let mut rp = params.plane;
+        rp.seed = rp.seed.wrapping_add(round as u64);
+        let Some(fit) = ransac::<Plane>(&data, &rp) else {
+            break;
+        };
+        iterations += fit.iterations;
+        best_seen = best_seen.max(fit.inliers.len());
+        if fit.inliers.len() < needed {
+            break;
+        }
+        let plane = fit.model.facing(&origin);
+        let upward = plane.normal.dot(&up) > 0.5;
+        found.push((plane, fit.inliers));
+        if upward {
+            break;
+        }
+        let last = &found.last().map(|f| &f.1).cloned().unwrap_or_default();
+        let mut mark = vec![false; cloud.len()];
+        for &i in last.iter() {
+            mark[i as usize] = true;
+        }
+        rest.retain(|&i| !mark[i as usize]);
+    }
+    if found.is_empty() {
+        return Err(SegmentError::NoPlane {
+            inliers: best_seen,
+            valid: valid.len(),
+            needed,
+        });
+    }
+    let pick = found
+        .iter()
+        .position(|(p, _)| p.normal.dot(&up) > 0.5)
+        .unwrap_or(0);
+    let (plane, inliers) = found.swap_remove(pick);
+    let (u, v) = plane_frame(&plane.normal);
+    let hull = plane_hull(cloud, &inliers, &u, &v);
+    Ok(SupportPlane {
+        plane,
+        inliers,
+        hull,
+        u,
+        v,
+        iterations,
+    })
+}
+
+/// Convex hull of the inliers in the plane frame. Only the extreme points of 5 mm strips are
+/// hulled (linear time, same hull up to the strip width).
+fn plane_hull(cloud: &PointCloud, inliers: &[u32], u: &V3, v: &V3) -> Vec<[f64; 2]> {
+    let mut strips: HashMap<i64, (f64, f64)> = HashMap::new();
+    for &i in inliers {
+        let p = v3(&cloud.points[i as usize]);
+        let (a, b) = (p.dot(u), p.dot(v));
+        let e = strips.entry((a / 0.005).floor() as i64).or_insert((b, b));
+        e.0 = e.0.min(b);
+        e.1 = e.1.max(b);
+    }
+    let mut pts = Vec::with_capacity(strips.len() * 2);
+    for (k, (lo, hi)) in strips {
+        let a = (k as f64 + 0.5) * 0.005;
+        pts.push([a, lo]);
+        pts.push([a, hi]);
+    }
+    convex_hull(pts)
+}
+
+/// Segments a cloud: support plane, then objects.
+pub fn segment(
+    cloud: &PointCloud,
+    grid: Option<Grid>,
+    params: &SegmentParams,
+) -> Result<Segmentation, SegmentError> {
+    let t0 = std::time::Instant::now();
+    let valid = valid_indices(cloud);
+    let plane = find_support_plane(cloud, &valid, params)?;
+    let t1 = std::time::Instant::now();
+    let mut is_plane = vec![false; cloud.len()];
+    for &i in &plane.inliers {
+        is_plane[i as usize] = true;
+    }
+    let cand: Vec<u32> = valid
+        .iter()
+        .copied()
+        .filter(|&i| {
+            if is_plane[i as usize] {
+                return false;
+            }
+            let p = v3(&cloud.points[i as usize]);
+            let h = plane.plane.signed_distance(&p);
+            h > params.min_height && h < params.max_height && plane.over(&p)
+        })
+        .collect();
+    let clusters: Vec<Vec<u32>> = match (&grid, params.method) {
+        (Some(g), Method::RegionGrowing) => region_growing(cloud, g, &cand, params),
+        _ => euclidean_clusters(
+            &cloud.points,
+            &cand,
+            params.cluster_tolerance,
+            params.min_segment,
+        ),
+    };
+    let mut segments: Vec<Segment> = clusters
+        .into_iter()
+        .filter(|c| c.len() >= params.min_segment)
+        .map(|pts| make_segment(cloud, grid.as_ref(), pts))
+        .collect();
+    // Item order: left to right by centroid column (or x), ties by row (or y).
+    segments.sort_by(|a, b| {
+        let ka = a.pixel.unwrap_or([a.centroid.x, a.centroid.y]);
+        let kb = b.pixel.unwrap_or([b.centroid.x, b.centroid.y]);
+        ka[0].total_cmp(&kb[0]).then(ka[1].total_cmp(&kb[1]))
+    });
+    let mut point_labels = vec![0u32; cloud.len()];
+    for &i in &plane.inliers {
+        point_labels[i as usize] = 1;
+    }
+    for (k, s) in segments.iter().enumerate() {
+        for &i in &s.points {
+            point_labels[i as usize] = k as u32 + 2;
+        }
+    }
+    let label_image = grid.as_ref().map(|g| {
+        let mut img = vec![0u32; g.width * g.height];
+        if g.projected {
+            for (i, &px) in g.pixel_of.iter().enumerate() {
+                if px != EMPTY && point_labels[i] > img[px as usize] {
+                    img[px as usize] = point_labels[i];
+                }
+            }
+        } else {
+            img.copy_from_slice(&point_labels);
+        }
+        img
+    });
+    // Points hidden behind others in a projection take their pixel's label.
+    if let (Some(g), Some(img)) = (&grid, &label_image) {
+        if g.projected {
+            for (i, &px) in g.pixel_of.iter().enumerate() {
+                if px != EMPTY && point_labels[i] == 0 {
+                    point_labels[i] = img[px as usize];
+                }
+            }
+        }
+    }
+    let t2 = std::time::Instant::now();
+    Ok(Segmentation {
+        plane,
+        segments,
+        point_labels,
+        grid,
+        label_image,
+        candidates: cand.len(),
+        timings: [(t1 - t0).as_secs_f64(), (t2 - t1).as_secs_f64()],
+    })
+}
+
+fn make_segment(cloud: &PointCloud, grid: Option<&Grid>, points: Vec<u32>) -> Segment {
+    let mut c = V3::zeros();
+    let mut pix = [0.0f64; 2];
+    let mut npix = 0usize;
+    for &i in &points {
+        c += v3(&cloud.points[i as usize]);
+        if let Some(g) = grid {
+            let px = g.pixel_of[i as usize];
+            if px != EMPTY {
+                pix[0] += (px as usize % g.width) as f64;
+                pix[1] += (px as usize / g.width) as f64;
+                npix += 1;
+            }
+        }
+    }
+    c /= points.len().max(1) as f64;
+    let pixel = (npix > 0).then(|| [pix[0] / npix as f64, pix[1] / npix as f64]);
+    Segment {
+        points,
+        centroid: c,
+        pixel,
+    }
+}
+
+/// PCL's Euclidean cluster extraction: connected components of the points `indices` under
+/// "closer than `tolerance`", clusters smaller than `min_size` dropped.
+pub fn euclidean_clusters(
+    points: &[[f32; 3]],
+    indices: &[u32],
+    tolerance: f32,
+    min_size: usize,
+) -> Vec<Vec<u32>> {
+    if indices.is_empty() {
+        return Vec::new();
+    }
+    let tree = build_tree(points, indices);
+    let r2 = tolerance * tolerance;
+    let mut seen: HashMap<u32, ()> = HashMap::with_capacity(indices.len());
+    let mut out = Vec::new();
+    let mut queue = Vec::new();
+    for &s in indices {
+        if seen.contains_key(&s) {
+            continue;
+        }
+        seen.insert(s, ());
+        queue.clear();
+        queue.push(s);
+        let mut k = 0;
+        while k < queue.len() {
+            let p = points[queue[k] as usize];
+            k += 1;
+            for nb in tree.within_unsorted::<SquaredEuclidean>(&p, r2) {
+                let j = nb.item as u32;
+                if seen.insert(j, ()).is_none() {
+                    queue.push(j);
+                }
+            }
+        }
+        if queue.len() >= min_size {
+            out.push(queue.clone());
+        }
+    }
+    out
+}
+
+struct Dsu(Vec<u32>);
+
+impl Dsu {
+    fn find(&mut self, mut a: u32) -> u32 {
+        while self.0[a as usize] != a {
+            let p = self.0[a as usize];
+            self.0[a as usize] = self.0[p as usize];
+            a = p;
+        }
+        a
+    }
+    fn union(&mut self, a: u32, b: u32) -> u32 {
+        let (a, b) = (self.find(a), self.find(b));
+        if a != b {
+            self.0[b as usize] = a;
+        }
+        a
+    }
+}
+
+#[derive(Clone, Copy, Default)]
+struct PatchStats {
+    n: usize,
+    sum: V3,
+    nsum: V3,
+}
+
+/// Region growing on the grid followed by convexity merging; returns point index lists.
+pub fn region_growing(
+    cloud: &PointCloud,
+    grid: &Grid,
+    cand: &[u32],
+    params: &SegmentParams,
+) -> Vec<Vec<u32>> {
+    let (w, h) = (grid.width, grid.height);
+    let npx = w * h;
+    let mut mask = vec![false; npx];
+    for &i in cand {
+        let px = grid.pixel_of[i as usize];
+        if px != EMPTY && grid.index[px as usize] == i {
+            mask[px as usize] = true;
+        }
+    }
+    let nc: Vec<NormalCurv> = grid_normals(
+        &cloud.points,
+        grid,
+        &mask,
+        params.normal_radius,
+        params.connect_jump * 2.0,
+    );
+    let pt = |px: usize| &cloud.points[grid.index[px] as usize];
+    let connected = |a: usize, b: usize| {
+        let (p, q) = (pt(a), pt(b));
+        let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+        let tol = params.connect_jump * p[2].min(q[2]);
+        d2 < tol * tol
+    };
+    let cos_smooth = params.smooth_angle.to_radians().cos() as f32;
+    let mut order: Vec<u32> = (0..npx as u32).filter(|&p| mask[p as usize]).collect();
+    order.sort_by(|&a, &b| {
+        let (ca, cb) = (nc[a as usize].1, nc[b as usize].1);
+        ca.is_nan()
+            .cmp(&cb.is_nan())
+            .then(ca.total_cmp(&cb))
+            .then(a.cmp(&b))
+    });
+    const NONE: u32 = u32::MAX;
+    let mut region = vec![NONE; npx];
+    let mut stats: Vec<PatchStats> = Vec::new();
+    let mut stack = Vec::new();
+    let nb8: [(isize, isize); 8] = [
+        (-1, -1),
+        (0, -1),
+        (1, -1),
+        (-1, 0),
+        (1, 0),
+        (-1, 1),
+        (0, 1),
+        (1, 1),
+    ];
+    for &seed in &order {
+        let seed = seed as usize;
+        if region[seed] != NONE {
+            continue;
+        }
+        let r = stats.len() as u32;
+        stats.push(PatchStats::default());
+        region[seed] = r;
+        stack.clear();
+        stack.push(seed);
+        while let Some(s) = stack.pop() {
+            let (sx, sy) = ((s % w) as isize, (s / w) as isize);
+            let ns = nc[s].0;
+            if !has_normal(&ns) {
+                continue;
+            }
+            for (dx, dy) in nb8 {
+                let (x, y) = (sx + dx, sy + dy);
+                if x < 0 || y < 0 || x >= w as isize || y >= h as isize {
+                    continue;
+                }
+                let q = y as usize * w + x as usize;
+                if !mask[q] || region[q] != NONE || !connected(s, q) {
+                    continue;
+                }
+                let nq = nc[q].0;
+                if !has_normal(&nq) {
+                    continue;
+                }
+                let dot = ns[0] * nq[0] + ns[1] * nq[1] + ns[2] * nq[2];
+                if dot < cos_smooth {
+                    continue;
+                }
+                region[q] = r;
+                if nc[q].1 < params.curvature {
+                    stack.push(q);
+                }
+            }
+        }
+    }
+    for px in 0..npx {
+        let r = region[px];
+        if r == NONE {
+            continue;
+        }
+        let s = &mut stats[r as usize];
+        s.n += 1;
+        s.sum += v3(pt(px));
+        let n = nc[px].0;
+        if has_normal(&n) {
+            s.nsum += v3(&n);
+        }
+    }
+    // Tiles: the pixels of one patch inside one `tile x tile` cell. Their centroids and mean
+    // normals are local, so the convexity of a seam is judged where it is, not from far-away
+    // patch centres.
+    let t = params.tile.max(1);
+    let mut tile_of = vec![NONE; npx];
+    let mut tile_key: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut tiles: Vec<PatchStats> = Vec::new();
+    let mut tile_patch: Vec<u32> = Vec::new();
+    let cells_x = w.div_ceil(t);
+    for px in 0..npx {
+        let r = region[px];
+        if r == NONE {
+            continue;
+        }
+        let cell = ((px / w) / t * cells_x + (px % w) / t) as u32;
+        let id = *tile_key.entry((cell, r)).or_insert_with(|| {
+            tiles.push(PatchStats::default());
+            tile_patch.push(r);
+            tiles.len() as u32 - 1
+        });
+        tile_of[px] = id;
+        let s = &mut tiles[id as usize];
+        s.n += 1;
+        s.sum += v3(pt(px));
+        let n = nc[px].0;
+        if has_normal(&n) {
+            s.nsum += v3(&n);
+        }
+    }
+    // Neighbouring pixel pairs between tiles (and, summed, between patches).
+    let mut tadj: HashMap<(u32, u32), usize> = HashMap::new();
+    let mut adj: HashMap<(u32, u32), usize> = HashMap::new();
+    for y in 0..h {
+        for x in 0..w {
+            let a = y * w + x;
+            let ta = tile_of[a];
+            if ta == NONE {
+                continue;
+            }
+            for (dx, dy) in [(1isize, 0isize), (0, 1), (1, 1), (-1, 1)] {
+                let (xx, yy) = (x as isize + dx, y as isize + dy);
+                if xx < 0 || yy < 0 || xx >= w as isize || yy >= h as isize {
+                    continue;
+                }
+                let b = yy as usize * w + xx as usize;
+                let tb = tile_of[b];
+                if tb == NONE || tb == ta || !connected(a, b) {
+                    continue;
+                }
+                *tadj.entry((ta.min(tb), ta.max(tb))).or_insert(0) += 1;
+                let (ra, rb) = (region[a], region[b]);
+                if ra != rb {
+                    *adj.entry((ra.min(rb), ra.max(rb))).or_insert(0) += 1;
+                }
+            }
+        }
+    }
+    let np = stats.len();
+    let mut dsu = Dsu((0..np as u32).collect());
+    // Convexity (LCCP) of every tile seam between two patches, tallied per patch pair.
+    let cos_flat = params.flat_angle.to_radians().cos();
+    let sin_tol = params.convex_tolerance.to_radians().sin();
+    let sin_step = params.step_angle.to_radians().sin();
+    let mut tally: HashMap<(u32, u32), (usize, usize)> = HashMap::new();
+    for (&(a, b), &c) in &tadj {
+        let (pa, pb) = (tile_patch[a as usize], tile_patch[b as usize]);
+        if pa == pb {
+            continue;
+        }
+        let (sa, sb) = (&tiles[a as usize], &tiles[b as usize]);
+        let (ca, cb) = (sa.sum / sa.n as f64, sb.sum / sb.n as f64);
+        let (na, nb) = (sa.nsum.normalize(), sb.nsum.normalize());
+        let d = ca - cb;
+        let dl = d.norm();
+        if !na.x.is_finite() || !nb.x.is_finite() || dl <= 0.0 {
+            continue;
+        }
+        let d = d / dl;
+        let convex = if na.dot(&nb) > cos_flat {
+            // Parallel normals: the same surface unless the seam is a step along them.
+            let nm = (na + nb).normalize();
+            d.dot(&nm).abs() < sin_step
+        } else {
+            (na - nb).dot(&d) > -sin_tol
+        };
+        let e = tally.entry((pa.min(pb), pa.max(pb))).or_insert((0, 0));
+        if convex {
+            e.0 += c;
+        } else {
+            e.1 += c;
+        }
+    }
+    let mut pairs: Vec<((u32, u32), (usize, usize))> = tally.into_iter().collect();
+    pairs.sort();
+    for ((a, b), (cv, cc)) in pairs {
+        if cv >= params.min_boundary && cv as f64 >= params.convex_share * (cv + cc) as f64 {
+            dsu.union(a, b);
+        }
+    }
+    // Small groups join the neighbour they share the longest border with.
+    let mut size = vec![0usize; np];
+    for (r, s) in stats.iter().enumerate() {
+        size[dsu.find(r as u32) as usize] += s.n;
+    }
+    let mut gadj: HashMap<u32, Vec<(u32, usize)>> = HashMap::new();
+    let mut edges: Vec<((u32, u32), usize)> = adj.into_iter().collect();
+    edges.sort();
+    for &((a, b), c) in &edges {
+        let (ra, rb) = (dsu.find(a), dsu.find(b));
+        if ra != rb {
+            gadj.entry(ra).or_default().push((rb, c));
+            gadj.entry(rb).or_default().push((ra, c));
+        }
+    }
+    let mut small: Vec<u32> = (0..np as u32)
+        .filter(|&r| dsu.find(r) == r && size[r as usize] < params.min_patch)
+        .collect();
+    small.sort_by_key(|&r| (size[r as usize], r));
+    for r in small {
+        let Some(list) = gadj.get(&r) else { continue };
+        let mut border: HashMap<u32, usize> = HashMap::new();
+        for &(b, c) in list {
+            *border.entry(dsu.find(b)).or_default() += c;
+        }
+        let root = dsu.find(r);
+        let best = border
+            .into_iter()
+            .filter(|&(b, _)| b != root)
+            .max_by_key(|&(b, c)| (c, std::cmp::Reverse(b)));
+        if let Some((b, _)) = best {
+            let total = size[root as usize] + size[b as usize];
+            let new = dsu.union(b, root);
+            size[new as usize] = total;
+        }
+    }
+    let mut groups: HashMap<u32, Vec<u32>> = HashMap::new();
+    for px in 0..npx {
+        let r = region[px];
+        if r == NONE {
+            continue;
+        }
+        groups.entry(dsu.find(r)).or_default().push(grid.index[px]);
+    }
+    let mut out: Vec<Vec<u32>> = groups.into_values().collect();
+    // Projected grids: points that lost the z-buffer follow their pixel later (in `segment`).
+    out.sort_by_key(|g| g[0]);
+    out
+}
