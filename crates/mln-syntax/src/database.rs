@@ -62,6 +62,14 @@ impl Database {
         }
     }
 
+    /// A copy without its span (for comparing worlds read from different texts).
+    pub fn without_span(&self) -> Database {
+        Database {
+            span: None,
+            ..self.clone()
+        }
+    }
+
     /// A domain of this world.
     pub fn domain(&self, id: DomainId) -> &Domain {
         &self.domains[id.index()]

@@ -141,6 +141,12 @@ pub fn print_model(model: &Model) -> String {
     print::print_model(model, model.dialect)
 }
 
+/// Writes databases as `.db` text (worlds separated by `---` lines) that parses back, against
+/// the same model, to the same databases (up to spans).
+pub fn print_databases(model: &Model, worlds: &[Database]) -> String {
+    print::print_databases(model, worlds)
+}
+
 /// Writes `model` as `.mln` text in the given dialect.
 pub fn print_model_in(model: &Model, dialect: Dialect) -> String {
     print::print_model(model, dialect)

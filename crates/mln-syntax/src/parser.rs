@@ -409,11 +409,12 @@ impl<'t> LineParser<'t> {
     }
 
     fn integer(&mut self, what: &str) -> PResult<(i64, Span)> {
+        let start = self.here();
         let negative = self.eat(&Tok::Minus);
         match self.peek() {
             Some(Tok::Number(text)) => match text.parse::<i64>() {
                 Ok(v) => {
-                    let span = self.bump().span;
+                    let span = join(start, self.bump().span);
                     Ok((if negative { -v } else { v }, span))
                 }
                 Err(_) => self.expected(what),
@@ -539,9 +540,14 @@ impl<'t> LineParser<'t> {
                     // `log(..)` could be a predicate: a weight only if a formula follows.
                     "log" | "logx" | "exp" | "float" if next == Some(&Tok::LParen) => {
                         let (save_pos, save_depth) = (self.pos, self.depth);
-                        let ok = self.weight_expr().is_ok() && !self.at_end();
+                        let parsed = self.weight_expr().is_ok() && !self.at_end();
                         (self.pos, self.depth) = (save_pos, save_depth);
-                        ok
+                        // `log(-1)`, `log(0.5/0)`: clearly a weight, with an error to report.
+                        let numeric = matches!(
+                            self.peek_at(2),
+                            Some(Tok::Number(_) | Tok::Minus | Tok::Plus | Tok::Str(_))
+                        );
+                        parsed || numeric
                     }
                     "inf" | "Infinity" => next.is_some() && next != Some(&Tok::LParen),
                     _ => false,

@@ -256,3 +256,38 @@ impl Printer<'_> {
         }
     }
 }
+
+/// Writes databases as `.db` text (worlds separated by `---`): first the constants each world
+/// adds to the model's domains, then its true atoms, then its false atoms, in their orders.
+pub(crate) fn print_databases(model: &Model, worlds: &[crate::Database]) -> String {
+    let mut out = String::new();
+    for (i, db) in worlds.iter().enumerate() {
+        if i > 0 {
+            out.push_str("---\n");
+        }
+        for (domain, base) in db.domains.iter().zip(model.domains()) {
+            if domain.len() > base.len() {
+                let added: Vec<String> = domain.constants()[base.len()..]
+                    .iter()
+                    .map(|c| constant_text(c, Dialect::Pracmln, true))
+                    .collect();
+                let _ = writeln!(out, "{} = {{{}}}", domain.name(), added.join(", "));
+            }
+        }
+        for (atoms, prefix) in [(&db.true_atoms, ""), (&db.false_atoms, "!")] {
+            for atom in atoms {
+                let predicate = model.predicate(atom.predicate);
+                let args: Vec<String> = atom
+                    .args
+                    .iter()
+                    .zip(&predicate.args)
+                    .map(|(c, d)| {
+                        constant_text(db.domain(*d).constant_name(*c), Dialect::Pracmln, true)
+                    })
+                    .collect();
+                let _ = writeln!(out, "{prefix}{}({})", predicate.name, args.join(", "));
+            }
+        }
+    }
+    out
+}
