@@ -1,0 +1,149 @@
+//! One call from a model and a world to query results: grounding, then the chosen method.
+//! What `mlnc infer` runs for each database, and what other front ends can call.
+
+use crate::chains::{GibbsConfig, Progress};
+use crate::error::InferenceError;
+use crate::exact::{DEFAULT_EXACT_LIMIT, exact};
+use crate::gibbs::gibbs_with_progress;
+use crate::ground::{GroundError, GroundOptions, Grounding, ground};
+use crate::maxwalksat::{MaxWalkSatConfig, max_walk_sat};
+use crate::mcsat::{McSatConfig, mc_sat_with_progress};
+use mln_syntax::{Database, Model};
+use std::cmp::Ordering;
+
+/// The inference method and its settings.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Method {
+    /// Exact enumeration (at most `limit` states).
+    Exact {
+        /// Most states enumerated.
+        limit: u64,
+    },
+    /// Gibbs sampling.
+    Gibbs(GibbsConfig),
+    /// MC-SAT.
+    McSat(McSatConfig),
+    /// MAP/MPE by MaxWalkSAT.
+    Map(MaxWalkSatConfig),
+}
+
+impl Default for Method {
+    /// MC-SAT, as Alchemy.
+    fn default() -> Self {
+        Method::McSat(McSatConfig::default())
+    }
+}
+
+impl Method {
+    /// Exact enumeration with the default limit.
+    pub fn exact() -> Self {
+        Method::Exact {
+            limit: DEFAULT_EXACT_LIMIT,
+        }
+    }
+}
+
+/// Why inference on a world failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InferError {
+    /// Grounding failed.
+    #[error(transparent)]
+    Ground(#[from] GroundError),
+    /// The method failed.
+    #[error(transparent)]
+    Inference(#[from] InferenceError),
+}
+
+/// The result for one world: each inferred query atom with its probability (1 or 0 for MAP),
+/// sorted by name (natural order: `P2` before `P10`).
+#[derive(Clone, Debug)]
+pub struct WorldResult {
+    /// `(atom, probability)`.
+    pub atoms: Vec<(String, f64)>,
+    /// The grounding (network, atom names, figures).
+    pub grounding: Grounding,
+}
+
+/// Grounds `model` on `db` and runs `method`.
+pub fn infer_world(
+    model: &Model,
+    db: &Database,
+    opts: &GroundOptions,
+    method: &Method,
+    progress: Option<Progress<'_>>,
+) -> Result<WorldResult, InferError> {
+    let grounding = ground(model, db, opts)?;
+    let net = &grounding.network;
+    let probs: Vec<f64> = match method {
+        Method::Exact { limit } => exact(net, *limit)?.marginals.probs,
+        Method::Gibbs(cfg) => gibbs_with_progress(net, cfg, progress)?.probs,
+        Method::McSat(cfg) => mc_sat_with_progress(net, cfg, progress)?.probs,
+        Method::Map(cfg) => {
+            let m = max_walk_sat(net, cfg);
+            if m.hard_violations > 0 {
+                return Err(InferenceError::HardUnsatisfiable {
+                    flips: m.flips,
+                    violated: m.hard_violations,
+                }
+                .into());
+            }
+            m.values.iter().map(|&v| v as u8 as f64).collect()
+        }
+    };
+    let mut atoms: Vec<(String, f64)> = grounding
+        .query
+        .iter()
+        .map(|&a| (grounding.atom_name(a).to_string(), probs[a as usize]))
+        .collect();
+    atoms.sort_by(|a, b| natural_cmp(&a.0, &b.0));
+    Ok(WorldResult { atoms, grounding })
+}
+
+/// Compares strings with runs of digits compared as numbers (`P2` < `P10`).
+pub fn natural_cmp(a: &str, b: &str) -> Ordering {
+    let (mut x, mut y) = (a.as_bytes(), b.as_bytes());
+    loop {
+        match (x.first(), y.first()) {
+            (None, None) => return a.cmp(b),
+            (None, Some(_)) => return Ordering::Less,
+            (Some(_), None) => return Ordering::Greater,
+            (Some(c), Some(d)) if c.is_ascii_digit() && d.is_ascii_digit() => {
+                let nx = x.iter().take_while(|c| c.is_ascii_digit()).count();
+                let ny = y.iter().take_while(|c| c.is_ascii_digit()).count();
+                let (dx, dy) = (&x[..nx], &y[..ny]);
+                let tx = trim_zeros(dx);
+                let ty = trim_zeros(dy);
+                let o = tx.len().cmp(&ty.len()).then_with(|| tx.cmp(ty));
+                if o != Ordering::Equal {
+                    return o;
+                }
+                x = &x[nx..];
+                y = &y[ny..];
+            }
+            (Some(c), Some(d)) => {
+                if c != d {
+                    return c.cmp(d);
+                }
+                x = &x[1..];
+                y = &y[1..];
+            }
+        }
+    }
+}
+
+fn trim_zeros(d: &[u8]) -> &[u8] {
+    let k = d.iter().take_while(|&&c| c == b'0').count();
+    &d[k.min(d.len().saturating_sub(1))..]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::natural_cmp;
+
+    #[test]
+    fn natural_order() {
+        let mut v = vec!["P10", "P2", "Cancer(P1)", "P02", "A"];
+        v.sort_by(|a, b| natural_cmp(a, b));
+        assert_eq!(v, vec!["A", "Cancer(P1)", "P02", "P2", "P10"]);
+    }
+}
