@@ -27,6 +27,7 @@ pub mod exact;
 pub mod gibbs;
 pub mod ground;
 pub mod infer;
+pub mod learn;
 pub mod maxwalksat;
 pub mod mcsat;
 pub mod network;
@@ -37,9 +38,12 @@ pub mod state;
 pub use chains::{Chain, GibbsConfig, Marginals, Progress, run_chains};
 pub use error::InferenceError;
 pub use exact::{DEFAULT_EXACT_LIMIT, ExactResult, exact};
+pub use gibbs::{GibbsChain, gibbs, gibbs_with_progress};
 pub use ground::{GroundError, GroundOptions, Grounding, ground};
 pub use infer::{InferError, Method, WorldResult, infer_world};
-pub use gibbs::{GibbsChain, gibbs, gibbs_with_progress};
+pub use learn::{
+    FormulaHandle, LearnConfig, LearnError, Learner, Method as LearnMethod, Prior, learn_weights,
+};
 pub use maxwalksat::{MapState, MaxWalkSatConfig, max_walk_sat};
 pub use mcsat::{McSatConfig, SampleSatConfig, mc_sat, mc_sat_with_progress};
 pub use network::{AtomId, GroundNetwork, Lit, NetworkBuilder, NetworkError};

@@ -40,7 +40,11 @@ impl WorldState {
         for (p, l) in world.preds.iter().enumerate() {
             if scored[p] && l.k > 0 {
                 let valued = match l.block {
-                    Some(_) => l.value.iter().filter(|&&v| v != super::world::NO_VALUE).count(),
+                    Some(_) => l
+                        .value
+                        .iter()
+                        .filter(|&&v| v != super::world::NO_VALUE)
+                        .count(),
                     None => l.n_vars,
                 };
                 log_uniform -= scales[p] * valued as f64 * (l.k as f64).ln();

@@ -7,7 +7,9 @@
 
 use super::LearnError;
 use mln_syntax::eval::World;
-use mln_syntax::{ConstantId, Database, Domain, Model, PredicateId};
+use mln_syntax::{
+    Atom, ConstantId, Database, Domain, Formula, FormulaDef, Model, PredicateId, Term,
+};
 
 /// Most ground atoms of one predicate in one world (1 GiB of bits): beyond this the
 /// pseudo-likelihood over all atoms is not a sensible objective anyway.
@@ -23,8 +25,6 @@ pub(crate) struct PredLayout {
     pub sizes: Vec<usize>,
     /// The block argument, if blocks are variables in this objective.
     pub block: Option<usize>,
-    /// Number of ground atoms.
-    pub n_atoms: usize,
     /// Number of variables (atoms, or blocks when `block` is set).
     pub n_vars: usize,
     /// Values per variable: 2 for an atom, the block domain's size for a block.
@@ -89,8 +89,6 @@ pub(crate) struct TrainingWorld {
     pub sizes: Vec<usize>,
     /// Per predicate.
     pub preds: Vec<PredLayout>,
-    /// Block variables without a true value in the data (not scored).
-    pub valueless_blocks: usize,
 }
 
 impl TrainingWorld {
@@ -116,7 +114,6 @@ impl TrainingWorld {
         let sizes: Vec<usize> = domains.iter().map(|d| d.len()).collect();
         let mut preds = Vec::with_capacity(model.predicates().len());
         let mut offset = 0u64;
-        let mut valueless = 0;
         for p in model.predicates() {
             let psizes: Vec<usize> = p.args.iter().map(|d| sizes[d.index()]).collect();
             let n_atoms = psizes
@@ -138,7 +135,6 @@ impl TrainingWorld {
             preds.push(PredLayout {
                 sizes: psizes,
                 block,
-                n_atoms,
                 n_vars,
                 k,
                 var_offset: offset,
@@ -160,14 +156,10 @@ impl TrainingWorld {
                 l.value[v] = val;
             }
         }
-        for l in &preds {
-            valueless += l.value.iter().filter(|&&v| v == NO_VALUE).count();
-        }
         Ok(TrainingWorld {
             domains,
             sizes,
             preds,
-            valueless_blocks: valueless,
         })
     }
 
@@ -247,4 +239,66 @@ pub(crate) fn block_domains(model: &Model) -> Vec<bool> {
         }
     }
     shared
+}
+
+/// `def` with its constants moved from the ids of `from` to those of `to` (by name); `None`
+/// if `to` lacks one of them.
+pub(crate) fn remap_constants(
+    def: &FormulaDef,
+    from: &[Domain],
+    to: &[Domain],
+) -> Option<FormulaDef> {
+    fn term(t: Term, from: &[Domain], to: &[Domain]) -> Option<Term> {
+        match t {
+            Term::Var(_) => Some(t),
+            Term::Const { domain, id } => {
+                let d = domain.index();
+                if from[d].len() == to[d].len() && id.index() < from[d].len() {
+                    // Same prefix of constants in both (the common case): ids agree.
+                    if to[d].constants()[id.index()] == from[d].constants()[id.index()] {
+                        return Some(t);
+                    }
+                }
+                let name = from[d].constant_name(id);
+                to[d].constant_id(name).map(|id| Term::Const { domain, id })
+            }
+        }
+    }
+    fn formula(f: &Formula, from: &[Domain], to: &[Domain]) -> Option<Formula> {
+        Some(match f {
+            Formula::Atom(a) => Formula::Atom(Atom {
+                predicate: a.predicate,
+                args: a
+                    .args
+                    .iter()
+                    .map(|&t| term(t, from, to))
+                    .collect::<Option<Vec<_>>>()?,
+            }),
+            Formula::Equal(a, b) => Formula::Equal(term(*a, from, to)?, term(*b, from, to)?),
+            Formula::Not(g) => Formula::Not(Box::new(formula(g, from, to)?)),
+            Formula::And(gs) => Formula::And(
+                gs.iter()
+                    .map(|g| formula(g, from, to))
+                    .collect::<Option<Vec<_>>>()?,
+            ),
+            Formula::Or(gs) => Formula::Or(
+                gs.iter()
+                    .map(|g| formula(g, from, to))
+                    .collect::<Option<Vec<_>>>()?,
+            ),
+            Formula::Implies(a, b) => Formula::Implies(
+                Box::new(formula(a, from, to)?),
+                Box::new(formula(b, from, to)?),
+            ),
+            Formula::Equiv(a, b) => Formula::Equiv(
+                Box::new(formula(a, from, to)?),
+                Box::new(formula(b, from, to)?),
+            ),
+            Formula::Exists(vs, g) => Formula::Exists(vs.clone(), Box::new(formula(g, from, to)?)),
+            Formula::Forall(vs, g) => Formula::Forall(vs.clone(), Box::new(formula(g, from, to)?)),
+        })
+    }
+    let mut out = def.clone();
+    out.formula = formula(&def.formula, from, to)?;
+    Some(out)
 }

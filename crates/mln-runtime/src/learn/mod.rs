@@ -1,0 +1,629 @@
+//! Weight learning over complete training worlds: pseudo-log-likelihood (per atom, per block,
+//! Alchemy's weighted variant) and the exact conditional log-likelihood of query predicates
+//! whose blocks are independent given the evidence, with a Gaussian prior, optimised by
+//! L-BFGS.
+//!
+//! Fast by construction: every objective above is a sum over *scored variables* (an atom, or
+//! a `!` block) of `log P(variable = data value | everything else)`, which depends on the
+//! weights only through how each formula's true-grounding count changes when that variable
+//! changes. [`counts`] computes those differences once per (formula, world), sparsely; an
+//! evaluation is then a scatter, one pass over the variables, and a gather. Counts are kept
+//! per formula, so that [`Learner::add_formula`] and [`Learner::remove_formula`] (what
+//! structure learning does in its inner loop) cost only that formula's grounding, and a
+//! re-optimisation starts from the current weights. Worlds are evaluated in parallel.
+//!
+//! ```text
+//! Learner::new(model, dbs, cfg)      expand `+` formulas over the training constants,
+//!   ├─ world::TrainingWorld          lay out each world (bitsets, variables),
+//!   └─ counts::count_formula         count every formula in every world (rayon over worlds)
+//! Learner::optimise()                L-BFGS over objective::WorldState::evaluate + prior
+//! Learner::model()                   the model with the learned weights
+//! ```
+//!
+//! Semantics: a formula's weight counts once per true grounding of the whole formula
+//! (Richardson & Domingos, pracmln), i.e. [`mln_syntax::Semantics::PerFormula`].
+
+mod counts;
+pub mod lbfgs;
+mod objective;
+mod world;
+
+pub use lbfgs::{Iteration, LbfgsConfig, Minimum, Stop};
+
+use counts::{Entries, count_formula};
+use mln_syntax::{Database, Domain, Formula, FormulaDef, Model, Term, Weight};
+use objective::{Role, WorldState};
+use rayon::prelude::*;
+use world::TrainingWorld;
+
+/// The objective.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// Pseudo-log-likelihood over every ground atom, each atom its own variable (`!` blocks
+    /// are ignored: their atoms are flipped one at a time).
+    Pll,
+    /// Alchemy's weighted pseudo-log-likelihood: blocks as variables, each predicate's terms
+    /// weighted by one over its number of variables (ground atoms, or blocks) in the world.
+    #[default]
+    Wpll,
+    /// pracmln's block pseudo-log-likelihood: each `!` block is one variable (which of its
+    /// values is true), every other atom its own variable; unweighted. Equal to [`Method::Pll`]
+    /// on models without blocks.
+    Bpll,
+    /// Discriminative: the conditional log-likelihood of the query predicates given all
+    /// others. Exact when no formula links two query variables (then it factorises into the
+    /// query variables' conditionals given the evidence).
+    Cll,
+}
+
+/// A Gaussian prior on every learned weight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Prior {
+    /// Mean.
+    pub mean: f64,
+    /// Standard deviation.
+    pub stdev: f64,
+}
+
+impl Prior {
+    /// Alchemy's default for generative learning (mean 0, standard deviation 100).
+    pub const GENERATIVE: Prior = Prior {
+        mean: 0.0,
+        stdev: 100.0,
+    };
+    /// Alchemy's default for discriminative learning (mean 0, standard deviation 2).
+    pub const DISCRIMINATIVE: Prior = Prior {
+        mean: 0.0,
+        stdev: 2.0,
+    };
+}
+
+/// What to learn and how.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LearnConfig {
+    /// The objective.
+    pub method: Method,
+    /// Query predicates (names) for [`Method::Cll`] (Alchemy's `-ne`).
+    pub query: Vec<String>,
+    /// The prior; `None` for none.
+    pub prior: Option<Prior>,
+    /// The optimiser.
+    pub lbfgs: LbfgsConfig,
+}
+
+impl Default for LearnConfig {
+    fn default() -> Self {
+        LearnConfig {
+            method: Method::Wpll,
+            query: Vec::new(),
+            prior: Some(Prior::GENERATIVE),
+            lbfgs: LbfgsConfig::default(),
+        }
+    }
+}
+
+/// Why learning could not run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LearnError {
+    /// No training database was given.
+    #[error("no training databases")]
+    NoDatabases,
+    /// A query predicate name is not declared.
+    #[error("unknown query predicate `{0}`")]
+    UnknownPredicate(String),
+    /// Discriminative learning without query predicates.
+    #[error("discriminative learning needs query predicates (-ne)")]
+    NoQuery,
+    /// A world or formula is too large.
+    #[error("{0}")]
+    TooLarge(String),
+    /// An error from the language crate (expansion).
+    #[error("{0}")]
+    Syntax(String),
+    /// A formula that cannot be added here.
+    #[error("{0}")]
+    BadFormula(String),
+    /// The exact conditional likelihood does not apply.
+    #[error("{0}")]
+    Unsupported(String),
+}
+
+/// A formula in a [`Learner`]: stable across additions and removals of other formulas.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct FormulaHandle(pub usize);
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    Learned,
+    Fixed,
+    Hard(i32),
+}
+
+#[derive(Debug, Clone)]
+struct Slot {
+    def: FormulaDef,
+    kind: Kind,
+    weight: f64,
+    /// Counts per world.
+    counts: Vec<Entries>,
+}
+
+/// The result of [`Learner::optimise`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct LearnResult {
+    /// The maximised objective (log-(pseudo-)likelihood plus log-prior, up to the prior's
+    /// constant).
+    pub objective: f64,
+    /// The optimiser's report (it minimises the negated objective).
+    pub minimum: Minimum,
+}
+
+/// Figures about the learner's cached counts.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct CountStats {
+    /// Worlds.
+    pub worlds: usize,
+    /// Formulas.
+    pub formulas: usize,
+    /// Stored count differences, all formulas and worlds.
+    pub entries: usize,
+    /// Scored variables with counts (all worlds).
+    pub active_variables: usize,
+    /// Groundings enumerated (all formulas and worlds).
+    pub groundings: u64,
+}
+
+/// A weight learner over fixed training worlds; formulas can be added and removed.
+#[derive(Debug, Clone)]
+pub struct Learner {
+    model: Model,
+    worlds: Vec<WorldState>,
+    scored: Vec<bool>,
+    scales: Vec<Vec<f64>>,
+    slots: Vec<Option<Slot>>,
+    cfg: LearnConfig,
+    warnings: Vec<String>,
+}
+
+impl Learner {
+    /// Prepares learning `model`'s weights from the complete worlds `dbs` (closed world: an
+    /// atom not given true is false). `+` formulas are expanded over the constants of all
+    /// training worlds; every formula is counted in every world.
+    pub fn new(model: &Model, dbs: &[Database], cfg: &LearnConfig) -> Result<Learner, LearnError> {
+        if dbs.is_empty() {
+            return Err(LearnError::NoDatabases);
+        }
+        let union = world::union_domains(model, dbs);
+        let shared = world::block_domains(model);
+        let expanded = mln_syntax::expand_per_constant(model, &union)
+            .map_err(|e| LearnError::Syntax(e.to_string()))?;
+        let np = model.predicates().len();
+        let scored = match cfg.method {
+            Method::Cll => {
+                if cfg.query.is_empty() {
+                    return Err(LearnError::NoQuery);
+                }
+                let mut s = vec![false; np];
+                for name in &cfg.query {
+                    let p = model
+                        .predicate_id(name)
+                        .ok_or_else(|| LearnError::UnknownPredicate(name.clone()))?;
+                    s[p.index()] = true;
+                }
+                s
+            }
+            _ => vec![true; np],
+        };
+        let use_blocks = cfg.method != Method::Pll;
+        let built: Result<Vec<TrainingWorld>, LearnError> = dbs
+            .par_iter()
+            .map(|db| TrainingWorld::new(&expanded, db, &union, &shared, use_blocks))
+            .collect();
+        let built = built?;
+        let mut warnings = Vec::new();
+        let valueless: usize = built
+            .iter()
+            .zip(&scored)
+            .map(|(w, _)| {
+                w.preds
+                    .iter()
+                    .enumerate()
+                    .filter(|(p, _)| scored[*p])
+                    .map(|(_, l)| l.value.iter().filter(|&&v| v == world::NO_VALUE).count())
+                    .sum::<usize>()
+            })
+            .sum();
+        if valueless > 0 {
+            warnings.push(format!(
+                "{valueless} `!` block(s) have no true value in the training data; they are not scored"
+            ));
+        }
+        let scales: Vec<Vec<f64>> = built
+            .iter()
+            .map(|w| {
+                w.preds
+                    .iter()
+                    .map(|l| match cfg.method {
+                        Method::Wpll if l.n_vars > 0 => 1.0 / l.n_vars as f64,
+                        _ => 1.0,
+                    })
+                    .collect()
+            })
+            .collect();
+        let worlds = built
+            .into_iter()
+            .zip(&scales)
+            .map(|(w, s)| WorldState::new(w, &scored, s))
+            .collect();
+        let mut out_model = expanded.clone();
+        out_model.formulas.clear();
+        let mut learner = Learner {
+            model: out_model,
+            worlds,
+            scored,
+            scales,
+            slots: Vec::new(),
+            cfg: cfg.clone(),
+            warnings,
+        };
+        for def in expanded.formulas {
+            learner.add_formula(def)?;
+        }
+        Ok(learner)
+    }
+
+    /// Adds a formula (no `+` variables; constants in the ids of [`Learner::domains`]) and
+    /// counts it in every world. Its initial weight is the formula's (0 if unspecified).
+    pub fn add_formula(&mut self, def: FormulaDef) -> Result<FormulaHandle, LearnError> {
+        if def.has_per_constant_variables() {
+            return Err(LearnError::BadFormula(
+                "a formula with `+` variables must be expanded before it is added".into(),
+            ));
+        }
+        let index = self.slots.len();
+        if self.cfg.method == Method::Cll {
+            if let Err(why) = query_independent(&self.model, &def, &self.scored) {
+                return Err(LearnError::Unsupported(format!(
+                    "{}: {why}; the exact conditional likelihood needs query blocks that are \
+                     independent given the evidence (MC-SAT expected counts are not implemented yet)",
+                    self.describe(&def, index)
+                )));
+            }
+        }
+        let (kind, weight) = match def.weight {
+            Weight::Hard => (Kind::Hard(1), 0.0),
+            Weight::Soft(w) if w == f64::INFINITY => (Kind::Hard(1), 0.0),
+            Weight::Soft(w) if w == f64::NEG_INFINITY => (Kind::Hard(-1), 0.0),
+            Weight::Soft(w) if def.fixed_weight => (Kind::Fixed, w),
+            Weight::Soft(w) => (Kind::Learned, w),
+            Weight::Unspecified => (Kind::Learned, 0.0),
+        };
+        let union = self.model.domains();
+        let scored = &self.scored;
+        let counts: Vec<Entries> = self
+            .worlds
+            .par_iter_mut()
+            .zip(&self.scales)
+            .map(|(ws, scales)| {
+                match world::remap_constants(&def, union, &ws.world.domains) {
+                    Some(local) => count_formula(&ws.world, &mut ws.table, &local, scored, scales),
+                    // A constant this world does not have: no groundings here.
+                    None => Entries::default(),
+                }
+            })
+            .collect();
+        if let Kind::Hard(sign) = kind {
+            for (ws, e) in self.worlds.iter_mut().zip(&counts) {
+                ws.apply_hard(e, sign);
+            }
+            let violated: u64 = counts
+                .iter()
+                .map(|e| match sign {
+                    1 => e.groundings - e.true_groundings,
+                    _ => e.true_groundings,
+                })
+                .sum();
+            if violated > 0 {
+                let msg = format!(
+                    "{}: hard, but {violated} of its groundings are violated by the training data",
+                    self.describe(&def, index)
+                );
+                self.warnings.push(msg);
+            }
+        } else if counts.iter().all(|e| e.len() == 0) {
+            let msg = format!(
+                "{}: every grounding is fixed by the evidence (no scored atom changes its truth); \
+                 its weight cannot be learned and {}",
+                self.describe(&def, index),
+                match (kind, self.cfg.prior) {
+                    (Kind::Fixed, _) => "it is kept".to_string(),
+                    (_, Some(p)) => format!("it goes to the prior mean {}", p.mean),
+                    (_, None) => format!("it stays at {weight}"),
+                }
+            );
+            self.warnings.push(msg);
+        }
+        self.slots.push(Some(Slot {
+            def,
+            kind,
+            weight,
+            counts,
+        }));
+        Ok(FormulaHandle(index))
+    }
+
+    /// Removes a formula and its counts.
+    pub fn remove_formula(&mut self, h: FormulaHandle) {
+        if let Some(slot) = self.slots.get_mut(h.0).and_then(Option::take) {
+            if let Kind::Hard(sign) = slot.kind {
+                for (ws, e) in self.worlds.iter_mut().zip(&slot.counts) {
+                    ws.apply_hard(e, -sign);
+                }
+            }
+        }
+    }
+
+    /// The formulas present, in order of addition.
+    pub fn formulas(&self) -> Vec<FormulaHandle> {
+        (0..self.slots.len())
+            .filter(|&i| self.slots[i].is_some())
+            .map(FormulaHandle)
+            .collect()
+    }
+
+    /// A formula's definition.
+    pub fn formula(&self, h: FormulaHandle) -> Option<&FormulaDef> {
+        self.slots.get(h.0)?.as_ref().map(|s| &s.def)
+    }
+
+    /// A formula's current weight (`+-inf` for hard ones).
+    pub fn weight(&self, h: FormulaHandle) -> Option<f64> {
+        let s = self.slots.get(h.0)?.as_ref()?;
+        Some(match s.kind {
+            Kind::Hard(sign) => sign as f64 * f64::INFINITY,
+            _ => s.weight,
+        })
+    }
+
+    /// Sets a soft formula's weight (e.g. a start point).
+    pub fn set_weight(&mut self, h: FormulaHandle, w: f64) {
+        if let Some(Some(s)) = self.slots.get_mut(h.0) {
+            if !matches!(s.kind, Kind::Hard(_)) {
+                s.weight = w;
+            }
+        }
+    }
+
+    /// The learned formulas (soft, not `#fixweight`): the optimiser's parameters, in order.
+    pub fn parameters(&self) -> Vec<FormulaHandle> {
+        self.slots
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.as_ref().is_some_and(|s| s.kind == Kind::Learned))
+            .map(|(i, _)| FormulaHandle(i))
+            .collect()
+    }
+
+    /// The domains formulas refer to: the model's, extended by every training world's
+    /// constants.
+    pub fn domains(&self) -> &[Domain] {
+        self.model.domains()
+    }
+
+    /// The model (expanded, over [`Learner::domains`]) without formulas: what new formulas
+    /// are built against.
+    pub fn base_model(&self) -> &Model {
+        &self.model
+    }
+
+    /// Warnings found while counting (formulas whose weight cannot be learned, violated hard
+    /// formulas, blocks without a value).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// Figures about the cached counts.
+    pub fn stats(&self) -> CountStats {
+        let live: Vec<&Slot> = self.slots.iter().flatten().collect();
+        CountStats {
+            worlds: self.worlds.len(),
+            formulas: live.len(),
+            entries: live
+                .iter()
+                .map(|s| s.counts.iter().map(Entries::len).sum::<usize>())
+                .sum(),
+            active_variables: self.worlds.iter().map(|w| w.table.vars.len()).sum(),
+            groundings: live
+                .iter()
+                .map(|s| s.counts.iter().map(|e| e.groundings).sum::<u64>())
+                .sum(),
+        }
+    }
+
+    /// The objective (to be maximised) at `weights` (one per [`Learner::parameters`]); writes
+    /// its gradient into `grad`.
+    pub fn objective(&mut self, weights: &[f64], grad: &mut [f64]) -> f64 {
+        let params = self.parameters();
+        assert_eq!(weights.len(), params.len(), "one weight per parameter");
+        assert_eq!(grad.len(), params.len(), "one gradient entry per parameter");
+        let mut roles: Vec<(Role, usize)> = Vec::with_capacity(self.slots.len());
+        let mut next = 0;
+        for (i, s) in self.slots.iter().enumerate() {
+            let Some(s) = s else { continue };
+            let role = match s.kind {
+                Kind::Learned => {
+                    next += 1;
+                    Role::Param(next - 1)
+                }
+                Kind::Fixed => Role::Fixed(s.weight),
+                Kind::Hard(sign) => Role::Hard(sign),
+            };
+            roles.push((role, i));
+        }
+        let slots = &self.slots;
+        let np = params.len();
+        let (obj, g) = self
+            .worlds
+            .par_iter_mut()
+            .enumerate()
+            .map(|(j, ws)| {
+                let mut g = vec![0.0; np];
+                let it = roles.iter().map(|&(role, i)| {
+                    let s = slots[i].as_ref().expect("live slot");
+                    (role, &s.counts[j])
+                });
+                let o = ws.evaluate(it, weights, &mut g);
+                (o, g)
+            })
+            .reduce(
+                || (0.0, vec![0.0; np]),
+                |(oa, mut ga), (ob, gb)| {
+                    for (a, b) in ga.iter_mut().zip(&gb) {
+                        *a += b;
+                    }
+                    (oa + ob, ga)
+                },
+            );
+        grad.copy_from_slice(&g);
+        let mut obj = obj;
+        if let Some(p) = self.cfg.prior {
+            let var = p.stdev * p.stdev;
+            for (w, g) in weights.iter().zip(grad.iter_mut()) {
+                obj -= (w - p.mean).powi(2) / (2.0 * var);
+                *g -= (w - p.mean) / var;
+            }
+        }
+        obj
+    }
+
+    /// Current weights of the parameters.
+    pub fn parameter_weights(&self) -> Vec<f64> {
+        self.parameters()
+            .iter()
+            .map(|h| self.slots[h.0].as_ref().expect("live").weight)
+            .collect()
+    }
+
+    /// Maximises the objective from the current weights; the learned weights are kept.
+    pub fn optimise(&mut self) -> LearnResult {
+        self.optimise_with(|_| {})
+    }
+
+    /// [`Learner::optimise`], calling `observe` after every iteration (the value reported is
+    /// the minimised negated objective).
+    pub fn optimise_with(&mut self, observe: impl FnMut(&Iteration)) -> LearnResult {
+        let params = self.parameters();
+        let x0 = self.parameter_weights();
+        let cfg = self.cfg.lbfgs.clone();
+        let min = lbfgs::minimize(
+            |w, g| {
+                let v = self.objective(w, g);
+                for gi in g.iter_mut() {
+                    *gi = -*gi;
+                }
+                -v
+            },
+            &x0,
+            &cfg,
+            observe,
+        );
+        for (h, &w) in params.iter().zip(&min.x) {
+            self.slots[h.0].as_mut().expect("live").weight = w;
+        }
+        LearnResult {
+            objective: -min.f,
+            minimum: min,
+        }
+    }
+
+    /// The model with the current weights: the input's declarations, its formulas with `+`
+    /// expanded, hard ones hard. `drop_zero` leaves out soft formulas whose weight is 0.
+    pub fn model(&self, drop_zero: bool) -> Model {
+        let mut m = self.model.clone();
+        for s in self.slots.iter().flatten() {
+            let mut def = s.def.clone();
+            if s.kind != Kind::Fixed && !matches!(s.kind, Kind::Hard(_)) {
+                if drop_zero && s.weight == 0.0 {
+                    continue;
+                }
+                def.weight = Weight::Soft(s.weight);
+            }
+            m.formulas.push(def);
+        }
+        m
+    }
+
+    fn describe(&self, def: &FormulaDef, index: usize) -> String {
+        match def.span {
+            Some(span) => self
+                .model
+                .diagnostic(Some(span), format!("formula #{index}"))
+                .to_string(),
+            None => format!("formula #{index}"),
+        }
+    }
+}
+
+/// Whether every grounding of `def` touches at most one query variable: all atoms of query
+/// predicates are of one predicate and agree on every argument but its `!` one, and none of
+/// those arguments is bound by a quantifier.
+fn query_independent(model: &Model, def: &FormulaDef, query: &[bool]) -> Result<(), String> {
+    fn walk<'f>(f: &'f Formula, query: &[bool], found: &mut Vec<&'f mln_syntax::Atom>) {
+        match f {
+            Formula::Atom(a) => {
+                if query[a.predicate.index()] {
+                    found.push(a);
+                }
+            }
+            Formula::Equal(..) => {}
+            Formula::Not(g) | Formula::Exists(_, g) | Formula::Forall(_, g) => {
+                walk(g, query, found)
+            }
+            Formula::And(gs) | Formula::Or(gs) => gs.iter().for_each(|g| walk(g, query, found)),
+            Formula::Implies(a, b) | Formula::Equiv(a, b) => {
+                walk(a, query, found);
+                walk(b, query, found);
+            }
+        }
+    }
+    let mut found = Vec::new();
+    walk(&def.formula, query, &mut found);
+    let Some(first) = found.first() else {
+        return Ok(());
+    };
+    let block = model.predicate(first.predicate).block;
+    for a in &found {
+        if a.predicate != first.predicate {
+            return Err("it links atoms of two query predicates".into());
+        }
+        for (j, (t, u)) in a.args.iter().zip(&first.args).enumerate() {
+            if Some(j) == block {
+                continue;
+            }
+            if t != u {
+                return Err("it links two different query atoms".into());
+            }
+            if let Term::Var(v) = t {
+                if def.variables[v.index()].quantified {
+                    return Err("a query atom's argument is bound by a quantifier".into());
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Learns the weights of `model` from `dbs` in one call: [`Learner::new`] then
+/// [`Learner::optimise`]; returns the model with learned weights and the learner's warnings.
+pub fn learn_weights(
+    model: &Model,
+    dbs: &[Database],
+    cfg: &LearnConfig,
+) -> Result<(Model, LearnResult, Vec<String>), LearnError> {
+    let mut l = Learner::new(model, dbs, cfg)?;
+    let r = l.optimise();
+    Ok((l.model(false), r, l.warnings().to_vec()))
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,503 @@
+//! Unit tests of the learners against oracles: pracmln's smokers weights, enumerated
+//! conditional likelihoods, finite differences.
+
+use super::*;
+use mln_syntax::{ParseOptions, parse_databases, parse_model};
+
+const EXAMPLES: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../../shared/data/mln-examples"
+);
+
+fn load(model: &str, db: &str) -> (Model, Vec<Database>) {
+    let m = mln_syntax::load_model(format!("{EXAMPLES}/{model}"), &ParseOptions::default())
+        .expect("model");
+    let d = mln_syntax::load_databases(&m, format!("{EXAMPLES}/{db}")).expect("db");
+    (m, d)
+}
+
+fn text(model: &str, dbs: &str) -> (Model, Vec<Database>) {
+    let m = parse_model(model, "test.mln", &ParseOptions::default()).expect("model");
+    let d = parse_databases(&m, dbs, "test.db").expect("db");
+    (m, d)
+}
+
+#[test]
+fn smokers_pll_matches_pracmln() {
+    let (m, dbs) = load("smokers/mlns/smoking.mln", "smokers/dbs/smoking-train.db");
+    let cfg = LearnConfig {
+        method: Method::Pll,
+        prior: None,
+        ..LearnConfig::default()
+    };
+    let mut l = Learner::new(&m, &dbs, &cfg).unwrap();
+    let r = l.optimise();
+    let w = l.parameter_weights();
+    eprintln!("{w:?} {r:?}");
+    assert!((w[0] - 0.646696).abs() < 5e-5, "{w:?}");
+    assert!((w[1] - 1.519900).abs() < 5e-5, "{w:?}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Brute-force oracles: count true groundings of every formula in an explicit world.
+
+type Truth = std::collections::HashSet<(u32, Vec<u32>)>;
+
+fn truth_of(db: &Database) -> Truth {
+    db.true_atoms
+        .iter()
+        .map(|a| (a.predicate.0, a.args.iter().map(|c| c.0).collect()))
+        .collect()
+}
+
+/// True groundings of each formula of `m` (already expanded) in world `t` over `sizes`.
+fn brute_counts(m: &Model, sizes: &[usize], t: &Truth) -> Vec<f64> {
+    use mln_syntax::eval::{Context, formula};
+    use mln_syntax::{ConstantId, PredicateId};
+    m.formulas
+        .iter()
+        .map(|def| {
+            let free = def.free_variables();
+            let dims: Vec<usize> = free
+                .iter()
+                .map(|v| sizes[def.variables[v.index()].domain.index()])
+                .collect();
+            let total: usize = dims.iter().product();
+            let ctx = Context {
+                def,
+                domain_sizes: sizes,
+            };
+            let mut n = 0.0;
+            for mut code in 0..total {
+                let mut binding = vec![ConstantId(0); def.variables.len()];
+                for (v, &d) in free.iter().zip(&dims).rev() {
+                    binding[v.index()] = ConstantId((code % d) as u32);
+                    code /= d;
+                }
+                let mut world = |p: PredicateId, args: &[ConstantId]| {
+                    t.contains(&(p.0, args.iter().map(|c| c.0).collect::<Vec<_>>()))
+                };
+                if formula(&ctx, &def.formula, &mut binding, &mut world) {
+                    n += 1.0;
+                }
+            }
+            n
+        })
+        .collect()
+}
+
+fn all_args(sizes: &[usize]) -> Vec<Vec<u32>> {
+    let mut out = vec![vec![]];
+    for &s in sizes {
+        out = out
+            .into_iter()
+            .flat_map(|a| {
+                (0..s as u32).map(move |c| {
+                    let mut b = a.clone();
+                    b.push(c);
+                    b
+                })
+            })
+            .collect();
+    }
+    out
+}
+
+/// Score of a world: `sum w n` over soft formulas, `None` if it has fewer true groundings of
+/// a hard formula than `hard_ref`.
+fn score(w: &[f64], hard: &[bool], n: &[f64], hard_ref: &[f64]) -> Option<f64> {
+    let mut s = 0.0;
+    for i in 0..n.len() {
+        if hard[i] {
+            if n[i] < hard_ref[i] {
+                return None;
+            }
+        } else {
+            s += w[i] * n[i];
+        }
+    }
+    Some(s)
+}
+
+/// Pseudo-log-likelihood and gradient by brute force: every variable's every value,
+/// full recount. `blocks`: blocks are variables; `weighted`: WPLL; `only`: scored predicates.
+fn brute_pll(
+    m: &Model,
+    dbs: &[Database],
+    w: &[f64],
+    blocks: bool,
+    weighted: bool,
+    only: Option<&[u32]>,
+) -> (f64, Vec<f64>) {
+    let hard: Vec<bool> = m.formulas.iter().map(|f| f.weight.is_hard()).collect();
+    let mut obj = 0.0;
+    let mut grad = vec![0.0; w.len()];
+    for db in dbs {
+        let sizes: Vec<usize> = db.domains.iter().map(|d| d.len()).collect();
+        let data = truth_of(db);
+        let n0 = brute_counts(m, &sizes, &data);
+        for (pi, p) in m.predicates().iter().enumerate() {
+            if only.is_some_and(|o| !o.contains(&(pi as u32))) {
+                continue;
+            }
+            let psizes: Vec<usize> = p.args.iter().map(|d| sizes[d.index()]).collect();
+            let block = if blocks { p.block } else { None };
+            // Variables: lists of alternative worlds (data value first).
+            let mut vars: Vec<Vec<Truth>> = Vec::new();
+            match block {
+                None => {
+                    for args in all_args(&psizes) {
+                        let mut alt = data.clone();
+                        let key = (pi as u32, args);
+                        if !alt.remove(&key) {
+                            alt.insert(key);
+                        }
+                        vars.push(vec![data.clone(), alt]);
+                    }
+                }
+                Some(b) => {
+                    let mut rest = psizes.clone();
+                    rest.remove(b);
+                    for other in all_args(&rest) {
+                        let with = |v: u32| {
+                            let mut a = other.clone();
+                            a.insert(b, v);
+                            (pi as u32, a)
+                        };
+                        let Some(actual) = (0..psizes[b] as u32).find(|&v| data.contains(&with(v)))
+                        else {
+                            continue;
+                        };
+                        let mut alts = vec![data.clone()];
+                        for v in 0..psizes[b] as u32 {
+                            if v != actual {
+                                let mut alt = data.clone();
+                                alt.remove(&with(actual));
+                                alt.insert(with(v));
+                                alts.push(alt);
+                            }
+                        }
+                        vars.push(alts);
+                    }
+                }
+            }
+            let scale = if weighted {
+                1.0 / vars.len() as f64
+            } else {
+                1.0
+            };
+            for alts in vars {
+                let ns: Vec<Vec<f64>> = alts.iter().map(|t| brute_counts(m, &sizes, t)).collect();
+                let scores: Vec<Option<f64>> = ns.iter().map(|n| score(w, &hard, n, &n0)).collect();
+                let max = scores.iter().flatten().cloned().fold(f64::MIN, f64::max);
+                let z: f64 = scores.iter().flatten().map(|s| (s - max).exp()).sum();
+                let lz = max + z.ln();
+                obj += scale * (scores[0].unwrap() - lz);
+                for (n, s) in ns.iter().zip(&scores) {
+                    if let Some(s) = s {
+                        let p = (s - lz).exp();
+                        for (i, g) in grad.iter_mut().enumerate() {
+                            *g -= scale * p * (n[i] - n0[i]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // Gradient of the soft formulas only, in order.
+    let g = grad
+        .iter()
+        .zip(&hard)
+        .filter(|(_, h)| !**h)
+        .map(|(g, _)| *g)
+        .collect();
+    (obj, g)
+}
+
+const SCENE_MODEL: &str = "
+sh = {Round, Flat, Long}
+obj = {Cup, Plate, Fork}
+hasShape(cl, sh)
+object(cl, obj!)
+near(cl, cl)
+
+1.0 hasShape(c, +s) ^ object(c, +o)
+0.5 near(c, d) ^ object(c, Cup) => object(d, Plate)
+0.3 EXIST d (near(c, d) ^ object(d, Fork))
+-0.4 near(c, d) ^ near(d, c)
+object(c, Fork) => !hasShape(c, Round).
+";
+
+const SCENE_DBS: &str = "
+hasShape(C1, Round)
+hasShape(C2, Flat)
+hasShape(C2, Long)
+hasShape(C3, Long)
+object(C1, Cup)
+object(C2, Plate)
+object(C3, Fork)
+near(C1, C2)
+near(C2, C1)
+near(C2, C3)
+---
+hasShape(D1, Flat)
+object(D1, Plate)
+object(D2, Cup)
+near(D2, D1)
+";
+
+/// Random-ish weights, one per parameter (deterministic).
+fn weights(n: usize, seed: u64) -> Vec<f64> {
+    let mut r = crate::Rng::new(seed);
+    (0..n).map(|_| 2.0 * r.next_f64() - 1.0).collect()
+}
+
+fn check_against_brute(method: Method, blocks: bool, weighted: bool) {
+    let (m, dbs) = text(SCENE_MODEL, SCENE_DBS);
+    let cfg = LearnConfig {
+        method,
+        prior: None,
+        ..LearnConfig::default()
+    };
+    let mut l = Learner::new(&m, &dbs, &cfg).unwrap();
+    let expanded = l.model(false);
+    let np = l.parameters().len();
+    assert_eq!(np, 9 + 3);
+    for seed in 0..3 {
+        let w = weights(np, seed);
+        let mut g = vec![0.0; np];
+        let f = l.objective(&w, &mut g);
+        // The brute force works in each database's own ids: expand over them per world.
+        let mut bf = 0.0;
+        let mut bg = vec![0.0; np];
+        for db in &dbs {
+            let per_world = remap_model(&expanded, db);
+            let full_w = full_weights(&per_world, &w);
+            let (o, gr) = brute_pll(
+                &per_world,
+                std::slice::from_ref(db),
+                &full_w,
+                blocks,
+                weighted,
+                None,
+            );
+            bf += o;
+            for (a, b) in bg.iter_mut().zip(&gr) {
+                *a += b;
+            }
+        }
+        assert!(
+            (f - bf).abs() < 1e-9 * bf.abs().max(1.0),
+            "{method:?}: {f} vs {bf}"
+        );
+        for (a, b) in g.iter().zip(&bg) {
+            assert!((a - b).abs() < 1e-9, "{method:?}: {g:?} vs {bg:?}");
+        }
+    }
+}
+
+/// The expanded model with its constants moved to `db`'s ids (the worlds here contain every
+/// constant the formulas mention).
+fn remap_model(expanded: &Model, db: &Database) -> Model {
+    let mut m = expanded.clone();
+    for f in &mut m.formulas {
+        *f = world::remap_constants(f, expanded.domains(), &db.domains).expect("constant in world");
+    }
+    m
+}
+
+/// Weights per formula (hard ones get a dummy) from weights per parameter.
+fn full_weights(m: &Model, w: &[f64]) -> Vec<f64> {
+    let mut it = w.iter();
+    m.formulas
+        .iter()
+        .map(|f| {
+            if f.weight.is_hard() {
+                0.0
+            } else {
+                *it.next().unwrap()
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn bpll_equals_brute_force() {
+    check_against_brute(Method::Bpll, true, false);
+}
+
+#[test]
+fn wpll_equals_brute_force() {
+    check_against_brute(Method::Wpll, true, true);
+}
+
+#[test]
+fn pll_equals_brute_force() {
+    check_against_brute(Method::Pll, false, false);
+}
+
+/// Central finite differences of the objective against its gradient.
+fn finite_difference_check(l: &mut Learner, seed: u64) {
+    let np = l.parameters().len();
+    let w = weights(np, seed);
+    let mut g = vec![0.0; np];
+    l.objective(&w, &mut g);
+    let mut scratch = vec![0.0; np];
+    for i in 0..np {
+        let h = 1e-5;
+        let mut wp = w.clone();
+        wp[i] += h;
+        let fp = l.objective(&wp, &mut scratch);
+        wp[i] -= 2.0 * h;
+        let fm = l.objective(&wp, &mut scratch);
+        let fd = (fp - fm) / (2.0 * h);
+        assert!(
+            (fd - g[i]).abs() < 1e-6 * fd.abs().max(1.0),
+            "parameter {i}: {fd} vs {}",
+            g[i]
+        );
+    }
+}
+
+#[test]
+fn gradient_matches_finite_differences() {
+    for method in [Method::Pll, Method::Bpll, Method::Wpll] {
+        let (m, dbs) = text(SCENE_MODEL, SCENE_DBS);
+        let cfg = LearnConfig {
+            method,
+            prior: Some(Prior {
+                mean: 0.5,
+                stdev: 1.5,
+            }),
+            ..LearnConfig::default()
+        };
+        let mut l = Learner::new(&m, &dbs, &cfg).unwrap();
+        finite_difference_check(&mut l, 11);
+    }
+    let (m, dbs) = load("smokers/mlns/smoking.mln", "smokers/dbs/smoking-train.db");
+    let mut l = Learner::new(&m, &dbs, &LearnConfig::default()).unwrap();
+    finite_difference_check(&mut l, 5);
+}
+
+const CLL_MODEL: &str = "
+sh = {Round, Flat, Long}
+obj = {Cup, Plate, Fork}
+hasShape(cl, sh)
+object(cl, obj!)
+near(cl, cl)
+
+1.0 hasShape(c, +s) ^ object(c, +o)
+0.3 EXIST d (near(c, d) ^ object(c, Cup))
+0.7 near(c, d) => object(c, Plate)
+-0.2 near(c, d)
+object(c, Fork) => !hasShape(c, Round).
+";
+
+/// The conditional log-likelihood of `object` given the rest and its gradient, by
+/// enumerating every joint assignment of the object blocks.
+fn brute_cll(m: &Model, dbs: &[Database], w: &[f64], query: u32) -> (f64, Vec<f64>) {
+    let hard: Vec<bool> = m.formulas.iter().map(|f| f.weight.is_hard()).collect();
+    let mut obj = 0.0;
+    let mut grad = vec![0.0; m.formulas.len()];
+    for db in dbs {
+        let sizes: Vec<usize> = db.domains.iter().map(|d| d.len()).collect();
+        let data = truth_of(db);
+        let p = m.predicate(mln_syntax::PredicateId(query));
+        let (ncl, nval) = (sizes[p.args[0].index()], sizes[p.args[1].index()]);
+        let evidence: Truth = data.iter().filter(|a| a.0 != query).cloned().collect();
+        let n0 = brute_counts(m, &sizes, &data);
+        let totals: Vec<f64> = brute_counts(m, &sizes, &Truth::new())
+            .iter()
+            .enumerate()
+            .map(|(i, _)| {
+                // A hard formula must hold in all groundings.
+                let def = &m.formulas[i];
+                def.free_variables()
+                    .iter()
+                    .map(|v| sizes[def.variables[v.index()].domain.index()] as f64)
+                    .product()
+            })
+            .collect();
+        let mut states: Vec<(f64, Vec<f64>)> = Vec::new();
+        for code in 0..nval.pow(ncl as u32) {
+            let mut t = evidence.clone();
+            let mut c = code;
+            for cl in 0..ncl {
+                t.insert((query, vec![cl as u32, (c % nval) as u32]));
+                c /= nval;
+            }
+            let n = brute_counts(m, &sizes, &t);
+            if let Some(s) = score(w, &hard, &n, &totals) {
+                states.push((s, n));
+            }
+        }
+        let max = states.iter().map(|s| s.0).fold(f64::MIN, f64::max);
+        let lz = max + states.iter().map(|s| (s.0 - max).exp()).sum::<f64>().ln();
+        obj += score(w, &hard, &n0, &totals).unwrap() - lz;
+        for (i, g) in grad.iter_mut().enumerate() {
+            let e: f64 = states.iter().map(|(s, n)| (s - lz).exp() * n[i]).sum();
+            *g += n0[i] - e;
+        }
+    }
+    let g = grad
+        .iter()
+        .zip(&hard)
+        .filter(|(_, h)| !**h)
+        .map(|(g, _)| *g)
+        .collect();
+    (obj, g)
+}
+
+#[test]
+fn cll_equals_enumerated_conditional_likelihood() {
+    let (m, dbs) = text(CLL_MODEL, SCENE_DBS);
+    let cfg = LearnConfig {
+        method: Method::Cll,
+        query: vec!["object".into()],
+        prior: None,
+        ..LearnConfig::default()
+    };
+    let mut l = Learner::new(&m, &dbs, &cfg).unwrap();
+    let expanded = l.model(false);
+    let np = l.parameters().len();
+    let q = m.predicate_id("object").unwrap().0;
+    for seed in 0..3 {
+        let w = weights(np, seed);
+        let mut g = vec![0.0; np];
+        let f = l.objective(&w, &mut g);
+        let (mut bf, mut bg) = (0.0, vec![0.0; np]);
+        for db in &dbs {
+            let pm = remap_model(&expanded, db);
+            let (o, gr) = brute_cll(&pm, std::slice::from_ref(db), &full_weights(&pm, &w), q);
+            bf += o;
+            for (a, b) in bg.iter_mut().zip(&gr) {
+                *a += b;
+            }
+        }
+        assert!((f - bf).abs() < 1e-9 * bf.abs().max(1.0), "{f} vs {bf}");
+        for (a, b) in g.iter().zip(&bg) {
+            assert!((a - b).abs() < 1e-9, "{g:?} vs {bg:?}");
+        }
+    }
+    finite_difference_check(&mut l, 3);
+    // Formulas without query atoms are reported.
+    assert!(
+        l.warnings()
+            .iter()
+            .any(|w| w.contains("fixed by the evidence")),
+        "{:?}",
+        l.warnings()
+    );
+}
+
+#[test]
+fn cll_refuses_linked_query_atoms() {
+    let (m, dbs) = text(SCENE_MODEL, SCENE_DBS);
+    let cfg = LearnConfig {
+        method: Method::Cll,
+        query: vec!["object".into()],
+        ..LearnConfig::default()
+    };
+    let e = Learner::new(&m, &dbs, &cfg).unwrap_err();
+    assert!(e.to_string().contains("two different query atoms"), "{e}");
+}
