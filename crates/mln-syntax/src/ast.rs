@@ -25,7 +25,7 @@ pub struct MlnFile {
 /// A top-level line of a `.mln` file.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Item {
-    /// `person = {Anna, Bob}` or `time = {0,...,10}`.
+    /// `person = {Anna, Bob}` or `time = {0,...,10}` (or `#open name = {..}`).
     Domain(DomainDecl),
     /// `object(cluster, object!)`: unambiguously a declaration (it has a `!` argument).
     Predicate(PredicateDecl),
@@ -64,6 +64,9 @@ pub struct DomainDecl {
     pub name: Ident,
     /// Its constants.
     pub values: DomainValues,
+    /// Written `#open name = {..}` (an mlnc extension the printer emits only when needed): the
+    /// domain starts with these constants but stays open to more from formulas and evidence.
+    pub open: bool,
     /// The whole declaration.
     pub span: Span,
 }

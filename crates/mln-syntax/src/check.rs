@@ -60,7 +60,7 @@ pub(crate) fn check(
     };
     c.model.dialect = dialect;
 
-    // Pass 1a: enumerated (closed) domains.
+    // Pass 1a: enumerated domains (closed, or `#open`).
     for it in items {
         if let Item::Domain(decl) = it.item {
             declare_domain(&mut c, decl);
@@ -139,7 +139,7 @@ fn declare_domain(c: &mut Checker<'_>, decl: &ast::DomainDecl) {
         );
         return;
     }
-    let mut domain = Domain::new(decl.name.name.clone(), true);
+    let mut domain = Domain::new(decl.name.name.clone(), !decl.open);
     domain.span = Some(decl.span);
     match &decl.values {
         DomainValues::List(values) => {

@@ -465,6 +465,15 @@ impl Model {
         m
     }
 
+    /// The domains with their spans removed (as a model printed and parsed again has them).
+    pub(crate) fn domains_without_spans(&self) -> Vec<Domain> {
+        let mut domains = self.domains.clone();
+        for d in &mut domains {
+            d.span = None;
+        }
+        domains
+    }
+
     /// A diagnostic located at `span` of one of the model's files (for errors found later,
     /// e.g. while grounding); without a span or files, a diagnostic with no location.
     pub fn diagnostic(&self, span: Option<Span>, message: impl Into<String>) -> crate::Diagnostic {

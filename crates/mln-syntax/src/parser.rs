@@ -278,6 +278,11 @@ impl<'t> LineParser<'t> {
                 pending.first_span.get_or_insert(span);
                 Ok(None)
             }
+            "open" => {
+                let mut decl = self.domain_decl()?;
+                decl.open = true;
+                Ok(Some(Item::Domain(decl)))
+            }
             "fixweight" => {
                 self.end_of_line()?;
                 pending.fixed_weight = true;
@@ -293,7 +298,7 @@ impl<'t> LineParser<'t> {
             other => self.unsupported(
                 span,
                 &format!("`#{other}`"),
-                "the known directives are `#include`, `#unique` and `#fixweight`",
+                "the known directives are `#include`, `#unique`, `#fixweight` and `#open`",
             ),
         }
     }
@@ -405,7 +410,12 @@ impl<'t> LineParser<'t> {
             Some((from, to)) => DomainValues::Range { from, to },
             None => DomainValues::List(values),
         };
-        Ok(DomainDecl { name, values, span })
+        Ok(DomainDecl {
+            name,
+            values,
+            open: false,
+            span,
+        })
     }
 
     fn integer(&mut self, what: &str) -> PResult<(i64, Span)> {
@@ -533,7 +543,12 @@ impl<'t> LineParser<'t> {
     /// An optional weight before a formula.
     fn weight(&mut self) -> PResult<WeightSyntax> {
         let starts_weight = match self.peek() {
-            Some(Tok::Number(_) | Tok::Minus | Tok::Plus) => true,
+            Some(Tok::Number(_) | Tok::Minus) => true,
+            // `+x` starts a formula (a per-constant variable in an equality), `+1` a weight.
+            Some(Tok::Plus) => {
+                !matches!(self.peek_at(1), Some(Tok::QVar(_)))
+                    && !matches!(self.peek_at(1), Some(Tok::Ident(n)) if is_alchemy_variable(n))
+            }
             Some(Tok::Ident(name)) => {
                 let next = self.peek_at(1);
                 match name.as_str() {
@@ -573,6 +588,20 @@ impl<'t> LineParser<'t> {
         self.enter()?;
         let mut value = self.weight_term()?;
         loop {
+            // `1 +x = y`: a `+` before a variable starts the formula, it does not add.
+            let operand_follows = match self.peek_at(1) {
+                Some(Tok::Number(_) | Tok::LParen | Tok::Minus | Tok::Plus) => true,
+                Some(Tok::Ident(n)) => {
+                    matches!(
+                        n.as_str(),
+                        "inf" | "Infinity" | "log" | "logx" | "exp" | "float"
+                    )
+                }
+                _ => false,
+            };
+            if !operand_follows {
+                break;
+            }
             if self.eat(&Tok::Plus) {
                 value += self.weight_term()?;
             } else if self.eat(&Tok::Minus) {

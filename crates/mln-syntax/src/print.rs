@@ -8,12 +8,38 @@ use crate::model::{Dialect, Formula, FormulaDef, Model, Term, Weight};
 use std::fmt::Write;
 
 pub(crate) fn print_model(model: &Model, dialect: Dialect) -> String {
+    let text = render(model, dialect, false);
+    // Open domains are normally implicit: created by predicate declarations, their constants
+    // coming from the formulas. A model edited in code may not be reproduced that way (a
+    // constant no formula mentions, a domain no predicate uses, another id order); then every
+    // domain is declared explicitly, open ones with the `#open` extension.
+    let options = crate::ParseOptions {
+        dialect: Some(dialect),
+        ..crate::ParseOptions::default()
+    };
+    match crate::parse_model(&text, "<printed>", &options) {
+        Ok(again) if again.domains() == model.domains_without_spans().as_slice() => text,
+        _ => render(model, dialect, true),
+    }
+}
+
+fn render(model: &Model, dialect: Dialect, explicit_domains: bool) -> String {
     let mut out = String::new();
-    let closed: Vec<_> = model.domains().iter().filter(|d| d.closed).collect();
-    if !closed.is_empty() {
+    let declared: Vec<_> = model
+        .domains()
+        .iter()
+        .filter(|d| d.closed || explicit_domains)
+        .collect();
+    if !declared.is_empty() {
         out.push_str("// domain declarations\n");
-        for d in closed {
-            let _ = writeln!(out, "{} = {{{}}}", d.name(), domain_values(d, dialect));
+        for d in declared {
+            let open = if d.closed { "" } else { "#open " };
+            let _ = writeln!(
+                out,
+                "{open}{} = {{{}}}",
+                d.name(),
+                domain_values(d, dialect)
+            );
         }
         out.push('\n');
     }
@@ -114,9 +140,18 @@ fn print_formula_def(out: &mut String, model: &Model, f: &FormulaDef, dialect: D
         model,
         def: f,
         dialect,
+        pracmln_without_variables: dialect == Dialect::Pracmln
+            && model.formulas.iter().all(|f| f.variables.is_empty()),
     };
     let mut body = String::new();
     p.formula(&mut body, &f.formula);
+    // A formula that starts like a weight (`0 = x`, `+x = y`, `inf = ?x`) is parenthesised.
+    let looks_like_weight = body.starts_with(|c: char| c.is_ascii_digit() || "+-.".contains(c))
+        || body.starts_with("inf")
+        || body.starts_with("Infinity");
+    if looks_like_weight {
+        body = format!("({body})");
+    }
     match f.weight {
         Weight::Soft(w) => {
             let _ = writeln!(out, "{} {body}", weight_text(w));
@@ -146,6 +181,7 @@ struct Printer<'a> {
     model: &'a Model,
     def: &'a FormulaDef,
     dialect: Dialect,
+    pracmln_without_variables: bool,
 }
 
 impl Printer<'_> {
@@ -160,7 +196,14 @@ impl Printer<'_> {
             }
             Term::Const { domain, id } => {
                 let name = self.model.domain(domain).constant_name(id);
-                out.push_str(&constant_text(name, self.dialect, false));
+                // pracmln text without any `?x` reads as Alchemy when auto-detected, where a
+                // bare lower-case constant would be a variable: quote those then.
+                let dialect = if self.pracmln_without_variables {
+                    Dialect::Alchemy
+                } else {
+                    self.dialect
+                };
+                out.push_str(&constant_text(name, dialect, false));
             }
         }
     }
