@@ -74,12 +74,15 @@ impl<T: DomainValue> Distribution<T> {
     /// The most probable value and its probability (the first on ties). Panics on an empty
     /// domain.
     pub fn argmax(&self) -> (T, f64) {
-        let (i, p) = self
-            .probs
-            .iter()
-            .copied()
-            .enumerate()
-            .fold((0, f64::NEG_INFINITY), |b, (i, p)| if p > b.1 { (i, p) } else { b });
+        let (i, p) =
+            self.probs
+                .iter()
+                .copied()
+                .enumerate()
+                .fold(
+                    (0, f64::NEG_INFINITY),
+                    |b, (i, p)| if p > b.1 { (i, p) } else { b },
+                );
         assert!(!self.probs.is_empty(), "argmax of an empty distribution");
         (T::from_index(i), p)
     }
@@ -304,7 +307,9 @@ impl EvidenceStore {
         }
         for (atoms, value) in [(&db.true_atoms, true), (&db.false_atoms, false)] {
             for atom in atoms {
-                let p = *pred_map.get(&atom.predicate).ok_or(EvidenceError::BadAtom)?;
+                let p = *pred_map
+                    .get(&atom.predicate)
+                    .ok_or(EvidenceError::BadAtom)?;
                 let args: Vec<u32> = atom
                     .args
                     .iter()
@@ -542,4 +547,121 @@ mod tests {
         let t = threshold(0.0);
         assert!((t as f64 / 2f64.powi(64) - 0.5).abs() < 1e-12);
     }
+}
+
+/// Why a generated model could not prepare inference for some evidence.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PrepareError {
+    /// The evidence makes every value of a `!` block false.
+    #[error("the evidence makes every value of a `{0}` block false, but one must be true")]
+    EmptyBlock(&'static str),
+    /// A predicate has too many ground atoms to hold densely.
+    #[error("predicate `{0}` has too many ground atoms for this evidence")]
+    TooLarge(&'static str),
+}
+
+/// Most ground atoms of one predicate that a generated model holds (dense, one byte each).
+pub const MAX_DENSE_ATOMS: usize = 1 << 31;
+
+/// The dense evidence array of a predicate: 1 true, 0 false, [`UNKNOWN`] unknown. `open`
+/// (a query predicate) makes atoms not given unknown; otherwise they are false.
+pub fn evidence_array(
+    name: &'static str,
+    facts: &HashMap<Vec<u32>, bool, FastHash>,
+    dims: &[usize],
+    open: bool,
+) -> Result<Vec<u8>, PrepareError> {
+    let mut n = 1usize;
+    for d in dims {
+        n = n
+            .checked_mul(*d)
+            .filter(|&n| n <= MAX_DENSE_ATOMS)
+            .ok_or(PrepareError::TooLarge(name))?;
+    }
+    let mut a = vec![if open { UNKNOWN } else { 0 }; n];
+    for (args, &v) in facts {
+        if args.iter().zip(dims).all(|(&x, &d)| (x as usize) < d) {
+            a[dense_index(args, dims)] = v as u8;
+        }
+    }
+    Ok(a)
+}
+
+/// Settles the `!` blocks of a query predicate with `!` argument `b`: a block with a true atom
+/// is fully known, a block with one possible value has it true; the others are returned as
+/// runs of candidate atoms (dense indices), in dense order.
+pub fn resolve_blocks(
+    name: &'static str,
+    ev: &mut [u8],
+    dims: &[usize],
+    b: usize,
+) -> Result<Vec<Vec<u32>>, PrepareError> {
+    let stride: usize = dims[b + 1..].iter().product();
+    let nb = dims[b];
+    let mut out = Vec::new();
+    if nb == 0 {
+        return Ok(out);
+    }
+    for base in 0..ev.len() {
+        if (base / stride) % nb != 0 {
+            continue;
+        }
+        let atoms = (0..nb).map(|j| base + j * stride);
+        if atoms.clone().any(|i| ev[i] == 1) {
+            for i in atoms {
+                if ev[i] == UNKNOWN {
+                    ev[i] = 0;
+                }
+            }
+            continue;
+        }
+        let cand: Vec<u32> = atoms
+            .filter(|&i| ev[i] == UNKNOWN)
+            .map(|i| i as u32)
+            .collect();
+        match cand.len() {
+            0 => return Err(PrepareError::EmptyBlock(name)),
+            1 => ev[cand[0] as usize] = 1,
+            _ => out.push(cand),
+        }
+    }
+    Ok(out)
+}
+
+/// The arguments of dense index `i` (inverse of [`dense_index`]).
+#[inline]
+pub fn decode<const A: usize>(mut i: usize, dims: &[usize; A]) -> [u32; A] {
+    let mut out = [0u32; A];
+    for k in (0..A).rev() {
+        let d = dims[k].max(1);
+        out[k] = (i % d) as u32;
+        i /= d;
+    }
+    out
+}
+
+/// The join index of a closed-world predicate over its true atoms: keyed by the arguments at
+/// `bound` positions (mixed radix, in position order), listing the other arguments.
+pub fn build_index(ev: &[u8], dims: &[usize], bound: &[usize]) -> Csr {
+    let arity = dims.len();
+    let free: Vec<usize> = (0..arity).filter(|i| !bound.contains(i)).collect();
+    let keys: usize = bound.iter().map(|&i| dims[i]).product();
+    let mut pairs = Vec::new();
+    let mut args = vec![0u32; arity];
+    for (i, &v) in ev.iter().enumerate() {
+        if v != 1 {
+            continue;
+        }
+        let mut r = i;
+        for k in (0..arity).rev() {
+            args[k] = (r % dims[k]) as u32;
+            r /= dims[k];
+        }
+        let mut key = 0usize;
+        for &b in bound {
+            key = key * dims[b] + args[b] as usize;
+        }
+        pairs.push((key as u32, free.iter().map(|&f| args[f]).collect()));
+    }
+    Csr::build(keys, free.len(), &pairs)
 }

@@ -22,6 +22,7 @@
 pub use mln_syntax as syntax;
 
 pub mod chains;
+pub mod compiled;
 pub mod error;
 pub mod exact;
 pub mod gibbs;
@@ -49,3 +50,6 @@ pub use mcsat::{McSatConfig, SampleSatConfig, mc_sat, mc_sat_with_progress};
 pub use network::{AtomId, GroundNetwork, Lit, NetworkBuilder, NetworkError};
 pub use rng::Rng;
 pub use state::State;
+
+/// Compiles a `.mln` model into a typed Rust module (see [`compiled`] for its run-time support).
+pub use mln_macros::mln;

@@ -1,0 +1,1625 @@
+//! Code generation: a checked [`Model`] to the tokens of its module.
+//!
+//! Per formula and per position of a query predicate in it, three specialised functions:
+//! `__join_F_K` enumerates the formula's groundings that contain a given atom at that position
+//! (binding the rest of the variables through join indexes over the evidence of closed-world
+//! "guard" atoms, or over a domain), `__dyn_F_K` says whether a grounding touches another
+//! unknown atom, and `__eval_F_K` evaluates the formula with the atom set to `v`, connectives
+//! compiled to Rust operators. Preparing inference runs the joins once per unknown atom:
+//! groundings whose other atoms are all evidence fold into the atom's constant log-odds, the
+//! others are cached (their loop variables only), so a Gibbs update walks its cache and
+//! evaluates straight-line code.
+
+use crate::names::{self, Namespace};
+use mln_syntax::{Formula, FormulaDef, Model, Term, VarId, Weight};
+use proc_macro2::{Ident, Span, TokenStream};
+use quote::{format_ident, quote};
+use std::collections::BTreeSet;
+
+pub struct DomInfo {
+    pub name: String,
+    pub ty: Ident,
+    pub ctor: Ident,
+    pub is_enum: bool,
+    pub consts: Vec<String>,
+    pub variants: Vec<Ident>,
+}
+
+pub struct PredInfo {
+    pub name: String,
+    pub ty: Ident,
+    pub acc: Ident,
+    pub args: Vec<usize>,
+    pub block: Option<usize>,
+    pub query: bool,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Kind {
+    Soft(f64),
+    /// Must be true.
+    HardTrue,
+    /// Must be false (a `-inf` weight).
+    HardFalse,
+}
+
+/// An atom occurrence in a formula, in pre-order.
+struct Occ {
+    pred: usize,
+    args: Vec<Term>,
+    /// Inside `EXIST`/`FORALL`.
+    quantified: bool,
+}
+
+struct Form<'m> {
+    def: &'m FormulaDef,
+    kind: Kind,
+    occs: Vec<Occ>,
+}
+
+/// How one variable of a grounding gets its value, in order.
+enum Step {
+    /// Loop over the true atoms of guard `occ` matching the bound arguments.
+    Index {
+        occ: usize,
+        pred: usize,
+        bound: Vec<usize>,
+        /// (argument position, variable) of the arguments the index yields.
+        yields: Vec<(usize, VarId)>,
+    },
+    /// Skip unless guard `occ` (all arguments bound) is true.
+    Check { occ: usize },
+    /// Loop over a domain.
+    Domain { var: VarId, dom: usize },
+}
+
+struct Plan {
+    f: usize,
+    k: usize,
+    pred: usize,
+    steps: Vec<Step>,
+    guards: Vec<usize>,
+    /// Variables bound by steps, in order: a cached grounding stores their values.
+    loop_vars: Vec<VarId>,
+}
+
+pub struct Gen<'m> {
+    pub doms: Vec<DomInfo>,
+    pub preds: Vec<PredInfo>,
+    forms: Vec<Form<'m>>,
+    plans: Vec<Plan>,
+    indexes: BTreeSet<(usize, Vec<usize>)>,
+}
+
+/// Names the generated module itself uses.
+const RESERVED_TYPES: &[(&str, &str)] = &[
+    ("Evidence", "the generated `Evidence` type"),
+    ("Model", "the generated `Model` type"),
+    ("Marginals", "the generated `Marginals` type"),
+    ("World", "the generated `World` type"),
+    ("Distribution", "the re-exported `Distribution` type"),
+    ("GibbsConfig", "the re-exported `GibbsConfig` type"),
+    ("SOURCE", "the generated `SOURCE` constant"),
+    ("SCHEMA", "the generated `SCHEMA` constant"),
+];
+const RESERVED_EVIDENCE: &[(&str, &str)] = &[
+    ("new", "`Evidence::new`"),
+    ("assert", "`Evidence::assert`"),
+    ("deny", "`Evidence::deny`"),
+    ("try_assert", "`Evidence::try_assert`"),
+    ("try_deny", "`Evidence::try_deny`"),
+    ("from_database", "`Evidence::from_database`"),
+    ("to_database", "`Evidence::to_database`"),
+    ("store", "`Evidence::store`"),
+];
+const RESERVED_RESULT: &[(&str, &str)] = &[
+    ("by_name", "`Marginals::by_name`"),
+    ("raw", "`Marginals::raw`"),
+];
+
+impl<'m> Gen<'m> {
+    /// Resolves names and plans every formula; `Err` lists every naming problem.
+    pub fn new(model: &'m Model, query: &[String]) -> Result<Self, Vec<String>> {
+        let mut errors = Vec::new();
+        let mut types = Namespace::with_reserved(RESERVED_TYPES);
+        let mut ev_methods = Namespace::with_reserved(RESERVED_EVIDENCE);
+        let mut accessors = Namespace::with_reserved(RESERVED_RESULT);
+        let pred_camels: Vec<String> = model
+            .predicates()
+            .iter()
+            .map(|p| names::camel(&p.name))
+            .collect();
+        let mut doms = Vec::new();
+        for d in model.domains() {
+            let camel = names::camel(d.name());
+            types.claim(&camel, &format!("domain `{}`", d.name()));
+            let is_enum = !d.is_empty();
+            let ctor = names::snake(d.name());
+            let mut variants = Vec::new();
+            if is_enum {
+                let mut vs = Namespace::default();
+                for c in d.constants() {
+                    let v = names::variant(c);
+                    vs.claim(&v, &format!("constant `{c}` of domain `{}`", d.name()));
+                    variants.push(ident(&v));
+                }
+                errors.extend(vs.errors);
+            } else {
+                ev_methods.claim(&ctor, &format!("the constructor of domain `{}`", d.name()));
+            }
+            doms.push(DomInfo {
+                name: d.name().to_string(),
+                ty: ident(&camel),
+                ctor: ident(&ctor),
+                is_enum,
+                consts: d.constants().to_vec(),
+                variants,
+            });
+        }
+        let mut preds = Vec::new();
+        for (i, p) in model.predicates().iter().enumerate() {
+            let mut camel = pred_camels[i].clone();
+            if doms.iter().any(|d| d.ty == camel.as_str()) {
+                camel.push_str("Atom");
+            }
+            types.claim(&camel, &format!("predicate `{}`", p.name));
+            let acc = names::snake(&p.name);
+            accessors.claim(&acc, &format!("the accessor of predicate `{}`", p.name));
+            preds.push(PredInfo {
+                name: p.name.clone(),
+                ty: ident(&camel),
+                acc: ident(&acc),
+                args: p.args.iter().map(|d| d.index()).collect(),
+                block: p.block,
+                query: query.iter().any(|q| q == &p.name),
+            });
+        }
+        errors.extend(types.errors);
+        errors.extend(ev_methods.errors);
+        errors.extend(accessors.errors);
+        if !errors.is_empty() {
+            return Err(errors);
+        }
+        let mut forms = Vec::new();
+        for def in &model.formulas {
+            let kind = match def.weight {
+                Weight::Hard => Kind::HardTrue,
+                Weight::Unspecified => continue,
+                Weight::Soft(w) if w == 0.0 || w.is_nan() => continue,
+                Weight::Soft(w) if w == f64::INFINITY => Kind::HardTrue,
+                Weight::Soft(w) if w == f64::NEG_INFINITY => Kind::HardFalse,
+                Weight::Soft(w) => Kind::Soft(w),
+            };
+            let mut occs = Vec::new();
+            collect_occs(&def.formula, false, &mut occs);
+            forms.push(Form { def, kind, occs });
+        }
+        let mut g = Gen {
+            doms,
+            preds,
+            forms,
+            plans: Vec::new(),
+            indexes: BTreeSet::new(),
+        };
+        g.plan_all();
+        Ok(g)
+    }
+
+    fn plan_all(&mut self) {
+        for f in 0..self.forms.len() {
+            for k in 0..self.forms[f].occs.len() {
+                let pred = self.forms[f].occs[k].pred;
+                if !self.preds[pred].query {
+                    continue;
+                }
+                let plan = self.plan(f, k);
+                for s in &plan.steps {
+                    if let Step::Index { pred, bound, .. } = s {
+                        self.indexes.insert((*pred, bound.clone()));
+                    }
+                }
+                self.plans.push(plan);
+            }
+        }
+    }
+
+    fn plan(&self, f: usize, k: usize) -> Plan {
+        let form = &self.forms[f];
+        let def = form.def;
+        let target = &form.occs[k];
+        let mut bound: Vec<VarId> = Vec::new();
+        for t in &target.args {
+            if let Term::Var(v) = t {
+                if !def.variables[v.index()].quantified && !bound.contains(v) {
+                    bound.push(*v);
+                }
+            }
+        }
+        let free = def.free_variables();
+        let mut steps = Vec::new();
+        let mut guards = Vec::new();
+        let mut loop_vars = Vec::new();
+        // Guards: closed-world atoms outside quantifiers whose falsity fixes the formula.
+        let candidates: Vec<usize> = (0..form.occs.len())
+            .filter(|&j| {
+                let o = &form.occs[j];
+                !o.quantified
+                    && !self.preds[o.pred].query
+                    && fixed_when_false(&def.formula, j, &mut 0).is_some()
+            })
+            .collect();
+        let is_bound = |t: &Term, bound: &[VarId]| match t {
+            Term::Const { .. } => true,
+            Term::Var(v) => bound.contains(v),
+        };
+        loop {
+            // Guards with every argument bound: checks.
+            for &j in &candidates {
+                if !guards.contains(&j) && form.occs[j].args.iter().all(|t| is_bound(t, &bound)) {
+                    guards.push(j);
+                    steps.push(Step::Check { occ: j });
+                }
+            }
+            let missing: Vec<VarId> = free
+                .iter()
+                .copied()
+                .filter(|v| !bound.contains(v))
+                .collect();
+            let Some(&first) = missing.first() else {
+                break;
+            };
+            // The guard with the most bound arguments that binds a missing variable.
+            let best = candidates
+                .iter()
+                .copied()
+                .filter(|j| !guards.contains(j))
+                .filter(|&j| {
+                    form.occs[j]
+                        .args
+                        .iter()
+                        .any(|t| matches!(t, Term::Var(v) if !bound.contains(v)))
+                })
+                .max_by_key(|&j| {
+                    form.occs[j]
+                        .args
+                        .iter()
+                        .filter(|t| is_bound(t, &bound))
+                        .count()
+                });
+            match best {
+                Some(j) => {
+                    let o = &form.occs[j];
+                    let mut b = Vec::new();
+                    let mut yields = Vec::new();
+                    for (i, t) in o.args.iter().enumerate() {
+                        if is_bound(t, &bound) {
+                            b.push(i);
+                        } else if let Term::Var(v) = t {
+                            yields.push((i, *v));
+                        }
+                    }
+                    for &(_, v) in &yields {
+                        if !bound.contains(&v) {
+                            bound.push(v);
+                            loop_vars.push(v);
+                        }
+                    }
+                    guards.push(j);
+                    steps.push(Step::Index {
+                        occ: j,
+                        pred: o.pred,
+                        bound: b,
+                        yields,
+                    });
+                }
+                None => {
+                    let dom = def.variables[first.index()].domain.index();
+                    bound.push(first);
+                    loop_vars.push(first);
+                    steps.push(Step::Domain { var: first, dom });
+                }
+            }
+        }
+        Plan {
+            f,
+            k,
+            pred: target.pred,
+            steps,
+            guards,
+            loop_vars,
+        }
+    }
+
+    /// The whole module body.
+    pub fn module(&self, source_text: &str, tracked: &[std::path::PathBuf]) -> TokenStream {
+        let types = self.types();
+        let evidence = self.evidence();
+        let schema = self.schema();
+        let ground = self.ground();
+        let kernels = self.kernels();
+        let inference = self.inference();
+        let results = self.results();
+        let track = tracked.iter().map(|p| {
+            let s = p.to_string_lossy().into_owned();
+            quote! { const _: &[u8] = include_bytes!(#s); }
+        });
+        quote! {
+            #![allow(dead_code, unused_variables, unused_mut, unused_parens, non_snake_case,
+                     clippy::all, clippy::pedantic, clippy::nursery)]
+            use ::mln_runtime::compiled as __rt;
+            pub use ::mln_runtime::GibbsConfig;
+            pub use ::mln_runtime::compiled::Distribution;
+            #(#track)*
+            /// The model's `.mln` text, as compiled.
+            pub const SOURCE: &str = #source_text;
+            #schema
+            #types
+            #evidence
+            #ground
+            #kernels
+            #inference
+            #results
+        }
+    }
+
+    fn schema(&self) -> TokenStream {
+        let doms = self.doms.iter().map(|d| {
+            let name = &d.name;
+            if d.is_enum {
+                let cs = &d.consts;
+                quote! { __rt::DomainSchema { name: #name, constants: Some(&[#(#cs),*]) } }
+            } else {
+                quote! { __rt::DomainSchema { name: #name, constants: None } }
+            }
+        });
+        let preds = self.preds.iter().map(|p| {
+            let name = &p.name;
+            let args = &p.args;
+            let block = match p.block {
+                Some(b) => quote! { Some(#b) },
+                None => quote! { None },
+            };
+            quote! { __rt::PredicateSchema { name: #name, args: &[#(#args),*], block: #block } }
+        });
+        quote! {
+            /// Names of the model's domains and predicates (for evidence conversions).
+            pub static SCHEMA: __rt::Schema = __rt::Schema {
+                domains: &[#(#doms),*],
+                predicates: &[#(#preds),*],
+            };
+        }
+    }
+
+    fn types(&self) -> TokenStream {
+        let mut out = TokenStream::new();
+        for (di, d) in self.doms.iter().enumerate() {
+            let ty = &d.ty;
+            let dname = &d.name;
+            if d.is_enum {
+                let vs = &d.variants;
+                let cs = &d.consts;
+                let nv = vs.len();
+                let doc = format!(
+                    "Domain `{}` of the model: its constants as an enum.",
+                    d.name
+                );
+                out.extend(quote! {
+                    #[doc = #doc]
+                    #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
+                    pub enum #ty { #(#[doc = #cs] #vs),* }
+                    impl #ty {
+                        /// Every constant, in the model's order.
+                        pub const ALL: [#ty; #nv] = [#(#ty::#vs),*];
+                        /// The constant as the model spells it.
+                        pub fn name(self) -> &'static str { match self { #(#ty::#vs => #cs),* } }
+                    }
+                    impl __rt::DomainValue for #ty {
+                        #[inline(always)]
+                        fn from_index(i: usize) -> Self { Self::ALL[i] }
+                        #[inline(always)]
+                        fn index(self) -> usize { self as usize }
+                    }
+                    impl __rt::EnumDomain for #ty {
+                        const ALL: &'static [Self] = &Self::ALL;
+                        fn name(self) -> &'static str { #ty::name(self) }
+                    }
+                    impl ::std::fmt::Display for #ty {
+                        fn fmt(&self, f: &mut ::std::fmt::Formatter<'_>) -> ::std::fmt::Result {
+                            f.write_str(self.name())
+                        }
+                    }
+                    impl ::std::str::FromStr for #ty {
+                        type Err = __rt::UnknownConstant;
+                        fn from_str(s: &str) -> Result<Self, Self::Err> {
+                            match s {
+                                #(#cs => Ok(#ty::#vs),)*
+                                _ => Err(__rt::UnknownConstant { domain: #dname, text: s.to_string() }),
+                            }
+                        }
+                    }
+                });
+                let _ = di;
+            } else {
+                let doc = format!(
+                    "Domain `{}` of the model: a constant that arrived with the evidence (made by `Evidence::{}`).",
+                    d.name, d.ctor
+                );
+                out.extend(quote! {
+                    #[doc = #doc]
+                    #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
+                    pub struct #ty(u32);
+                    impl __rt::DomainValue for #ty {
+                        #[inline(always)]
+                        fn from_index(i: usize) -> Self { #ty(i as u32) }
+                        #[inline(always)]
+                        fn index(self) -> usize { self.0 as usize }
+                    }
+                });
+            }
+        }
+        for (pi, p) in self.preds.iter().enumerate() {
+            let ty = &p.ty;
+            let arg_tys = p.args.iter().map(|&d| &self.doms[d].ty);
+            let fields = (0..p.args.len()).map(syn::Index::from);
+            let doc = format!(
+                "An atom of predicate `{}({})`{}.",
+                p.name,
+                p.args
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &d)| format!(
+                        "{}{}",
+                        self.doms[d].name,
+                        if p.block == Some(i) { "!" } else { "" }
+                    ))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                if p.query {
+                    ", open world (a query predicate)"
+                } else {
+                    ", closed world"
+                }
+            );
+            out.extend(quote! {
+                #[doc = #doc]
+                #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+                pub struct #ty(#(pub #arg_tys),*);
+                impl __rt::AtomOf<Evidence> for #ty {
+                    fn record(self, ev: &mut Evidence, value: bool) -> Result<(), ::mln_runtime::syntax::EvidenceError> {
+                        ev.store.set(#pi, &[#(__rt::DomainValue::index(self.#fields) as u32),*], value)
+                    }
+                }
+            });
+        }
+        out
+    }
+
+    fn evidence(&self) -> TokenStream {
+        let ctors = self.doms.iter().enumerate().filter(|(_, d)| !d.is_enum).map(|(i, d)| {
+            let ctor = &d.ctor;
+            let ty = &d.ty;
+            let doc = format!("The `{}` constant called `name` (the same name gives the same value).", d.name);
+            let name_fn = format_ident!("{}_name", d.ctor);
+            let doc2 = format!("The name of a `{}` constant.", d.name);
+            quote! {
+                #[doc = #doc]
+                pub fn #ctor(&mut self, name: &str) -> #ty { #ty(self.store.domains[#i].intern(name)) }
+                #[doc = #doc2]
+                pub fn #name_fn(&self, c: #ty) -> &str { self.store.domains[#i].name(c.0) }
+            }
+        });
+        quote! {
+            /// Evidence: the constants of the open domains and the atoms known true or false.
+            /// Atoms of query predicates not given are unknown; of other predicates, false.
+            #[derive(Clone, Debug)]
+            pub struct Evidence {
+                /// The model-independent store behind it.
+                pub store: __rt::EvidenceStore,
+            }
+            impl Default for Evidence {
+                fn default() -> Self { Self::new() }
+            }
+            impl Evidence {
+                /// No constants, no atoms.
+                pub fn new() -> Self { Evidence { store: __rt::EvidenceStore::new(&SCHEMA) } }
+                #(#ctors)*
+                /// Gives `atom` as true. Panics if it contradicts earlier evidence
+                /// (see [`Evidence::try_assert`]).
+                pub fn assert<A: __rt::AtomOf<Evidence>>(&mut self, atom: A) -> &mut Self {
+                    if let Err(e) = atom.record(self, true) { panic!("evidence: {e}"); }
+                    self
+                }
+                /// Gives `atom` as false. Panics if it contradicts earlier evidence.
+                pub fn deny<A: __rt::AtomOf<Evidence>>(&mut self, atom: A) -> &mut Self {
+                    if let Err(e) = atom.record(self, false) { panic!("evidence: {e}"); }
+                    self
+                }
+                /// Gives `atom` as true, or says why it cannot be.
+                pub fn try_assert<A: __rt::AtomOf<Evidence>>(&mut self, atom: A) -> Result<(), ::mln_runtime::syntax::EvidenceError> {
+                    atom.record(self, true)
+                }
+                /// Gives `atom` as false, or says why it cannot be.
+                pub fn try_deny<A: __rt::AtomOf<Evidence>>(&mut self, atom: A) -> Result<(), ::mln_runtime::syntax::EvidenceError> {
+                    atom.record(self, false)
+                }
+                /// Evidence from a database of the same model parsed at run time (e.g. a `.db`
+                /// file read with `mln_syntax::load_databases`).
+                pub fn from_database(model: &::mln_runtime::syntax::Model, db: &::mln_runtime::syntax::Database) -> Result<Self, ::mln_runtime::syntax::EvidenceError> {
+                    Ok(Evidence { store: __rt::EvidenceStore::from_database(&SCHEMA, model, db)? })
+                }
+                /// The evidence as a database of the same model parsed at run time (for the
+                /// interpreted engine).
+                pub fn to_database(&self, model: &::mln_runtime::syntax::Model) -> Result<::mln_runtime::syntax::Database, ::mln_runtime::syntax::EvidenceError> {
+                    self.store.to_database(model)
+                }
+            }
+        }
+    }
+
+    fn n_expr(&self, d: usize) -> TokenStream {
+        quote! { g.n[#d] }
+    }
+
+    /// Fields of the prepared grounding and the chain state.
+    fn ground(&self) -> TokenStream {
+        let mut fields = TokenStream::new();
+        let mut st_fields = TokenStream::new();
+        let mut st_init = TokenStream::new();
+        let mut st_from_ev = TokenStream::new();
+        let mut prep = TokenStream::new();
+        let mut prep_fill = TokenStream::new();
+        let mut total = quote! { 0usize };
+        for (pi, p) in self.preds.iter().enumerate() {
+            let a = p.args.len();
+            let dims = format_ident!("dims_{}", pi);
+            let ev = format_ident!("ev_{}", pi);
+            let name = &p.name;
+            let dim_exprs = p.args.iter().map(|&d| self.n_expr(d));
+            let open = p.query;
+            fields.extend(quote! { #dims: [usize; #a], #ev: Vec<u8>, });
+            prep.extend(quote! {
+                let #dims: [usize; #a] = [#(#dim_exprs),*];
+                let mut #ev = __rt::evidence_array(#name, &ev.store.facts[#pi], &#dims, #open)?;
+            });
+            let fill_ev = quote! { #ev, #dims, };
+            prep_fill.extend(fill_ev);
+            if p.query {
+                let unk = format_ident!("unk_{}", pi);
+                let uarg = format_ident!("uarg_{}", pi);
+                let base = format_ident!("base_{}", pi);
+                let hc = format_ident!("hc_{}", pi);
+                let pos = format_ident!("pos_{}", pi);
+                let off = format_ident!("off_{}", pi);
+                let st = format_ident!("s_{}", pi);
+                fields.extend(quote! {
+                    #unk: Vec<u32>, #uarg: Vec<[u32; #a]>, #base: Vec<f64>, #hc: Vec<u8>,
+                    #pos: Vec<u32>, #off: usize,
+                });
+                st_fields.extend(quote! { #st: Vec<u8>, });
+                st_from_ev.extend(quote! { #st: g.#ev.clone(), });
+                if let Some(b) = p.block {
+                    let blk = format_ident!("blk_{}", pi);
+                    let bt = format_ident!("bt_{}", pi);
+                    fields.extend(quote! { #blk: Vec<(u32, u32)>, });
+                    st_fields.extend(quote! { #bt: Vec<u32>, });
+                    st_from_ev.extend(quote! { #bt: Vec::new(), });
+                    st_init.extend(quote! {
+                        let mut #bt = Vec::with_capacity(g.#blk.len());
+                        for &(s, l) in &g.#blk {
+                            let j = s + rng.below(l);
+                            #st[g.#unk[j as usize] as usize] = 1;
+                            #bt.push(j);
+                        }
+                    });
+                    prep.extend(quote! {
+                        let __runs = __rt::resolve_blocks(#name, &mut #ev, &#dims, #b)?;
+                        let mut #unk: Vec<u32> = Vec::new();
+                        let mut #blk: Vec<(u32, u32)> = Vec::new();
+                        for r in __runs {
+                            #blk.push((#unk.len() as u32, r.len() as u32));
+                            #unk.extend(r);
+                        }
+                    });
+                    prep_fill.extend(quote! { #blk, });
+                } else {
+                    st_init.extend(quote! {
+                        for &a in &g.#unk {
+                            #st[a as usize] = (rng.next_u64() >> 63) as u8;
+                        }
+                    });
+                    prep.extend(quote! {
+                        let #unk: Vec<u32> = #ev.iter().enumerate()
+                            .filter(|(_, v)| **v == __rt::UNKNOWN).map(|(i, _)| i as u32).collect();
+                    });
+                }
+                prep.extend(quote! {
+                    let #uarg: Vec<[u32; #a]> = #unk.iter().map(|&i| __rt::decode(i as usize, &#dims)).collect();
+                    let mut #pos = vec![u32::MAX; #ev.len()];
+                    for (k, &i) in #unk.iter().enumerate() { #pos[i as usize] = k as u32; }
+                    let #off = __total;
+                    __total += #unk.len();
+                    let #base = vec![0.0f64; #unk.len()];
+                    let #hc = vec![0u8; #unk.len()];
+                });
+                prep_fill.extend(quote! { #unk, #uarg, #base, #hc, #pos, #off, });
+                total = quote! { #total + g.#unk.len() };
+            }
+        }
+        for (ip, (pred, bound)) in self.indexes.iter().enumerate() {
+            let name = format_ident!("ix_{}", ip);
+            let ev = format_ident!("ev_{}", pred);
+            let dims = format_ident!("dims_{}", pred);
+            fields.extend(quote! { #name: __rt::Csr, });
+            prep.extend(quote! { let #name = __rt::build_index(&#ev, &#dims, &[#(#bound),*]); });
+            prep_fill.extend(quote! { #name, });
+        }
+        for (pl, _) in self.plans.iter().enumerate() {
+            let c = format_ident!("c_{}", pl);
+            fields.extend(quote! { #c: __rt::Csr, });
+            prep_fill.extend(quote! { #c: __rt::Csr::default(), });
+        }
+        // Caches and constant parts, plan by plan.
+        let mut caches = TokenStream::new();
+        for (pl, plan) in self.plans.iter().enumerate() {
+            let c = format_ident!("c_{}", pl);
+            let unk = format_ident!("unk_{}", plan.pred);
+            let uarg = format_ident!("uarg_{}", plan.pred);
+            let base = format_ident!("base_{}", plan.pred);
+            let hc = format_ident!("hc_{}", plan.pred);
+            let join = format_ident!("__join_{}", pl);
+            let dynf = format_ident!("__dyn_{}", pl);
+            let eval = format_ident!("__eval_{}", pl);
+            let w = plan.loop_vars.len();
+            let fold = self.fold_const(plan, quote! { __base[i] }, quote! { __hc[i] });
+            caches.extend(quote! {
+                {
+                    let mut __b = __rt::CsrBuilder::new(#w);
+                    let mut __base = ::std::mem::take(&mut g.#base);
+                    let mut __hc = ::std::mem::take(&mut g.#hc);
+                    {
+                        let g = &g;
+                        let st = &__st0;
+                        for i in 0..g.#unk.len() {
+                            let a = &g.#uarg[i];
+                            #join(g, a, &mut |item: &[u32]| {
+                                if #dynf(g, a, item) {
+                                    __b.push(item);
+                                } else {
+                                    let t = #eval(g, st, a, item, true);
+                                    let f = #eval(g, st, a, item, false);
+                                    #fold
+                                }
+                            });
+                            __b.end_key();
+                        }
+                    }
+                    g.#base = __base;
+                    g.#hc = __hc;
+                    g.#c = __b.finish();
+                }
+            });
+        }
+        // (assembled below with explicit parts; see `ground_impl`)
+        self.ground_impl(
+            fields, st_fields, st_init, st_from_ev, prep, prep_fill, caches, total,
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn ground_impl(
+        &self,
+        fields: TokenStream,
+        st_fields: TokenStream,
+        st_init: TokenStream,
+        st_from_ev: TokenStream,
+        prep: TokenStream,
+        prep_fill: TokenStream,
+        caches: TokenStream,
+        total: TokenStream,
+    ) -> TokenStream {
+        let nd = self.doms.len();
+        let sizes = self.doms.iter().enumerate().map(|(i, d)| {
+            if d.is_enum {
+                let n = d.consts.len();
+                quote! { #n }
+            } else {
+                quote! { ev.store.domain_size(#i) }
+            }
+        });
+        let st_names: Vec<Ident> = self
+            .preds
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.query)
+            .flat_map(|(i, p)| {
+                let mut v = vec![format_ident!("s_{}", i)];
+                if p.block.is_some() {
+                    v.push(format_ident!("bt_{}", i));
+                }
+                v
+            })
+            .collect();
+        let _ = total;
+        quote! {
+            /// Everything inference needs about one evidence, prepared once.
+            struct __Ground {
+                n: [usize; #nd],
+                total: usize,
+                #fields
+            }
+            /// A chain's world: the values of the query predicates' atoms.
+            #[derive(Clone)]
+            struct __State { #st_fields }
+
+            impl __State {
+                fn evidence(g: &__Ground) -> Self { __State { #st_from_ev } }
+                fn random(g: &__Ground, rng: &mut ::mln_runtime::Rng) -> Self {
+                    let __State { #(mut #st_names),* } = Self::evidence(g);
+                    #st_init
+                    __State { #(#st_names),* }
+                }
+            }
+
+            fn __prepare(ev: &Evidence) -> Result<__Ground, __rt::PrepareError> {
+                let n: [usize; #nd] = [#(#sizes),*];
+                let g_n = n;
+                let mut __total = 0usize;
+                let g = __N { n };
+                #prep
+                let mut g = __Ground { n: g_n, total: __total, #prep_fill };
+                let __st0 = __State::evidence(&g);
+                #caches
+                Ok(g)
+            }
+            /// Domain sizes, for the dims of `__prepare` before the grounding exists.
+            struct __N { n: [usize; #nd] }
+        }
+    }
+
+    /// Adds a folded grounding's `t`/`f` to the atom's constant part.
+    fn fold_const(&self, plan: &Plan, base: TokenStream, hc: TokenStream) -> TokenStream {
+        match self.forms[plan.f].kind {
+            Kind::Soft(w) => quote! { #base += #w * ((t as i32 - f as i32) as f64); },
+            Kind::HardTrue => quote! { #hc |= (!t) as u8 | (((!f) as u8) << 1); },
+            Kind::HardFalse => quote! { #hc |= (t as u8) | ((f as u8) << 1); },
+        }
+    }
+
+    /// The specialised functions of every plan, and the per-predicate delta and update.
+    fn kernels(&self) -> TokenStream {
+        let mut out = TokenStream::new();
+        for (pl, plan) in self.plans.iter().enumerate() {
+            out.extend(self.plan_fns(pl, plan));
+        }
+        for (pi, p) in self.preds.iter().enumerate() {
+            if !p.query {
+                continue;
+            }
+            let a = p.args.len();
+            let delta = format_ident!("__delta_{}", pi);
+            let base = format_ident!("base_{}", pi);
+            let hc = format_ident!("hc_{}", pi);
+            let uarg = format_ident!("uarg_{}", pi);
+            let mut counters = TokenStream::new();
+            let mut body = TokenStream::new();
+            let mut sum = quote! { g.#base[i] };
+            let mut soft_forms: Vec<usize> = Vec::new();
+            for (pl, plan) in self.plans.iter().enumerate() {
+                if plan.pred != pi {
+                    continue;
+                }
+                let c = format_ident!("c_{}", pl);
+                let eval = format_ident!("__eval_{}", pl);
+                let w = plan.loop_vars.len();
+                let acc = match self.forms[plan.f].kind {
+                    Kind::Soft(_) => {
+                        let n = format_ident!("n_{}", plan.f);
+                        if !soft_forms.contains(&plan.f) {
+                            soft_forms.push(plan.f);
+                            counters.extend(quote! { let mut #n = 0i32; });
+                        }
+                        quote! { #n += t as i32 - f as i32; }
+                    }
+                    Kind::HardTrue => quote! { h |= (!t) as u8 | (((!f) as u8) << 1); },
+                    Kind::HardFalse => quote! { h |= (t as u8) | ((f as u8) << 1); },
+                };
+                if w == 0 {
+                    body.extend(quote! {
+                        for _ in 0..g.#c.count(i) {
+                            let t = #eval(g, st, a, &[], true);
+                            let f = #eval(g, st, a, &[], false);
+                            #acc
+                        }
+                    });
+                } else {
+                    body.extend(quote! {
+                        for item in g.#c.run(i).chunks_exact(#w) {
+                            let t = #eval(g, st, a, item, true);
+                            let f = #eval(g, st, a, item, false);
+                            #acc
+                        }
+                    });
+                }
+            }
+            for &f in &soft_forms {
+                let n = format_ident!("n_{}", f);
+                let Kind::Soft(w) = self.forms[f].kind else {
+                    unreachable!()
+                };
+                sum = quote! { #sum + #w * (#n as f64) };
+            }
+            out.extend(quote! {
+                /// Log-odds of unknown atom `i` and its hard flags (bit 0: a hard formula is
+                /// violated if the atom is true, bit 1: if false).
+                #[inline(always)]
+                fn #delta(g: &__Ground, st: &__State, i: usize) -> (f64, u8) {
+                    let a: &[u32; #a] = &g.#uarg[i];
+                    let mut h = g.#hc[i];
+                    #counters
+                    #body
+                    (#sum, h)
+                }
+            });
+        }
+        out
+    }
+
+    fn plan_fns(&self, pl: usize, plan: &Plan) -> TokenStream {
+        let form = &self.forms[plan.f];
+        let def = form.def;
+        let target = &form.occs[plan.k];
+        let a = target.args.len();
+        let join = format_ident!("__join_{}", pl);
+        let dynf = format_ident!("__dyn_{}", pl);
+        let eval = format_ident!("__eval_{}", pl);
+        // Target checks: constants and repeated variables.
+        let mut checks = Vec::new();
+        let mut binds = TokenStream::new();
+        let mut seen: Vec<(VarId, usize)> = Vec::new();
+        for (i, t) in target.args.iter().enumerate() {
+            match t {
+                Term::Const { id, .. } => {
+                    let c = id.0;
+                    checks.push(quote! { a[#i] == #c });
+                }
+                Term::Var(v) => {
+                    if let Some(&(_, j)) = seen.iter().find(|(u, _)| u == v) {
+                        checks.push(quote! { a[#i] == a[#j] });
+                    } else {
+                        seen.push((*v, i));
+                        if !def.variables[v.index()].quantified {
+                            let name = var_ident(*v);
+                            binds.extend(quote! { let #name: u32 = a[#i]; });
+                        }
+                    }
+                }
+            }
+        }
+        let check = if checks.is_empty() {
+            quote! {}
+        } else {
+            quote! { if !(#(#checks)&&*) { return; } }
+        };
+        // Earlier occurrences of the same predicate that may hold the atom: counted there.
+        let mut dedup = Vec::new();
+        for (j, o) in form.occs.iter().enumerate().take(plan.k) {
+            if o.pred != plan.pred {
+                continue;
+            }
+            let mut conds = Vec::new();
+            let mut qseen: Vec<(VarId, usize)> = Vec::new();
+            for (i, t) in o.args.iter().enumerate() {
+                match t {
+                    Term::Const { id, .. } => {
+                        let c = id.0;
+                        conds.push(quote! { a[#i] == #c });
+                    }
+                    Term::Var(v) if !def.variables[v.index()].quantified => {
+                        let name = var_ident(*v);
+                        conds.push(quote! { #name == a[#i] });
+                    }
+                    Term::Var(v) => {
+                        if let Some(&(_, k)) = qseen.iter().find(|(u, _)| u == v) {
+                            conds.push(quote! { a[#i] == a[#k] });
+                        } else {
+                            qseen.push((*v, i));
+                        }
+                    }
+                }
+            }
+            let _ = j;
+            dedup.push(if conds.is_empty() {
+                quote! { true }
+            } else {
+                quote! { (#(#conds)&&*) }
+            });
+        }
+        let item_vars: Vec<Ident> = plan.loop_vars.iter().map(|v| var_ident(*v)).collect();
+        let emit = if dedup.is_empty() {
+            quote! { sink(&[#(#item_vars),*]); }
+        } else {
+            quote! { if !(#(#dedup)||*) { sink(&[#(#item_vars),*]); } }
+        };
+        // Build the loop nest inside out.
+        let mut nest = emit;
+        for (si, s) in plan.steps.iter().enumerate().rev() {
+            nest = match s {
+                Step::Domain { var, dom } => {
+                    let name = var_ident(*var);
+                    let n = self.n_expr(*dom);
+                    quote! { for #name in 0..(#n as u32) { #nest } }
+                }
+                Step::Check { occ } => {
+                    let o = &form.occs[*occ];
+                    let idx = self.index_expr(o.pred, &o.args);
+                    let ev = format_ident!("ev_{}", o.pred);
+                    quote! { if g.#ev[#idx] == 1 { #nest } }
+                }
+                Step::Index {
+                    occ,
+                    pred,
+                    bound,
+                    yields,
+                } => {
+                    let o = &form.occs[*occ];
+                    let ip = self
+                        .indexes
+                        .iter()
+                        .position(|(p, b)| p == pred && b == bound)
+                        .expect("index was registered");
+                    let ix = format_ident!("ix_{}", ip);
+                    let dims = format_ident!("dims_{}", pred);
+                    let mut key = quote! { 0usize };
+                    for &b in bound {
+                        let e = term_expr(&o.args[b]);
+                        key = quote! { (#key * g.#dims[#b] + (#e) as usize) };
+                    }
+                    let width = yields.len();
+                    let mut lets = TokenStream::new();
+                    let mut eqs = Vec::new();
+                    let mut firsts: Vec<VarId> = Vec::new();
+                    for (wi, (_, v)) in yields.iter().enumerate() {
+                        let name = var_ident(*v);
+                        if firsts.contains(v) {
+                            eqs.push(quote! { #name == __it[#wi] });
+                        } else {
+                            firsts.push(*v);
+                            lets.extend(quote! { let #name: u32 = __it[#wi]; });
+                        }
+                    }
+                    let guard_eq = if eqs.is_empty() {
+                        quote! {}
+                    } else {
+                        quote! { if !(#(#eqs)&&*) { continue; } }
+                    };
+                    let label = format_ident!("__s{}", si);
+                    let _ = label;
+                    quote! {
+                        for __it in g.#ix.run(#key).chunks_exact(#width) {
+                            #lets
+                            #guard_eq
+                            #nest
+                        }
+                    }
+                }
+            };
+        }
+        // The dynamic test: another occurrence of a query predicate that is unknown.
+        let mut dyn_terms = Vec::new();
+        for (j, o) in form.occs.iter().enumerate() {
+            if j == plan.k || plan.guards.contains(&j) || !self.preds[o.pred].query {
+                continue;
+            }
+            if o.quantified {
+                dyn_terms.push(quote! { true });
+                continue;
+            }
+            let ev = format_ident!("ev_{}", o.pred);
+            let idx = self.index_expr(o.pred, &o.args);
+            if o.pred == plan.pred {
+                let same = same_as_target(&o.args);
+                dyn_terms.push(quote! { (!(#same) && g.#ev[#idx] == __rt::UNKNOWN) });
+            } else {
+                dyn_terms.push(quote! { (g.#ev[#idx] == __rt::UNKNOWN) });
+            }
+        }
+        let dyn_expr = if dyn_terms.is_empty() {
+            quote! { false }
+        } else {
+            quote! { #(#dyn_terms)||* }
+        };
+        let item_binds: TokenStream = plan
+            .loop_vars
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let name = var_ident(*v);
+                quote! { let #name: u32 = item[#i]; }
+            })
+            .collect();
+        let mut counter = 0;
+        let body = self.eval_expr(&def.formula, form, plan, &mut counter);
+        let w = plan.loop_vars.len();
+        let _ = w;
+        quote! {
+            #[inline(always)]
+            fn #join(g: &__Ground, a: &[u32; #a], sink: &mut impl FnMut(&[u32])) {
+                #check
+                #binds
+                #nest
+            }
+            #[inline(always)]
+            fn #dynf(g: &__Ground, a: &[u32; #a], item: &[u32]) -> bool {
+                #binds
+                #item_binds
+                #dyn_expr
+            }
+            #[inline(always)]
+            fn #eval(g: &__Ground, st: &__State, a: &[u32; #a], item: &[u32], v: bool) -> bool {
+                #binds
+                #item_binds
+                #body
+            }
+        }
+    }
+
+    /// Dense index of `pred(args)` with arguments as expressions.
+    fn index_expr(&self, pred: usize, args: &[Term]) -> TokenStream {
+        let dims = format_ident!("dims_{}", pred);
+        let mut e = quote! { 0usize };
+        for (i, t) in args.iter().enumerate() {
+            let te = term_expr(t);
+            e = if i == 0 {
+                quote! { ((#te) as usize) }
+            } else {
+                quote! { (#e * g.#dims[#i] + (#te) as usize) }
+            };
+        }
+        e
+    }
+
+    /// The formula as a Rust boolean expression, with the target atom's value `v`.
+    fn eval_expr(&self, f: &Formula, form: &Form, plan: &Plan, counter: &mut usize) -> TokenStream {
+        match f {
+            Formula::Atom(atom) => {
+                let j = *counter;
+                *counter += 1;
+                if plan.guards.contains(&j) {
+                    return quote! { true };
+                }
+                let o = &form.occs[j];
+                if j == plan.k && !o.quantified {
+                    return quote! { v };
+                }
+                let p = atom.predicate.index();
+                let idx = self.index_expr(p, &atom.args);
+                let look = if self.preds[p].query {
+                    let s = format_ident!("s_{}", p);
+                    quote! { (st.#s[#idx] != 0) }
+                } else {
+                    let ev = format_ident!("ev_{}", p);
+                    quote! { (g.#ev[#idx] != 0) }
+                };
+                if p == plan.pred {
+                    let same = same_as_target(&atom.args);
+                    quote! { (if #same { v } else { #look }) }
+                } else {
+                    look
+                }
+            }
+            Formula::Equal(l, r) => {
+                let (l, r) = (term_expr(l), term_expr(r));
+                quote! { ((#l) == (#r)) }
+            }
+            Formula::Not(g) => {
+                let g = self.eval_expr(g, form, plan, counter);
+                quote! { (!#g) }
+            }
+            Formula::And(gs) => {
+                let parts: Vec<_> = gs
+                    .iter()
+                    .map(|g| self.eval_expr(g, form, plan, counter))
+                    .collect();
+                quote! { (#(#parts)&&*) }
+            }
+            Formula::Or(gs) => {
+                let parts: Vec<_> = gs
+                    .iter()
+                    .map(|g| self.eval_expr(g, form, plan, counter))
+                    .collect();
+                quote! { (#(#parts)||*) }
+            }
+            Formula::Implies(x, y) => {
+                let x = self.eval_expr(x, form, plan, counter);
+                let y = self.eval_expr(y, form, plan, counter);
+                quote! { (!#x || #y) }
+            }
+            Formula::Equiv(x, y) => {
+                let x = self.eval_expr(x, form, plan, counter);
+                let y = self.eval_expr(y, form, plan, counter);
+                quote! { (#x == #y) }
+            }
+            Formula::Exists(vars, body) | Formula::Forall(vars, body) => {
+                let exists = matches!(f, Formula::Exists(..));
+                let mut e = self.eval_expr(body, form, plan, counter);
+                for v in vars.iter().rev() {
+                    let name = var_ident(*v);
+                    let d = form.def.variables[v.index()].domain.index();
+                    let n = self.n_expr(d);
+                    e = if exists {
+                        quote! { (0..(#n as u32)).any(|#name: u32| #e) }
+                    } else {
+                        quote! { (0..(#n as u32)).all(|#name: u32| #e) }
+                    };
+                }
+                quote! { (#e) }
+            }
+        }
+    }
+
+    fn inference(&self) -> TokenStream {
+        let mut sweep = TokenStream::new();
+        let mut tally = TokenStream::new();
+        let mut icm = TokenStream::new();
+        let mut max_block = quote! { 0usize };
+        for (pi, p) in self.preds.iter().enumerate() {
+            if !p.query {
+                continue;
+            }
+            let delta = format_ident!("__delta_{}", pi);
+            let unk = format_ident!("unk_{}", pi);
+            let off = format_ident!("off_{}", pi);
+            let s = format_ident!("s_{}", pi);
+            tally.extend(quote! {
+                {
+                    let c = &mut counts[g.#off..g.#off + g.#unk.len()];
+                    for (c, &a) in c.iter_mut().zip(&g.#unk) {
+                        *c += self.st.#s[a as usize] as u64;
+                    }
+                }
+            });
+            if p.block.is_some() {
+                let blk = format_ident!("blk_{}", pi);
+                let bt = format_ident!("bt_{}", pi);
+                max_block = quote! { #max_block.max(g.#blk.iter().map(|b| b.1 as usize).max().unwrap_or(0)) };
+                let block_update = |greedy: bool| {
+                    let pick = if greedy {
+                        quote! {
+                            let mut best: Option<usize> = None;
+                            for j in 0..l {
+                                if e[j] > f64::NEG_INFINITY && best.is_none_or(|b| e[j] > e[b]) { best = Some(j); }
+                            }
+                            best
+                        }
+                    } else {
+                        quote! { __rt::draw_block(rng, e) }
+                    };
+                    quote! {
+                        for b in 0..g.#blk.len() {
+                            let (s0, l) = g.#blk[b];
+                            let (s0, l) = (s0 as usize, l as usize);
+                            let cur = st.#bt[b] as usize;
+                            st.#s[g.#unk[cur] as usize] = 0;
+                            let mut need = 0usize;
+                            let mut needed = 0usize;
+                            for j in 0..l {
+                                let (d, h) = #delta(g, st, s0 + j);
+                                scratch[j] = if h & 1 != 0 { f64::NEG_INFINITY } else { d };
+                                if h & 2 != 0 { needed += 1; need = j; }
+                            }
+                            if needed >= 1 {
+                                for j in 0..l {
+                                    if needed > 1 || j != need { scratch[j] = f64::NEG_INFINITY; }
+                                }
+                            }
+                            let e = &mut scratch[..l];
+                            let pick: Option<usize> = { #pick };
+                            let on = match pick { Some(j) => s0 + j, None => cur };
+                            st.#s[g.#unk[on] as usize] = 1;
+                            st.#bt[b] = on as u32;
+                        }
+                    }
+                };
+                let upd = block_update(false);
+                sweep.extend(upd);
+                let upd = block_update(true);
+                icm.extend(quote! {
+                    {
+                        let before = st.#bt.clone();
+                        #upd
+                        if st.#bt != before { changed = true; }
+                    }
+                });
+            } else {
+                sweep.extend(quote! {
+                    for i in 0..g.#unk.len() {
+                        let (d, h) = #delta(g, st, i);
+                        let a = g.#unk[i] as usize;
+                        let new = match h {
+                            0 => __rt::draw_logistic(rng, d),
+                            1 => false,
+                            2 => true,
+                            _ => st.#s[a] != 0,
+                        };
+                        st.#s[a] = new as u8;
+                    }
+                });
+                icm.extend(quote! {
+                    for i in 0..g.#unk.len() {
+                        let (d, h) = #delta(g, st, i);
+                        let a = g.#unk[i] as usize;
+                        let cur = st.#s[a] != 0;
+                        let new = match h { 0 => if d == 0.0 { cur } else { d > 0.0 }, 1 => false, 2 => true, _ => cur };
+                        if new != cur { changed = true; }
+                        st.#s[a] = new as u8;
+                    }
+                });
+            }
+        }
+        // Set the MAP start from marginals.
+        let mut from_marg = TokenStream::new();
+        for (pi, p) in self.preds.iter().enumerate() {
+            if !p.query {
+                continue;
+            }
+            let unk = format_ident!("unk_{}", pi);
+            let off = format_ident!("off_{}", pi);
+            let s = format_ident!("s_{}", pi);
+            if p.block.is_some() {
+                let blk = format_ident!("blk_{}", pi);
+                let bt = format_ident!("bt_{}", pi);
+                from_marg.extend(quote! {
+                    for b in 0..g.#blk.len() {
+                        let (s0, l) = g.#blk[b];
+                        let cur = st.#bt[b] as usize;
+                        st.#s[g.#unk[cur] as usize] = 0;
+                        let mut best = s0 as usize;
+                        for j in s0 as usize..(s0 + l) as usize {
+                            if probs[g.#off + j] > probs[g.#off + best] { best = j; }
+                        }
+                        st.#s[g.#unk[best] as usize] = 1;
+                        st.#bt[b] = best as u32;
+                    }
+                });
+            } else {
+                from_marg.extend(quote! {
+                    for i in 0..g.#unk.len() {
+                        st.#s[g.#unk[i] as usize] = (probs[g.#off + i] >= 0.5) as u8;
+                    }
+                });
+            }
+        }
+        quote! {
+            /// One Gibbs chain of the compiled model.
+            struct __Chain<'g> {
+                g: &'g __Ground,
+                st: __State,
+                scratch: Vec<f64>,
+            }
+            impl<'g> __Chain<'g> {
+                fn new(g: &'g __Ground, rng: &mut ::mln_runtime::Rng) -> Self {
+                    let scratch = vec![0.0; #max_block];
+                    let mut c = __Chain { g, st: __State::random(g, rng), scratch };
+                    // A few sweeps that let the hard formulas settle before burn-in counts.
+                    for _ in 0..3 { ::mln_runtime::Chain::step(&mut c, rng); }
+                    c
+                }
+            }
+            #[inline(always)]
+            fn __sweep(g: &__Ground, st: &mut __State, scratch: &mut [f64], rng: &mut ::mln_runtime::Rng) {
+                #sweep
+            }
+            /// Iterated conditional modes: each atom (block) to its most probable value given
+            /// the rest; true if something changed.
+            fn __icm(g: &__Ground, st: &mut __State, scratch: &mut [f64]) -> bool {
+                let mut changed = false;
+                #icm
+                changed
+            }
+            fn __from_marginals(g: &__Ground, st: &mut __State, probs: &[f64]) {
+                #from_marg
+            }
+            impl ::mln_runtime::Chain for __Chain<'_> {
+                #[inline]
+                fn step(&mut self, rng: &mut ::mln_runtime::Rng) {
+                    __sweep(self.g, &mut self.st, &mut self.scratch, rng);
+                }
+                fn tally(&self, counts: &mut [u64]) {
+                    let g = self.g;
+                    #tally
+                }
+            }
+
+            /// The compiled model: weights are constants of the generated code.
+            #[derive(Clone, Copy, Debug, Default)]
+            pub struct Model;
+
+            impl Model {
+                /// The model (it has no run-time state).
+                pub fn new() -> Self { Model }
+
+                /// Gibbs marginals of every atom given `ev`, on the shared chain schedule
+                /// (`cfg.chains` chains, seeded by `cfg.seed`). Panics if the evidence leaves a
+                /// block with no possible value (see [`Model::try_gibbs`]).
+                pub fn gibbs(&self, ev: &Evidence, cfg: &GibbsConfig) -> Marginals {
+                    self.try_gibbs(ev, cfg).unwrap_or_else(|e| panic!("{e}"))
+                }
+
+                /// [`Model::gibbs`], returning evidence problems as errors.
+                pub fn try_gibbs(&self, ev: &Evidence, cfg: &GibbsConfig) -> Result<Marginals, __rt::PrepareError> {
+                    let g = __prepare(ev)?;
+                    let raw = Self::run(&g, cfg);
+                    Ok(Marginals { g, raw, store: ev.store.clone() })
+                }
+
+                fn run(g: &__Ground, cfg: &GibbsConfig) -> ::mln_runtime::Marginals {
+                    let r: Result<_, ::std::convert::Infallible> = ::mln_runtime::run_chains(
+                        cfg, g.total, |_, rng| Ok(__Chain::new(g, rng)), None);
+                    match r { Ok(m) => m, Err(e) => match e {} }
+                }
+
+                /// A most probable world given `ev`: Gibbs marginals (a short run), rounded,
+                /// then iterated conditional modes to a local optimum.
+                pub fn map(&self, ev: &Evidence) -> World {
+                    self.map_with(ev, &GibbsConfig { samples: 500, burn_in: 100, chains: 1, ..GibbsConfig::default() })
+                }
+
+                /// [`Model::map`] with the schedule of the marginal run.
+                pub fn map_with(&self, ev: &Evidence, cfg: &GibbsConfig) -> World {
+                    let g = __prepare(ev).unwrap_or_else(|e| panic!("{e}"));
+                    let raw = Self::run(&g, cfg);
+                    let mut rng = ::mln_runtime::Rng::new(cfg.seed);
+                    let mut st = __State::random(&g, &mut rng);
+                    let mut scratch = vec![0.0; { let g = &g; #max_block }];
+                    __from_marginals(&g, &mut st, &raw.probs);
+                    for _ in 0..100 {
+                        if !__icm(&g, &mut st, &mut scratch) { break; }
+                    }
+                    World { g, st, store: ev.store.clone() }
+                }
+            }
+        }
+    }
+
+    fn results(&self) -> TokenStream {
+        let mut marg = TokenStream::new();
+        let mut world = TokenStream::new();
+        let mut by_name = TokenStream::new();
+        for (pi, p) in self.preds.iter().enumerate() {
+            let acc = &p.acc;
+            let ev = format_ident!("ev_{}", pi);
+            let dims = format_ident!("dims_{}", pi);
+            let pos = format_ident!("pos_{}", pi);
+            let off = format_ident!("off_{}", pi);
+            let s = format_ident!("s_{}", pi);
+            let params: Vec<Ident> = (0..p.args.len()).map(|i| format_ident!("a{}", i)).collect();
+            let idx_args: Vec<TokenStream> = params
+                .iter()
+                .map(|x| quote! { __rt::DomainValue::index(#x) as u32 })
+                .collect();
+            let prob_of = if p.query {
+                quote! {
+                    let k = self.g.#pos[i];
+                    if k != u32::MAX { self.raw.probs[self.g.#off + k as usize] } else { (self.g.#ev[i] == 1) as u8 as f64 }
+                }
+            } else {
+                quote! { (self.g.#ev[i] == 1) as u8 as f64 }
+            };
+            let val_of = if p.query {
+                quote! { self.st.#s[i] == 1 }
+            } else {
+                quote! { self.g.#ev[i] == 1 }
+            };
+            by_name.extend(quote! {
+                if pred == SCHEMA.predicates[#pi].name {
+                    let i = __rt::dense_index(&ids, &self.g.#dims);
+                    return Some({ #prob_of });
+                }
+            });
+            match p.block {
+                None => {
+                    let tys: Vec<&Ident> = p.args.iter().map(|&d| &self.doms[d].ty).collect();
+                    let doc = format!("P({}(..)) given the evidence.", p.name);
+                    let wdoc = format!("The value of `{}(..)` in this world.", p.name);
+                    marg.extend(quote! {
+                        #[doc = #doc]
+                        pub fn #acc(&self, #(#params: #tys),*) -> f64 {
+                            let i = __rt::dense_index(&[#(#idx_args),*], &self.g.#dims);
+                            #prob_of
+                        }
+                    });
+                    world.extend(quote! {
+                        #[doc = #wdoc]
+                        pub fn #acc(&self, #(#params: #tys),*) -> bool {
+                            let i = __rt::dense_index(&[#(#idx_args),*], &self.g.#dims);
+                            #val_of
+                        }
+                    });
+                }
+                Some(b) => {
+                    let others: Vec<usize> = (0..p.args.len()).filter(|&i| i != b).collect();
+                    let oparams: Vec<&Ident> = others.iter().map(|&i| &params[i]).collect();
+                    let otys: Vec<&Ident> =
+                        others.iter().map(|&i| &self.doms[p.args[i]].ty).collect();
+                    let vty = &self.doms[p.args[b]].ty;
+                    let full: Vec<TokenStream> = (0..p.args.len())
+                        .map(|i| {
+                            if i == b {
+                                quote! { j as u32 }
+                            } else {
+                                let x = &params[i];
+                                quote! { __rt::DomainValue::index(#x) as u32 }
+                            }
+                        })
+                        .collect();
+                    let doc = format!(
+                        "The distribution of the `!` argument of `{}(..)` given the evidence.",
+                        p.name
+                    );
+                    let wdoc = format!(
+                        "The value of the `!` argument of `{}(..)` in this world.",
+                        p.name
+                    );
+                    marg.extend(quote! {
+                        #[doc = #doc]
+                        pub fn #acc(&self, #(#oparams: #otys),*) -> Distribution<#vty> {
+                            let probs = (0..self.g.#dims[#b]).map(|j| {
+                                let i = __rt::dense_index(&[#(#full),*], &self.g.#dims);
+                                #prob_of
+                            }).collect();
+                            Distribution::from_probs(probs)
+                        }
+                    });
+                    world.extend(quote! {
+                        #[doc = #wdoc]
+                        pub fn #acc(&self, #(#oparams: #otys),*) -> #vty {
+                            for j in 0..self.g.#dims[#b] {
+                                let i = __rt::dense_index(&[#(#full),*], &self.g.#dims);
+                                if #val_of { return <#vty as __rt::DomainValue>::from_index(j); }
+                            }
+                            <#vty as __rt::DomainValue>::from_index(0)
+                        }
+                    });
+                }
+            }
+        }
+        quote! {
+            /// Marginal probabilities given the evidence: one accessor per predicate.
+            pub struct Marginals {
+                g: __Ground,
+                raw: ::mln_runtime::Marginals,
+                store: __rt::EvidenceStore,
+            }
+            impl Marginals {
+                #marg
+                /// The probability of `pred(args)` by names (`None` for an unknown name).
+                pub fn by_name(&self, pred: &str, args: &[&str]) -> Option<f64> {
+                    let p = SCHEMA.predicates.iter().position(|p| p.name == pred)?;
+                    let ds = SCHEMA.predicates[p].args;
+                    if ds.len() != args.len() { return None; }
+                    let mut ids = Vec::with_capacity(args.len());
+                    for (a, &d) in args.iter().zip(ds) {
+                        ids.push(self.store.domains[d].get(a)?);
+                    }
+                    #by_name
+                    None
+                }
+                /// The shared result type: probabilities of the unknown atoms, tallies, R-hat.
+                pub fn raw(&self) -> &::mln_runtime::Marginals { &self.raw }
+            }
+            /// A complete world (the MAP state): one accessor per predicate.
+            pub struct World {
+                g: __Ground,
+                st: __State,
+                store: __rt::EvidenceStore,
+            }
+            impl World { #world }
+        }
+    }
+}
+
+fn ident(s: &str) -> Ident {
+    Ident::new(s, Span::call_site())
+}
+
+fn var_ident(v: VarId) -> Ident {
+    format_ident!("x{}", v.0)
+}
+
+fn term_expr(t: &Term) -> TokenStream {
+    match t {
+        Term::Var(v) => {
+            let n = var_ident(*v);
+            quote! { #n }
+        }
+        Term::Const { id, .. } => {
+            let c = id.0;
+            quote! { #c }
+        }
+    }
+}
+
+/// `args == a` (the target atom's arguments), as an expression.
+fn same_as_target(args: &[Term]) -> TokenStream {
+    let conds = args.iter().enumerate().map(|(i, t)| {
+        let e = term_expr(t);
+        quote! { (#e) == a[#i] }
+    });
+    quote! { (true #(&& #conds)*) }
+}
+
+fn collect_occs(f: &Formula, quantified: bool, out: &mut Vec<Occ>) {
+    match f {
+        Formula::Atom(a) => out.push(Occ {
+            pred: a.predicate.index(),
+            args: a.args.clone(),
+            quantified,
+        }),
+        Formula::Equal(..) => {}
+        Formula::Not(g) => collect_occs(g, quantified, out),
+        Formula::And(gs) | Formula::Or(gs) => {
+            gs.iter().for_each(|g| collect_occs(g, quantified, out))
+        }
+        Formula::Implies(a, b) | Formula::Equiv(a, b) => {
+            collect_occs(a, quantified, out);
+            collect_occs(b, quantified, out);
+        }
+        Formula::Exists(_, b) | Formula::Forall(_, b) => collect_occs(b, true, out),
+    }
+}
+
+/// The constant value of `f` when atom occurrence `j` is false, whatever the other atoms are
+/// (`None` if it still depends on them). `counter` numbers occurrences in pre-order.
+fn fixed_when_false(f: &Formula, j: usize, counter: &mut usize) -> Option<bool> {
+    match f {
+        Formula::Atom(_) => {
+            let me = *counter;
+            *counter += 1;
+            if me == j { Some(false) } else { None }
+        }
+        Formula::Equal(l, r) => (l == r).then_some(true),
+        Formula::Not(g) => fixed_when_false(g, j, counter).map(|b| !b),
+        Formula::And(gs) => {
+            let vals: Vec<_> = gs.iter().map(|g| fixed_when_false(g, j, counter)).collect();
+            if vals.contains(&Some(false)) {
+                Some(false)
+            } else if vals.iter().all(|v| *v == Some(true)) {
+                Some(true)
+            } else {
+                None
+            }
+        }
+        Formula::Or(gs) => {
+            let vals: Vec<_> = gs.iter().map(|g| fixed_when_false(g, j, counter)).collect();
+            if vals.contains(&Some(true)) {
+                Some(true)
+            } else if vals.iter().all(|v| *v == Some(false)) {
+                Some(false)
+            } else {
+                None
+            }
+        }
+        Formula::Implies(a, b) => {
+            let (x, y) = (
+                fixed_when_false(a, j, counter),
+                fixed_when_false(b, j, counter),
+            );
+            match (x, y) {
+                (Some(false), _) | (_, Some(true)) => Some(true),
+                (Some(true), Some(false)) => Some(false),
+                _ => None,
+            }
+        }
+        Formula::Equiv(a, b) => {
+            let (x, y) = (
+                fixed_when_false(a, j, counter),
+                fixed_when_false(b, j, counter),
+            );
+            match (x, y) {
+                (Some(x), Some(y)) => Some(x == y),
+                _ => None,
+            }
+        }
+        Formula::Exists(_, b) | Formula::Forall(_, b) => fixed_when_false(b, j, counter),
+    }
+}
