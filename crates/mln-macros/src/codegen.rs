@@ -642,6 +642,11 @@ impl<'m> Gen<'m> {
                     let #hc = vec![0u8; #unk.len()];
                 });
                 prep_fill.extend(quote! { #unk, #uarg, #base, #hc, #pos, #off, });
+                if p.block.is_none() {
+                    let sing = format_ident!("sing_{}", pi);
+                    fields.extend(quote! { #sing: Vec<u32>, });
+                    prep_fill.extend(quote! { #sing: Vec::new(), });
+                }
                 total = quote! { #total + g.#unk.len() };
             }
         }
@@ -740,13 +745,18 @@ impl<'m> Gen<'m> {
             })
             .collect();
         let _ = total;
+        let (clusters, any_fns) = self.cluster_parts();
         quote! {
             /// Everything inference needs about one evidence, prepared once.
             struct __Ground {
                 n: [usize; #nd],
                 total: usize,
+                /// Sets of unknown atoms tied by hard formulas, resampled jointly (ids as in
+                /// the tallies).
+                clusters: Vec<Vec<u32>>,
                 #fields
             }
+            #any_fns
             /// A chain's world: the values of the query predicates' atoms.
             #[derive(Clone)]
             struct __State { #st_fields }
@@ -766,14 +776,156 @@ impl<'m> Gen<'m> {
                 let mut __total = 0usize;
                 let g = __N { n };
                 #prep
-                let mut g = __Ground { n: g_n, total: __total, #prep_fill };
+                let mut g = __Ground { n: g_n, total: __total, clusters: Vec::new(), #prep_fill };
                 let __st0 = __State::evidence(&g);
                 #caches
+                #clusters
                 Ok(g)
             }
             /// Domain sizes, for the dims of `__prepare` before the grounding exists.
             struct __N { n: [usize; #nd] }
         }
+    }
+
+    /// The hard-cluster computation of `__prepare`, and the functions that reach an unknown
+    /// atom of any predicate by its global id.
+    fn cluster_parts(&self) -> (TokenStream, TokenStream) {
+        let mut links = TokenStream::new();
+        for (pl, plan) in self.plans.iter().enumerate() {
+            if matches!(self.forms[plan.f].kind, Kind::Soft(_)) {
+                continue;
+            }
+            let c = format_ident!("c_{}", pl);
+            let unk = format_ident!("unk_{}", plan.pred);
+            let uarg = format_ident!("uarg_{}", plan.pred);
+            let off = format_ident!("off_{}", plan.pred);
+            let lf = format_ident!("__links_{}", pl);
+            let w = plan.loop_vars.len();
+            let iter = if w == 0 {
+                quote! { (0..g.#c.count(i)).map(|_| &[][..]) }
+            } else {
+                quote! { g.#c.run(i).chunks_exact(#w) }
+            };
+            links.extend(quote! {
+                for i in 0..g.#unk.len() {
+                    let a = &g.#uarg[i];
+                    let me = (g.#off + i) as u32;
+                    for item in #iter {
+                        #lf(&g, a, item, &mut |q, idx| __links.push((me, __gid(&g, q, idx) as u32)));
+                    }
+                }
+            });
+        }
+        let mut blocks = TokenStream::new();
+        let mut sings = TokenStream::new();
+        let mut gid_arms = TokenStream::new();
+        let mut delta_arms = TokenStream::new();
+        let mut get_arms = TokenStream::new();
+        let mut set_arms = TokenStream::new();
+        for (pi, p) in self.preds.iter().enumerate() {
+            if !p.query {
+                continue;
+            }
+            let unk = format_ident!("unk_{}", pi);
+            let off = format_ident!("off_{}", pi);
+            let pos = format_ident!("pos_{}", pi);
+            let s = format_ident!("s_{}", pi);
+            let delta = format_ident!("__delta_{}", pi);
+            gid_arms.extend(quote! { #pi => g.#off + g.#pos[idx] as usize, });
+            if p.block.is_some() {
+                blocks
+                    .extend(quote! { for i in 0..g.#unk.len() { __in_block[g.#off + i] = true; } });
+            } else {
+                let sing = format_ident!("sing_{}", pi);
+                sings.extend(quote! {
+                    g.#sing = (0..g.#unk.len() as u32).filter(|&i| !__member[g.#off + i as usize]).collect();
+                });
+                let range = quote! { gid >= g.#off && gid < g.#off + g.#unk.len() };
+                delta_arms.extend(quote! { if #range { return #delta(g, st, gid - g.#off); } });
+                get_arms.extend(
+                    quote! { if #range { return st.#s[g.#unk[gid - g.#off] as usize] != 0; } },
+                );
+                set_arms.extend(quote! { if #range { st.#s[g.#unk[gid - g.#off] as usize] = v as u8; return; } });
+            }
+        }
+        let clusters = quote! {
+            {
+                let mut __links: Vec<(u32, u32)> = Vec::new();
+                #links
+                let mut __in_block = vec![false; g.total];
+                #blocks
+                let (cl, __member) = __rt::hard_clusters(g.total, &__links, &__in_block);
+                g.clusters = cl;
+                #sings
+            }
+        };
+        let any_fns = quote! {
+            /// The global id (tally index) of unknown atom `idx` of query predicate `q`.
+            fn __gid(g: &__Ground, q: usize, idx: usize) -> usize {
+                match q { #gid_arms _ => unreachable!() }
+            }
+            #[inline]
+            fn __delta_any(g: &__Ground, st: &__State, gid: usize) -> (f64, u8) {
+                #delta_arms
+                unreachable!()
+            }
+            #[inline]
+            fn __get_any(g: &__Ground, st: &__State, gid: usize) -> bool {
+                #get_arms
+                unreachable!()
+            }
+            #[inline]
+            fn __set_any(g: &__Ground, st: &mut __State, gid: usize, v: bool) {
+                #set_arms
+                unreachable!()
+            }
+            /// Resamples (or with `greedy`, maximises) the atoms of each hard cluster jointly:
+            /// their `2^k` states in Gray-code order, infeasible states excluded.
+            fn __clusters(g: &__Ground, st: &mut __State, scratch: &mut [f64], rng: &mut ::mln_runtime::Rng, greedy: bool) -> bool {
+                let mut changed = false;
+                for atoms in &g.clusters {
+                    let k = atoms.len();
+                    let feasible = |st: &__State| atoms.iter().all(|&a| {
+                        let (_, h) = __delta_any(g, st, a as usize);
+                        h & (if __get_any(g, st, a as usize) { 1 } else { 2 }) == 0
+                    });
+                    let mut energy = 0.0;
+                    let mut mask = 0usize;
+                    scratch[0] = if feasible(st) { 0.0 } else { f64::NEG_INFINITY };
+                    for i in 1..1usize << k {
+                        let j = i.trailing_zeros() as usize;
+                        let a = atoms[j] as usize;
+                        let (d, _) = __delta_any(g, st, a);
+                        let cur = __get_any(g, st, a);
+                        energy += if cur { -d } else { d };
+                        __set_any(g, st, a, !cur);
+                        mask ^= 1 << j;
+                        scratch[mask] = if feasible(st) { energy } else { f64::NEG_INFINITY };
+                    }
+                    let e = &mut scratch[..1usize << k];
+                    let pick = if greedy {
+                        let mut best: Option<usize> = None;
+                        for m in 0..e.len() {
+                            if e[m] > f64::NEG_INFINITY && best.is_none_or(|b| e[m] > e[b]) { best = Some(m); }
+                        }
+                        best.unwrap_or(0)
+                    } else {
+                        __rt::draw_block(rng, e).unwrap_or(0)
+                    };
+                    if pick != 0 { changed = true; }
+                    let mut diff = mask ^ pick;
+                    while diff != 0 {
+                        let j = diff.trailing_zeros() as usize;
+                        let a = atoms[j] as usize;
+                        let cur = __get_any(g, st, a);
+                        __set_any(g, st, a, !cur);
+                        diff &= diff - 1;
+                    }
+                }
+                changed
+            }
+        };
+        (clusters, any_fns)
     }
 
     /// Adds a folded grounding's `t`/`f` to the atom's constant part.
@@ -1037,6 +1189,27 @@ impl<'m> Gen<'m> {
                 quote! { let #name: u32 = item[#i]; }
             })
             .collect();
+        // The other unknown atoms of a grounding (for hard clusters).
+        let links_fn = format_ident!("__links_{}", pl);
+        let mut link_stmts = TokenStream::new();
+        for (j, o) in form.occs.iter().enumerate() {
+            if j == plan.k || plan.guards.contains(&j) || !self.preds[o.pred].query || o.quantified
+            {
+                continue;
+            }
+            let ev = format_ident!("ev_{}", o.pred);
+            let idx = self.index_expr(o.pred, &o.args);
+            let q = o.pred;
+            let skip = if o.pred == plan.pred {
+                let same = same_as_target(&o.args);
+                quote! { !(#same) && }
+            } else {
+                quote! {}
+            };
+            link_stmts.extend(quote! {
+                { let i = #idx; if #skip g.#ev[i] == __rt::UNKNOWN { f(#q, i); } }
+            });
+        }
         let mut counter = 0;
         let body = self.eval_expr(&def.formula, form, plan, &mut counter);
         let w = plan.loop_vars.len();
@@ -1053,6 +1226,11 @@ impl<'m> Gen<'m> {
                 #binds
                 #item_binds
                 #dyn_expr
+            }
+            fn #links_fn(g: &__Ground, a: &[u32; #a], item: &[u32], f: &mut impl FnMut(usize, usize)) {
+                #binds
+                #item_binds
+                #link_stmts
             }
             #[inline(always)]
             fn #eval(g: &__Ground, st: &__State, a: &[u32; #a], item: &[u32], v: bool) -> bool {
@@ -1231,8 +1409,10 @@ impl<'m> Gen<'m> {
                     }
                 });
             } else {
+                let sing = format_ident!("sing_{}", pi);
                 sweep.extend(quote! {
-                    for i in 0..g.#unk.len() {
+                    for &i in &g.#sing {
+                        let i = i as usize;
                         let (d, h) = #delta(g, st, i);
                         let a = g.#unk[i] as usize;
                         let new = match h {
@@ -1245,7 +1425,8 @@ impl<'m> Gen<'m> {
                     }
                 });
                 icm.extend(quote! {
-                    for i in 0..g.#unk.len() {
+                    for &i in &g.#sing {
+                        let i = i as usize;
                         let (d, h) = #delta(g, st, i);
                         let a = g.#unk[i] as usize;
                         let cur = st.#s[a] != 0;
@@ -1298,7 +1479,7 @@ impl<'m> Gen<'m> {
             }
             impl<'g> __Chain<'g> {
                 fn new(g: &'g __Ground, rng: &mut ::mln_runtime::Rng) -> Self {
-                    let scratch = vec![0.0; #max_block];
+                    let scratch = vec![0.0; (#max_block).max(g.clusters.iter().map(|c| 1usize << c.len()).max().unwrap_or(0))];
                     let mut c = __Chain { g, st: __State::random(g, rng), scratch };
                     // A few sweeps that let the hard formulas settle before burn-in counts.
                     for _ in 0..3 { ::mln_runtime::Chain::step(&mut c, rng); }
@@ -1308,12 +1489,17 @@ impl<'m> Gen<'m> {
             #[inline(always)]
             fn __sweep(g: &__Ground, st: &mut __State, scratch: &mut [f64], rng: &mut ::mln_runtime::Rng) {
                 #sweep
+                if !g.clusters.is_empty() { __clusters(g, st, scratch, rng, false); }
             }
             /// Iterated conditional modes: each atom (block) to its most probable value given
             /// the rest; true if something changed.
             fn __icm(g: &__Ground, st: &mut __State, scratch: &mut [f64]) -> bool {
                 let mut changed = false;
                 #icm
+                if !g.clusters.is_empty() {
+                    let mut rng = ::mln_runtime::Rng::new(0);
+                    changed |= __clusters(g, st, scratch, &mut rng, true);
+                }
                 changed
             }
             fn __from_marginals(g: &__Ground, st: &mut __State, probs: &[f64]) {
@@ -1370,7 +1556,7 @@ impl<'m> Gen<'m> {
                     let raw = Self::run(&g, cfg);
                     let mut rng = ::mln_runtime::Rng::new(cfg.seed);
                     let mut st = __State::random(&g, &mut rng);
-                    let mut scratch = vec![0.0; { let g = &g; #max_block }];
+                    let mut scratch = vec![0.0; { let g = &g; (#max_block).max(g.clusters.iter().map(|c| 1usize << c.len()).max().unwrap_or(0)) }];
                     __from_marginals(&g, &mut st, &raw.probs);
                     for _ in 0..100 {
                         if !__icm(&g, &mut st, &mut scratch) { break; }

@@ -1,0 +1,162 @@
+//! One set of models, two engines, one assertion: the sampler that `mln!` generates against
+//! the interpreted runtime (grounding + Gibbs) and exact enumeration, on the shared examples.
+
+use mln_runtime::ground::{GroundOptions, ground};
+use mln_runtime::syntax::{ParseOptions, load_databases, parse_model};
+use mln_runtime::{GibbsConfig, exact, gibbs};
+
+mln_runtime::mln!(mod smokers = "../../../shared/data/mln-examples/smokers/mlns/wts.pybpll.smoking-train-smoking.mln",
+    query = [Smokes, Cancer]);
+mln_runtime::mln!(mod tweety_conj = "../../../shared/data/mln-examples/tweety/mlns/tweety-conj.mln",
+    query = [flies, penguin, bird]);
+mln_runtime::mln!(mod tweety_kreator = "../../../shared/data/mln-examples/tweety/mlns/tweety-kreator.mln",
+    query = [flies, penguin]);
+mln_runtime::mln!(mod tweety_noisyor = "../../../shared/data/mln-examples/tweety/mlns/tweety-noisyor.mln",
+    query = [flies, flyingBird, flyingPenguin, penguin]);
+mln_runtime::mln!(mod vegetarians = "../../../shared/data/mln-examples/vegetarians/mlns/vegetarian-motivation.mln",
+    query = [vegetarian, vegetarianDish, orders, female, friends]);
+
+const EX: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../../shared/data/mln-examples/"
+);
+
+fn cfg(seed: u64) -> GibbsConfig {
+    GibbsConfig {
+        samples: 20_000,
+        burn_in: 500,
+        chains: 4,
+        seed,
+        ..Default::default()
+    }
+}
+
+/// Generated Gibbs, interpreted Gibbs and exact marginals of every query atom agree.
+macro_rules! equivalent {
+    ($m:ident, $db:expr, [$($q:expr),*], $tol:expr) => {{
+        let model = parse_model($m::SOURCE, "model.mln", &ParseOptions::default()).unwrap();
+        let dbs = load_databases(&model, format!("{EX}{}", $db)).unwrap();
+        for (w, db) in dbs.iter().enumerate() {
+            let ev = $m::Evidence::from_database(&model, db).unwrap();
+            let opts = GroundOptions { queries: vec![$($q.to_string()),*], ..Default::default() };
+            let grounding = ground(&model, db, &opts).unwrap();
+            let net = &grounding.network;
+            let oracle = exact(net, 1 << 22).unwrap().marginals.probs;
+            let interp = gibbs(net, &cfg(11)).unwrap().probs;
+            let compiled = $m::Model::new().gibbs(&ev, &cfg(11));
+            let mut worst: (f64, String) = (0.0, String::new());
+            for a in 0..net.n_atoms() {
+                let name = grounding.atom_name(a as u32).to_string();
+                let (pred, args) = name.split_once('(').unwrap();
+                let args: Vec<&str> = args.trim_end_matches(')').split(',').map(str::trim).collect();
+                let got = compiled.by_name(pred, &args).unwrap_or_else(|| panic!("no atom {name}"));
+                assert!(
+                    (got - oracle[a]).abs() < $tol && (interp[a] - oracle[a]).abs() < $tol,
+                    "{} world {w} {name}: exact {:.4} interpreted {:.4} generated {:.4}",
+                    stringify!($m), oracle[a], interp[a], got
+                );
+                let e = (got - oracle[a]).abs();
+                if e > worst.0 { worst = (e, name); }
+            }
+            // Query atoms fixed by evidence are reported as evidence.
+            for (atom, v) in &grounding.query_evidence {
+                let p = &model.predicate(atom.predicate).name;
+                let args: Vec<&str> = atom.args.iter().zip(&model.predicate(atom.predicate).args)
+                    .map(|(c, d)| db.domain(*d).constant_name(*c)).collect();
+                assert_eq!(compiled.by_name(p, &args), Some(*v as u8 as f64));
+            }
+            eprintln!("{} world {w}: {} atoms, worst |generated - exact| = {:.4} at {}",
+                stringify!($m), net.n_atoms(), worst.0, worst.1);
+        }
+    }};
+}
+
+#[test]
+fn smokers() {
+    equivalent!(
+        smokers,
+        "smokers/dbs/smoking-test.db",
+        ["Smokes", "Cancer"],
+        0.03
+    );
+}
+
+#[test]
+fn tweety() {
+    equivalent!(
+        tweety_conj,
+        "tweety/dbs/query1.db",
+        ["flies", "penguin", "bird"],
+        0.03
+    );
+    equivalent!(
+        tweety_conj,
+        "tweety/dbs/query2.db",
+        ["flies", "penguin", "bird"],
+        0.03
+    );
+    equivalent!(
+        tweety_kreator,
+        "tweety/dbs/query1.db",
+        ["flies", "penguin"],
+        0.03
+    );
+    equivalent!(
+        tweety_noisyor,
+        "tweety/dbs/query2.db",
+        ["flies", "flyingBird", "flyingPenguin", "penguin"],
+        0.03
+    );
+}
+
+#[test]
+fn vegetarians() {
+    equivalent!(
+        vegetarians,
+        "vegetarians/dbs/vegetarian-2-2.db",
+        [
+            "vegetarian",
+            "vegetarianDish",
+            "orders",
+            "female",
+            "friends"
+        ],
+        0.03
+    );
+    equivalent!(
+        vegetarians,
+        "vegetarians/dbs/vegetarian-2-2-orders-vegdish.db",
+        [
+            "vegetarian",
+            "vegetarianDish",
+            "orders",
+            "female",
+            "friends"
+        ],
+        0.03
+    );
+}
+
+/// Same seed, same marginals, bit for bit; another seed, other samples.
+#[test]
+fn same_seed_same_bits() {
+    let model = parse_model(smokers::SOURCE, "model.mln", &ParseOptions::default()).unwrap();
+    let db = &load_databases(&model, format!("{EX}smokers/dbs/smoking-test.db")).unwrap()[0];
+    let ev = smokers::Evidence::from_database(&model, db).unwrap();
+    let c = GibbsConfig {
+        samples: 2_000,
+        ..cfg(5)
+    };
+    let a = smokers::Model::new().gibbs(&ev, &c);
+    let b = smokers::Model::new().gibbs(&ev, &c);
+    let bits = |m: &smokers::Marginals| {
+        m.raw()
+            .probs
+            .iter()
+            .map(|p| p.to_bits())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(bits(&a), bits(&b));
+    let other = smokers::Model::new().gibbs(&ev, &GibbsConfig { seed: 6, ..c });
+    assert_ne!(bits(&a), bits(&other));
+}
