@@ -17,11 +17,14 @@ struct Cli {
 enum Command {
     /// Parse and check a model and evidence; print a summary or the errors.
     Check(cmd::check::CheckArgs),
+    /// Segment an RGB-D capture and write shape and spatial-relation evidence.
+    Perceive(cmd::perceive::PerceiveArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Check(args) => cmd::check::run(&args),
+        Command::Perceive(args) => cmd::perceive::run(&args),
     }
 }

@@ -44,6 +44,9 @@ fn main() {
                 "patch" => params.min_patch = f as usize,
                 "minh" => params.min_height = f,
                 "bound" => params.min_boundary = f as usize,
+                "satmax" => params.satellite_max = f as usize,
+                "satratio" => params.satellite_ratio = f,
+                "minseg" => params.min_segment = f as usize,
                 _ => panic!("unknown {k}"),
             }
         }

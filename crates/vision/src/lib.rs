@@ -10,14 +10,20 @@
 pub mod cloud;
 pub mod depth;
 pub mod eval;
+pub mod evidence;
 mod font;
 pub mod geom;
 pub mod grid;
 pub mod lzf;
 pub mod normals;
 pub mod pcd;
+pub mod pipeline;
 pub mod ransac;
+pub mod relations;
 pub mod render;
 pub mod segment;
+pub mod shapes;
 
 pub use cloud::PointCloud;
+pub use pcd::{PcdError, PcdFormat, read_pcd, write_pcd};
+pub use pipeline::{PerceiveParams, Perception, perceive};

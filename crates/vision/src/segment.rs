@@ -71,6 +71,11 @@ pub struct SegmentParams {
     pub step_angle: f64,
     /// Convexity merging: share of a seam's pixel pairs that must be convex.
     pub convex_share: f64,
+    /// Groups under this many pixels that touch a group `1 / satellite_ratio` times their size
+    /// join it (caps, handles, lids).
+    pub satellite_max: usize,
+    /// See `satellite_max`.
+    pub satellite_ratio: f64,
 }
 
 impl Default for SegmentParams {
@@ -93,8 +98,8 @@ impl Default for SegmentParams {
             min_segment: 200,
             normal_radius: 4,
             connect_jump: 0.02,
-            smooth_angle: 7.0,
-            curvature: 0.04,
+            smooth_angle: 10.0,
+            curvature: 0.03,
             min_patch: 40,
             flat_angle: 10.0,
             convex_tolerance: 10.0,
@@ -102,6 +107,8 @@ impl Default for SegmentParams {
             tile: 8,
             step_angle: 20.0,
             convex_share: 0.5,
+            satellite_max: 1500,
+            satellite_ratio: 0.2,
         }
     }
 }
@@ -179,6 +186,8 @@ pub struct Segmentation {
     pub label_image: Option<Vec<u32>>,
     /// Object candidate points (above the plane, within its hull).
     pub candidates: usize,
+    /// Normals of the candidate points estimated during segmentation (NaN elsewhere), if any.
+    pub point_normals: Option<Vec<[f32; 3]>>,
     /// Seconds spent: plane, objects.
     pub timings: [f64; 2],
 }
@@ -308,8 +317,19 @@ pub fn segment(
             h > params.min_height && h < params.max_height && plane.over(&p)
         })
         .collect();
+    let mut point_normals = None;
     let clusters: Vec<Vec<u32>> = match (&grid, params.method) {
-        (Some(g), Method::RegionGrowing) => region_growing(cloud, g, &cand, params),
+        (Some(g), Method::RegionGrowing) => {
+            let (c, nc) = region_growing(cloud, g, &cand, params);
+            let mut pn = vec![[f32::NAN; 3]; cloud.len()];
+            for (px, &i) in g.index.iter().enumerate() {
+                if i != EMPTY {
+                    pn[i as usize] = nc[px].0;
+                }
+            }
+            point_normals = Some(pn);
+            c
+        }
         _ => euclidean_clusters(
             &cloud.points,
             &cand,
@@ -368,6 +388,7 @@ pub fn segment(
         grid,
         label_image,
         candidates: cand.len(),
+        point_normals,
         timings: [(t1 - t0).as_secs_f64(), (t2 - t1).as_secs_f64()],
     })
 }
@@ -437,6 +458,88 @@ pub fn euclidean_clusters(
     out
 }
 
+/// Neighbouring, connected pixel pairs between different labels of `lab` (NONE = unlabelled),
+/// counted per unordered label pair, sorted.
+fn patch_adjacency(
+    lab: &[u32],
+    w: usize,
+    h: usize,
+    connected: &impl Fn(usize, usize) -> bool,
+) -> Vec<((u32, u32), usize)> {
+    let mut adj: HashMap<(u32, u32), usize> = HashMap::new();
+    for y in 0..h {
+        for x in 0..w {
+            let a = y * w + x;
+            let la = lab[a];
+            if la == u32::MAX {
+                continue;
+            }
+            for (dx, dy) in [(1isize, 0isize), (0, 1), (1, 1), (-1, 1)] {
+                let (xx, yy) = (x as isize + dx, y as isize + dy);
+                if xx < 0 || yy < 0 || xx >= w as isize || yy >= h as isize {
+                    continue;
+                }
+                let b = yy as usize * w + xx as usize;
+                let lb = lab[b];
+                if lb == u32::MAX || lb == la || !connected(a, b) {
+                    continue;
+                }
+                *adj.entry((la.min(lb), la.max(lb))).or_insert(0) += 1;
+            }
+        }
+    }
+    let mut v: Vec<_> = adj.into_iter().collect();
+    v.sort();
+    v
+}
+
+/// Joins groups, smallest first, to the neighbour group they share the longest border with,
+/// when `join(own size, neighbour size, border)` says so. `sizes` is indexed by root.
+fn absorb(
+    dsu: &mut Dsu,
+    sizes: &mut [usize],
+    adj: &[((u32, u32), usize)],
+    join: impl Fn(usize, usize, usize) -> bool,
+) {
+    let n = sizes.len();
+    let mut nbrs: Vec<Vec<(u32, usize)>> = vec![Vec::new(); n];
+    for &((a, b), c) in adj {
+        nbrs[a as usize].push((b, c));
+        nbrs[b as usize].push((a, c));
+    }
+    let mut members: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for r in 0..n as u32 {
+        members[dsu.find(r) as usize].push(r);
+    }
+    let mut roots: Vec<u32> = (0..n as u32).filter(|&r| dsu.find(r) == r).collect();
+    roots.sort_by_key(|&r| (sizes[r as usize], r));
+    for r in roots {
+        let root = dsu.find(r);
+        let mut border: HashMap<u32, usize> = HashMap::new();
+        for &m in &members[root as usize] {
+            for &(b, c) in &nbrs[m as usize] {
+                let rb = dsu.find(b);
+                if rb != root {
+                    *border.entry(rb).or_default() += c;
+                }
+            }
+        }
+        let best = border
+            .into_iter()
+            .max_by_key(|&(b, c)| (c, std::cmp::Reverse(b)));
+        if let Some((b, c)) = best {
+            if join(sizes[root as usize], sizes[b as usize], c) {
+                let total = sizes[root as usize] + sizes[b as usize];
+                let new = dsu.union(b, root);
+                let old = if new == b { root } else { b };
+                let moved = std::mem::take(&mut members[old as usize]);
+                members[new as usize].extend(moved);
+                sizes[new as usize] = total;
+            }
+        }
+    }
+}
+
 struct Dsu(Vec<u32>);
 
 impl Dsu {
@@ -470,7 +573,7 @@ pub fn region_growing(
     grid: &Grid,
     cand: &[u32],
     params: &SegmentParams,
-) -> Vec<Vec<u32>> {
+) -> (Vec<Vec<u32>>, Vec<NormalCurv>) {
     let (w, h) = (grid.width, grid.height);
     let npx = w * h;
     let mut mask = vec![false; npx];
@@ -557,17 +660,23 @@ pub fn region_growing(
             }
         }
     }
-    for px in 0..npx {
-        let r = region[px];
-        if r == NONE {
-            continue;
+    // Tiny patches (edge and rim pixels that fitted no smooth neighbour) first join the
+    // neighbour they share the longest border with, so that the convexity test below sees the
+    // surfaces on both sides of an edge as neighbours.
+    let mut sizes = vec![0usize; stats.len()];
+    for &r in &region {
+        if r != NONE {
+            sizes[r as usize] += 1;
         }
-        let s = &mut stats[r as usize];
-        s.n += 1;
-        s.sum += v3(pt(px));
-        let n = nc[px].0;
-        if has_normal(&n) {
-            s.nsum += v3(&n);
+    }
+    let adj = patch_adjacency(&region, w, h, &connected);
+    let mut dsu = Dsu((0..stats.len() as u32).collect());
+    absorb(&mut dsu, &mut sizes, &adj, |own, _other, _border| {
+        own < params.min_patch
+    });
+    for r in region.iter_mut() {
+        if *r != NONE {
+            *r = dsu.find(*r);
         }
     }
     // Tiles: the pixels of one patch inside one `tile x tile` cell. Their centroids and mean
@@ -599,42 +708,13 @@ pub fn region_growing(
             s.nsum += v3(&n);
         }
     }
-    // Neighbouring pixel pairs between tiles (and, summed, between patches).
-    let mut tadj: HashMap<(u32, u32), usize> = HashMap::new();
-    let mut adj: HashMap<(u32, u32), usize> = HashMap::new();
-    for y in 0..h {
-        for x in 0..w {
-            let a = y * w + x;
-            let ta = tile_of[a];
-            if ta == NONE {
-                continue;
-            }
-            for (dx, dy) in [(1isize, 0isize), (0, 1), (1, 1), (-1, 1)] {
-                let (xx, yy) = (x as isize + dx, y as isize + dy);
-                if xx < 0 || yy < 0 || xx >= w as isize || yy >= h as isize {
-                    continue;
-                }
-                let b = yy as usize * w + xx as usize;
-                let tb = tile_of[b];
-                if tb == NONE || tb == ta || !connected(a, b) {
-                    continue;
-                }
-                *tadj.entry((ta.min(tb), ta.max(tb))).or_insert(0) += 1;
-                let (ra, rb) = (region[a], region[b]);
-                if ra != rb {
-                    *adj.entry((ra.min(rb), ra.max(rb))).or_insert(0) += 1;
-                }
-            }
-        }
-    }
-    let np = stats.len();
-    let mut dsu = Dsu((0..np as u32).collect());
+    let tadj = patch_adjacency(&tile_of, w, h, &connected);
     // Convexity (LCCP) of every tile seam between two patches, tallied per patch pair.
     let cos_flat = params.flat_angle.to_radians().cos();
     let sin_tol = params.convex_tolerance.to_radians().sin();
     let sin_step = params.step_angle.to_radians().sin();
     let mut tally: HashMap<(u32, u32), (usize, usize)> = HashMap::new();
-    for (&(a, b), &c) in &tadj {
+    for &((a, b), c) in &tadj {
         let (pa, pb) = (tile_patch[a as usize], tile_patch[b as usize]);
         if pa == pb {
             continue;
@@ -666,45 +746,21 @@ pub fn region_growing(
     pairs.sort();
     for ((a, b), (cv, cc)) in pairs {
         if cv >= params.min_boundary && cv as f64 >= params.convex_share * (cv + cc) as f64 {
-            dsu.union(a, b);
+            let (ra, rb) = (dsu.find(a), dsu.find(b));
+            if ra != rb {
+                let total = sizes[ra as usize] + sizes[rb as usize];
+                let new = dsu.union(ra, rb);
+                sizes[new as usize] = total;
+            }
         }
     }
-    // Small groups join the neighbour they share the longest border with.
-    let mut size = vec![0usize; np];
-    for (r, s) in stats.iter().enumerate() {
-        size[dsu.find(r as u32) as usize] += s.n;
-    }
-    let mut gadj: HashMap<u32, Vec<(u32, usize)>> = HashMap::new();
-    let mut edges: Vec<((u32, u32), usize)> = adj.into_iter().collect();
-    edges.sort();
-    for &((a, b), c) in &edges {
-        let (ra, rb) = (dsu.find(a), dsu.find(b));
-        if ra != rb {
-            gadj.entry(ra).or_default().push((rb, c));
-            gadj.entry(rb).or_default().push((ra, c));
-        }
-    }
-    let mut small: Vec<u32> = (0..np as u32)
-        .filter(|&r| dsu.find(r) == r && size[r as usize] < params.min_patch)
-        .collect();
-    small.sort_by_key(|&r| (size[r as usize], r));
-    for r in small {
-        let Some(list) = gadj.get(&r) else { continue };
-        let mut border: HashMap<u32, usize> = HashMap::new();
-        for &(b, c) in list {
-            *border.entry(dsu.find(b)).or_default() += c;
-        }
-        let root = dsu.find(r);
-        let best = border
-            .into_iter()
-            .filter(|&(b, _)| b != root)
-            .max_by_key(|&(b, c)| (c, std::cmp::Reverse(b)));
-        if let Some((b, _)) = best {
-            let total = size[root as usize] + size[b as usize];
-            let new = dsu.union(b, root);
-            size[new as usize] = total;
-        }
-    }
+    // Satellites (caps, handles, lids: much smaller than a group they touch along a real
+    // border) join it.
+    absorb(&mut dsu, &mut sizes, &adj, |own, other, border| {
+        own < params.satellite_max
+            && border >= params.min_boundary
+            && (own as f64) < params.satellite_ratio * other as f64
+    });
     let mut groups: HashMap<u32, Vec<u32>> = HashMap::new();
     for px in 0..npx {
         let r = region[px];
@@ -716,5 +772,5 @@ pub fn region_growing(
     let mut out: Vec<Vec<u32>> = groups.into_values().collect();
     // Projected grids: points that lost the z-buffer follow their pixel later (in `segment`).
     out.sort_by_key(|g| g[0]);
-    out
+    (out, nc)
 }

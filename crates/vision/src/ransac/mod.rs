@@ -99,6 +99,16 @@ fn inliers_of<M: Model>(m: &M, data: &Data, thr: f64) -> Vec<u32> {
 /// Fits model `M` to `data`; `None` when there are fewer points than a sample or no sample
 /// gave a model.
 pub fn ransac<M: Model>(data: &Data, params: &RansacParams) -> Option<Fit<M>> {
+    ransac_with(data, params, |_: &M| true)
+}
+
+/// [`ransac`] keeping only hypotheses (and refits) that `accept` admits, such as radii in a
+/// plausible range.
+pub fn ransac_with<M: Model>(
+    data: &Data,
+    params: &RansacParams,
+    accept: impl Fn(&M) -> bool + Sync,
+) -> Option<Fit<M>> {
     let n = data.indices.len();
     if n < M::SAMPLE || n == 0 {
         return None;
@@ -114,7 +124,7 @@ pub fn ransac<M: Model>(data: &Data, params: &RansacParams) -> Option<Fit<M>> {
         let mut hyps = Vec::with_capacity(batch);
         for _ in 0..batch {
             draw(&mut rng, data.indices, &mut sample);
-            if let Some(m) = M::from_sample(data, &sample) {
+            if let Some(m) = M::from_sample(data, &sample).filter(|m| accept(m)) {
                 hyps.push(m);
             }
         }

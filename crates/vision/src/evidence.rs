@@ -1,0 +1,97 @@
+//! The evidence database (`.db` text) that the MLN classifier reads.
+//!
+//! Written here as plain text so that vision depends on no MLN crate. Items are `item1`,
+//! `item2`, ... in segment order (left to right in the image); one true ground atom per line,
+//! unknown atoms omitted; `//` comments say where it came from.
+
+use std::fmt::Write;
+
+/// What an evidence database says about one scene.
+#[derive(Debug, Clone, Default)]
+pub struct Evidence {
+    /// Number of items.
+    pub items: usize,
+    /// Shape predicates per item (0-based).
+    pub shapes: Vec<Vec<&'static str>>,
+    /// `isLeftTo(a, b)` pairs (0-based).
+    pub left_of: Vec<(usize, usize)>,
+    /// `isAbove(a, b)` pairs (0-based).
+    pub above: Vec<(usize, usize)>,
+    /// `scene(...)` argument, when given.
+    pub scene: Option<String>,
+}
+
+/// The name of item `k` (0-based).
+pub fn item_name(k: usize) -> String {
+    format!("item{}", k + 1)
+}
+
+impl Evidence {
+    /// The `.db` text; `source` goes into the header comment.
+    pub fn to_db(&self, source: &str) -> String {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "// evidence from {source}: {} items, left to right",
+            self.items
+        );
+        if let Some(sc) = &self.scene {
+            let _ = writeln!(s, "scene({sc})");
+        }
+        for (k, preds) in self.shapes.iter().enumerate() {
+            for p in preds {
+                let _ = writeln!(s, "{p}({})", item_name(k));
+            }
+        }
+        for &(a, b) in &self.left_of {
+            let _ = writeln!(s, "isLeftTo({}, {})", item_name(a), item_name(b));
+        }
+        for &(a, b) in &self.left_of {
+            let _ = writeln!(s, "isRightTo({}, {})", item_name(b), item_name(a));
+        }
+        for &(a, b) in &self.above {
+            let _ = writeln!(s, "isAbove({}, {})", item_name(a), item_name(b));
+        }
+        s
+    }
+}
+
+/// Whether `s` can stand as a constant in a `.db` file (a name or a number).
+pub fn is_constant(s: &str) -> bool {
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) if f.is_ascii_alphanumeric() || f == '_' => {
+            c.all(|x| x.is_ascii_alphanumeric() || x == '_' || x == '-')
+        }
+        _ => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn writes_atoms_in_order() {
+        let e = Evidence {
+            items: 2,
+            shapes: vec![vec!["hasCylinder"], vec![]],
+            left_of: vec![(0, 1)],
+            above: vec![(1, 0)],
+            scene: Some("table".into()),
+        };
+        let db = e.to_db("x.pcd");
+        let lines: Vec<&str> = db.lines().skip(1).collect();
+        assert_eq!(
+            lines,
+            [
+                "scene(table)",
+                "hasCylinder(item1)",
+                "isLeftTo(item1, item2)",
+                "isRightTo(item2, item1)",
+                "isAbove(item2, item1)"
+            ]
+        );
+        assert!(is_constant("table") && !is_constant("a b") && !is_constant(""));
+    }
+}

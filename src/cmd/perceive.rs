@@ -1,0 +1,227 @@
+//! `mlnc perceive capture.pcd [--scene table] [-o scene.db] [--png scene.png] [--labels seg.pcd]`:
+//! segment an RGB-D capture and write the shape and spatial-relation evidence.
+//!
+//! Also reads a 16-bit depth PNG (millimetres) with `--rgb colour.png` and `--intrinsics`.
+
+use std::fmt::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+use vision::depth::{Intrinsics, depth_to_cloud, read_png};
+use vision::evidence::{is_constant, item_name};
+use vision::pcd::{PcdFormat, read_pcd, write_pcd};
+use vision::{PerceiveParams, PointCloud, perceive};
+
+/// Arguments of `mlnc perceive`.
+#[derive(clap::Args, Debug)]
+pub struct PerceiveArgs {
+    /// The capture: a `.pcd` file, or a 16-bit depth `.png` in millimetres.
+    pub capture: PathBuf,
+    /// Add `scene(NAME)` to the evidence.
+    #[arg(long, value_name = "NAME")]
+    pub scene: Option<String>,
+    /// Write the evidence database here (default: standard output).
+    #[arg(short = 'o', long = "output", value_name = "DB")]
+    pub output: Option<PathBuf>,
+    /// Draw the segmented scene into this PNG.
+    #[arg(long, value_name = "PNG")]
+    pub png: Option<PathBuf>,
+    /// Write the cloud back with a `label` field (0 none, 1 plane, 2.. items).
+    #[arg(long, value_name = "PCD")]
+    pub labels: Option<PathBuf>,
+    /// Colour image for a depth PNG capture.
+    #[arg(long, value_name = "PNG")]
+    pub rgb: Option<PathBuf>,
+    /// Pinhole intrinsics `fx,fy,cx,cy` for depth PNGs and unorganised clouds
+    /// (default: Kinect at 640x480, 525,525,319.5,239.5).
+    #[arg(long, value_name = "FX,FY,CX,CY")]
+    pub intrinsics: Option<String>,
+    /// Object segmentation method.
+    #[arg(long, value_enum, default_value = "region-growing")]
+    pub method: MethodArg,
+}
+
+/// The `--method` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum MethodArg {
+    /// Smooth patches merged across convex seams (default).
+    RegionGrowing,
+    /// PCL's Euclidean clustering (the baseline).
+    Euclidean,
+}
+
+fn load(args: &PerceiveArgs, intr: &Intrinsics) -> Result<PointCloud, String> {
+    let is_png = args
+        .capture
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if is_png {
+        let depth = read_png(&args.capture).map_err(|e| e.to_string())?;
+        let rgb = match &args.rgb {
+            Some(p) => Some(read_png(p).map_err(|e| e.to_string())?),
+            None => None,
+        };
+        let mut intr = *intr;
+        intr.width = depth.width;
+        intr.height = depth.height;
+        depth_to_cloud(&depth, rgb.as_ref(), &intr, 1000.0)
+            .map_err(|e| format!("{}: {e}", args.capture.display()))
+    } else {
+        read_pcd(&args.capture).map_err(|e| e.to_string())
+    }
+}
+
+fn parse_intrinsics(s: &str) -> Result<Intrinsics, String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|t| t.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("--intrinsics `{s}`: expected four numbers fx,fy,cx,cy"))?;
+    match v[..] {
+        [fx, fy, cx, cy] if fx > 0.0 && fy > 0.0 => Ok(Intrinsics {
+            fx,
+            fy,
+            cx,
+            cy,
+            ..Intrinsics::default()
+        }),
+        _ => Err(format!(
+            "--intrinsics `{s}`: expected four numbers fx,fy,cx,cy (fx, fy > 0)"
+        )),
+    }
+}
+
+/// Runs `mlnc perceive`.
+pub fn run(args: &PerceiveArgs) -> ExitCode {
+    match run_inner(args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("mlnc perceive: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run_inner(args: &PerceiveArgs) -> Result<(), String> {
+    if let Some(s) = &args.scene {
+        if !is_constant(s) {
+            return Err(format!(
+                "--scene `{s}` is not a constant (letters, digits, _ and -)"
+            ));
+        }
+    }
+    let mut params = PerceiveParams::default();
+    if let Some(s) = &args.intrinsics {
+        params.intrinsics = parse_intrinsics(s)?;
+    }
+    params.segment.method = match args.method {
+        MethodArg::RegionGrowing => vision::segment::Method::RegionGrowing,
+        MethodArg::Euclidean => vision::segment::Method::Euclidean,
+    };
+    let t0 = Instant::now();
+    let cloud = load(args, &params.intrinsics)?;
+    let t_read = t0.elapsed().as_secs_f64();
+    let name = args.capture.display().to_string();
+    let p = perceive(&cloud, &params).map_err(|e| format!("{name}: {e}"))?;
+    let ev = p.evidence(args.scene.as_deref());
+    let db = ev.to_db(&name);
+    let t1 = Instant::now();
+    match &args.output {
+        Some(path) => std::fs::write(path, &db).map_err(|e| format!("{}: {e}", path.display()))?,
+        None => print!("{db}"),
+    }
+    let mut t_png = 0.0;
+    if let Some(path) = &args.png {
+        let t = Instant::now();
+        p.render(&cloud).save_png(path)?;
+        t_png = t.elapsed().as_secs_f64();
+    }
+    let mut t_labels = 0.0;
+    if let Some(path) = &args.labels {
+        let t = Instant::now();
+        write_pcd(path, &p.labelled_cloud(&cloud), PcdFormat::Binary).map_err(|e| e.to_string())?;
+        t_labels = t.elapsed().as_secs_f64();
+    }
+    let t_out = t1.elapsed().as_secs_f64();
+    // The summary goes to stderr when the evidence itself goes to stdout.
+    let seg = &p.segmentation;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{name}: {} points ({} valid, {}), support plane {} inliers, normal ({:.2}, {:.2}, {:.2})",
+        cloud.len(),
+        cloud.valid_count(),
+        if cloud.is_organized() {
+            format!("organised {}x{}", cloud.width, cloud.height)
+        } else {
+            "unorganised".to_string()
+        },
+        seg.plane.inliers.len(),
+        seg.plane.plane.normal.x,
+        seg.plane.plane.normal.y,
+        seg.plane.plane.normal.z
+    );
+    let _ = writeln!(
+        s,
+        "{} segments from {} candidate points:",
+        seg.segments.len(),
+        seg.candidates
+    );
+    for (k, sg) in seg.segments.iter().enumerate() {
+        let c = sg.centroid;
+        let sh = &p.shapes[k];
+        let share = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.2}"));
+        let _ = writeln!(
+            s,
+            "  {:7} {:6} points at ({:.2}, {:.2}, {:.2})  shares cyl {} circ {} sph {} pln {}  {}",
+            item_name(k),
+            sg.points.len(),
+            c.x,
+            c.y,
+            c.z,
+            share(sh.cylinder.map(|x| x.1)),
+            share(sh.circle.map(|x| x.1)),
+            share(sh.sphere.map(|x| x.1)),
+            share(sh.plane.map(|x| x.1)),
+            if sh.predicates.is_empty() {
+                "-".to_string()
+            } else {
+                sh.predicates.join(" ")
+            }
+        );
+    }
+    match &p.relations {
+        Ok(r) => {
+            let _ = writeln!(
+                s,
+                "relations: {} isLeftTo (+ as many isRightTo), {} isAbove",
+                r.left_of.len(),
+                r.above.len()
+            );
+        }
+        Err(e) => {
+            let _ = writeln!(s, "relations: none ({e})");
+        }
+    }
+    let t = &p.timings;
+    let _ = writeln!(
+        s,
+        "timings ms: read {:.1}, grid {:.1}, plane {:.1}, segments {:.1}, shapes {:.1}, relations {:.1}, png {:.1}, labels {:.1}; perceive {:.1}, total {:.1}",
+        t_read * 1e3,
+        t.grid * 1e3,
+        t.plane * 1e3,
+        t.segments * 1e3,
+        t.shapes * 1e3,
+        t.relations * 1e3,
+        t_png * 1e3,
+        t_labels * 1e3,
+        t.total() * 1e3,
+        (t_read + t.total() + t_out) * 1e3
+    );
+    if args.output.is_some() {
+        print!("{s}");
+    } else {
+        eprint!("{s}");
+    }
+    Ok(())
+}
