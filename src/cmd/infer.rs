@@ -1,0 +1,359 @@
+//! `mlnc infer -i model.mln -e evidence.db -r out.result -q Smokes,Cancer(Anna)`: grounds the
+//! model on each world of the evidence and writes the query atoms' probabilities (or the MAP
+//! state) in Alchemy's result format.
+//!
+//! Alchemy's single-dash long flags (`-maxSteps`, `-numChains`, `-ms`, ...) are accepted:
+//! [`rewrite_alchemy_flags`] turns them into the long options below before clap parses.
+
+use indicatif::{ProgressBar, ProgressStyle};
+use mln_runtime::ground::GroundOptions;
+use mln_runtime::infer::{Method, infer_world};
+use mln_runtime::{GibbsConfig, MaxWalkSatConfig, McSatConfig, SampleSatConfig};
+use mln_syntax::{Database, Model, ParseOptions, Semantics};
+use std::ffi::OsString;
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// Alchemy's spellings (single dash, several letters) and the long options they stand for.
+const ALCHEMY_FLAGS: &[(&str, &str)] = &[
+    ("-ms", "--mcsat"),
+    ("-cw", "--cw"),
+    ("-ow", "--ow"),
+    ("-seed", "--seed"),
+    ("-maxSteps", "--samples"),
+    ("-mcmcMaxSteps", "--samples"),
+    ("-numChains", "--chains"),
+    ("-burnMinSteps", "--burn-in"),
+    ("-burnMaxSteps", "--burn-max"),
+    ("-mwsMaxSteps", "--max-flips"),
+    ("-tries", "--tries"),
+    ("-targetWt", "--target-cost"),
+    ("-saRatio", "--sa-ratio"),
+    ("-saTemperature", "--sa-temperature"),
+    ("-testConvergence", "--test-convergence"),
+    ("-lazy", "--lazy"),
+];
+
+/// Rewrites Alchemy's single-dash long flags after the `infer` subcommand into the long
+/// options clap knows; everything else is left as it is (values such as `-5` included).
+pub fn rewrite_alchemy_flags(args: impl IntoIterator<Item = OsString>) -> Vec<OsString> {
+    let mut out = Vec::new();
+    let mut in_infer = false;
+    for a in args {
+        if !in_infer {
+            in_infer = a == "infer";
+            out.push(a);
+            continue;
+        }
+        let mapped = a
+            .to_str()
+            .and_then(|s| ALCHEMY_FLAGS.iter().find(|(k, _)| *k == s))
+            .map(|(_, long)| OsString::from(*long));
+        out.push(mapped.unwrap_or(a));
+    }
+    out
+}
+
+/// Arguments of `mlnc infer` (Alchemy's spellings in brackets).
+#[derive(clap::Args, Debug)]
+pub struct InferArgs {
+    /// The `.mln` model [-i].
+    #[arg(short = 'i', long = "input", value_name = "MLN")]
+    pub input: PathBuf,
+    /// Evidence `.db` files, comma-separated [-e]. Files holding one world each are merged
+    /// into one world (Alchemy); a file with `---`-separated worlds gives one result per world.
+    #[arg(
+        short = 'e',
+        long = "evidence",
+        value_name = "DB",
+        value_delimiter = ','
+    )]
+    pub evidence: Vec<PathBuf>,
+    /// The result file [-r]; standard output if absent.
+    #[arg(short = 'r', long = "result", value_name = "FILE")]
+    pub result: Option<PathBuf>,
+    /// Query predicates or (partially) ground atoms, comma-separated [-q]:
+    /// `Smokes,Cancer(Anna),Friends(Anna,y)`.
+    #[arg(short = 'q', long = "query", value_name = "QUERIES", required = true)]
+    pub query: Vec<String>,
+    /// Closed-world predicates, comma-separated [-cw].
+    #[arg(long = "cw", value_name = "PREDS", value_delimiter = ',')]
+    pub closed_world: Vec<String>,
+    /// Open-world predicates, comma-separated [-ow].
+    #[arg(long = "ow", value_name = "PREDS", value_delimiter = ',')]
+    pub open_world: Vec<String>,
+
+    /// MAP inference, writing the true query atoms [-m].
+    #[arg(short = 'm', long = "map", group = "method")]
+    pub map: bool,
+    /// MAP inference, writing every query atom with 1 or 0 [-a].
+    #[arg(short = 'a', long = "map-all", group = "method")]
+    pub map_all: bool,
+    /// Gibbs sampling [-p].
+    #[arg(short = 'p', long = "gibbs", group = "method")]
+    pub gibbs: bool,
+    /// MC-SAT, the default [-ms].
+    #[arg(long = "mcsat", group = "method")]
+    pub mcsat: bool,
+    /// Exact enumeration (networks of up to about 25 unknown atoms).
+    #[arg(long = "exact", group = "method")]
+    pub exact: bool,
+
+    /// Sampling steps per chain after burn-in [-maxSteps].
+    #[arg(long = "samples", default_value_t = 1000)]
+    pub samples: usize,
+    /// Burn-in steps per chain [-burnMinSteps].
+    #[arg(long = "burn-in", default_value_t = 100)]
+    pub burn_in: usize,
+    /// Accepted for Alchemy compatibility; burn-in is exactly `--burn-in` steps
+    /// [-burnMaxSteps].
+    #[arg(long = "burn-max", hide = true)]
+    pub burn_max: Option<usize>,
+    /// Chains, run in parallel [-numChains].
+    #[arg(long = "chains", default_value_t = 2)]
+    pub chains: usize,
+    /// Seed: the same seed gives the same result file [-seed].
+    #[arg(long = "seed", default_value_t = 1, allow_negative_numbers = true)]
+    pub seed: i64,
+    /// Stop sampling early once the Gelman-Rubin statistic of every atom is below this.
+    #[arg(long = "convergence", value_name = "RHAT")]
+    pub convergence: Option<f64>,
+    /// Stop sampling early at R-hat < 1.05 [-testConvergence].
+    #[arg(long = "test-convergence")]
+    pub test_convergence: bool,
+
+    /// MaxWalkSAT flips per try [-mwsMaxSteps].
+    #[arg(long = "max-flips", default_value_t = 100_000)]
+    pub max_flips: usize,
+    /// MaxWalkSAT tries [-tries].
+    #[arg(long = "tries", default_value_t = 1)]
+    pub tries: usize,
+    /// MaxWalkSAT noise: probability of a random move.
+    #[arg(long = "noise", default_value_t = 0.5)]
+    pub noise: f64,
+    /// MaxWalkSAT stops at this violated weight [-targetWt].
+    #[arg(
+        long = "target-cost",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    pub target_cost: f64,
+    /// SampleSAT: percentage of simulated-annealing moves [-saRatio].
+    #[arg(long = "sa-ratio")]
+    pub sa_ratio: Option<f64>,
+    /// SampleSAT: annealing temperature [-saTemperature].
+    #[arg(long = "sa-temperature")]
+    pub sa_temperature: Option<f64>,
+
+    /// How formula weights attach: per formula (pracmln, Richardson & Domingos) or split
+    /// over the formula's clauses (Alchemy).
+    #[arg(long = "semantics", value_enum, default_value_t = SemanticsArg::PerFormula)]
+    pub semantics: SemanticsArg,
+    /// Stop before grounding when the network would have more ground formulas than this.
+    #[arg(long = "max-ground-clauses", default_value_t = mln_runtime::ground::DEFAULT_MAX_GROUND_CLAUSES)]
+    pub max_ground_clauses: u64,
+    /// Accepted for Alchemy compatibility: grounding is always lazy (query-driven) [-lazy].
+    #[arg(long = "lazy", hide = true)]
+    pub lazy: bool,
+    /// Print grounding figures and timings to standard error.
+    #[arg(short = 'v', long = "verbose")]
+    pub verbose: bool,
+}
+
+/// The `--semantics` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum SemanticsArg {
+    /// One factor per ground formula with the formula's weight.
+    PerFormula,
+    /// Alchemy: the weight split evenly over the formula's clauses.
+    Alchemy,
+}
+
+impl InferArgs {
+    fn method(&self) -> Method {
+        let schedule = GibbsConfig {
+            samples: self.samples,
+            burn_in: self.burn_in,
+            chains: self.chains.max(1),
+            seed: self.seed as u64,
+            convergence: self.convergence.or(self.test_convergence.then_some(1.05)),
+            ..GibbsConfig::default()
+        };
+        if self.map || self.map_all {
+            Method::Map(MaxWalkSatConfig {
+                tries: self.tries,
+                max_flips: self.max_flips,
+                noise: self.noise,
+                target_cost: self.target_cost,
+                seed: self.seed as u64,
+            })
+        } else if self.gibbs {
+            Method::Gibbs(schedule)
+        } else if self.exact {
+            Method::exact()
+        } else {
+            let mut sample_sat = SampleSatConfig::default();
+            if let Some(r) = self.sa_ratio {
+                sample_sat.anneal_prob = (r / 100.0).clamp(0.0, 1.0);
+            }
+            if let Some(t) = self.sa_temperature {
+                sample_sat.temperature = t;
+            }
+            Method::McSat(McSatConfig {
+                schedule,
+                sample_sat,
+            })
+        }
+    }
+}
+
+/// Runs `mlnc infer`.
+pub fn run(args: &InferArgs) -> ExitCode {
+    match run_inner(args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(msg) => {
+            eprintln!("{msg}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run_inner(args: &InferArgs) -> Result<(), String> {
+    let model =
+        mln_syntax::load_model(&args.input, &ParseOptions::default()).map_err(|e| e.to_string())?;
+    let worlds = load_worlds(&model, &args.evidence)?;
+    let opts = GroundOptions {
+        queries: args.query.clone(),
+        semantics: match args.semantics {
+            SemanticsArg::PerFormula => Semantics::PerFormula,
+            SemanticsArg::Alchemy => Semantics::AlchemyClauses,
+        },
+        closed_world: args.closed_world.clone(),
+        open_world: args.open_world.clone(),
+        max_ground_clauses: args.max_ground_clauses,
+    };
+    let method = args.method();
+    let mut out = String::new();
+    for (w, db) in worlds.iter().enumerate() {
+        let start = Instant::now();
+        let bar = LazyBar::new(start);
+        let progress = |done: u64, total: u64| bar.update(done, total);
+        let r =
+            infer_world(&model, db, &opts, &method, Some(&progress)).map_err(|e| {
+                match worlds.len() {
+                    1 => format!("error: {e}"),
+                    _ => format!("error: world {}: {e}", w + 1),
+                }
+            })?;
+        bar.finish();
+        if args.verbose {
+            let net = &r.grounding.network;
+            eprintln!(
+                "world {}: {} query atoms, network of {} atoms, {} factors, {} clauses ({} groundings kept, estimate {}); {:.3}s",
+                w + 1,
+                r.grounding.query.len(),
+                net.n_atoms(),
+                net.n_factors(),
+                net.n_clauses(),
+                r.grounding.stats.kept,
+                r.grounding.stats.estimate,
+                start.elapsed().as_secs_f64()
+            );
+        }
+        if w > 0 {
+            out.push_str("---\n");
+        }
+        for (atom, p) in &r.atoms {
+            if args.map {
+                if *p > 0.5 {
+                    out.push_str(atom);
+                    out.push('\n');
+                }
+            } else if args.map_all {
+                out.push_str(&format!("{atom} {}\n", *p as u8));
+            } else {
+                out.push_str(&format!("{atom} {p:.4}\n"));
+            }
+        }
+    }
+    match &args.result {
+        Some(path) => std::fs::write(path, out)
+            .map_err(|e| format!("error: cannot write {}: {e}", path.display())),
+        None => std::io::stdout()
+            .write_all(out.as_bytes())
+            .map_err(|e| format!("error: {e}")),
+    }
+}
+
+/// The worlds to infer: one per database when a file holds several (`---`), otherwise the
+/// files' evidence merged into one world, as Alchemy does with `-e a.db,b.db`.
+fn load_worlds(model: &Model, files: &[PathBuf]) -> Result<Vec<Database>, String> {
+    if files.is_empty() {
+        return mln_syntax::parse_databases(model, "", "<no evidence>").map_err(|e| e.to_string());
+    }
+    let mut per_file = Vec::new();
+    for f in files {
+        per_file.push(mln_syntax::load_databases(model, f).map_err(|e| e.to_string())?);
+    }
+    if files.len() == 1 || per_file.iter().any(|w| w.len() > 1) {
+        return Ok(per_file.into_iter().flatten().collect());
+    }
+    let mut text = String::new();
+    for f in files {
+        let t = std::fs::read_to_string(f)
+            .map_err(|e| format!("error: cannot read {}: {e}", f.display()))?;
+        text.push_str(&t);
+        text.push('\n');
+    }
+    let name = files
+        .iter()
+        .map(|f| f.display().to_string())
+        .collect::<Vec<_>>()
+        .join(",");
+    mln_syntax::parse_databases(model, &text, &name).map_err(|e| e.to_string())
+}
+
+/// A progress bar on standard error that appears only on a terminal and only once a run has
+/// taken more than a second.
+struct LazyBar {
+    start: Instant,
+    tty: bool,
+    bar: Mutex<Option<ProgressBar>>,
+}
+
+impl LazyBar {
+    fn new(start: Instant) -> Self {
+        LazyBar {
+            start,
+            tty: std::io::stderr().is_terminal(),
+            bar: Mutex::new(None),
+        }
+    }
+
+    fn update(&self, done: u64, total: u64) {
+        if !self.tty || self.start.elapsed() < Duration::from_secs(1) {
+            return;
+        }
+        let mut guard = self.bar.lock().unwrap();
+        let bar = guard.get_or_insert_with(|| {
+            let b = ProgressBar::new(total);
+            if let Ok(style) = ProgressStyle::with_template(
+                "{spinner} sampling [{bar:40}] {pos}/{len} steps ({eta})",
+            ) {
+                b.set_style(style.progress_chars("=> "));
+            }
+            b
+        });
+        bar.set_length(total);
+        bar.set_position(done);
+    }
+
+    fn finish(&self) {
+        if let Some(b) = self.bar.lock().unwrap().take() {
+            b.finish_and_clear();
+        }
+    }
+}
