@@ -1,4 +1,4 @@
 //! The subcommands of `mlnc`, one module each.
 
 pub mod check;
-pub mod perceive;
+pub mod infer;
