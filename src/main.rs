@@ -17,6 +17,8 @@ struct Cli {
 enum Command {
     /// Parse and check a model and evidence; print a summary or the errors.
     Check(cmd::check::CheckArgs),
+    /// Segment an RGB-D capture and write shape and spatial-relation evidence.
+    Perceive(cmd::perceive::PerceiveArgs),
     /// Infer query probabilities or the MAP state (Alchemy's `infer` flags are accepted).
     Infer(Box<cmd::infer::InferArgs>),
 }
@@ -25,6 +27,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse_from(cmd::infer::rewrite_alchemy_flags(std::env::args_os()));
     match cli.command {
         Command::Check(args) => cmd::check::run(&args),
+        Command::Perceive(args) => cmd::perceive::run(&args),
         Command::Infer(args) => cmd::infer::run(&args),
     }
 }
