@@ -1,5 +1,6 @@
 //! The subcommands of `mlnc`, one module each.
 
+pub mod alchemy_args;
 pub mod check;
-pub mod infer;
 pub mod perceive;
+pub mod learnwts;

@@ -176,7 +176,10 @@ pub struct CountStats {
 /// A weight learner over fixed training worlds; formulas can be added and removed.
 #[derive(Debug, Clone)]
 pub struct Learner {
+    /// The expanded model over the union domains, without formulas.
     model: Model,
+    /// The input model without formulas: the declarations the output keeps.
+    declared: Model,
     worlds: Vec<WorldState>,
     scored: Vec<bool>,
     scales: Vec<Vec<f64>>,
@@ -257,8 +260,11 @@ impl Learner {
             .collect();
         let mut out_model = expanded.clone();
         out_model.formulas.clear();
+        let mut declared = model.clone();
+        declared.formulas.clear();
         let mut learner = Learner {
             model: out_model,
+            declared,
             worlds,
             scored,
             scales,
@@ -538,16 +544,25 @@ impl Learner {
 
     /// The model with the current weights: the input's declarations, its formulas with `+`
     /// expanded, hard ones hard. `drop_zero` leaves out soft formulas whose weight is 0.
+    /// Domains keep the input's constants plus those the formulas mention (not every training
+    /// constant), so that the text printed from it parses back to it.
     pub fn model(&self, drop_zero: bool) -> Model {
-        let mut m = self.model.clone();
+        let mut m = self.declared.clone();
+        let union = self.model.domains();
         for s in self.slots.iter().flatten() {
             let mut def = s.def.clone();
-            if s.kind != Kind::Fixed && !matches!(s.kind, Kind::Hard(_)) {
+            if s.kind == Kind::Learned {
                 if drop_zero && s.weight == 0.0 {
                     continue;
                 }
                 def.weight = Weight::Soft(s.weight);
             }
+            world::for_each_constant(&def.formula, &mut |domain, id| {
+                let name = union[domain.index()].constant_name(id).to_string();
+                m.domain_mut(domain).intern(name);
+            });
+            let def = world::remap_constants(&def, union, m.domains())
+                .expect("every constant was just interned");
             m.formulas.push(def);
         }
         m

@@ -501,3 +501,93 @@ fn cll_refuses_linked_query_atoms() {
     let e = Learner::new(&m, &dbs, &cfg).unwrap_err();
     assert!(e.to_string().contains("two different query atoms"), "{e}");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Weight recovery from worlds sampled (Gibbs, through the grounder) from a known MLN.
+
+const KNOWN: &str = "
+k = {A, B, C}
+Smokes(person)
+Cancer(person)
+kind(person, k!)
+
+1.2 Smokes(x) => Cancer(x)
+-0.8 Cancer(x)
+0.9 kind(x, A) ^ Smokes(x)
+0.5 kind(x, B)
+";
+
+/// `worlds` worlds of `people` people each, sampled from `m` by Gibbs sampling (thinned).
+fn sample_worlds(m: &Model, worlds: usize, people: usize, seed: u64) -> Vec<Database> {
+    use crate::chains::Chain;
+    let person = m.domain_id("person").unwrap();
+    let mut db = Database::new(m);
+    for i in 0..people {
+        db.domains[person.index()].intern(format!("P{i}"));
+    }
+    let opts = crate::GroundOptions {
+        queries: vec!["Smokes".into(), "Cancer".into(), "kind".into()],
+        ..Default::default()
+    };
+    let g = crate::ground(m, &db, &opts).unwrap();
+    let net = &g.network;
+    let mut values = vec![false; net.n_atoms()];
+    for b in 0..net.n_blocks() {
+        values[net.block(b)[0] as usize] = true;
+    }
+    let mut chain = crate::GibbsChain::new(net, values);
+    let mut rng = crate::Rng::new(seed);
+    for _ in 0..200 {
+        chain.step(&mut rng);
+    }
+    (0..worlds)
+        .map(|_| {
+            for _ in 0..10 {
+                chain.step(&mut rng);
+            }
+            let mut w = db.clone();
+            for (a, &v) in chain.values().iter().enumerate() {
+                if v {
+                    w.add(m, g.atoms[a].clone(), true).unwrap();
+                }
+            }
+            w
+        })
+        .collect()
+}
+
+#[test]
+fn recovers_weights_of_sampled_worlds() {
+    let m = parse_model(KNOWN, "known.mln", &ParseOptions::default()).unwrap();
+    let truth: Vec<f64> = m.formulas.iter().map(|f| f.weight.value()).collect();
+    let mut errors = Vec::new();
+    for (worlds, seed) in [(10, 1), (40, 2), (160, 3), (640, 4)] {
+        let dbs = sample_worlds(&m, worlds, 10, seed);
+        let cfg = LearnConfig {
+            method: Method::Bpll,
+            prior: None,
+            ..LearnConfig::default()
+        };
+        let mut l = Learner::new(&m, &dbs, &cfg).unwrap();
+        // Start away from the truth.
+        for h in l.parameters() {
+            l.set_weight(h, 0.0);
+        }
+        l.optimise();
+        let w = l.parameter_weights();
+        let err = w
+            .iter()
+            .zip(&truth)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        eprintln!("{worlds} worlds: {w:?} error {err}");
+        // Standard error shrinks like 1/sqrt(worlds); 10 people per world.
+        let tol = 2.0 / (worlds as f64).sqrt();
+        assert!(
+            err < tol,
+            "{worlds} worlds: {w:?} vs {truth:?}, error {err} > {tol}"
+        );
+        errors.push(err);
+    }
+    assert!(errors[3] < errors[0], "{errors:?}");
+}

@@ -8,7 +8,7 @@
 use super::LearnError;
 use mln_syntax::eval::World;
 use mln_syntax::{
-    Atom, ConstantId, Database, Domain, Formula, FormulaDef, Model, PredicateId, Term,
+    Atom, ConstantId, Database, Domain, DomainId, Formula, FormulaDef, Model, PredicateId, Term,
 };
 
 /// Most ground atoms of one predicate in one world (1 GiB of bits): beyond this the
@@ -301,4 +301,26 @@ pub(crate) fn remap_constants(
     let mut out = def.clone();
     out.formula = formula(&def.formula, from, to)?;
     Some(out)
+}
+
+/// Calls `f` on every constant of `formula`, in order of appearance.
+pub(crate) fn for_each_constant(formula: &Formula, f: &mut impl FnMut(DomainId, ConstantId)) {
+    let term = |t: &Term, f: &mut dyn FnMut(DomainId, ConstantId)| {
+        if let Term::Const { domain, id } = *t {
+            f(domain, id);
+        }
+    };
+    match formula {
+        Formula::Atom(a) => a.args.iter().for_each(|t| term(t, f)),
+        Formula::Equal(a, b) => {
+            term(a, f);
+            term(b, f);
+        }
+        Formula::Not(g) | Formula::Exists(_, g) | Formula::Forall(_, g) => for_each_constant(g, f),
+        Formula::And(gs) | Formula::Or(gs) => gs.iter().for_each(|g| for_each_constant(g, f)),
+        Formula::Implies(a, b) | Formula::Equiv(a, b) => {
+            for_each_constant(a, f);
+            for_each_constant(b, f);
+        }
+    }
 }

@@ -1,0 +1,248 @@
+//! `mlnc learnwts -i in.mln -o out.mln -t a.db,b.db [-d -ne object] [--method ...]`: learns
+//! the formula weights from complete training worlds and writes the model with them.
+//!
+//! Every world of every training file (files may hold `---`-separated worlds) is its own
+//! world with its own constants. Alchemy's spellings (`-ne`, `-priorMean`, `-priorStdDev`,
+//! `-noPrior`, `-maxIter`, `-multipleDatabases`) are accepted through [`rewrite_alchemy_flags`].
+
+use indicatif::{ProgressBar, ProgressStyle};
+use mln_runtime::learn::{LearnConfig, Learner, Method, Prior};
+use mln_syntax::{Database, Model, ParseOptions};
+use std::ffi::OsString;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Alchemy's single-dash spellings and the long options they stand for.
+const ALCHEMY_FLAGS: &[(&str, &str)] = &[
+    ("-ne", "--ne"),
+    ("-priorMean", "--prior-mean"),
+    ("-priorStdDev", "--prior-stdev"),
+    ("-noPrior", "--no-prior"),
+    ("-maxIter", "--max-iter"),
+    ("-dNumIter", "--max-iter"),
+    ("-multipleDatabases", "--multiple-databases"),
+];
+
+/// Rewrites Alchemy's flags after `learnwts` (see [`super::alchemy_args`]).
+pub fn rewrite_alchemy_flags(args: impl IntoIterator<Item = OsString>) -> Vec<OsString> {
+    super::alchemy_args::rewrite(args, "learnwts", ALCHEMY_FLAGS)
+}
+
+/// The `--method` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MethodArg {
+    /// Pseudo-log-likelihood, every ground atom its own variable.
+    Pll,
+    /// Weighted pseudo-log-likelihood (Alchemy), the default for generative learning.
+    Wpll,
+    /// Block pseudo-log-likelihood (pracmln's BPLL): `!` blocks as variables.
+    Bpll,
+    /// Conditional log-likelihood of the `-ne` predicates (discriminative).
+    Cll,
+}
+
+/// Arguments of `mlnc learnwts` (Alchemy's spellings in brackets).
+#[derive(clap::Args, Debug)]
+pub struct LearnwtsArgs {
+    /// The `.mln` model whose weights are learned [-i].
+    #[arg(short = 'i', long = "input", value_name = "MLN")]
+    pub input: PathBuf,
+    /// Where to write the model with the learned weights [-o]; never the input file.
+    #[arg(short = 'o', long = "output", value_name = "MLN")]
+    pub output: PathBuf,
+    /// Training databases, comma-separated [-t]; each world (also each `---`-separated world
+    /// within a file) is a separate world.
+    #[arg(
+        short = 't',
+        long = "train",
+        value_name = "DB",
+        value_delimiter = ',',
+        required = true
+    )]
+    pub train: Vec<PathBuf>,
+    /// Discriminative learning of the `-ne` predicates given the others [-d].
+    #[arg(short = 'd', long = "discriminative")]
+    pub discriminative: bool,
+    /// Generative learning (the default) [-g].
+    #[arg(short = 'g', long = "generative", conflicts_with = "discriminative")]
+    pub generative: bool,
+    /// Query (non-evidence) predicates for discriminative learning, comma-separated [-ne].
+    #[arg(long = "ne", value_name = "PREDS", value_delimiter = ',')]
+    pub non_evidence: Vec<String>,
+    /// The objective: wpll by default, cll with -d.
+    #[arg(long = "method", value_enum)]
+    pub method: Option<MethodArg>,
+    /// No prior on the weights [-noPrior].
+    #[arg(long = "no-prior")]
+    pub no_prior: bool,
+    /// Mean of the Gaussian prior on every weight [-priorMean] (default 0).
+    #[arg(long = "prior-mean", value_name = "X", allow_negative_numbers = true)]
+    pub prior_mean: Option<f64>,
+    /// Standard deviation of the prior [-priorStdDev] (default 100 generative, 2
+    /// discriminative, as Alchemy).
+    #[arg(long = "prior-stdev", value_name = "X")]
+    pub prior_stdev: Option<f64>,
+    /// Most L-BFGS iterations [-maxIter].
+    #[arg(long = "max-iter", value_name = "N", default_value_t = 1000)]
+    pub max_iter: usize,
+    /// Leave out formulas whose learned weight is 0.
+    #[arg(long = "drop-zero")]
+    pub drop_zero: bool,
+    /// Print the objective and gradient norm of every iteration.
+    #[arg(short = 'v', long = "verbose")]
+    pub verbose: bool,
+    /// Accepted for Alchemy compatibility; every world is always separate.
+    #[arg(long = "multiple-databases", hide = true)]
+    pub multiple_databases: bool,
+}
+
+/// Runs `mlnc learnwts`.
+pub fn run(args: &LearnwtsArgs) -> ExitCode {
+    match learn(args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn same_file(a: &Path, b: &Path) -> bool {
+    let canon = |p: &Path| {
+        p.canonicalize().ok().or_else(|| {
+            let parent = p.parent().filter(|q| !q.as_os_str().is_empty())?;
+            Some(parent.canonicalize().ok()?.join(p.file_name()?))
+        })
+    };
+    match (canon(a), canon(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+fn config(args: &LearnwtsArgs) -> Result<LearnConfig, String> {
+    let method = match (args.method, args.discriminative) {
+        (Some(MethodArg::Cll), _) | (None, true) => Method::Cll,
+        (Some(m), true) => {
+            return Err(format!(
+                "error: -d (discriminative) learns the conditional likelihood; --method {m:?} is generative"
+            ));
+        }
+        (Some(MethodArg::Pll), false) => Method::Pll,
+        (Some(MethodArg::Bpll), false) => Method::Bpll,
+        (Some(MethodArg::Wpll), false) | (None, false) => Method::Wpll,
+    };
+    if method == Method::Cll && args.non_evidence.is_empty() {
+        return Err(
+            "error: discriminative learning needs the query predicates: -ne PRED,...".into(),
+        );
+    }
+    let default = if method == Method::Cll {
+        Prior::DISCRIMINATIVE
+    } else {
+        Prior::GENERATIVE
+    };
+    let prior = if args.no_prior {
+        None
+    } else {
+        let stdev = args.prior_stdev.unwrap_or(default.stdev);
+        if !(stdev > 0.0 && stdev.is_finite()) {
+            return Err(format!(
+                "error: --prior-stdev must be positive, not {stdev}"
+            ));
+        }
+        Some(Prior {
+            mean: args.prior_mean.unwrap_or(default.mean),
+            stdev,
+        })
+    };
+    let mut cfg = LearnConfig {
+        method,
+        query: args.non_evidence.clone(),
+        prior,
+        ..LearnConfig::default()
+    };
+    cfg.lbfgs.max_iterations = args.max_iter;
+    Ok(cfg)
+}
+
+fn load_worlds(model: &Model, files: &[PathBuf]) -> Result<Vec<Database>, String> {
+    let mut worlds = Vec::new();
+    for f in files {
+        worlds.extend(mln_syntax::load_databases(model, f).map_err(|e| e.to_string())?);
+    }
+    Ok(worlds)
+}
+
+fn learn(args: &LearnwtsArgs) -> Result<(), String> {
+    if same_file(&args.input, &args.output) {
+        return Err(format!(
+            "error: the output {} is the input file; choose another -o (the input is never overwritten)",
+            args.output.display()
+        ));
+    }
+    let cfg = config(args)?;
+    let start = Instant::now();
+    let model =
+        mln_syntax::load_model(&args.input, &ParseOptions::default()).map_err(|e| e.to_string())?;
+    let worlds = load_worlds(&model, &args.train)?;
+    let mut learner = Learner::new(&model, &worlds, &cfg).map_err(|e| format!("error: {e}"))?;
+    for w in learner.warnings() {
+        eprintln!("warning: {w}");
+    }
+    let counted = start.elapsed();
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let b = ProgressBar::new_spinner();
+        if let Ok(style) = ProgressStyle::with_template("{spinner} learning weights: {msg}") {
+            b.set_style(style);
+        }
+        b
+    });
+    let verbose = args.verbose;
+    let result = learner.optimise_with(|it| {
+        if verbose {
+            let line = format!(
+                "iteration {}: objective {:.10} gradient norm {:.3e} ({} evaluations)",
+                it.iteration, -it.f, it.gradient_norm, it.evaluations
+            );
+            match &bar {
+                Some(b) => b.println(line),
+                None => eprintln!("{line}"),
+            }
+        }
+        if let Some(b) = &bar {
+            b.set_message(format!(
+                "iteration {}, objective {:.6}, gradient norm {:.2e}",
+                it.iteration, -it.f, it.gradient_norm
+            ));
+            b.tick();
+        }
+    });
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let learned = learner.model(args.drop_zero);
+    let text = mln_syntax::print_model(&learned);
+    std::fs::write(&args.output, &text)
+        .map_err(|e| format!("error: cannot write {}: {e}", args.output.display()))?;
+    let stats = learner.stats();
+    eprintln!(
+        "learned {} weights ({:?}) from {} world(s) in {:.3} s (counting {:.3} s, {} count differences); \
+         {} iterations, {} evaluations, objective {:.6}, gradient norm {:.2e} ({:?}); wrote {}",
+        learner.parameters().len(),
+        cfg.method,
+        stats.worlds,
+        start.elapsed().as_secs_f64(),
+        counted.as_secs_f64(),
+        stats.entries,
+        result.minimum.iterations,
+        result.minimum.evaluations,
+        result.objective,
+        result.minimum.gradient_norm,
+        result.minimum.stop,
+        args.output.display()
+    );
+    Ok(())
+}

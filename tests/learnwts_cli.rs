@@ -1,0 +1,249 @@
+//! `mlnc learnwts` end to end: pracmln's smokers weights, Alchemy's flag spellings, several
+//! worlds, discriminative learning, the output parsing back, refusing to overwrite the input.
+
+use mln_syntax::{ParseOptions, Weight};
+use std::path::PathBuf;
+use std::process::Command;
+
+fn examples(rel: &str) -> String {
+    format!(
+        "{}/../shared/data/mln-examples/{rel}",
+        env!("CARGO_MANIFEST_DIR")
+    )
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("mlnc-learnwts-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn mlnc(args: &[&str]) -> (bool, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_mlnc"))
+        .args(args)
+        .output()
+        .unwrap();
+    (out.status.success(), String::from_utf8(out.stderr).unwrap())
+}
+
+fn weights(path: &PathBuf) -> Vec<f64> {
+    let m = mln_syntax::load_model(path, &ParseOptions::default()).unwrap();
+    m.formulas
+        .iter()
+        .map(|f| match f.weight {
+            Weight::Soft(w) => w,
+            other => panic!("{other:?}"),
+        })
+        .collect()
+}
+
+const SMOKERS: &str = "smokers/mlns/smoking.mln";
+const TRAIN: &str = "smokers/dbs/smoking-train.db";
+
+#[test]
+fn smokers_pll_gives_pracmln_weights() {
+    let out = tmp("smokers-pll.mln");
+    let (ok, err) = mlnc(&[
+        "learnwts",
+        "-i",
+        &examples(SMOKERS),
+        "-o",
+        out.to_str().unwrap(),
+        "-t",
+        &examples(TRAIN),
+        "--method",
+        "pll",
+        "--no-prior",
+    ]);
+    assert!(ok, "{err}");
+    let w = weights(&out);
+    assert!(
+        (w[0] - 0.646696).abs() < 5e-5 && (w[1] - 1.519900).abs() < 5e-5,
+        "{w:?}"
+    );
+    // The printed model parses back to the same formulas and weights.
+    let m = mln_syntax::load_model(&out, &ParseOptions::default()).unwrap();
+    let again = mln_syntax::parse_model(
+        &mln_syntax::print_model(&m),
+        "again.mln",
+        &ParseOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(m.without_spans().formulas, again.without_spans().formulas);
+}
+
+#[test]
+fn alchemy_spellings_equal_long_options() {
+    let (a, b) = (tmp("alchemy.mln"), tmp("long.mln"));
+    let (ok, err) = mlnc(&[
+        "learnwts",
+        "-i",
+        &examples(SMOKERS),
+        "-o",
+        a.to_str().unwrap(),
+        "-t",
+        &examples(TRAIN),
+        "-g",
+        "-priorMean",
+        "0.5",
+        "-priorStdDev",
+        "1.5",
+        "-maxIter",
+        "200",
+        "-multipleDatabases",
+    ]);
+    assert!(ok, "{err}");
+    let (ok, err) = mlnc(&[
+        "learnwts",
+        "--input",
+        &examples(SMOKERS),
+        "--output",
+        b.to_str().unwrap(),
+        "--train",
+        &examples(TRAIN),
+        "--method",
+        "wpll",
+        "--prior-mean",
+        "0.5",
+        "--prior-stdev",
+        "1.5",
+        "--max-iter",
+        "200",
+    ]);
+    assert!(ok, "{err}");
+    assert_eq!(
+        std::fs::read_to_string(&a).unwrap(),
+        std::fs::read_to_string(&b).unwrap()
+    );
+    // A prior pulls the weights towards its mean, away from the unregularised optimum.
+    let w = weights(&a);
+    assert!((w[0] - 0.646696).abs() > 1e-3, "{w:?}");
+}
+
+#[test]
+fn several_worlds_sum() {
+    // The same world twice, as two files and as one `---` file: the unregularised optimum
+    // is that of one world.
+    let text = std::fs::read_to_string(examples(TRAIN)).unwrap();
+    let two = tmp("two.db");
+    std::fs::write(&two, format!("{text}\n---\n{text}\n")).unwrap();
+    for train in [
+        format!("{},{}", examples(TRAIN), examples(TRAIN)),
+        two.display().to_string(),
+    ] {
+        let out = tmp("twice.mln");
+        let (ok, err) = mlnc(&[
+            "learnwts",
+            "-i",
+            &examples(SMOKERS),
+            "-o",
+            out.to_str().unwrap(),
+            "-t",
+            &train,
+            "--method",
+            "bpll",
+            "-noPrior",
+        ]);
+        assert!(ok, "{err}");
+        assert!(err.contains("from 2 world(s)"), "{err}");
+        let w = weights(&out);
+        assert!(
+            (w[0] - 0.646696).abs() < 5e-5 && (w[1] - 1.519900).abs() < 5e-5,
+            "{w:?}"
+        );
+    }
+}
+
+#[test]
+fn never_overwrites_the_input() {
+    let input = tmp("input.mln");
+    std::fs::copy(examples(SMOKERS), &input).unwrap();
+    let before = std::fs::read_to_string(&input).unwrap();
+    let (ok, err) = mlnc(&[
+        "learnwts",
+        "-i",
+        input.to_str().unwrap(),
+        "-o",
+        input.to_str().unwrap(),
+        "-t",
+        &examples(TRAIN),
+    ]);
+    assert!(!ok);
+    assert!(err.contains("is the input file"), "{err}");
+    assert_eq!(std::fs::read_to_string(&input).unwrap(), before);
+}
+
+const SCENE: &str = "
+obj = {Cup, Plate, Fork}
+sh = {Round, Flat, Long}
+hasShape(cl, sh)
+object(cl, obj!)
+0 hasShape(c, +s) ^ object(c, +o)
+object(c, Fork) => !hasShape(c, Round).
+";
+
+const SCENE_DB: &str = "
+hasShape(C1, Round)
+object(C1, Cup)
+hasShape(C2, Flat)
+object(C2, Plate)
+hasShape(C3, Long)
+object(C3, Fork)
+---
+hasShape(D1, Round)
+object(D1, Cup)
+hasShape(D2, Long)
+object(D2, Fork)
+";
+
+#[test]
+fn discriminative_per_constant_formulas() {
+    let (model, db, out) = (tmp("scene.mln"), tmp("scene.db"), tmp("scene-out.mln"));
+    std::fs::write(&model, SCENE).unwrap();
+    std::fs::write(&db, SCENE_DB).unwrap();
+    let (ok, err) = mlnc(&[
+        "learnwts",
+        "-i",
+        model.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "-t",
+        db.to_str().unwrap(),
+        "-d",
+        "-ne",
+        "object",
+        "--verbose",
+    ]);
+    assert!(ok, "{err}");
+    assert!(err.contains("iteration 1: objective"), "{err}");
+    let m = mln_syntax::load_model(&out, &ParseOptions::default()).unwrap();
+    // 3 x 3 expanded formulas, then the hard one, still hard.
+    assert_eq!(m.formulas.len(), 10);
+    assert!(m.formulas[9].weight.is_hard());
+    let text = std::fs::read_to_string(&out).unwrap();
+    // Seen together: positive weight; never seen together: negative.
+    let weight_of = |needle: &str| -> f64 {
+        let line = text.lines().find(|l| l.contains(needle)).unwrap();
+        line.split_whitespace().next().unwrap().parse().unwrap()
+    };
+    assert!(
+        weight_of("hasShape(c, Round) ^ object(c, Cup)") > 0.5,
+        "{text}"
+    );
+    assert!(
+        weight_of("hasShape(c, Round) ^ object(c, Plate)") < -0.5,
+        "{text}"
+    );
+    // Without -ne, discriminative learning is refused with a clear message.
+    let (ok, err) = mlnc(&[
+        "learnwts",
+        "-i",
+        model.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "-t",
+        db.to_str().unwrap(),
+        "-d",
+    ]);
+    assert!(!ok && err.contains("-ne"), "{err}");
+}
