@@ -2,5 +2,6 @@
 
 pub mod alchemy_args;
 pub mod check;
-pub mod perceive;
+pub mod infer;
 pub mod learnwts;
+pub mod perceive;
