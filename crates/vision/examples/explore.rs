@@ -46,6 +46,7 @@ fn main() {
                 "bound" => params.min_boundary = f as usize,
                 "satmax" => params.satellite_max = f as usize,
                 "satratio" => params.satellite_ratio = f,
+                "range" => params.max_range = f,
                 "minseg" => params.min_segment = f as usize,
                 _ => panic!("unknown {k}"),
             }

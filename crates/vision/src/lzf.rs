@@ -56,10 +56,14 @@ pub fn decompress(input: &[u8], expected: usize) -> Result<Vec<u8>, LzfError> {
                 return Err(LzfError::Overflow(expected));
             }
             let start = out.len() - back;
-            // Byte by byte: the source may overlap the bytes being written.
-            for k in 0..len {
-                let b = out[start + k];
-                out.push(b);
+            if back >= len {
+                out.extend_from_within(start..start + len);
+            } else {
+                // The source overlaps the bytes being written: copy byte by byte.
+                for k in 0..len {
+                    let b = out[start + k];
+                    out.push(b);
+                }
             }
         }
     }

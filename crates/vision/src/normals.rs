@@ -37,6 +37,8 @@ pub fn grid_normals(
 ) -> Vec<NormalCurv> {
     let (w, h) = (grid.width, grid.height);
     let r = radius as isize;
+    // Wide windows are sampled every other pixel: same support, a quarter of the work.
+    let step = if radius >= 3 { 2 } else { 1 };
     let mut out = vec![NONE; w * h];
     out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
         for (x, o) in row.iter_mut().enumerate() {
@@ -47,12 +49,12 @@ pub fn grid_normals(
             let p = &points[grid.index[px] as usize];
             let tol = max_jump * p[2];
             let mut m = Moments::default();
-            for dy in -r..=r {
+            for dy in (-r..=r).step_by(step) {
                 let yy = y as isize + dy;
                 if yy < 0 || yy >= h as isize {
                     continue;
                 }
-                for dx in -r..=r {
+                for dx in (-r..=r).step_by(step) {
                     let xx = x as isize + dx;
                     if xx < 0 || xx >= w as isize {
                         continue;

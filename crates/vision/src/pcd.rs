@@ -505,19 +505,40 @@ fn fill_binary(
         let o = base[f] + i * stride[f];
         &data[o..o + s]
     };
-    let fx = |f: usize, i: usize| value_f64(at(f, i), h.fields[f].kind) as f32;
-    cloud.points = (0..n)
-        .map(|i| [fx(lay.xyz[0], i), fx(lay.xyz[1], i), fx(lay.xyz[2], i)])
-        .collect();
+    // One column of f32 values (the common case gets a tight loop).
+    let column = |f: usize| -> Vec<f32> {
+        let fd = &h.fields[f];
+        if fd.kind == Kind::F && fd.size == 4 {
+            let (b, st) = (base[f], stride[f]);
+            (0..n)
+                .map(|i| {
+                    let o = b + i * st;
+                    f32::from_le_bytes([data[o], data[o + 1], data[o + 2], data[o + 3]])
+                })
+                .collect()
+        } else {
+            (0..n)
+                .map(|i| value_f64(at(f, i), fd.kind) as f32)
+                .collect()
+        }
+    };
+    let (xs, ys, zs) = (column(lay.xyz[0]), column(lay.xyz[1]), column(lay.xyz[2]));
+    cloud.points = (0..n).map(|i| [xs[i], ys[i], zs[i]]).collect();
     if let Some(f) = lay.rgb {
+        let (b, st) = (base[f], stride[f]);
         cloud.colors = Some(
             (0..n)
-                .map(|i| unpack_rgb(bits_u64(at(f, i)) as u32))
+                .map(|i| {
+                    let o = b + i * st;
+                    // Little-endian packed 0x00RRGGBB: bytes are b, g, r, (alpha).
+                    [data[o + 2], data[o + 1], data[o]]
+                })
                 .collect(),
         );
     }
     if let Some([a, b, c]) = lay.normal {
-        cloud.normals = Some((0..n).map(|i| [fx(a, i), fx(b, i), fx(c, i)]).collect());
+        let (na, nb, nc) = (column(a), column(b), column(c));
+        cloud.normals = Some((0..n).map(|i| [na[i], nb[i], nc[i]]).collect());
     }
     if let Some(f) = lay.label {
         cloud.labels = Some((0..n).map(|i| bits_u64(at(f, i)) as u32).collect());

@@ -16,7 +16,7 @@ use crate::cloud::PointCloud;
 use crate::geom::{V3, convex_hull, in_convex, plane_frame, v3};
 use crate::grid::{EMPTY, Grid};
 use crate::normals::{NormalCurv, build_tree, grid_normals, has_normal};
-use crate::ransac::{Data, Plane, RansacParams, ransac};
+use crate::ransac::{Plane, RansacParams, fit_plane};
 use kiddo::SquaredEuclidean;
 use std::collections::HashMap;
 
@@ -42,6 +42,10 @@ pub struct SegmentParams {
     pub min_height: f64,
     /// And end this far above it.
     pub max_height: f64,
+    /// Objects farther from the sensor than this are not segmented: Kinect-class depth error
+    /// grows with the square of the range (about 1.5 cm at 1.5 m), too coarse for the
+    /// centimetre thresholds here.
+    pub max_range: f64,
     /// The segmentation method.
     pub method: Method,
     /// Euclidean clustering tolerance.
@@ -84,7 +88,7 @@ impl Default for SegmentParams {
             plane: RansacParams {
                 threshold: 0.01,
                 max_iterations: 1000,
-                min_iterations: 64,
+                min_iterations: 200,
                 confidence: 0.9999,
                 seed: 0x7ab1e,
                 refits: 4,
@@ -93,6 +97,7 @@ impl Default for SegmentParams {
             min_plane_share: 0.1,
             min_height: 0.015,
             max_height: 1.0,
+            max_range: 1.5,
             method: Method::RegionGrowing,
             cluster_tolerance: 0.02,
             min_segment: 200,
@@ -219,14 +224,9 @@ pub fn find_support_plane(
     let mut iterations = 0;
     let mut best_seen = 0;
     for round in 0..params.max_planes.max(1) {
-        let data = Data {
-            points: &cloud.points,
-            normals: None,
-            indices: &rest,
-        };
         let mut rp = params.plane;
         rp.seed = rp.seed.wrapping_add(round as u64);
-        let Some(fit) = ransac::<Plane>(&data, &rp) else {
+        let Some(fit) = fit_plane(&cloud.points, &rest, &rp) else {
             break;
         };
         iterations += fit.iterations;
@@ -305,6 +305,12 @@ pub fn segment(
     for &i in &plane.inliers {
         is_plane[i as usize] = true;
     }
+    // The range limit is about depth cameras; other scanners (no grid) keep everything.
+    let max_range = if grid.is_some() {
+        params.max_range
+    } else {
+        f64::INFINITY
+    };
     let cand: Vec<u32> = valid
         .iter()
         .copied()
@@ -314,7 +320,7 @@ pub fn segment(
             }
             let p = v3(&cloud.points[i as usize]);
             let h = plane.plane.signed_distance(&p);
-            h > params.min_height && h < params.max_height && plane.over(&p)
+            h > params.min_height && h < params.max_height && p.norm() < max_range && plane.over(&p)
         })
         .collect();
     let mut point_normals = None;

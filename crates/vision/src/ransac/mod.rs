@@ -7,8 +7,10 @@
 //! recount on the winner.
 
 mod models;
+mod plane_fast;
 
 pub use models::{Circle, Cylinder, Line, Plane, Sphere, fit_circle_2d};
+pub use plane_fast::fit_plane;
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
