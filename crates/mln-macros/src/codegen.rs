@@ -97,6 +97,7 @@ const RESERVED_TYPES: &[(&str, &str)] = &[
     ("Model", "the generated `Model` type"),
     ("Marginals", "the generated `Marginals` type"),
     ("World", "the generated `World` type"),
+    ("Sampler", "the generated `Sampler` type"),
     ("Distribution", "the re-exported `Distribution` type"),
     ("GibbsConfig", "the re-exported `GibbsConfig` type"),
     ("SOURCE", "the generated `SOURCE` constant"),
@@ -644,8 +645,10 @@ impl<'m> Gen<'m> {
                 prep_fill.extend(quote! { #unk, #uarg, #base, #hc, #pos, #off, });
                 if p.block.is_none() {
                     let sing = format_ident!("sing_{}", pi);
-                    fields.extend(quote! { #sing: Vec<u32>, });
-                    prep_fill.extend(quote! { #sing: Vec::new(), });
+                    let th = format_ident!("th_{}", pi);
+                    let k = self.soft_slots(pi).len();
+                    fields.extend(quote! { #sing: Vec<u32>, #th: __rt::Thresholds<#k>, });
+                    prep_fill.extend(quote! { #sing: Vec::new(), #th: Default::default(), });
                 }
                 total = quote! { #total + g.#unk.len() };
             }
@@ -746,6 +749,7 @@ impl<'m> Gen<'m> {
             .collect();
         let _ = total;
         let (clusters, any_fns) = self.cluster_parts();
+        let tables = self.tables();
         quote! {
             /// Everything inference needs about one evidence, prepared once.
             struct __Ground {
@@ -780,11 +784,67 @@ impl<'m> Gen<'m> {
                 let __st0 = __State::evidence(&g);
                 #caches
                 #clusters
+                #tables
                 Ok(g)
             }
             /// Domain sizes, for the dims of `__prepare` before the grounding exists.
             struct __N { n: [usize; #nd] }
         }
+    }
+
+    /// The soft formulas with a position of query predicate `pi`, in plan order: the slots of
+    /// its per-atom counts.
+    fn soft_slots(&self, pi: usize) -> Vec<usize> {
+        let mut out = Vec::new();
+        for plan in &self.plans {
+            if plan.pred == pi
+                && matches!(self.forms[plan.f].kind, Kind::Soft(_))
+                && !out.contains(&plan.f)
+            {
+                out.push(plan.f);
+            }
+        }
+        out
+    }
+
+    /// The threshold tables of `__prepare`.
+    fn tables(&self) -> TokenStream {
+        let mut out = TokenStream::new();
+        for (pi, p) in self.preds.iter().enumerate() {
+            if !p.query || p.block.is_some() {
+                continue;
+            }
+            let slots = self.soft_slots(pi);
+            let k = slots.len();
+            let unk = format_ident!("unk_{}", pi);
+            let base = format_ident!("base_{}", pi);
+            let th = format_ident!("th_{}", pi);
+            let mut fill = TokenStream::new();
+            for (pl, plan) in self.plans.iter().enumerate() {
+                if plan.pred != pi {
+                    continue;
+                }
+                let Some(j) = slots.iter().position(|&f| f == plan.f) else {
+                    continue;
+                };
+                let c = format_ident!("c_{}", pl);
+                fill.extend(
+                    quote! { for i in 0..g.#unk.len() { __cnt[i][#j] += g.#c.count(i) as u32; } },
+                );
+            }
+            let ws = slots.iter().map(|&f| match self.forms[f].kind {
+                Kind::Soft(w) => w,
+                _ => unreachable!(),
+            });
+            out.extend(quote! {
+                {
+                    let mut __cnt: Vec<[u32; #k]> = vec![[0u32; #k]; g.#unk.len()];
+                    #fill
+                    g.#th = __rt::Thresholds::build(&g.#base, &__cnt, &[#(#ws),*]);
+                }
+            });
+        }
+        out
     }
 
     /// The hard-cluster computation of `__prepare`, and the functions that reach an unknown
@@ -1000,16 +1060,61 @@ impl<'m> Gen<'m> {
                 };
                 sum = quote! { #sum + #w * (#n as f64) };
             }
+            let counts = format_ident!("__counts_{}", pi);
+            let draw = format_ident!("__draw_{}", pi);
+            let th = format_ident!("th_{}", pi);
+            let k = soft_forms.len();
+            let ns: Vec<Ident> = soft_forms
+                .iter()
+                .map(|f| format_ident!("n_{}", f))
+                .collect();
+            let idx_terms = (0..k).map(|j| {
+                let n = &ns[j];
+                quote! { + (#n as i64) * (__t.stride[i][#j] as i64) }
+            });
             out.extend(quote! {
-                /// Log-odds of unknown atom `i` and its hard flags (bit 0: a hard formula is
-                /// violated if the atom is true, bit 1: if false).
+                /// Net counts of the dynamic groundings each soft formula gains when unknown
+                /// atom `i` is true, and its hard flags (bit 0: a hard formula is violated if
+                /// the atom is true, bit 1: if false).
                 #[inline(always)]
-                fn #delta(g: &__Ground, st: &__State, i: usize) -> (f64, u8) {
+                fn #counts(g: &__Ground, st: &__State, i: usize) -> ([i32; #k], u8) {
                     let a: &[u32; #a] = &g.#uarg[i];
                     let mut h = g.#hc[i];
                     #counters
                     #body
+                    ([#(#ns),*], h)
+                }
+                /// Log-odds of unknown atom `i` and its hard flags.
+                #[inline(always)]
+                fn #delta(g: &__Ground, st: &__State, i: usize) -> (f64, u8) {
+                    let ([#(#ns),*], h) = #counts(g, st, i);
                     (#sum, h)
+                }
+            });
+            if p.block.is_some() {
+                continue;
+            }
+            out.extend(quote! {
+                /// Draws unknown atom `i` (not in a block) from its conditional: one table
+                /// lookup against one random draw when its log-odds were precomputed.
+                #[inline(always)]
+                fn #draw(g: &__Ground, st: &__State, i: usize, cur: bool, rng: &mut ::mln_runtime::Rng) -> bool {
+                    let ([#(#ns),*], h) = #counts(g, st, i);
+                    match h {
+                        0 => {
+                            let __t = &g.#th;
+                            let z = __t.zero[i];
+                            if z != u32::MAX {
+                                let idx = (z as i64 #(#idx_terms)*) as usize;
+                                __rt::draw_threshold(rng, __t.table[idx])
+                            } else {
+                                __rt::draw_logistic(rng, #sum)
+                            }
+                        }
+                        1 => false,
+                        2 => true,
+                        _ => cur,
+                    }
                 }
             });
         }
@@ -1410,17 +1515,12 @@ impl<'m> Gen<'m> {
                 });
             } else {
                 let sing = format_ident!("sing_{}", pi);
+                let draw = format_ident!("__draw_{}", pi);
                 sweep.extend(quote! {
                     for &i in &g.#sing {
                         let i = i as usize;
-                        let (d, h) = #delta(g, st, i);
                         let a = g.#unk[i] as usize;
-                        let new = match h {
-                            0 => __rt::draw_logistic(rng, d),
-                            1 => false,
-                            2 => true,
-                            _ => st.#s[a] != 0,
-                        };
+                        let new = #draw(g, st, i, st.#s[a] != 0, rng);
                         st.#s[a] = new as u8;
                     }
                 });
@@ -1516,6 +1616,31 @@ impl<'m> Gen<'m> {
                 }
             }
 
+            /// One Gibbs chain of the compiled model, driven sweep by sweep.
+            pub struct Sampler {
+                g: __Ground,
+                st: __State,
+                scratch: Vec<f64>,
+                rng: ::mln_runtime::Rng,
+            }
+            impl Sampler {
+                /// One sweep: every unknown atom (block, hard cluster) resampled once.
+                #[inline]
+                pub fn sweep(&mut self) {
+                    __sweep(&self.g, &mut self.st, &mut self.scratch, &mut self.rng);
+                }
+                /// Unknown atoms, i.e. atom updates per sweep.
+                pub fn unknown_atoms(&self) -> usize {
+                    self.g.total
+                }
+                /// Adds the current state of every unknown atom to `counts` (length
+                /// [`Sampler::unknown_atoms`]).
+                pub fn tally(&self, counts: &mut [u64]) {
+                    let c = __Chain { g: &self.g, st: self.st.clone(), scratch: Vec::new() };
+                    ::mln_runtime::Chain::tally(&c, counts);
+                }
+            }
+
             /// The compiled model: weights are constants of the generated code.
             #[derive(Clone, Copy, Debug, Default)]
             pub struct Model;
@@ -1542,6 +1667,18 @@ impl<'m> Gen<'m> {
                     let r: Result<_, ::std::convert::Infallible> = ::mln_runtime::run_chains(
                         cfg, g.total, |_, rng| Ok(__Chain::new(g, rng)), None);
                     match r { Ok(m) => m, Err(e) => match e {} }
+                }
+
+                /// One chain on `ev` seeded with `seed`, to drive sweep by sweep (benchmarks,
+                /// custom schedules). Panics like [`Model::gibbs`].
+                pub fn sampler(&self, ev: &Evidence, seed: u64) -> Sampler {
+                    let g = __prepare(ev).unwrap_or_else(|e| panic!("{e}"));
+                    let mut rng = ::mln_runtime::Rng::new(seed);
+                    let (st, scratch) = {
+                        let c = __Chain::new(&g, &mut rng);
+                        (c.st, c.scratch)
+                    };
+                    Sampler { g, st, scratch, rng }
                 }
 
                 /// A most probable world given `ev`: Gibbs marginals (a short run), rounded,

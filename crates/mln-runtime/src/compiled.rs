@@ -714,3 +714,69 @@ pub fn hard_clusters(
     }
     (out, member)
 }
+
+/// Most table entries one atom may have in a [`Thresholds`] table; atoms with more use
+/// [`draw_logistic`].
+pub const MAX_THRESHOLDS_PER_ATOM: usize = 4096;
+
+/// Most table entries in all (8 bytes each).
+pub const MAX_THRESHOLDS: usize = 1 << 24;
+
+/// Precomputed draws: a compiled model knows every log-odds an atom can have. An atom's
+/// log-odds are `base + sum_f w_f * n_f`, where `n_f`, the net count of the formula's
+/// groundings made true by the atom, lies in `-cnt_f..=cnt_f` (`cnt_f` = its cached dynamic
+/// groundings of formula `f`); the table holds [`threshold`] of each combination, so that an
+/// update is one lookup against one random draw.
+#[derive(Clone, Debug, Default)]
+pub struct Thresholds<const K: usize> {
+    /// The thresholds.
+    pub table: Vec<u64>,
+    /// Per atom: the entry of `n = 0` for every formula, or `u32::MAX` if the atom has no table.
+    pub zero: Vec<u32>,
+    /// Per atom: the stride of each formula's count.
+    pub stride: Vec<[u32; K]>,
+}
+
+impl<const K: usize> Thresholds<K> {
+    /// The table for atoms with constant log-odds `base[i]`, dynamic grounding counts
+    /// `counts[i][f]` and formula weights `w`.
+    pub fn build(base: &[f64], counts: &[[u32; K]], w: &[f64; K]) -> Self {
+        let mut t = Thresholds {
+            table: Vec::new(),
+            zero: Vec::with_capacity(base.len()),
+            stride: Vec::with_capacity(base.len()),
+        };
+        for (i, c) in counts.iter().enumerate() {
+            let mut stride = [0u32; K];
+            let mut size = 1usize;
+            for f in 0..K {
+                stride[f] = size as u32;
+                size = size.saturating_mul(2 * c[f] as usize + 1);
+            }
+            if size > MAX_THRESHOLDS_PER_ATOM || t.table.len() + size > MAX_THRESHOLDS {
+                t.zero.push(u32::MAX);
+                t.stride.push([0; K]);
+                continue;
+            }
+            let start = t.table.len();
+            let mut zero = start;
+            for f in 0..K {
+                zero += c[f] as usize * stride[f] as usize;
+            }
+            for e in 0..size {
+                let mut d = base[i];
+                let mut r = e;
+                for f in 0..K {
+                    let m = 2 * c[f] as usize + 1;
+                    let n = (r % m) as f64 - c[f] as f64;
+                    r /= m;
+                    d += w[f] * n;
+                }
+                t.table.push(threshold(d));
+            }
+            t.zero.push(zero as u32);
+            t.stride.push(stride);
+        }
+        t
+    }
+}
