@@ -426,15 +426,15 @@ fn walk(c: &mut Checker<'_>, w: &mut FormulaWalker, f: &ast::Formula) -> Option<
                 }
                 return None;
             };
-            let arg_domains = c.model.predicate(pid).args.clone();
-            if arg_domains.len() != args.len() {
+            let arity = c.model.predicate(pid).arity();
+            if arity != args.len() {
                 if !w.building {
                     c.error(
                         predicate.span,
                         format!(
                             "`{}` takes {} argument(s), found {}",
                             predicate.name,
-                            arg_domains.len(),
+                            arity,
                             args.len()
                         ),
                     );
@@ -443,7 +443,8 @@ fn walk(c: &mut Checker<'_>, w: &mut FormulaWalker, f: &ast::Formula) -> Option<
                 return None;
             }
             let mut terms = Vec::with_capacity(args.len());
-            for (arg, &domain) in args.iter().zip(&arg_domains) {
+            for (i, arg) in args.iter().enumerate() {
+                let domain = c.model.predicate(pid).args[i];
                 terms.push(term(c, w, arg, Some(domain))?);
             }
             Formula::Atom(Atom {

@@ -1,8 +1,8 @@
 //! Evidence: one [`Database`] per world of a `.db` file.
 
+use crate::hash::FastMap;
 use crate::model::{ConstantId, Domain, DomainId, Model, PredicateId};
 use crate::span::Span;
-use std::collections::HashMap;
 
 /// A ground atom: a predicate applied to constants (each constant of the predicate's argument
 /// domain, ids as in [`Database::domains`]).
@@ -32,10 +32,10 @@ pub struct Database {
     pub false_atoms: Vec<GroundAtom>,
     /// Where this world starts in its file (None if built in code).
     pub span: Option<Span>,
-    truth: HashMap<GroundAtom, bool>,
+    truth: FastMap<GroundAtom, bool>,
     /// For predicates with a `!` argument: the true atom's arguments with the `!` argument
     /// blanked out, to find a second true value in constant time.
-    block_keys: HashMap<GroundAtom, ConstantId>,
+    block_keys: FastMap<GroundAtom, ConstantId>,
 }
 
 /// An inconsistency found when adding evidence in code.
@@ -58,6 +58,16 @@ impl Database {
     pub fn new(model: &Model) -> Self {
         Database {
             domains: model.domains().to_vec(),
+            ..Database::default()
+        }
+    }
+
+    /// An empty world over the given domains (e.g. the domains of another world, or of a
+    /// model extended in code). They must be the model's domains in order, possibly with more
+    /// constants.
+    pub fn from_domains(domains: Vec<Domain>) -> Self {
+        Database {
+            domains,
             ..Database::default()
         }
     }

@@ -37,11 +37,11 @@ pub(crate) fn parse_databases(
     worlds
 }
 
-fn is_separator(line: &[Token]) -> bool {
+fn is_separator(line: &[Token<'_>]) -> bool {
     line.len() >= 3 && line.iter().all(|t| t.tok == Tok::Minus)
 }
 
-fn evidence_line(model: &Model, db: &mut Database, line: &[Token]) -> PResult<()> {
+fn evidence_line(model: &Model, db: &mut Database, line: &[Token<'_>]) -> PResult<()> {
     let mut p = LineParser::new(line, Dialect::Alchemy, 1);
     if let (Some(Tok::Ident(_)), Some(Tok::Eq)) = (p.peek(), p.peek_at(1)) {
         return domain_line(model, db, &mut p);

@@ -6,17 +6,17 @@ use crate::span::{FileId, SourceFile, Span};
 
 /// What a token is.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) enum Tok {
+pub(crate) enum Tok<'a> {
     /// A name: `Friends`, `x`, `v`, `EXIST`, `log`, `_a1`.
-    Ident(String),
+    Ident(&'a str),
     /// `?x` (pracmln variable), without the `?`.
-    QVar(String),
+    QVar(&'a str),
     /// A number as written (the text is kept: integers are also constants).
-    Number(String),
+    Number(&'a str),
     /// `"..."` or `'...'`, unescaped.
     Str(String),
     /// `#word`, without the `#`.
-    Directive(String),
+    Directive(&'a str),
     LParen,
     RParen,
     LBrace,
@@ -46,7 +46,7 @@ pub(crate) enum Tok {
     Newline,
 }
 
-impl Tok {
+impl Tok<'_> {
     /// How the token reads in a message.
     pub(crate) fn describe(&self) -> String {
         match self {
@@ -80,8 +80,8 @@ impl Tok {
 
 /// A token and where it is.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Token {
-    pub(crate) tok: Tok,
+pub(crate) struct Token<'a> {
+    pub(crate) tok: Tok<'a>,
     pub(crate) span: Span,
 }
 
@@ -140,7 +140,11 @@ fn is_ident_char(b: u8) -> bool {
 
 /// Splits `file`'s text into tokens. Problems (a stray character, an unterminated string or
 /// comment) are reported to `diags` and skipped, so the parser still sees the rest.
-pub(crate) fn tokenize(file: &SourceFile, id: FileId, diags: &mut Diagnostics) -> Vec<Token> {
+pub(crate) fn tokenize<'a>(
+    file: &'a SourceFile,
+    id: FileId,
+    diags: &mut Diagnostics,
+) -> Vec<Token<'a>> {
     let text: &str = &file.text;
     let mut lx = Lexer {
         text,
@@ -160,7 +164,7 @@ pub(crate) fn tokenize(file: &SourceFile, id: FileId, diags: &mut Diagnostics) -
         let error = |lx: &Lexer<'_>, diags: &mut Diagnostics, msg: String| {
             diags.report(file, lx.span_from(start, line, column), msg);
         };
-        let simple = |lx: &mut Lexer<'_>, len: usize, tok: Tok| {
+        let simple = |lx: &mut Lexer<'_>, len: usize, tok: Tok<'a>| -> Token<'a> {
             lx.pos += len;
             Token {
                 tok,
@@ -274,7 +278,7 @@ pub(crate) fn tokenize(file: &SourceFile, id: FileId, diags: &mut Diagnostics) -
                     lx.pos += 1;
                 }
                 Token {
-                    tok: Tok::QVar(text[name_start..lx.pos].to_string()),
+                    tok: Tok::QVar(&text[name_start..lx.pos]),
                     span: lx.span_from(start, line, column),
                 }
             }
@@ -285,7 +289,7 @@ pub(crate) fn tokenize(file: &SourceFile, id: FileId, diags: &mut Diagnostics) -
                     lx.pos += 1;
                 }
                 Token {
-                    tok: Tok::Directive(text[name_start..lx.pos].to_string()),
+                    tok: Tok::Directive(&text[name_start..lx.pos]),
                     span: lx.span_from(start, line, column),
                 }
             }
@@ -294,7 +298,7 @@ pub(crate) fn tokenize(file: &SourceFile, id: FileId, diags: &mut Diagnostics) -
                     lx.pos += 1;
                 }
                 Token {
-                    tok: Tok::Ident(text[start..lx.pos].to_string()),
+                    tok: Tok::Ident(&text[start..lx.pos]),
                     span: lx.span_from(start, line, column),
                 }
             }
@@ -311,7 +315,7 @@ pub(crate) fn tokenize(file: &SourceFile, id: FileId, diags: &mut Diagnostics) -
 }
 
 /// `12`, `0.5`, `.5`, `1e-3`, `2.5E+10`.
-fn lex_number(lx: &mut Lexer<'_>, start: usize, line: u32, column: u32) -> Token {
+fn lex_number<'a>(lx: &mut Lexer<'a>, start: usize, line: u32, column: u32) -> Token<'a> {
     while lx.pos < lx.bytes.len() && lx.bytes[lx.pos].is_ascii_digit() {
         lx.pos += 1;
     }
@@ -336,7 +340,7 @@ fn lex_number(lx: &mut Lexer<'_>, start: usize, line: u32, column: u32) -> Token
         lx.pos += 1;
     }
     Token {
-        tok: Tok::Number(lx.text[start..lx.pos].to_string()),
+        tok: Tok::Number(&lx.text[start..lx.pos]),
         span: lx.span_from(start, line, column),
     }
 }

@@ -26,6 +26,7 @@ pub mod expand;
 
 mod check;
 mod dbparse;
+mod hash;
 mod lexer;
 mod load;
 mod parser;

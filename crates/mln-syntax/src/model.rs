@@ -8,8 +8,8 @@
 //! A `Model` can be built and edited in code (structure learning adds and removes formulas, the
 //! `mln!` macro reads it), and [`crate::print_model`] writes any `Model` back as `.mln` text.
 
+use crate::hash::FastMap;
 use crate::span::{SourceFile, Span};
-use std::collections::HashMap;
 use std::fmt;
 
 /// Index of a domain (a type) in [`Model::domains`].
@@ -77,7 +77,7 @@ pub enum Dialect {
 pub struct Domain {
     name: String,
     constants: Vec<String>,
-    index: HashMap<String, ConstantId>,
+    index: FastMap<String, ConstantId>,
     /// A closed domain was enumerated in the `.mln` file (`person = {Anna, Bob}` or
     /// `time = {0,...,10}`): evidence may not add constants to it. An open domain (only named
     /// in predicate declarations) takes its constants from formulas and evidence.
@@ -92,7 +92,7 @@ impl Domain {
         Domain {
             name: name.into(),
             constants: Vec::new(),
-            index: HashMap::new(),
+            index: FastMap::default(),
             closed,
             span: None,
         }
@@ -321,9 +321,9 @@ impl FormulaDef {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Model {
     domains: Vec<Domain>,
-    domain_index: HashMap<String, DomainId>,
+    domain_index: FastMap<String, DomainId>,
     predicates: Vec<Predicate>,
-    predicate_index: HashMap<String, PredicateId>,
+    predicate_index: FastMap<String, PredicateId>,
     /// The weighted formulas, in file order.
     pub formulas: Vec<FormulaDef>,
     /// The dialect the (main) file was written in; the printer writes this dialect by default.

@@ -25,10 +25,10 @@ pub(crate) struct PError {
 pub(crate) type PResult<T> = Result<T, PError>;
 
 /// Picks the dialect of a file from its tokens: pracmln if it uses `?x`, `=/=` or `#unique`.
-pub(crate) fn detect_dialect(tokens: &[Token]) -> Dialect {
+pub(crate) fn detect_dialect(tokens: &[Token<'_>]) -> Dialect {
     let pracmln = tokens.iter().any(|t| match &t.tok {
         Tok::QVar(_) | Tok::EqSlashEq => true,
-        Tok::Directive(d) => d == "unique",
+        Tok::Directive(d) => *d == "unique",
         _ => false,
     });
     if pracmln {
@@ -39,7 +39,7 @@ pub(crate) fn detect_dialect(tokens: &[Token]) -> Dialect {
 }
 
 /// Splits a token list into lines (without the newline tokens), skipping empty lines.
-pub(crate) fn lines(tokens: &[Token]) -> impl Iterator<Item = &[Token]> {
+pub(crate) fn lines<'a>(tokens: &'a [Token<'a>]) -> impl Iterator<Item = &'a [Token<'a>]> {
     tokens
         .split(|t| t.tok == Tok::Newline)
         .filter(|l| !l.is_empty())
@@ -92,7 +92,7 @@ pub(crate) struct Pending {
 
 /// A parser over the tokens of one line.
 pub(crate) struct LineParser<'t> {
-    toks: &'t [Token],
+    toks: &'t [Token<'t>],
     pos: usize,
     dialect: Dialect,
     max_depth: usize,
@@ -107,7 +107,7 @@ fn join(a: Span, b: Span) -> Span {
 }
 
 impl<'t> LineParser<'t> {
-    pub(crate) fn new(toks: &'t [Token], dialect: Dialect, max_depth: usize) -> Self {
+    pub(crate) fn new(toks: &'t [Token<'t>], dialect: Dialect, max_depth: usize) -> Self {
         LineParser {
             toks,
             pos: 0,
@@ -117,11 +117,11 @@ impl<'t> LineParser<'t> {
         }
     }
 
-    pub(crate) fn peek(&self) -> Option<&'t Tok> {
+    pub(crate) fn peek(&self) -> Option<&'t Tok<'t>> {
         self.toks.get(self.pos).map(|t| &t.tok)
     }
 
-    pub(crate) fn peek_at(&self, ahead: usize) -> Option<&'t Tok> {
+    pub(crate) fn peek_at(&self, ahead: usize) -> Option<&'t Tok<'t>> {
         self.toks.get(self.pos + ahead).map(|t| &t.tok)
     }
 
@@ -141,11 +141,16 @@ impl<'t> LineParser<'t> {
         }
     }
 
+    /// True if the current token is the name `word` (without allocating).
+    fn peek_is_ident(&self, word: &str) -> bool {
+        matches!(self.peek(), Some(Tok::Ident(n)) if *n == word)
+    }
+
     pub(crate) fn at_end(&self) -> bool {
         self.pos >= self.toks.len()
     }
 
-    pub(crate) fn bump(&mut self) -> &'t Token {
+    pub(crate) fn bump(&mut self) -> &'t Token<'t> {
         let t = &self.toks[self.pos];
         self.pos += 1;
         t
@@ -206,7 +211,7 @@ impl<'t> LineParser<'t> {
             Some(Tok::Ident(name)) => {
                 let span = self.bump().span;
                 Ok(Ident {
-                    name: name.clone(),
+                    name: name.to_string(),
                     span,
                 })
             }
@@ -249,7 +254,7 @@ impl<'t> LineParser<'t> {
         match name {
             "include" => {
                 let path = match self.peek() {
-                    Some(Tok::Str(s)) => s.clone(),
+                    Some(Tok::Str(s)) => s.to_string(),
                     _ => return self.expected("a quoted file name after `#include`"),
                 };
                 self.bump();
@@ -262,12 +267,15 @@ impl<'t> LineParser<'t> {
                 loop {
                     self.eat(&Tok::Plus);
                     let var = match (self.peek(), self.dialect) {
-                        (Some(Tok::QVar(name)), _) => name.clone(),
-                        (Some(Tok::Ident(name)), Dialect::Alchemy) => name.clone(),
+                        (Some(Tok::QVar(name)), _) => name.to_string(),
+                        (Some(Tok::Ident(name)), Dialect::Alchemy) => name.to_string(),
                         _ => return self.expected("a variable in `#unique{..}`"),
                     };
                     let span = self.bump().span;
-                    group.push(Ident { name: var, span });
+                    group.push(Ident {
+                        name: var.to_string(),
+                        span,
+                    });
                     if !self.eat(&Tok::Comma) {
                         break;
                     }
@@ -441,12 +449,13 @@ impl<'t> LineParser<'t> {
             self.bump();
         }
         let name = match self.peek() {
-            Some(Tok::Ident(s)) | Some(Tok::Str(s)) if !negative => s.clone(),
+            Some(Tok::Ident(s)) if !negative => s.to_string(),
+            Some(Tok::Str(s)) if !negative => s.clone(),
             Some(Tok::Number(s)) => {
                 if negative {
                     format!("-{s}")
                 } else {
-                    s.clone()
+                    s.to_string()
                 }
             }
             _ => return self.expected(what),
@@ -473,7 +482,7 @@ impl<'t> LineParser<'t> {
                     return None;
                 };
                 let domain = Ident {
-                    name: domain.clone(),
+                    name: domain.to_string(),
                     span: toks[i].span,
                 };
                 i += 1;
@@ -494,7 +503,7 @@ impl<'t> LineParser<'t> {
         }
         self.pos = toks.len();
         let name = Ident {
-            name: name.clone(),
+            name: name.to_string(),
             span: toks[0].span,
         };
         let span = join(toks[0].span, toks[i].span);
@@ -511,7 +520,7 @@ impl<'t> LineParser<'t> {
 
     /// pracmln's `P(F) = p` constraints: refused by name rather than with a confusing error.
     fn probability_constraint_check(&self) -> PResult<()> {
-        if self.peek() != Some(&Tok::Ident("P".into())) || self.peek_at(1) != Some(&Tok::LParen) {
+        if !self.peek_is_ident("P") || self.peek_at(1) != Some(&Tok::LParen) {
             return Ok(());
         }
         let mut depth = 0usize;
@@ -545,13 +554,14 @@ impl<'t> LineParser<'t> {
         let starts_weight = match self.peek() {
             Some(Tok::Number(_) | Tok::Minus) => true,
             // `+x` starts a formula (a per-constant variable in an equality), `+1` a weight.
-            Some(Tok::Plus) => {
-                !matches!(self.peek_at(1), Some(Tok::QVar(_)))
-                    && !matches!(self.peek_at(1), Some(Tok::Ident(n)) if is_alchemy_variable(n))
-            }
+            Some(Tok::Plus) => match self.peek_at(1) {
+                Some(Tok::QVar(_)) => false,
+                Some(Tok::Ident(n)) => *n == "inf" || *n == "Infinity" || !is_alchemy_variable(n),
+                _ => true,
+            },
             Some(Tok::Ident(name)) => {
                 let next = self.peek_at(1);
-                match name.as_str() {
+                match *name {
                     // `log(..)` could be a predicate: a weight only if a formula follows.
                     "log" | "logx" | "exp" | "float" if next == Some(&Tok::LParen) => {
                         let (save_pos, save_depth) = (self.pos, self.depth);
@@ -592,10 +602,7 @@ impl<'t> LineParser<'t> {
             let operand_follows = match self.peek_at(1) {
                 Some(Tok::Number(_) | Tok::LParen | Tok::Minus | Tok::Plus) => true,
                 Some(Tok::Ident(n)) => {
-                    matches!(
-                        n.as_str(),
-                        "inf" | "Infinity" | "log" | "logx" | "exp" | "float"
-                    )
+                    matches!(*n, "inf" | "Infinity" | "log" | "logx" | "exp" | "float")
                 }
                 _ => false,
             };
@@ -671,7 +678,7 @@ impl<'t> LineParser<'t> {
             }
             Some(Tok::Ident(name)) => {
                 let span = self.here();
-                match name.as_str() {
+                match *name {
                     "inf" | "Infinity" => {
                         self.bump();
                         Ok(f64::INFINITY)
@@ -691,12 +698,12 @@ impl<'t> LineParser<'t> {
                         Ok(v)
                     }
                     "log" | "logx" | "exp" => {
-                        let name = name.clone();
+                        let name: &str = name;
                         self.bump();
                         self.expect(&Tok::LParen, "`(`")?;
                         let arg = self.weight_expr()?;
                         self.expect(&Tok::RParen, "`)`")?;
-                        match name.as_str() {
+                        match name {
                             "exp" => Ok(arg.exp()),
                             _ if arg < 0.0 => Err(PError {
                                 span,
@@ -748,7 +755,7 @@ impl<'t> LineParser<'t> {
     fn disjunction(&mut self) -> PResult<F> {
         let first = self.conjunction()?;
         let mut items = vec![first];
-        while self.peek() == Some(&Tok::Ident("v".into())) {
+        while self.peek_is_ident("v") {
             self.bump();
             items.push(self.conjunction()?);
         }
@@ -780,8 +787,8 @@ impl<'t> LineParser<'t> {
             return Ok(F::Not(Box::new(inner?)));
         }
         if let Some(Tok::Ident(word)) = self.peek() {
-            let exists = matches!(word.as_str(), "EXIST" | "EXISTS");
-            if exists || word == "FORALL" {
+            let exists = matches!(*word, "EXIST" | "EXISTS");
+            if exists || *word == "FORALL" {
                 self.bump();
                 let mut vars = Vec::new();
                 loop {
@@ -806,14 +813,14 @@ impl<'t> LineParser<'t> {
             (Some(Tok::QVar(name)), _) => {
                 let span = self.bump().span;
                 Ok(Ident {
-                    name: name.clone(),
+                    name: name.to_string(),
                     span,
                 })
             }
             (Some(Tok::Ident(name)), Dialect::Alchemy) if is_alchemy_variable(name) => {
                 let span = self.bump().span;
                 Ok(Ident {
-                    name: name.clone(),
+                    name: name.to_string(),
                     span,
                 })
             }
@@ -829,7 +836,7 @@ impl<'t> LineParser<'t> {
         }
         if let (Some(Tok::Ident(name)), Some(Tok::LParen)) = (self.peek(), self.peek_at(1)) {
             let predicate = Ident {
-                name: name.clone(),
+                name: name.to_string(),
                 span: self.bump().span,
             };
             self.bump();
@@ -871,8 +878,8 @@ impl<'t> LineParser<'t> {
     fn term(&mut self) -> PResult<Term> {
         let plus = self.eat(&Tok::Plus);
         let span = self.here();
-        let ident = |name: &String| Ident {
-            name: name.clone(),
+        let ident = |name: &str| Ident {
+            name: name.to_string(),
             span,
         };
         let term = match (self.peek(), self.dialect) {
@@ -893,7 +900,12 @@ impl<'t> LineParser<'t> {
                 name: ident(name),
                 plus,
             },
-            (Some(Tok::Ident(name) | Tok::Str(name) | Tok::Number(name)), _) => {
+            (Some(tok @ (Tok::Ident(_) | Tok::Str(_) | Tok::Number(_))), _) => {
+                let name: &str = match tok {
+                    Tok::Ident(n) | Tok::Number(n) => n,
+                    Tok::Str(n) => n,
+                    _ => unreachable!("matched above"),
+                };
                 if plus {
                     return Err(PError {
                         span,

@@ -154,7 +154,12 @@ fn print_formula_def(out: &mut String, model: &Model, f: &FormulaDef, dialect: D
     }
     match f.weight {
         Weight::Soft(w) => {
-            let _ = writeln!(out, "{} {body}", weight_text(w));
+            // `inf (A ^ B) => C` would read as an atom of a predicate `inf`; `+inf` cannot.
+            let weight = match weight_text(w) {
+                t if t == "inf" && body.starts_with('(') => "+inf".to_string(),
+                t => t,
+            };
+            let _ = writeln!(out, "{weight} {body}");
         }
         Weight::Hard => {
             let _ = writeln!(out, "{body}.");

@@ -18,17 +18,92 @@ use std::time::{Duration, Instant};
 /// Cases whose input was accepted (and so round-tripped), across all targets.
 static ACCEPTED: AtomicU64 = AtomicU64::new(0);
 
-const EXAMPLES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/mln-examples");
+const EXAMPLES: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../../shared/data/mln-examples"
+);
 
 /// Pieces of MLN syntax and troublemakers, glued at random.
 const FRAGMENTS: &[&str] = &[
-    "(", ")", "(", ")", "!", "^", " v ", "=>", "<=>", "EXIST ", "FORALL ", "x", "y", "?x", "?y",
-    "+", "+x", "+?x", "A", "Bob", "P", "Q", "R", "(x)", "(x, y)", "(A)", ",", "=", "!=", "=/=",
-    ".", "...", "{", "}", "#include ", "#unique", "#fuzzy", "#open ", "#fixweight", "\"", "'",
-    "/*", "*/", "//", "\n", "\n", " ", "1.5", "-", "log(", "logx(", "float('inf')", "inf", "0",
-    "1e309", "-0", "P(t)\n", "d = {A, B}\n", "---\n", "\t", "é", "\u{0}", "\r\n", "?", "#",
-    "P(x)", "Q(x, y)", "R(A)", "t", "u!", "{0,...,3}", "\"a b\"", "9999999999999999999", "*",
-    "/", "exp(", "EXIST x (", "\u{feff}", "𝔐",
+    "(",
+    ")",
+    "(",
+    ")",
+    "!",
+    "^",
+    " v ",
+    "=>",
+    "<=>",
+    "EXIST ",
+    "FORALL ",
+    "x",
+    "y",
+    "?x",
+    "?y",
+    "+",
+    "+x",
+    "+?x",
+    "A",
+    "Bob",
+    "P",
+    "Q",
+    "R",
+    "(x)",
+    "(x, y)",
+    "(A)",
+    ",",
+    "=",
+    "!=",
+    "=/=",
+    ".",
+    "...",
+    "{",
+    "}",
+    "#include ",
+    "#unique",
+    "#fuzzy",
+    "#open ",
+    "#fixweight",
+    "\"",
+    "'",
+    "/*",
+    "*/",
+    "//",
+    "\n",
+    "\n",
+    " ",
+    "1.5",
+    "-",
+    "log(",
+    "logx(",
+    "float('inf')",
+    "inf",
+    "0",
+    "1e309",
+    "-0",
+    "P(t)\n",
+    "d = {A, B}\n",
+    "---\n",
+    "\t",
+    "é",
+    "\u{0}",
+    "\r\n",
+    "?",
+    "#",
+    "P(x)",
+    "Q(x, y)",
+    "R(A)",
+    "t",
+    "u!",
+    "{0,...,3}",
+    "\"a b\"",
+    "9999999999999999999",
+    "*",
+    "/",
+    "exp(",
+    "EXIST x (",
+    "\u{feff}",
+    "𝔐",
 ];
 
 /// Declarations in front of the soup, so that the checker has something to resolve against.
@@ -51,7 +126,18 @@ fn soup() -> impl Strategy<Value = String> {
 
 fn deep() -> impl Strategy<Value = String> {
     (
-        prop::sample::select(&["(", "!", "P(x) => ", "-", "EXIST x ", "log(", "{", "P(x) <=> "][..]),
+        prop::sample::select(
+            &[
+                "(",
+                "!",
+                "P(x) => ",
+                "-",
+                "EXIST x ",
+                "log(",
+                "{",
+                "P(x) <=> ",
+            ][..],
+        ),
         1..150_000usize,
         prop::sample::select(&["P(x)", "", ")", "1 P(x)", "A(x"][..]),
     )
@@ -62,7 +148,9 @@ fn example_texts(ext: &str) -> Vec<String> {
     let mut out = Vec::new();
     let mut stack = vec![std::path::PathBuf::from(EXAMPLES)];
     while let Some(dir) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&dir) else { continue };
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            continue;
+        };
         for e in entries.flatten() {
             let p = e.path();
             if p.is_dir() {
@@ -136,7 +224,12 @@ fn check_errors(text: &str, err: &mln_syntax::Error) -> Result<(), TestCaseError
     let lines = text.split('\n').count() as u32;
     for d in &err.diagnostics {
         if d.line > 0 {
-            prop_assert!(d.line <= lines, "line {} past the end ({lines}): {}", d.line, d);
+            prop_assert!(
+                d.line <= lines,
+                "line {} past the end ({lines}): {}",
+                d.line,
+                d
+            );
             prop_assert!(d.column >= 1);
         }
     }
@@ -163,7 +256,9 @@ fn mln_case(text: &str) -> Result<(), TestCaseError> {
             let printed = timed("print", || mln_syntax::print_model(&model))?;
             let again = mln_syntax::parse_model(&printed, "printed.mln", &ParseOptions::default())
                 .map_err(|e| {
-                    TestCaseError::fail(format!("accepted, but its printout fails:\n{e}\n{printed}"))
+                    TestCaseError::fail(format!(
+                        "accepted, but its printout fails:\n{e}\n{printed}"
+                    ))
                 })?;
             let mut expected = model.without_spans();
             expected.dialect = again.dialect;
@@ -193,12 +288,14 @@ fn db_case(model: &Model, text: &str) -> Result<(), TestCaseError> {
         Ok(worlds) => {
             ACCEPTED.fetch_add(1, Ordering::Relaxed);
             let printed = mln_syntax::print_databases(model, &worlds);
-            let again = mln_syntax::parse_databases(model, &printed, "printed.db").map_err(|e| {
-                TestCaseError::fail(format!("accepted, but its printout fails:\n{e}\n{printed}"))
-            })?;
-            let strip = |w: &[mln_syntax::Database]| {
-                w.iter().map(|d| d.without_span()).collect::<Vec<_>>()
-            };
+            let again =
+                mln_syntax::parse_databases(model, &printed, "printed.db").map_err(|e| {
+                    TestCaseError::fail(format!(
+                        "accepted, but its printout fails:\n{e}\n{printed}"
+                    ))
+                })?;
+            let strip =
+                |w: &[mln_syntax::Database]| w.iter().map(|d| d.without_span()).collect::<Vec<_>>();
             prop_assert_eq!(strip(&worlds), strip(&again));
             Ok(())
         }
@@ -256,20 +353,46 @@ fn fuzz_mln_token_soup_and_unicode() {
 
 #[test]
 fn fuzz_mln_mutated_examples() {
-    run("mln mutated examples", mutated(example_texts("mln")), |text| {
-        mln_case(&text)
-    });
+    run(
+        "mln mutated examples",
+        mutated(example_texts("mln")),
+        |text| mln_case(&text),
+    );
 }
 
 #[test]
 fn fuzz_db_token_soup_and_unicode() {
     let model = db_model();
     let db_fragments = prop::collection::vec(
-        prop::sample::select(&[
-            "Smokes(Anna)", "!Smokes(Bob)", "Friends(Anna, Carl)", "at(I1, Kitchen)", "at(I1, Hall)",
-            "\n", "---", "\n---\n", "person = {Anna}", "item = {I1, I2}", "place={0,...,3}", "(", ")",
-            ",", "!", "0.5 ", "?x", "\"", "/*", "//", "é", "Smokes", "Nobody(A)", " ", "-",
-        ][..]),
+        prop::sample::select(
+            &[
+                "Smokes(Anna)",
+                "!Smokes(Bob)",
+                "Friends(Anna, Carl)",
+                "at(I1, Kitchen)",
+                "at(I1, Hall)",
+                "\n",
+                "---",
+                "\n---\n",
+                "person = {Anna}",
+                "item = {I1, I2}",
+                "place={0,...,3}",
+                "(",
+                ")",
+                ",",
+                "!",
+                "0.5 ",
+                "?x",
+                "\"",
+                "/*",
+                "//",
+                "é",
+                "Smokes",
+                "Nobody(A)",
+                " ",
+                "-",
+            ][..],
+        ),
         0..200,
     )
     .prop_map(|v| v.concat());

@@ -108,7 +108,8 @@ fn hard_formulas_and_unweighted_formulas() {
 fn weights_numbers_exponents_infinities_and_expressions() {
     let m = parse(
         "P(t)\n1e-3 P(x)\n-2.5E+2 P(x)\ninf P(x)\n-inf P(x)\nlog(0.9) P(x)\nlogx(0) P(x)\n\
-         log(0.9/0.1) P(x)\n-float('inf') P(x)\n.5 P(x)\n2*3-1 P(x)\n",
+         log(0.9/0.1) P(x)\n-float('inf') P(x)\n.5 P(x)\n2*3-1 P(x)\n+inf (P(x))\n\
+         2.1e3093 (P(x) ^ P(y)) => P(z)\n",
     );
     let w: Vec<f64> = m.formulas.iter().map(|f| f.weight.value()).collect();
     assert_eq!(w[0], 1e-3);
@@ -121,6 +122,9 @@ fn weights_numbers_exponents_infinities_and_expressions() {
     assert_eq!(w[7], f64::NEG_INFINITY);
     assert_eq!(w[8], 0.5);
     assert_eq!(w[9], 5.0);
+    assert_eq!(w[10], f64::INFINITY);
+    // Found by fuzzing: an overflowing weight prints as `+inf` before a parenthesis.
+    assert_eq!(w[11], f64::INFINITY);
     round_trip(&m);
 }
 
