@@ -40,21 +40,7 @@ const ALCHEMY_FLAGS: &[(&str, &str)] = &[
 /// Rewrites Alchemy's single-dash long flags after the `infer` subcommand into the long
 /// options clap knows; everything else is left as it is (values such as `-5` included).
 pub fn rewrite_alchemy_flags(args: impl IntoIterator<Item = OsString>) -> Vec<OsString> {
-    let mut out = Vec::new();
-    let mut in_infer = false;
-    for a in args {
-        if !in_infer {
-            in_infer = a == "infer";
-            out.push(a);
-            continue;
-        }
-        let mapped = a
-            .to_str()
-            .and_then(|s| ALCHEMY_FLAGS.iter().find(|(k, _)| *k == s))
-            .map(|(_, long)| OsString::from(*long));
-        out.push(mapped.unwrap_or(a));
-    }
-    out
+    super::alchemy_args::rewrite(args, "infer", ALCHEMY_FLAGS)
 }
 
 /// Arguments of `mlnc infer` (Alchemy's spellings in brackets).
