@@ -128,6 +128,7 @@ pub(crate) fn count_formula(
             over: Some(over),
             scored,
             record: None,
+            state: None,
         };
         eval::formula(&ctx, &def.formula, binding, &mut probe) as i32
     };
@@ -143,6 +144,7 @@ pub(crate) fn count_formula(
                 over: None,
                 scored,
                 record: Some(&mut rec),
+                state: None,
             };
             eval::formula(&ctx, &def.formula, &mut binding, &mut probe) as i32
         };

@@ -26,9 +26,12 @@
 mod counts;
 pub mod lbfgs;
 mod objective;
+pub mod sampled;
+pub mod synthetic;
 mod world;
 
 pub use lbfgs::{Iteration, LbfgsConfig, Minimum, Stop};
+pub use sampled::SampledConfig;
 
 use counts::{Entries, count_formula};
 use mln_syntax::{Database, Domain, Formula, FormulaDef, Model, Term, Weight};
@@ -89,6 +92,8 @@ pub struct LearnConfig {
     pub prior: Option<Prior>,
     /// The optimiser.
     pub lbfgs: LbfgsConfig,
+    /// MC-SAT learning, used for [`Method::Cll`] when formulas link query atoms.
+    pub sampled: SampledConfig,
 }
 
 impl Default for LearnConfig {
@@ -98,6 +103,7 @@ impl Default for LearnConfig {
             query: Vec::new(),
             prior: Some(Prior::GENERATIVE),
             lbfgs: LbfgsConfig::default(),
+            sampled: SampledConfig::default(),
         }
     }
 }
@@ -128,6 +134,9 @@ pub enum LearnError {
     Unsupported(String),
 }
 
+/// A sampled gradient and the variance of each count, per parameter.
+type GradientAndVariance = (Vec<f64>, Vec<f64>);
+
 /// A formula in a [`Learner`]: stable across additions and removals of other formulas.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct FormulaHandle(pub usize);
@@ -146,6 +155,10 @@ struct Slot {
     weight: f64,
     /// Counts per world.
     counts: Vec<Entries>,
+    /// Groundings reading a query atom, per world (sampled learning only; made on demand).
+    query: Option<Vec<sampled::QueryGroundings>>,
+    /// It links query atoms.
+    linked: bool,
 }
 
 /// The result of [`Learner::optimise`].
@@ -186,6 +199,10 @@ pub struct Learner {
     slots: Vec<Option<Slot>>,
     cfg: LearnConfig,
     warnings: Vec<String>,
+    /// The training worlds (kept for sampled learning's evidence).
+    dbs: Vec<Database>,
+    /// Formulas that link query atoms: the conditional likelihood is sampled.
+    linked: usize,
 }
 
 impl Learner {
@@ -271,6 +288,12 @@ impl Learner {
             slots: Vec::new(),
             cfg: cfg.clone(),
             warnings,
+            dbs: if cfg.method == Method::Cll {
+                dbs.to_vec()
+            } else {
+                Vec::new()
+            },
+            linked: 0,
         };
         for def in expanded.formulas {
             learner.add_formula(def)?;
@@ -287,13 +310,16 @@ impl Learner {
             ));
         }
         let index = self.slots.len();
+        let mut linked = false;
         if self.cfg.method == Method::Cll {
             if let Err(why) = query_independent(&self.model, &def, &self.scored) {
-                return Err(LearnError::Unsupported(format!(
-                    "{}: {why}; the exact conditional likelihood needs query blocks that are \
-                     independent given the evidence (MC-SAT expected counts are not implemented yet)",
+                let msg = format!(
+                    "{}: {why}, so the conditional likelihood does not factorise; weights are \
+                     learned from MC-SAT expected counts",
                     self.describe(&def, index)
-                )));
+                );
+                self.warnings.push(msg);
+                linked = true;
             }
         }
         let (kind, weight) = match def.weight {
@@ -354,13 +380,17 @@ impl Learner {
             kind,
             weight,
             counts,
+            query: None,
+            linked,
         }));
+        self.linked += linked as usize;
         Ok(FormulaHandle(index))
     }
 
     /// Removes a formula and its counts.
     pub fn remove_formula(&mut self, h: FormulaHandle) {
         if let Some(slot) = self.slots.get_mut(h.0).and_then(Option::take) {
+            self.linked -= slot.linked as usize;
             if let Kind::Hard(sign) = slot.kind {
                 for (ws, e) in self.worlds.iter_mut().zip(&slot.counts) {
                     ws.apply_hard(e, -sign);
@@ -517,7 +547,10 @@ impl Learner {
 
     /// [`Learner::optimise`], calling `observe` after every iteration (the value reported is
     /// the minimised negated objective).
-    pub fn optimise_with(&mut self, observe: impl FnMut(&Iteration)) -> LearnResult {
+    pub fn optimise_with(&mut self, mut observe: impl FnMut(&Iteration)) -> LearnResult {
+        if self.linked > 0 {
+            return self.optimise_sampled(&mut observe);
+        }
         let params = self.parameters();
         let x0 = self.parameter_weights();
         let cfg = self.cfg.lbfgs.clone();
@@ -539,6 +572,170 @@ impl Learner {
         LearnResult {
             objective: -min.f,
             minimum: min,
+        }
+    }
+
+    /// Whether some formula links query atoms, so that [`Learner::optimise`] samples (MC-SAT
+    /// expected counts) instead of evaluating the exact conditional likelihood. Then
+    /// [`Learner::objective`] is the pseudo-likelihood of the query variables.
+    pub fn is_sampled(&self) -> bool {
+        self.linked > 0
+    }
+
+    /// The gradient of the conditional log-likelihood (without prior) at `weights`, with the
+    /// expectations from MC-SAT, and the sampled variance of each count: what sampled
+    /// learning steps on. `update`: which update this is (selects the random streams).
+    pub fn sampled_gradient(
+        &mut self,
+        weights: &[f64],
+        update: u64,
+    ) -> Result<(Vec<f64>, Vec<f64>), LearnError> {
+        let params = self.parameters();
+        assert_eq!(weights.len(), params.len(), "one weight per parameter");
+        let union = self.model.domains().to_vec();
+        let scored = self.scored.clone();
+        // The groundings that read query atoms, once per formula.
+        for slot in self.slots.iter_mut().flatten() {
+            if slot.query.is_none() {
+                let q = self
+                    .worlds
+                    .par_iter()
+                    .map(
+                        |ws| match world::remap_constants(&slot.def, &union, &ws.world.domains) {
+                            Some(local) => sampled::query_groundings(&ws.world, &local, &scored),
+                            None => sampled::QueryGroundings::default(),
+                        },
+                    )
+                    .collect();
+                slot.query = Some(q);
+            }
+        }
+        let mut next = 0;
+        let live: Vec<(usize, Option<usize>)> = self
+            .slots
+            .iter()
+            .enumerate()
+            .filter_map(|(i, s)| {
+                let s = s.as_ref()?;
+                Some((
+                    i,
+                    (s.kind == Kind::Learned).then(|| {
+                        next += 1;
+                        next - 1
+                    }),
+                ))
+            })
+            .collect();
+        let np = params.len();
+        let slots = &self.slots;
+        let base = &self.model;
+        let cfg = &self.cfg;
+        let n_worlds = self.worlds.len() as u64;
+        let per_world: Result<Vec<GradientAndVariance>, LearnError> = self
+            .worlds
+            .par_iter()
+            .zip(&self.dbs)
+            .enumerate()
+            .map(|(j, (ws, db))| {
+                let mut defs = Vec::new();
+                let mut which = Vec::new();
+                for &(i, param) in &live {
+                    let s = slots[i].as_ref().expect("live");
+                    let Some(mut local) = world::remap_constants(&s.def, &union, &ws.world.domains)
+                    else {
+                        continue;
+                    };
+                    local.weight = match (s.kind, param) {
+                        (Kind::Learned, Some(p)) => Weight::Soft(weights[p]),
+                        (Kind::Fixed, _) => Weight::Soft(s.weight),
+                        (Kind::Hard(1), _) => Weight::Hard,
+                        _ => Weight::Soft(f64::NEG_INFINITY),
+                    };
+                    let q = &s.query.as_ref().expect("made above")[j];
+                    defs.push((local, q));
+                    which.push((param, q.true_in_data as f64));
+                }
+                let m = sampled::world_moments(
+                    base,
+                    &ws.world,
+                    db,
+                    &defs,
+                    &scored,
+                    &cfg.query,
+                    &cfg.sampled,
+                    update * n_worlds + j as u64,
+                )
+                .map_err(LearnError::Unsupported)?;
+                let (mut g, mut v) = (vec![0.0; np], vec![0.0; np]);
+                for (k, (param, data)) in which.into_iter().enumerate() {
+                    if let Some(p) = param {
+                        g[p] += data - m.mean[k];
+                        v[p] += m.var[k];
+                    }
+                }
+                Ok((g, v))
+            })
+            .collect();
+        let (mut g, mut v) = (vec![0.0; np], vec![0.0; np]);
+        for (gw, vw) in per_world? {
+            for p in 0..np {
+                g[p] += gw[p];
+                v[p] += vw[p];
+            }
+        }
+        Ok((g, v))
+    }
+
+    /// Sampled learning: diagonal Newton steps on MC-SAT gradients (Alchemy's approach).
+    fn optimise_sampled(&mut self, observe: &mut dyn FnMut(&Iteration)) -> LearnResult {
+        let params = self.parameters();
+        let mut w = self.parameter_weights();
+        let sc = self.cfg.sampled.clone();
+        let mut gnorm = f64::NAN;
+        let mut done = 0;
+        for it in 0..sc.iterations {
+            let (mut g, var) = match self.sampled_gradient(&w, it as u64) {
+                Ok(x) => x,
+                Err(e) => {
+                    self.warnings.push(format!("sampled learning stopped: {e}"));
+                    break;
+                }
+            };
+            let curvature_floor = match self.cfg.prior {
+                Some(p) => 1.0 / (p.stdev * p.stdev),
+                None => 1e-2,
+            };
+            if let Some(p) = self.cfg.prior {
+                for (gi, wi) in g.iter_mut().zip(&w) {
+                    *gi -= (wi - p.mean) / (p.stdev * p.stdev);
+                }
+            }
+            for ((wi, gi), vi) in w.iter_mut().zip(&g).zip(&var) {
+                let step = gi / (vi + curvature_floor);
+                *wi += step.clamp(-sc.max_step, sc.max_step);
+            }
+            gnorm = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+            done = it + 1;
+            observe(&Iteration {
+                iteration: done,
+                f: f64::NAN,
+                gradient_norm: gnorm,
+                evaluations: done,
+            });
+        }
+        for (h, &wi) in params.iter().zip(&w) {
+            self.slots[h.0].as_mut().expect("live").weight = wi;
+        }
+        LearnResult {
+            objective: f64::NAN,
+            minimum: Minimum {
+                x: w,
+                f: f64::NAN,
+                gradient_norm: gnorm,
+                iterations: done,
+                evaluations: done,
+                stop: Stop::MaxIterations,
+            },
         }
     }
 

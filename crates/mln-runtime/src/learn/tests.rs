@@ -491,15 +491,58 @@ fn cll_equals_enumerated_conditional_likelihood() {
 }
 
 #[test]
-fn cll_refuses_linked_query_atoms() {
+fn cll_with_linked_query_atoms_samples_the_exact_gradient() {
     let (m, dbs) = text(SCENE_MODEL, SCENE_DBS);
-    let cfg = LearnConfig {
+    let mut cfg = LearnConfig {
         method: Method::Cll,
         query: vec!["object".into()],
+        prior: None,
         ..LearnConfig::default()
     };
-    let e = Learner::new(&m, &dbs, &cfg).unwrap_err();
-    assert!(e.to_string().contains("two different query atoms"), "{e}");
+    cfg.sampled.samples = 4000;
+    cfg.sampled.burn_in = 100;
+    let mut l = Learner::new(&m, &dbs, &cfg).unwrap();
+    assert!(l.is_sampled());
+    assert!(
+        l.warnings()
+            .iter()
+            .any(|w| w.contains("two different query atoms")),
+        "{:?}",
+        l.warnings()
+    );
+    let expanded = l.model(false);
+    let q = m.predicate_id("object").unwrap().0;
+    let np = l.parameters().len();
+    let w = weights(np, 4);
+    let (g, _) = l.sampled_gradient(&w, 0).unwrap();
+    let mut bg = vec![0.0; np];
+    for db in &dbs {
+        let pm = remap_model(&expanded, db);
+        let (_, gr) = brute_cll(&pm, std::slice::from_ref(db), &full_weights(&pm, &w), q);
+        for (a, b) in bg.iter_mut().zip(&gr) {
+            *a += b;
+        }
+    }
+    let worst = g
+        .iter()
+        .zip(&bg)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    eprintln!("sampled vs exact gradient: largest difference {worst}");
+    for (i, (a, b)) in g.iter().zip(&bg).enumerate() {
+        assert!(
+            (a - b).abs() < 0.15,
+            "parameter {i}: sampled {a} vs exact {b}\n{g:?}\n{bg:?}"
+        );
+    }
+    // A short sampled learn runs and gives finite weights.
+    l.cfg.sampled = SampledConfig {
+        iterations: 20,
+        samples: 100,
+        ..SampledConfig::default()
+    };
+    l.optimise();
+    assert!(l.parameter_weights().iter().all(|w| w.is_finite()));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -590,4 +633,35 @@ fn recovers_weights_of_sampled_worlds() {
         errors.push(err);
     }
     assert!(errors[3] < errors[0], "{errors:?}");
+}
+
+#[test]
+fn synthetic_scenes_learn_discriminatively() {
+    let model = synthetic::scene_model();
+    let dbs = synthetic::scene_databases(50, 7);
+    let (m, dbs) = text(&model, &dbs);
+    assert_eq!(dbs.len(), 50);
+    let start = std::time::Instant::now();
+    let cfg = LearnConfig {
+        method: Method::Cll,
+        query: vec!["object".into()],
+        prior: Some(Prior::DISCRIMINATIVE),
+        ..LearnConfig::default()
+    };
+    let mut l = Learner::new(&m, &dbs, &cfg).unwrap();
+    let counted = start.elapsed();
+    let r = l.optimise();
+    eprintln!(
+        "50 scenes: {} weights, {:?}, counted in {counted:?}, total {:?}: {:?}",
+        l.parameters().len(),
+        l.stats(),
+        start.elapsed(),
+        r.minimum.stop
+    );
+    assert_eq!(l.parameters().len(), 500);
+    assert!(
+        r.minimum.stop == Stop::Gradient || r.minimum.stop == Stop::NoProgress,
+        "{r:?}"
+    );
+    finite_difference_check(&mut l, 9);
 }

@@ -188,6 +188,8 @@ pub(crate) struct Probe<'a> {
     pub scored: &'a [bool],
     /// `(pred, var, value read)` for every scored atom read, when recording.
     pub record: Option<&'a mut Vec<(u32, usize, u32)>>,
+    /// Values of the scored predicates' variables replacing the data (sampled learning).
+    pub state: Option<&'a [Vec<u32>]>,
 }
 
 impl World for Probe<'_> {
@@ -210,6 +212,15 @@ impl World for Probe<'_> {
                         None => o.value == 1,
                     };
                 }
+            }
+        }
+        if let Some(state) = self.state {
+            if self.scored[p] {
+                let (v, val) = l.var_of(args);
+                return match l.block {
+                    Some(_) => state[p][v] == val,
+                    None => state[p][v] == 1,
+                };
             }
         }
         l.holds_index(l.atom_index(args))
