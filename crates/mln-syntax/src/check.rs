@@ -8,13 +8,13 @@
 
 use crate::ast::{self, DomainValues, Item};
 use crate::error::{Diagnostics, Error};
+use crate::hash::FastMap;
 use crate::model::{
     Atom, Dialect, Domain, DomainId, Formula, FormulaDef, Model, Predicate, Term, VarId, Variable,
     Weight,
 };
 use crate::parser::is_alchemy_variable;
 use crate::span::{SourceFile, Span};
-use std::collections::HashMap;
 
 /// An item of some file of the model, in include-expanded order.
 pub(crate) struct SourcedItem<'a> {
@@ -27,7 +27,7 @@ struct Checker<'a> {
     model: Model,
     diags: Diagnostics,
     /// Where each domain was enumerated (for "declared twice" messages).
-    domain_decl_spans: HashMap<DomainId, Span>,
+    domain_decl_spans: FastMap<DomainId, Span>,
 }
 
 impl Checker<'_> {
@@ -56,7 +56,7 @@ pub(crate) fn check(
         files: &files,
         model: Model::new(),
         diags: Diagnostics::default(),
-        domain_decl_spans: HashMap::new(),
+        domain_decl_spans: FastMap::default(),
     };
     c.model.dialect = dialect;
 
@@ -262,7 +262,7 @@ struct FormulaWalker {
     building: bool,
     next_var: usize,
     scopes: Vec<(String, VarId)>,
-    free: HashMap<String, VarId>,
+    free: FastMap<String, VarId>,
     var_links: Vec<(VarId, VarId, Span)>,
     failed: bool,
 }
@@ -273,7 +273,7 @@ fn check_formula(c: &mut Checker<'_>, decl: &ast::FormulaDecl) -> Option<Formula
         building: false,
         next_var: 0,
         scopes: Vec::new(),
-        free: HashMap::new(),
+        free: FastMap::default(),
         var_links: Vec::new(),
         failed: false,
     };

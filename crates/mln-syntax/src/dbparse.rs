@@ -30,9 +30,6 @@ pub(crate) fn parse_databases(
         if let Err(e) = evidence_line(model, db, line) {
             diags.report(file, e.span, e.message);
         }
-        if diags.full_for(&file.path) {
-            break;
-        }
     }
     worlds
 }

@@ -67,10 +67,6 @@ pub(crate) fn parse_mln(
                 diags.report(file, e.span, e.message);
             }
         }
-        if diags.full_for(&file.path) {
-            // Count nothing more: the cap is reached and the rest would only be dropped.
-            break;
-        }
     }
     if let Some(span) = pending.first_span {
         diags.report(

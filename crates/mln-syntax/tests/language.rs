@@ -620,6 +620,10 @@ fn several_errors_are_reported_up_to_a_cap() {
         100 - mln_syntax::error::MAX_DIAGNOSTICS_PER_FILE
     );
     assert!(err.to_string().contains("more error(s) not shown"));
+    // Syntax errors past the cap are counted too.
+    let syntax: String = "P(t)\n".to_string() + &"1 P(x) ^\n".repeat(30);
+    let err = mln_syntax::parse_model(&syntax, "test.mln", &ParseOptions::default()).unwrap_err();
+    assert_eq!(err.diagnostics.len() + err.omitted, 30);
 }
 
 #[test]
