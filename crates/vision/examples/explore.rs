@@ -115,7 +115,8 @@ fn main() {
                             })
                         })
                         .collect();
-                    let cv = vision::render::draw_scene(g.width, g.height, &base, img, &marks, &[]);
+                    let cv =
+                        vision::render::draw_scene(g.width, g.height, &base, img, &marks, &[], &[]);
                     cv.save_png(format!("/tmp/seg_{name}.png")).unwrap();
                     if let Some(gt) = &c.labels {
                         let mut gimg = vec![0u32; g.width * g.height];
@@ -131,8 +132,15 @@ fn main() {
                                 };
                             }
                         }
-                        let cv =
-                            vision::render::draw_scene(g.width, g.height, &base, &gimg, &[], &[]);
+                        let cv = vision::render::draw_scene(
+                            g.width,
+                            g.height,
+                            &base,
+                            &gimg,
+                            &[],
+                            &[],
+                            &[],
+                        );
                         cv.save_png(format!("/tmp/gt_{name}.png")).unwrap();
                     }
                 }

@@ -220,7 +220,19 @@ impl Perception {
                 arrows.push((a as u32 + 2, b as u32 + 2, true));
             }
         }
-        draw_scene(w, h, &base, &labels, &marks, &arrows)
+        let mut notes = Vec::new();
+        match &self.relations {
+            Ok(r) => {
+                for &(a, b, _) in &r.left_of {
+                    notes.push(format!("{} isleftto {}", a + 1, b + 1));
+                }
+                for &(a, b, _) in &r.above {
+                    notes.push(format!("{} isabove {}", a + 1, b + 1));
+                }
+            }
+            Err(_) => notes.push("no relations: no image grid".into()),
+        }
+        draw_scene(w, h, &base, &labels, &marks, &arrows, &notes)
     }
 }
 

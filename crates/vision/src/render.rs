@@ -196,9 +196,12 @@ pub struct SegmentMark {
     pub center: [f64; 2],
 }
 
+/// Width of the legend panel right of the image.
+pub const PANEL: usize = 250;
+
 /// Draws the scene: `base` colours per pixel (None = no data), `labels` per pixel (0 none,
-/// 1 plane, 2.. segments), the segment marks and relation arrows `(from label, to label,
-/// is_above)`.
+/// 1 plane, 2.. segments), the segment marks (numbered on the image, described in a panel on
+/// the right together with `notes`) and relation arrows `(from label, to label, is_above)`.
 pub fn draw_scene(
     width: usize,
     height: usize,
@@ -206,21 +209,24 @@ pub fn draw_scene(
     labels: &[u32],
     marks: &[SegmentMark],
     arrows: &[(u32, u32, bool)],
+    notes: &[String],
 ) -> Canvas {
-    let mut cv = Canvas::new(width, height, [24, 24, 28]);
+    let full = width + PANEL;
+    let mut cv = Canvas::new(full, height, [24, 24, 28]);
     for px in 0..width * height {
         if let Some(c) = base[px] {
-            let o = px * 3;
+            let o = ((px / width) * full + px % width) * 3;
             cv.rgb[o..o + 3].copy_from_slice(&c);
         }
     }
     // Plane shading, then segment tint and outline.
     for px in 0..width * height {
         let l = labels[px];
+        let cp = (px / width) * full + px % width;
         if l == 1 {
-            cv.blend(px, [60, 110, 255], 0.35);
+            cv.blend(cp, [60, 110, 255], 0.35);
         } else if l >= 2 {
-            cv.blend(px, segment_color(l as usize - 2), 0.45);
+            cv.blend(cp, segment_color(l as usize - 2), 0.45);
         }
     }
     for y in 0..height {
@@ -259,20 +265,59 @@ pub fn draw_scene(
         }
     }
     for m in marks {
-        let w = Canvas::text_width(&m.text, scale) as f64;
+        let num = (m.label - 1).to_string();
+        let w = Canvas::text_width(&num, scale) as f64;
         let c = segment_color(m.label as usize - 2);
         cv.label(
             (m.center[0] - w / 2.0) as isize,
             (m.center[1] - 4.5 * scale as f64) as isize,
-            &m.text,
+            &num,
             scale,
             c,
         );
     }
-    // Legend.
-    let lh = 10 * scale as isize;
-    cv.label(4, 4, "table", scale, [140, 170, 255]);
-    cv.label(4, 4 + lh, "-> isleftto", scale, LEFT_COLOR);
-    cv.label(4, 4 + 2 * lh, "-> isabove", scale, ABOVE_COLOR);
+    // Legend panel.
+    let x0 = width as isize + 8;
+    let line = 12isize;
+    let mut y = 8isize;
+    cv.text(x0, y, "mlnc perceive", 2, [230, 230, 230]);
+    y += 22;
+    cv.rect(x0, y, 10, 8, [60, 110, 255]);
+    cv.text(x0 + 16, y, "support plane", 1, [140, 170, 255]);
+    y += line;
+    cv.line(
+        [x0 as f64, y as f64 + 3.0],
+        [x0 as f64 + 10.0, y as f64 + 3.0],
+        2.0,
+        LEFT_COLOR,
+    );
+    cv.text(x0 + 16, y, "isleftto", 1, LEFT_COLOR);
+    y += line;
+    cv.line(
+        [x0 as f64, y as f64 + 3.0],
+        [x0 as f64 + 10.0, y as f64 + 3.0],
+        2.0,
+        ABOVE_COLOR,
+    );
+    cv.text(x0 + 16, y, "isabove", 1, ABOVE_COLOR);
+    y += line + 6;
+    for m in marks {
+        if y > height as isize - 2 * line {
+            cv.text(x0, y, "...", 1, [200, 200, 200]);
+            break;
+        }
+        let c = segment_color(m.label as usize - 2);
+        cv.rect(x0, y, 10, 8, c);
+        cv.text(x0 + 16, y, &m.text, 1, c);
+        y += line;
+    }
+    y += 6;
+    for n in notes {
+        if y > height as isize - line {
+            break;
+        }
+        cv.text(x0, y, n, 1, [200, 200, 200]);
+        y += line;
+    }
     cv
 }
