@@ -5,7 +5,7 @@
 //! Workloads: smokers N = 1000 (`shared/data/bench/smokers/`), and an object-recognition model
 //! with a 20-value `!` block (`benches/models/objects20.mln`, 300 clusters, random evidence).
 
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group};
 use mln_runtime::ground::{GroundOptions, ground};
 use mln_runtime::syntax::{Model, ParseOptions, load_databases, parse_model};
 use mln_runtime::{Chain, GibbsChain, GroundNetwork, Rng};
@@ -16,123 +16,8 @@ mln_runtime::mln!(mod objects = "benches/models/objects20.mln", query = [object]
 
 const SMOKERS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/bench/smokers/");
 
-/// The hand-specialised sampler for exactly the smokers model: the ceiling.
-///
-/// Evidence is folded into per-atom constants; each unknown `Smokes` atom keeps the adjacency
-/// of its *unknown* friends only (atoms renumbered by degree); every log-odds an atom can have
-/// is known in advance, so an update is one table lookup of a precomputed threshold against one
-/// random draw.
-mod ceiling {
-    use mln_runtime::Rng;
-
-    pub struct Smokers {
-        /// Unknown `Smokes` values, by degree order.
-        s: Vec<u8>,
-        /// `Cancer` of the person behind each unknown `Smokes` atom (same order).
-        c_unknown_smoker: Vec<u8>,
-        /// `Cancer` of the people whose `Smokes` is observed true / false.
-        c_known: Vec<u8>,
-        known_true: usize,
-        /// CSR adjacency over unknown `Smokes` atoms (each friendship direction once).
-        start: Vec<u32>,
-        adj: Vec<u32>,
-        /// Per unknown `Smokes` atom: where its thresholds start; entry `2k + cancer` for `k`
-        /// true unknown friends.
-        tbase: Vec<u32>,
-        table: Vec<u64>,
-        /// `P(Cancer | Smokes)` thresholds for Smokes false / true.
-        cancer: [u64; 2],
-    }
-
-    fn thr(d: f64) -> u64 {
-        mln_runtime::compiled::threshold(d)
-    }
-
-    impl Smokers {
-        /// `friends[i]`: friend list of person `i` (symmetric); `smokes[i]`: `Some(v)` if observed.
-        pub fn new(friends: &[Vec<u32>], smokes: &[Option<bool>], w1: f64, w2: f64) -> Self {
-            let n = friends.len();
-            let mut unknown: Vec<u32> = (0..n as u32)
-                .filter(|&i| smokes[i as usize].is_none())
-                .collect();
-            let deg = |i: u32| {
-                friends[i as usize]
-                    .iter()
-                    .filter(|&&j| smokes[j as usize].is_none())
-                    .count()
-            };
-            unknown.sort_by_key(|&i| std::cmp::Reverse(deg(i)));
-            let mut slot = vec![u32::MAX; n];
-            for (k, &i) in unknown.iter().enumerate() {
-                slot[i as usize] = k as u32;
-            }
-            let (mut start, mut adj, mut tbase, mut table) =
-                (vec![0u32], Vec::new(), Vec::new(), Vec::new());
-            for &i in &unknown {
-                // Both groundings Friends(i, j) and Friends(j, i) hold for a symmetric pair.
-                let mut constant = -w1; // Cancer false; the table adds w1 back when true
-                let mut d_unknown = 0u32;
-                for &j in &friends[i as usize] {
-                    match smokes[j as usize] {
-                        Some(v) => constant += 2.0 * if v { w2 } else { -w2 },
-                        None => {
-                            adj.push(slot[j as usize]);
-                            adj.push(slot[j as usize]);
-                            d_unknown += 2;
-                        }
-                    }
-                }
-                start.push(adj.len() as u32);
-                tbase.push(table.len() as u32);
-                for k in 0..=d_unknown {
-                    let d = constant + w2 * (2.0 * k as f64 - d_unknown as f64);
-                    table.push(thr(d)); // Cancer false
-                    table.push(thr(d + w1)); // Cancer true
-                }
-            }
-            let known_true = smokes.iter().filter(|s| **s == Some(true)).count();
-            let known = smokes.iter().filter(|s| s.is_some()).count();
-            Smokers {
-                s: vec![0; unknown.len()],
-                c_unknown_smoker: vec![0; unknown.len()],
-                c_known: vec![0; known],
-                known_true,
-                start,
-                adj,
-                tbase,
-                table,
-                cancer: [thr(0.0), thr(w1)],
-            }
-        }
-
-        /// Unknown atoms: atom updates per sweep.
-        pub fn unknown_atoms(&self) -> usize {
-            2 * self.s.len() + self.c_known.len()
-        }
-
-        #[inline(never)]
-        pub fn sweep(&mut self, rng: &mut Rng) {
-            for u in 0..self.s.len() {
-                let (lo, hi) = (self.start[u] as usize, self.start[u + 1] as usize);
-                let mut k = 0u32;
-                for &j in &self.adj[lo..hi] {
-                    k += self.s[j as usize] as u32;
-                }
-                let t = self.table
-                    [self.tbase[u] as usize + 2 * k as usize + self.c_unknown_smoker[u] as usize];
-                self.s[u] = (rng.next_u64() < t) as u8;
-            }
-            for u in 0..self.s.len() {
-                let t = self.cancer[self.s[u] as usize];
-                self.c_unknown_smoker[u] = (rng.next_u64() < t) as u8;
-            }
-            let kt = self.known_true;
-            for (i, c) in self.c_known.iter_mut().enumerate() {
-                *c = (rng.next_u64() < self.cancer[(i < kt) as usize]) as u8;
-            }
-        }
-    }
-}
+#[path = "ceiling/smokers.rs"]
+mod ceiling;
 
 fn smokers_inputs() -> (Model, mln_runtime::syntax::Database) {
     let text = std::fs::read_to_string(format!("{SMOKERS}smokers.mln")).unwrap();
@@ -158,23 +43,7 @@ fn bench_smokers(c: &mut Criterion) {
     let mut generated = smokers::Model::new().sampler(&ev, 1);
     assert_eq!(generated.unknown_atoms(), net.n_atoms());
 
-    // The ceiling's inputs, straight from the database.
-    let person = model.domain_id("person").unwrap();
-    let n = db.domain(person).len();
-    let (friends_p, smokes_p) = (
-        model.predicate_id("Friends").unwrap(),
-        model.predicate_id("Smokes").unwrap(),
-    );
-    let mut friends = vec![Vec::new(); n];
-    let mut smokes = vec![None; n];
-    for a in &db.true_atoms {
-        if a.predicate == friends_p {
-            friends[a.args[0].index()].push(a.args[1].0);
-        } else if a.predicate == smokes_p {
-            smokes[a.args[0].index()] = Some(true);
-        }
-    }
-    let mut ceiling = ceiling::Smokers::new(&friends, &smokes, 0.646696, 1.519900);
+    let mut ceiling = ceiling::from_database(&model, &db);
     assert_eq!(ceiling.unknown_atoms(), net.n_atoms());
 
     let mut g = c.benchmark_group("smokers_1000");
@@ -227,5 +96,63 @@ fn bench_objects(c: &mut Criterion) {
     g.finish();
 }
 
+/// Best of `rounds` timings of `sweeps` sweeps, the engines interleaved so that the load of a
+/// shared machine hits all of them alike: atom updates per second of each.
+fn interleaved(
+    rounds: usize,
+    sweeps: usize,
+    updates: usize,
+    engines: &mut [(&str, &mut dyn FnMut())],
+) -> Vec<f64> {
+    let mut best = vec![f64::INFINITY; engines.len()];
+    for _ in 0..rounds {
+        for (i, (_, f)) in engines.iter_mut().enumerate() {
+            let t = std::time::Instant::now();
+            for _ in 0..sweeps {
+                f();
+            }
+            best[i] = best[i].min(t.elapsed().as_secs_f64());
+        }
+    }
+    best.iter().map(|t| (sweeps * updates) as f64 / t).collect()
+}
+
+/// The same run's ratios, printed before criterion's own figures.
+fn report() {
+    let (model, db) = smokers_inputs();
+    let net = interpreted(&model, &db, &["Smokes", "Cancer"]);
+    let ev = smokers::Evidence::from_database(&model, &db).unwrap();
+    let mut generated = smokers::Model::new().sampler(&ev, 1);
+    let mut ceiling = ceiling::from_database(&model, &db);
+    let mut rng = Rng::new(1);
+    let values = mln_runtime::state::random_values(&net, &mut rng);
+    let mut chain = GibbsChain::new(&net, values);
+    let mut rng2 = Rng::new(2);
+    let mut rng3 = Rng::new(3);
+    let r = interleaved(
+        40,
+        200,
+        net.n_atoms(),
+        &mut [
+            ("generated", &mut || generated.sweep()),
+            ("interpreted", &mut || chain.step(&mut rng2)),
+            ("ceiling", &mut || ceiling.sweep(&mut rng3)),
+        ],
+    );
+    println!(
+        "smokers_1000 best-of-40 (M atom updates/s): generated {:.1}, interpreted {:.1}, ceiling {:.1}; generated/interpreted {:.2}, generated/ceiling {:.2}",
+        r[0] / 1e6,
+        r[1] / 1e6,
+        r[2] / 1e6,
+        r[0] / r[1],
+        r[0] / r[2]
+    );
+}
+
 criterion_group!(benches, bench_smokers, bench_objects);
-criterion_main!(benches);
+
+fn main() {
+    report();
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

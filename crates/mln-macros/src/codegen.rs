@@ -81,6 +81,9 @@ struct Plan {
     guards: Vec<usize>,
     /// Variables bound by steps, in order: a cached grounding stores their values.
     loop_vars: Vec<VarId>,
+    /// Some grounding can touch another unknown atom (otherwise every grounding folds into
+    /// the atom's constants and the plan has no code in the sampler).
+    dynamic: bool,
 }
 
 pub struct Gen<'m> {
@@ -321,6 +324,11 @@ impl<'m> Gen<'m> {
                 }
             }
         }
+        let dynamic = form
+            .occs
+            .iter()
+            .enumerate()
+            .any(|(j, o)| j != k && !guards.contains(&j) && self.preds[o.pred].query);
         Plan {
             f,
             k,
@@ -328,6 +336,7 @@ impl<'m> Gen<'m> {
             steps,
             guards,
             loop_vars,
+            dynamic,
         }
     }
 
@@ -643,6 +652,11 @@ impl<'m> Gen<'m> {
                     let #hc = vec![0u8; #unk.len()];
                 });
                 prep_fill.extend(quote! { #unk, #uarg, #base, #hc, #pos, #off, });
+                let meta = format_ident!("meta_{}", pi);
+                let items = format_ident!("items_{}", pi);
+                let mty = format_ident!("__M{}", pi);
+                fields.extend(quote! { #meta: Vec<#mty>, #items: Vec<u32>, });
+                prep_fill.extend(quote! { #meta: Vec::new(), #items: Vec::new(), });
                 if p.block.is_none() {
                     let sing = format_ident!("sing_{}", pi);
                     let th = format_ident!("th_{}", pi);
@@ -663,13 +677,16 @@ impl<'m> Gen<'m> {
         }
         for (pl, _) in self.plans.iter().enumerate() {
             let c = format_ident!("c_{}", pl);
-            fields.extend(quote! { #c: __rt::Csr, });
-            prep_fill.extend(quote! { #c: __rt::Csr::default(), });
+            let ca = format_ident!("ca_{}", pl);
+            fields.extend(quote! { #c: __rt::Csr, #ca: __rt::Csr, });
+            prep_fill.extend(quote! { #c: __rt::Csr::default(), #ca: __rt::Csr::default(), });
         }
         // Caches and constant parts, plan by plan.
         let mut caches = TokenStream::new();
         for (pl, plan) in self.plans.iter().enumerate() {
             let c = format_ident!("c_{}", pl);
+            let ca = format_ident!("ca_{}", pl);
+            let aliasf = format_ident!("__alias_{}", pl);
             let unk = format_ident!("unk_{}", plan.pred);
             let uarg = format_ident!("uarg_{}", plan.pred);
             let base = format_ident!("base_{}", plan.pred);
@@ -682,6 +699,7 @@ impl<'m> Gen<'m> {
             caches.extend(quote! {
                 {
                     let mut __b = __rt::CsrBuilder::new(#w);
+                    let mut __ba = __rt::CsrBuilder::new(#w);
                     let mut __base = ::std::mem::take(&mut g.#base);
                     let mut __hc = ::std::mem::take(&mut g.#hc);
                     {
@@ -691,7 +709,7 @@ impl<'m> Gen<'m> {
                             let a = &g.#uarg[i];
                             #join(g, a, &mut |item: &[u32]| {
                                 if #dynf(g, a, item) {
-                                    __b.push(item);
+                                    if #aliasf(g, a, item) { __ba.push(item); } else { __b.push(item); }
                                 } else {
                                     let t = #eval(g, st, a, item, true);
                                     let f = #eval(g, st, a, item, false);
@@ -699,11 +717,13 @@ impl<'m> Gen<'m> {
                                 }
                             });
                             __b.end_key();
+                            __ba.end_key();
                         }
                     }
                     g.#base = __base;
                     g.#hc = __hc;
                     g.#c = __b.finish();
+                    g.#ca = __ba.finish();
                 }
             });
         }
@@ -750,6 +770,7 @@ impl<'m> Gen<'m> {
         let _ = total;
         let (clusters, any_fns) = self.cluster_parts();
         let tables = self.tables();
+        let meta_defs = self.meta_defs();
         quote! {
             /// Everything inference needs about one evidence, prepared once.
             struct __Ground {
@@ -761,6 +782,7 @@ impl<'m> Gen<'m> {
                 #fields
             }
             #any_fns
+            #meta_defs
             /// A chain's world: the values of the query predicates' atoms.
             #[derive(Clone)]
             struct __State { #st_fields }
@@ -798,6 +820,7 @@ impl<'m> Gen<'m> {
         let mut out = Vec::new();
         for plan in &self.plans {
             if plan.pred == pi
+                && plan.dynamic
                 && matches!(self.forms[plan.f].kind, Kind::Soft(_))
                 && !out.contains(&plan.f)
             {
@@ -805,6 +828,37 @@ impl<'m> Gen<'m> {
             }
         }
         out
+    }
+
+    /// The dynamic plans of query predicate `pi`: the slots of its packed grounding caches.
+    fn dyn_plans(&self, pi: usize) -> Vec<usize> {
+        (0..self.plans.len())
+            .filter(|&pl| self.plans[pl].pred == pi && self.plans[pl].dynamic)
+            .collect()
+    }
+
+    /// The argument position whose constant selects the most plans (e.g. the `!` argument in
+    /// `object(c, Plate)`): the sampler dispatches on it instead of visiting every plan.
+    fn dispatch_position(&self, plans: &[usize]) -> Option<usize> {
+        let arity = plans.first().map(|&pl| {
+            self.forms[self.plans[pl].f].occs[self.plans[pl].k]
+                .args
+                .len()
+        })?;
+        (0..arity)
+            .map(|d| {
+                let n = plans
+                    .iter()
+                    .filter(|&&pl| {
+                        target_const(&self.forms[self.plans[pl].f].occs[self.plans[pl].k], d)
+                            .is_some()
+                    })
+                    .count();
+                (n, d)
+            })
+            .filter(|&(n, _)| n >= 2)
+            .max()
+            .map(|(_, d)| d)
     }
 
     /// The threshold tables of `__prepare`.
@@ -828,8 +882,9 @@ impl<'m> Gen<'m> {
                     continue;
                 };
                 let c = format_ident!("c_{}", pl);
+                let ca = format_ident!("ca_{}", pl);
                 fill.extend(
-                    quote! { for i in 0..g.#unk.len() { __cnt[i][#j] += g.#c.count(i) as u32; } },
+                    quote! { for i in 0..g.#unk.len() { __cnt[i][#j] += (g.#c.count(i) + g.#ca.count(i)) as u32; } },
                 );
             }
             let ws = slots.iter().map(|&f| match self.forms[f].kind {
@@ -842,6 +897,113 @@ impl<'m> Gen<'m> {
                     #fill
                     g.#th = __rt::Thresholds::build(&g.#base, &__cnt, &[#(#ws),*]);
                 }
+            });
+        }
+        // Pack each atom's record and its cached groundings, in sweep order.
+        for (pi, p) in self.preds.iter().enumerate() {
+            if !p.query {
+                continue;
+            }
+            let unk = format_ident!("unk_{}", pi);
+            let uarg = format_ident!("uarg_{}", pi);
+            let hc = format_ident!("hc_{}", pi);
+            let th = format_ident!("th_{}", pi);
+            let meta = format_ident!("meta_{}", pi);
+            let items = format_ident!("items_{}", pi);
+            let mty = format_ident!("__M{}", pi);
+            let dyn_plans = self.dyn_plans(pi);
+            let np = dyn_plans.len();
+            let k = self.soft_slots(pi).len();
+            let mut fill = TokenStream::new();
+            let mut free = TokenStream::new();
+            for (j, &pl) in dyn_plans.iter().enumerate() {
+                let w = self.plans[pl].loop_vars.len();
+                for (part, c) in [format_ident!("c_{}", pl), format_ident!("ca_{}", pl)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    let r = 2 * j + part;
+                    fill.extend(quote! { r[#r] = __items.len() as u32; });
+                    if w == 0 {
+                        fill.extend(quote! { for _ in 0..g.#c.count(i) { __items.push(0); } });
+                    } else {
+                        fill.extend(quote! { __items.extend_from_slice(g.#c.run(i)); });
+                    }
+                }
+            }
+            for (pl, plan) in self.plans.iter().enumerate() {
+                if plan.pred == pi {
+                    let c = format_ident!("c_{}", pl);
+                    let ca = format_ident!("ca_{}", pl);
+                    free.extend(
+                        quote! { g.#c = __rt::Csr::default(); g.#ca = __rt::Csr::default(); },
+                    );
+                }
+            }
+            // Sweep order: atoms with the same numbers of cached groundings per plan next to
+            // each other (most first), so that the inner loops' trip counts repeat and their
+            // exits are predicted, as the hand-written sampler's degree order does.
+            let sort = if p.block.is_none() {
+                let sing = format_ident!("sing_{}", pi);
+                quote! {
+                    {
+                        let meta = &g.#meta;
+                        let key = |i: u32| {
+                            let r = &meta[i as usize].r;
+                            let mut k = [0u32; 2 * #np];
+                            for j in 0..2 * #np { k[j] = r[j + 1] - r[j]; }
+                            ::std::cmp::Reverse(k)
+                        };
+                        let mut sing = ::std::mem::take(&mut g.#sing);
+                        sing.sort_by_key(|&i| key(i));
+                        g.#sing = sing;
+                    }
+                }
+            } else {
+                quote! {}
+            };
+            let (zero, stride) = if p.block.is_none() {
+                (quote! { g.#th.zero[i] }, quote! { g.#th.stride[i] })
+            } else {
+                (quote! { u32::MAX }, quote! { [0u32; #k] })
+            };
+            out.extend(quote! {
+                {
+                    let mut __items: Vec<u32> = Vec::new();
+                    let mut __meta: Vec<#mty> = Vec::with_capacity(g.#unk.len());
+                    for i in 0..g.#unk.len() {
+                        let mut r = [0u32; 2 * #np + 1];
+                        #fill
+                        r[2 * #np] = __items.len() as u32;
+                        __meta.push(#mty { idx: g.#unk[i], zero: #zero, stride: #stride, r, args: g.#uarg[i], hc: g.#hc[i] });
+                    }
+                    g.#items = __items;
+                    g.#meta = __meta;
+                    #free
+                    #sort
+                }
+            });
+        }
+        out
+    }
+
+    /// The per-atom record type of each query predicate.
+    fn meta_defs(&self) -> TokenStream {
+        let mut out = TokenStream::new();
+        for (pi, p) in self.preds.iter().enumerate() {
+            if !p.query {
+                continue;
+            }
+            let mty = format_ident!("__M{}", pi);
+            let np = self.dyn_plans(pi).len();
+            let k = self.soft_slots(pi).len();
+            let a = p.args.len();
+            out.extend(quote! {
+                /// What an update of one unknown atom reads, together: its dense index, its
+                /// threshold-table entry and strides, the ranges of its cached groundings per
+                /// dynamic plan, its arguments and constant hard flags.
+                #[derive(Clone, Copy, Debug)]
+                struct #mty { idx: u32, zero: u32, stride: [u32; #k], r: [u32; 2 * #np + 1], args: [u32; #a], hc: u8 }
             });
         }
         out
@@ -861,20 +1023,22 @@ impl<'m> Gen<'m> {
             let off = format_ident!("off_{}", plan.pred);
             let lf = format_ident!("__links_{}", pl);
             let w = plan.loop_vars.len();
-            let iter = if w == 0 {
-                quote! { (0..g.#c.count(i)).map(|_| &[][..]) }
-            } else {
-                quote! { g.#c.run(i).chunks_exact(#w) }
-            };
-            links.extend(quote! {
-                for i in 0..g.#unk.len() {
-                    let a = &g.#uarg[i];
-                    let me = (g.#off + i) as u32;
-                    for item in #iter {
-                        #lf(&g, a, item, &mut |q, idx| __links.push((me, __gid(&g, q, idx) as u32)));
+            for c in [c.clone(), format_ident!("ca_{}", pl)] {
+                let iter = if w == 0 {
+                    quote! { (0..g.#c.count(i)).map(|_| &[][..]) }
+                } else {
+                    quote! { g.#c.run(i).chunks_exact(#w) }
+                };
+                links.extend(quote! {
+                    for i in 0..g.#unk.len() {
+                        let a = &g.#uarg[i];
+                        let me = (g.#off + i) as u32;
+                        for item in #iter {
+                            #lf(&g, a, item, &mut |q, idx| __links.push((me, __gid(&g, q, idx) as u32)));
+                        }
                     }
-                }
-            });
+                });
+            }
         }
         let mut blocks = TokenStream::new();
         let mut sings = TokenStream::new();
@@ -1013,46 +1177,71 @@ impl<'m> Gen<'m> {
             let hc = format_ident!("hc_{}", pi);
             let uarg = format_ident!("uarg_{}", pi);
             let mut counters = TokenStream::new();
-            let mut body = TokenStream::new();
             let mut sum = quote! { g.#base[i] };
-            let mut soft_forms: Vec<usize> = Vec::new();
-            for (pl, plan) in self.plans.iter().enumerate() {
-                if plan.pred != pi {
-                    continue;
-                }
-                let c = format_ident!("c_{}", pl);
+            let soft_forms = self.soft_slots(pi);
+            for f in &soft_forms {
+                let n = format_ident!("n_{}", f);
+                counters.extend(quote! { let mut #n = 0i32; });
+            }
+            let items = format_ident!("items_{}", pi);
+            let dyn_plans = self.dyn_plans(pi);
+            let dispatch = self.dispatch_position(&dyn_plans);
+            let mut generic = TokenStream::new();
+            let mut arms: std::collections::BTreeMap<u32, TokenStream> = Default::default();
+            for (slot, &pl) in dyn_plans.iter().enumerate() {
+                let plan = &self.plans[pl];
                 let eval = format_ident!("__eval_{}", pl);
                 let w = plan.loop_vars.len();
                 let acc = match self.forms[plan.f].kind {
                     Kind::Soft(_) => {
                         let n = format_ident!("n_{}", plan.f);
-                        if !soft_forms.contains(&plan.f) {
-                            soft_forms.push(plan.f);
-                            counters.extend(quote! { let mut #n = 0i32; });
-                        }
                         quote! { #n += t as i32 - f as i32; }
                     }
                     Kind::HardTrue => quote! { h |= (!t) as u8 | (((!f) as u8) << 1); },
                     Kind::HardFalse => quote! { h |= (t as u8) | ((f as u8) << 1); },
                 };
-                if w == 0 {
-                    body.extend(quote! {
-                        for _ in 0..g.#c.count(i) {
+                let evaln = format_ident!("__evaln_{}", pl);
+                let (r0, r1, r2) = (2 * slot, 2 * slot + 1, 2 * slot + 2);
+                let plain = quote! { g.#items[m.r[#r0] as usize..m.r[#r1] as usize] };
+                let alias = quote! { g.#items[m.r[#r1] as usize..m.r[#r2] as usize] };
+                let code = if w == 0 {
+                    quote! {
+                        for _ in #plain.iter() {
+                            let t = #evaln(g, st, a, &[], true);
+                            let f = #evaln(g, st, a, &[], false);
+                            #acc
+                        }
+                        for _ in #alias.iter() {
                             let t = #eval(g, st, a, &[], true);
                             let f = #eval(g, st, a, &[], false);
                             #acc
                         }
-                    });
+                    }
                 } else {
-                    body.extend(quote! {
-                        for item in g.#c.run(i).chunks_exact(#w) {
+                    quote! {
+                        for item in #plain.chunks_exact(#w) {
+                            let t = #evaln(g, st, a, item, true);
+                            let f = #evaln(g, st, a, item, false);
+                            #acc
+                        }
+                        for item in #alias.chunks_exact(#w) {
                             let t = #eval(g, st, a, item, true);
                             let f = #eval(g, st, a, item, false);
                             #acc
                         }
-                    });
+                    }
+                };
+                match dispatch.and_then(|d| target_const(&self.forms[plan.f].occs[plan.k], d)) {
+                    Some(c) => arms.entry(c).or_default().extend(code),
+                    None => generic.extend(code),
                 }
             }
+            let mut body = generic;
+            if let Some(d) = dispatch {
+                let arms = arms.iter().map(|(c, code)| quote! { #c => { #code } });
+                body.extend(quote! { match a[#d] { #(#arms)* _ => {} } });
+            }
+            let _ = (hc, uarg);
             for &f in &soft_forms {
                 let n = format_ident!("n_{}", f);
                 let Kind::Soft(w) = self.forms[f].kind else {
@@ -1061,6 +1250,7 @@ impl<'m> Gen<'m> {
                 sum = quote! { #sum + #w * (#n as f64) };
             }
             let counts = format_ident!("__counts_{}", pi);
+            let meta = format_ident!("meta_{}", pi);
             let draw = format_ident!("__draw_{}", pi);
             let th = format_ident!("th_{}", pi);
             let k = soft_forms.len();
@@ -1070,7 +1260,7 @@ impl<'m> Gen<'m> {
                 .collect();
             let idx_terms = (0..k).map(|j| {
                 let n = &ns[j];
-                quote! { + (#n as i64) * (__t.stride[i][#j] as i64) }
+                quote! { + (#n as i64) * (m.stride[#j] as i64) }
             });
             out.extend(quote! {
                 /// Net counts of the dynamic groundings each soft formula gains when unknown
@@ -1078,8 +1268,9 @@ impl<'m> Gen<'m> {
                 /// the atom is true, bit 1: if false).
                 #[inline(always)]
                 fn #counts(g: &__Ground, st: &__State, i: usize) -> ([i32; #k], u8) {
-                    let a: &[u32; #a] = &g.#uarg[i];
-                    let mut h = g.#hc[i];
+                    let m = &g.#meta[i];
+                    let a: &[u32; #a] = &m.args;
+                    let mut h = m.hc;
                     #counters
                     #body
                     ([#(#ns),*], h)
@@ -1102,11 +1293,11 @@ impl<'m> Gen<'m> {
                     let ([#(#ns),*], h) = #counts(g, st, i);
                     match h {
                         0 => {
-                            let __t = &g.#th;
-                            let z = __t.zero[i];
+                            let m = &g.#meta[i];
+                            let z = m.zero;
                             if z != u32::MAX {
                                 let idx = (z as i64 #(#idx_terms)*) as usize;
-                                __rt::draw_threshold(rng, __t.table[idx])
+                                __rt::draw_threshold32(rng, g.#th.table[idx])
                             } else {
                                 __rt::draw_logistic(rng, #sum)
                             }
@@ -1316,7 +1507,25 @@ impl<'m> Gen<'m> {
             });
         }
         let mut counter = 0;
-        let body = self.eval_expr(&def.formula, form, plan, &mut counter);
+        let body = self.eval_expr(&def.formula, form, plan, &mut counter, false);
+        let mut counter = 0;
+        let body_plain = self.eval_expr(&def.formula, form, plan, &mut counter, true);
+        let evaln = format_ident!("__evaln_{}", pl);
+        let aliasf = format_ident!("__alias_{}", pl);
+        let alias_terms: Vec<TokenStream> = form
+            .occs
+            .iter()
+            .enumerate()
+            .filter(|(j, o)| {
+                *j != plan.k && !plan.guards.contains(j) && o.pred == plan.pred && !o.quantified
+            })
+            .map(|(_, o)| same_as_target(&o.args))
+            .collect();
+        let alias_expr = if alias_terms.is_empty() {
+            quote! { false }
+        } else {
+            quote! { #(#alias_terms)||* }
+        };
         let w = plan.loop_vars.len();
         let _ = w;
         quote! {
@@ -1336,6 +1545,21 @@ impl<'m> Gen<'m> {
                 #binds
                 #item_binds
                 #link_stmts
+            }
+            /// Whether another atom of the grounding is the resampled atom itself.
+            #[inline(always)]
+            fn #aliasf(g: &__Ground, a: &[u32; #a], item: &[u32]) -> bool {
+                #binds
+                #item_binds
+                #alias_expr
+            }
+            /// The formula with the resampled atom set to `v`, for a grounding that does not
+            /// hold the atom twice.
+            #[inline(always)]
+            fn #evaln(g: &__Ground, st: &__State, a: &[u32; #a], item: &[u32], v: bool) -> bool {
+                #binds
+                #item_binds
+                #body_plain
             }
             #[inline(always)]
             fn #eval(g: &__Ground, st: &__State, a: &[u32; #a], item: &[u32], v: bool) -> bool {
@@ -1362,7 +1586,14 @@ impl<'m> Gen<'m> {
     }
 
     /// The formula as a Rust boolean expression, with the target atom's value `v`.
-    fn eval_expr(&self, f: &Formula, form: &Form, plan: &Plan, counter: &mut usize) -> TokenStream {
+    fn eval_expr(
+        &self,
+        f: &Formula,
+        form: &Form,
+        plan: &Plan,
+        counter: &mut usize,
+        plain: bool,
+    ) -> TokenStream {
         match f {
             Formula::Atom(atom) => {
                 let j = *counter;
@@ -1383,7 +1614,9 @@ impl<'m> Gen<'m> {
                     let ev = format_ident!("ev_{}", p);
                     quote! { (g.#ev[#idx] != 0) }
                 };
-                if p == plan.pred {
+                // In a grounding known not to alias the atom (`plain`), a same-predicate atom
+                // outside quantifiers is just looked up.
+                if p == plan.pred && (!plain || o.quantified) {
                     let same = same_as_target(&atom.args);
                     quote! { (if #same { v } else { #look }) }
                 } else {
@@ -1395,36 +1628,36 @@ impl<'m> Gen<'m> {
                 quote! { ((#l) == (#r)) }
             }
             Formula::Not(g) => {
-                let g = self.eval_expr(g, form, plan, counter);
+                let g = self.eval_expr(g, form, plan, counter, plain);
                 quote! { (!#g) }
             }
             Formula::And(gs) => {
                 let parts: Vec<_> = gs
                     .iter()
-                    .map(|g| self.eval_expr(g, form, plan, counter))
+                    .map(|g| self.eval_expr(g, form, plan, counter, plain))
                     .collect();
                 quote! { (#(#parts)&&*) }
             }
             Formula::Or(gs) => {
                 let parts: Vec<_> = gs
                     .iter()
-                    .map(|g| self.eval_expr(g, form, plan, counter))
+                    .map(|g| self.eval_expr(g, form, plan, counter, plain))
                     .collect();
                 quote! { (#(#parts)||*) }
             }
             Formula::Implies(x, y) => {
-                let x = self.eval_expr(x, form, plan, counter);
-                let y = self.eval_expr(y, form, plan, counter);
+                let x = self.eval_expr(x, form, plan, counter, plain);
+                let y = self.eval_expr(y, form, plan, counter, plain);
                 quote! { (!#x || #y) }
             }
             Formula::Equiv(x, y) => {
-                let x = self.eval_expr(x, form, plan, counter);
-                let y = self.eval_expr(y, form, plan, counter);
+                let x = self.eval_expr(x, form, plan, counter, plain);
+                let y = self.eval_expr(y, form, plan, counter, plain);
                 quote! { (#x == #y) }
             }
             Formula::Exists(vars, body) | Formula::Forall(vars, body) => {
                 let exists = matches!(f, Formula::Exists(..));
-                let mut e = self.eval_expr(body, form, plan, counter);
+                let mut e = self.eval_expr(body, form, plan, counter, plain);
                 for v in vars.iter().rev() {
                     let name = var_ident(*v);
                     let d = form.def.variables[v.index()].domain.index();
@@ -1516,10 +1749,11 @@ impl<'m> Gen<'m> {
             } else {
                 let sing = format_ident!("sing_{}", pi);
                 let draw = format_ident!("__draw_{}", pi);
+                let meta = format_ident!("meta_{}", pi);
                 sweep.extend(quote! {
                     for &i in &g.#sing {
                         let i = i as usize;
-                        let a = g.#unk[i] as usize;
+                        let a = g.#meta[i].idx as usize;
                         let new = #draw(g, st, i, st.#s[a] != 0, rng);
                         st.#s[a] = new as u8;
                     }
@@ -1587,9 +1821,13 @@ impl<'m> Gen<'m> {
                 }
             }
             #[inline(always)]
-            fn __sweep(g: &__Ground, st: &mut __State, scratch: &mut [f64], rng: &mut ::mln_runtime::Rng) {
+            fn __sweep(g: &__Ground, st: &mut __State, scratch: &mut [f64], rng_out: &mut ::mln_runtime::Rng) {
+                // A local copy keeps the generator's state in registers through the loops.
+                let mut rng_local = rng_out.clone();
+                let rng = &mut rng_local;
                 #sweep
                 if !g.clusters.is_empty() { __clusters(g, st, scratch, rng, false); }
+                *rng_out = rng_local;
             }
             /// Iterated conditional modes: each atom (block) to its most probable value given
             /// the rest; true if something changed.
@@ -1869,6 +2107,14 @@ fn same_as_target(args: &[Term]) -> TokenStream {
         quote! { (#e) == a[#i] }
     });
     quote! { (true #(&& #conds)*) }
+}
+
+/// The constant id at argument `d` of an occurrence, if it is a constant.
+fn target_const(o: &Occ, d: usize) -> Option<u32> {
+    match o.args.get(d) {
+        Some(Term::Const { id, .. }) => Some(id.0),
+        _ => None,
+    }
 }
 
 fn collect_occs(f: &Formula, quantified: bool, out: &mut Vec<Occ>) {

@@ -478,6 +478,25 @@ pub fn draw_threshold(rng: &mut Rng, t: u64) -> bool {
     rng.next_u64() < t
 }
 
+/// `P(true)` as a 32-bit threshold for [`draw_threshold32`] (resolution 2^-32: half the table
+/// memory of [`threshold`], which keeps the tables of large models in cache).
+pub fn threshold32(d: f64) -> u32 {
+    let p = 1.0 / (1.0 + (-d).exp());
+    if p.is_nan() || p <= 0.0 {
+        0
+    } else {
+        // Round to the nearest representable probability; 1 - 2^-32 stands for certainty.
+        (p * 4_294_967_296.0).round().min(u32::MAX as f64) as u32
+    }
+}
+
+/// True with the probability that `t` encodes (see [`threshold32`]): one 64-bit draw, whose
+/// high half is compared.
+#[inline(always)]
+pub fn draw_threshold32(rng: &mut Rng, t: u32) -> bool {
+    ((rng.next_u64() >> 32) as u32) < t
+}
+
 /// Picks one value of a block from per-value log-weights `energy` (`-inf` = infeasible);
 /// returns `None` when no value is feasible. Same scheme as the interpreted block update.
 pub fn draw_block(rng: &mut Rng, energy: &mut [f64]) -> Option<usize> {
@@ -730,7 +749,7 @@ pub const MAX_THRESHOLDS: usize = 1 << 24;
 #[derive(Clone, Debug, Default)]
 pub struct Thresholds<const K: usize> {
     /// The thresholds.
-    pub table: Vec<u64>,
+    pub table: Vec<u32>,
     /// Per atom: the entry of `n = 0` for every formula, or `u32::MAX` if the atom has no table.
     pub zero: Vec<u32>,
     /// Per atom: the stride of each formula's count.
@@ -772,7 +791,7 @@ impl<const K: usize> Thresholds<K> {
                     r /= m;
                     d += w[f] * n;
                 }
-                t.table.push(threshold(d));
+                t.table.push(threshold32(d));
             }
             t.zero.push(zero as u32);
             t.stride.push(stride);
