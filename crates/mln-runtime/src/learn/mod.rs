@@ -17,6 +17,7 @@
 //!   ├─ world::TrainingWorld          lay out each world (bitsets, variables),
 //!   └─ counts::count_formula         count every formula in every world (rayon over worlds)
 //! Learner::optimise()                L-BFGS over objective::WorldState::evaluate + prior
+//!   └─ objective::WorldState::compile  flat per-world layout, identical variables merged
 //! Learner::model()                   the model with the learned weights
 //! ```
 //!
@@ -184,6 +185,10 @@ pub struct CountStats {
     pub active_variables: usize,
     /// Groundings enumerated (all formulas and worlds).
     pub groundings: u64,
+    /// Classes of identical variables evaluated (all worlds; 0 before the first evaluation).
+    pub classes: usize,
+    /// Count differences after merging identical variables (what an evaluation reads).
+    pub compiled_entries: usize,
 }
 
 /// A weight learner over fixed training worlds; formulas can be added and removed.
@@ -384,6 +389,7 @@ impl Learner {
             linked,
         }));
         self.linked += linked as usize;
+        self.invalidate();
         Ok(FormulaHandle(index))
     }
 
@@ -391,11 +397,19 @@ impl Learner {
     pub fn remove_formula(&mut self, h: FormulaHandle) {
         if let Some(slot) = self.slots.get_mut(h.0).and_then(Option::take) {
             self.linked -= slot.linked as usize;
+            self.invalidate();
             if let Kind::Hard(sign) = slot.kind {
                 for (ws, e) in self.worlds.iter_mut().zip(&slot.counts) {
                     ws.apply_hard(e, -sign);
                 }
             }
+        }
+    }
+
+    /// Drops the compiled evaluation layouts (after the formula set changed).
+    fn invalidate(&mut self) {
+        for ws in &mut self.worlds {
+            ws.compiled = None;
         }
     }
 
@@ -426,6 +440,9 @@ impl Learner {
         if let Some(Some(s)) = self.slots.get_mut(h.0) {
             if !matches!(s.kind, Kind::Hard(_)) {
                 s.weight = w;
+                if s.kind == Kind::Fixed {
+                    self.invalidate();
+                }
             }
         }
     }
@@ -473,6 +490,8 @@ impl Learner {
                 .iter()
                 .map(|s| s.counts.iter().map(|e| e.groundings).sum::<u64>())
                 .sum(),
+            classes: self.worlds.iter().map(|w| w.compiled_size().0).sum(),
+            compiled_entries: self.worlds.iter().map(|w| w.compiled_size().1).sum(),
         }
     }
 
@@ -502,15 +521,19 @@ impl Learner {
             .worlds
             .par_iter_mut()
             .enumerate()
-            .map(|(j, ws)| {
-                let mut g = vec![0.0; np];
-                let it = roles.iter().map(|&(role, i)| {
-                    let s = slots[i].as_ref().expect("live slot");
-                    (role, &s.counts[j])
-                });
-                let o = ws.evaluate(it, weights, &mut g);
-                (o, g)
-            })
+            .fold(
+                || (0.0, vec![0.0; np]),
+                |(o, mut g), (j, ws)| {
+                    if ws.compiled.is_none() {
+                        ws.compile(roles.iter().map(|&(role, i)| {
+                            let s = slots[i].as_ref().expect("live slot");
+                            (role, &s.counts[j])
+                        }));
+                    }
+                    let ow = ws.evaluate(weights, &mut g);
+                    (o + ow, g)
+                },
+            )
             .reduce(
                 || (0.0, vec![0.0; np]),
                 |(oa, mut ga), (ob, gb)| {

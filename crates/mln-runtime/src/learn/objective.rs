@@ -1,14 +1,24 @@
 //! One evaluation of the (pseudo-)log-likelihood and its gradient in one world: scatter the
-//! weighted count differences into per-target scores, one pass over the active variables for
-//! their log-conditionals and probabilities, then gather the gradient formula by formula.
+//! weighted count differences into per-target scores, one pass over the variables for their
+//! log-conditionals and probabilities, then gather the gradient.
 //!
 //! For a variable `V` with data value `a`, `log P(V = a | rest) = -log sum_v exp(z_v)` with
 //! `z_a = 0` and `z_v = sum_f w_f delta_f(V, v)`; its derivative in `w_f` is
 //! `-sum_v P(V = v | rest) delta_f(V, v)`. Values made impossible by a hard formula get
 //! probability 0.
+//!
+//! The per-formula counts are what adding and removing formulas edits; evaluation runs on a
+//! *compiled* copy per world, rebuilt after such edits (its cost is about one evaluation):
+//! - one flat array of `(target, parameter, delta)` for all formulas, no per-formula loop;
+//! - fixed (`#fixweight`) formulas folded into constant scores, hard ones into a feasibility
+//!   mask;
+//! - variables with identical counts (same values, data value, weight and differences: e.g.
+//!   most `Friends` atoms of a social network) merged into one class evaluated once and
+//!   counted with its multiplicity.
 
 use super::counts::{Entries, VarTable};
 use super::world::TrainingWorld;
+use std::collections::HashMap;
 
 /// What a formula contributes to an evaluation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -21,7 +31,32 @@ pub(crate) enum Role {
     Hard(i32),
 }
 
-/// A training world with its counts layout and scratch space.
+/// A class of identical variables.
+#[derive(Debug, Clone, Copy)]
+struct Class {
+    base: u32,
+    k: u32,
+    actual: u32,
+    binary: bool,
+    /// The variables' objective weight times the class size.
+    weight: f64,
+}
+
+/// The evaluation layout of one world.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Compiled {
+    classes: Vec<Class>,
+    /// Per compiled target: constant score (fixed formulas) and hard feasibility.
+    fixed: Vec<f64>,
+    forbidden: Vec<bool>,
+    targets: Vec<u32>,
+    params: Vec<u32>,
+    deltas: Vec<f64>,
+    score: Vec<f64>,
+    prob: Vec<f64>,
+}
+
+/// A training world with its counts layout.
 #[derive(Debug, Clone)]
 pub(crate) struct WorldState {
     pub world: TrainingWorld,
@@ -30,8 +65,8 @@ pub(crate) struct WorldState {
     pub hard: Vec<i32>,
     /// `sum scale * -ln k` over every scored variable (active or not).
     pub log_uniform: f64,
-    score: Vec<f64>,
-    prob: Vec<f64>,
+    /// The evaluation layout; `None` after an edit.
+    pub compiled: Option<Compiled>,
 }
 
 impl WorldState {
@@ -55,8 +90,7 @@ impl WorldState {
             table: VarTable::default(),
             hard: Vec::new(),
             log_uniform,
-            score: Vec::new(),
-            prob: Vec::new(),
+            compiled: None,
         }
     }
 
@@ -68,42 +102,132 @@ impl WorldState {
         }
     }
 
-    /// The world's objective term; adds `d/dw` of it to `grad` (indexed by parameter).
-    /// `formulas` yields each formula's role and its entries in this world.
-    pub fn evaluate<'a>(
-        &mut self,
-        formulas: impl Iterator<Item = (Role, &'a Entries)> + Clone,
-        weights: &[f64],
-        grad: &mut [f64],
-    ) -> f64 {
+    /// Builds the evaluation layout from the formulas' roles and their entries in this world.
+    pub fn compile<'a>(&mut self, formulas: impl Iterator<Item = (Role, &'a Entries)>) {
         let n = self.table.n_targets;
         self.hard.resize(n, 0);
-        self.score.clear();
-        self.score.resize(n, 0.0);
-        self.prob.resize(n, 0.0);
-        let score = &mut self.score[..];
-        for (role, e) in formulas.clone() {
-            let w = match role {
-                Role::Param(i) => weights[i],
-                Role::Fixed(w) => w,
-                Role::Hard(_) => continue,
-            };
-            if w == 0.0 {
-                continue;
-            }
-            for (&t, &d) in e.targets.iter().zip(&e.deltas) {
-                score[t as usize] += w * d as f64;
+        // Owner variable of every target.
+        let mut owner = vec![0u32; n];
+        for (i, v) in self.table.vars.iter().enumerate() {
+            let len = if v.binary { 1 } else { 1 + v.k as usize };
+            owner[v.base as usize..v.base as usize + len].fill(i as u32);
+        }
+        // Each variable's learned entries `(offset, param, delta)` and fixed scores.
+        let nv = self.table.vars.len();
+        let mut fixed = vec![0.0; n];
+        let mut per_var: Vec<Vec<(u32, u32, i32)>> = vec![Vec::new(); nv];
+        for (role, e) in formulas {
+            match role {
+                Role::Param(p) => {
+                    for (&t, &d) in e.targets.iter().zip(&e.deltas) {
+                        let v = owner[t as usize] as usize;
+                        let off = t - self.table.vars[v].base;
+                        per_var[v].push((off, p as u32, d));
+                    }
+                }
+                Role::Fixed(w) => {
+                    for (&t, &d) in e.targets.iter().zip(&e.deltas) {
+                        fixed[t as usize] += w * d as f64;
+                    }
+                }
+                Role::Hard(_) => {}
             }
         }
-        let hard = &self.hard[..];
-        let prob = &mut self.prob[..];
+        // Merge identical variables.
+        #[derive(PartialEq, Eq, Hash)]
+        struct Key {
+            k: u32,
+            actual: u32,
+            binary: bool,
+            scale: u64,
+            hard: Vec<bool>,
+            fixed: Vec<u64>,
+            entries: Vec<(u32, u32, i32)>,
+        }
+        let mut index: HashMap<Key, usize> = HashMap::new();
+        let mut c = Compiled::default();
+        let mut reps: Vec<usize> = Vec::new();
+        for (i, v) in self.table.vars.iter().enumerate() {
+            let len = if v.binary { 1 } else { 1 + v.k as usize };
+            let (b, entries) = (v.base as usize, std::mem::take(&mut per_var[i]));
+            let mut entries = entries;
+            entries.sort_unstable();
+            let key = Key {
+                k: v.k,
+                actual: v.actual,
+                binary: v.binary,
+                scale: v.scale.to_bits(),
+                hard: self.forbidden_run(v.binary, b, len),
+                fixed: fixed[b..b + len].iter().map(|x| x.to_bits()).collect(),
+                entries,
+            };
+            match index.get(&key) {
+                Some(&cl) => c.classes[cl].weight += v.scale,
+                None => {
+                    let base = c.fixed.len() as u32;
+                    c.fixed.extend_from_slice(&fixed[b..b + len]);
+                    c.forbidden.extend_from_slice(&key.hard);
+                    for &(off, p, d) in &key.entries {
+                        c.targets.push(base + off);
+                        c.params.push(p);
+                        c.deltas.push(d as f64);
+                    }
+                    index.insert(key, c.classes.len());
+                    reps.push(i);
+                    c.classes.push(Class {
+                        base,
+                        k: v.k,
+                        actual: v.actual,
+                        binary: v.binary,
+                        weight: v.scale,
+                    });
+                }
+            }
+        }
+        c.score = vec![0.0; c.fixed.len()];
+        c.prob = vec![0.0; c.fixed.len()];
+        self.compiled = Some(c);
+    }
+
+    /// Which values of a variable's targets are excluded by hard formulas: for an atom, its
+    /// one target; for a block, `base` then one per value (a value is out when its total hard
+    /// difference, base plus own, is negative).
+    fn forbidden_run(&self, binary: bool, b: usize, len: usize) -> Vec<bool> {
+        if binary {
+            vec![self.hard[b] < 0]
+        } else {
+            let mut out = vec![false; len];
+            for j in 1..len {
+                out[j] = self.hard[b] + self.hard[b + j] < 0;
+            }
+            out
+        }
+    }
+
+    /// Number of variable classes and of compiled entries (after [`WorldState::compile`]).
+    pub fn compiled_size(&self) -> (usize, usize) {
+        self.compiled
+            .as_ref()
+            .map_or((0, 0), |c| (c.classes.len(), c.targets.len()))
+    }
+
+    /// The world's objective term; adds `d/dw` of it to `grad` (indexed by parameter).
+    /// Needs [`WorldState::compile`] first.
+    pub fn evaluate(&mut self, weights: &[f64], grad: &mut [f64]) -> f64 {
+        let c = self.compiled.as_mut().expect("compiled before evaluation");
+        c.score.copy_from_slice(&c.fixed);
+        let score = &mut c.score[..];
+        for ((&t, &p), &d) in c.targets.iter().zip(&c.params).zip(&c.deltas) {
+            score[t as usize] += weights[p as usize] * d;
+        }
+        let (forbidden, prob) = (&c.forbidden[..], &mut c.prob[..]);
         // Start from the uniform log-probability of every scored variable, then correct the
-        // active ones.
+        // active ones (class by class).
         let mut obj = self.log_uniform + self.table.active_log_k;
-        for v in &self.table.vars {
+        for v in &c.classes {
             let b = v.base as usize;
             if v.binary {
-                if hard[b] < 0 {
+                if forbidden[b] {
                     prob[b] = 0.0;
                     continue;
                 }
@@ -116,16 +240,16 @@ impl WorldState {
                     let e = z.exp();
                     (-e.ln_1p(), e / (1.0 + e))
                 };
-                obj += v.scale * lp;
-                prob[b] = v.scale * p;
+                obj += v.weight * lp;
+                prob[b] = v.weight * p;
             } else {
                 let k = v.k as usize;
                 let a = v.actual as usize;
-                let (hb, sb) = (hard[b], score[b]);
+                let sb = score[b];
                 let mut max = 0.0f64;
                 for j in 0..k {
                     let t = b + 1 + j;
-                    let z = if j == a || hb + hard[t] < 0 {
+                    let z = if j == a || forbidden[t] {
                         f64::NEG_INFINITY
                     } else {
                         sb + score[t]
@@ -138,25 +262,19 @@ impl WorldState {
                     sum += (prob[b + 1 + j] - max).exp();
                 }
                 let lse = max + sum.ln();
-                obj -= v.scale * lse;
+                obj -= v.weight * lse;
                 let mut others = 0.0;
                 for j in 0..k {
                     let t = b + 1 + j;
                     let p = (prob[t] - lse).exp();
                     others += p;
-                    prob[t] = v.scale * p;
+                    prob[t] = v.weight * p;
                 }
-                prob[b] = v.scale * others;
+                prob[b] = v.weight * others;
             }
         }
-        for (role, e) in formulas {
-            if let Role::Param(i) = role {
-                let mut g = 0.0;
-                for (&t, &d) in e.targets.iter().zip(&e.deltas) {
-                    g += prob[t as usize] * d as f64;
-                }
-                grad[i] -= g;
-            }
+        for ((&t, &p), &d) in c.targets.iter().zip(&c.params).zip(&c.deltas) {
+            grad[p as usize] -= prob[t as usize] * d;
         }
         obj
     }

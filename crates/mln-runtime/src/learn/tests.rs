@@ -665,3 +665,47 @@ fn synthetic_scenes_learn_discriminatively() {
     );
     finite_difference_check(&mut l, 9);
 }
+
+#[test]
+fn adding_and_removing_a_formula_is_incremental() {
+    // What structure learning does: add a candidate, re-optimise, remove it again.
+    let (m, dbs) = text(SCENE_MODEL, SCENE_DBS);
+    let cfg = LearnConfig {
+        method: Method::Bpll,
+        ..LearnConfig::default()
+    };
+    let mut l = Learner::new(&m, &dbs, &cfg).unwrap();
+    let mut without = m.clone();
+    let candidate = without.formulas.remove(2); // the EXIST formula
+    let mut small = Learner::new(&without, &dbs, &cfg).unwrap();
+    let before = small.stats().entries;
+    small.optimise();
+    let h = small.add_formula(candidate.clone()).unwrap();
+    assert_eq!(small.stats().entries, l.stats().entries);
+    assert!(small.stats().entries > before);
+    // Same objective as a learner built with the formula from the start (parameters are in
+    // order of addition: move the candidate's weight accordingly).
+    let np = l.parameters().len();
+    let w = weights(np, 8);
+    let mut g = vec![0.0; np];
+    let f_full = l.objective(&w, &mut g);
+    let pos = 9 + 1; // 9 expanded formulas, then formula 1, then the candidate
+    let mut w_small: Vec<f64> = w.clone();
+    let moved = w_small.remove(pos);
+    w_small.push(moved);
+    let mut g_small = vec![0.0; np];
+    let f_small = small.objective(&w_small, &mut g_small);
+    assert!((f_full - f_small).abs() < 1e-12, "{f_full} vs {f_small}");
+    let r = small.optimise();
+    let full = l.optimise();
+    assert!((r.objective - full.objective).abs() < 1e-8);
+    // Removing it restores the smaller objective.
+    small.remove_formula(h);
+    let mut g2 = vec![0.0; np - 1];
+    let w2 = weights(np - 1, 3);
+    let f_removed = small.objective(&w2, &mut g2);
+    let mut fresh = Learner::new(&without, &dbs, &cfg).unwrap();
+    let mut g3 = vec![0.0; np - 1];
+    assert!((fresh.objective(&w2, &mut g3) - f_removed).abs() < 1e-12);
+    assert_eq!(small.formulas().len(), without.formulas.len() + 8);
+}
