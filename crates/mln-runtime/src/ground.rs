@@ -23,8 +23,6 @@ use mln_syntax::{
     Atom, ConstantId, Database, Formula, FormulaDef, GroundAtom, Literal, Model, PredicateId,
     Semantics, Term, VarId,
 };
-use std::collections::{HashMap, HashSet};
-use std::hash::{BuildHasherDefault, Hasher};
 use std::rc::Rc;
 
 /// Default limit on ground formulas (estimated and built).
@@ -156,36 +154,7 @@ pub fn format_atom(model: &Model, db: &Database, atom: &GroundAtom) -> String {
     s
 }
 
-/// A small fast hasher for integer keys (FxHash's multiply-rotate).
-#[derive(Default, Clone, Copy)]
-struct FxHasher(u64);
-
-impl Hasher for FxHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(b as u64);
-        }
-    }
-    fn write_u32(&mut self, i: u32) {
-        self.write_u64(i as u64);
-    }
-    fn write_u64(&mut self, i: u64) {
-        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-    fn write_u128(&mut self, i: u128) {
-        self.write_u64(i as u64);
-        self.write_u64((i >> 64) as u64);
-    }
-    fn write_usize(&mut self, i: usize) {
-        self.write_u64(i as u64);
-    }
-}
-
-type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
-type FxSet<K> = HashSet<K, BuildHasherDefault<FxHasher>>;
+use crate::hash::{FxMap, FxSet};
 
 /// A ground atom packed as `(predicate, mixed-radix index of its arguments)`.
 type Key = (u32, u128);
@@ -230,6 +199,17 @@ fn or(mut parts: Vec<Prop>) -> Prop {
         0 => Prop::F,
         1 => parts.pop().unwrap(),
         _ => Prop::Or(parts),
+    }
+}
+
+/// The negation of a proposition, pushed to the literals.
+fn negate(p: &Prop) -> Prop {
+    match p {
+        Prop::T => Prop::F,
+        Prop::F => Prop::T,
+        Prop::L(a, s) => Prop::L(*a, !*s),
+        Prop::And(ps) => Prop::Or(ps.iter().map(negate).collect()),
+        Prop::Or(ps) => Prop::And(ps.iter().map(negate).collect()),
     }
 }
 
@@ -311,14 +291,17 @@ struct Grounder<'a> {
     queue: Vec<AtomId>,
     blocks: Vec<Vec<AtomId>>,
     block_seen: FxSet<Key>,
-    seen: Vec<FxSet<Box<[u32]>>>,
+    /// Groundings built, per template: the binding packed in mixed radix when it fits in
+    /// 128 bits (`seen`), else as a slice (`seen_wide`).
+    seen: Vec<FxSet<u128>>,
+    seen_wide: Vec<FxSet<Box<[u32]>>>,
     factors: Vec<(f64, u32, Vec<Vec<Lit>>)>,
     stats: GroundStats,
     limit: u64,
     /// Scratch: the atoms of the grounding being built.
-    local: Vec<GroundAtom>,
+    local: Vec<Key>,
     /// Scratch: the evidence atoms the grounding being built read.
-    trace: Vec<(GroundAtom, bool)>,
+    trace: Vec<(Key, bool)>,
 }
 
 /// Grounds `model` on world `db` for `opts.queries`.
@@ -374,6 +357,7 @@ pub fn ground(
         blocks: Vec::new(),
         block_seen: FxSet::default(),
         seen: Vec::new(),
+        seen_wide: Vec::new(),
         factors: Vec::new(),
         stats: GroundStats::default(),
         limit: opts.max_ground_clauses,
@@ -658,9 +642,28 @@ impl<'a> Grounder<'a> {
     }
 
     fn block_key(&self, p: PredicateId, args: &[ConstantId], block: usize) -> Key {
-        let mut a = args.to_vec();
-        a[block] = ConstantId(0);
-        self.key(p, &a)
+        let pred = self.model.predicate(p);
+        let mut k: u128 = 0;
+        for (i, (c, d)) in args.iter().zip(&pred.args).enumerate() {
+            let c = if i == block { 0 } else { c.0 };
+            k = k * (self.sizes[d.index()].max(1) as u128) + c as u128;
+        }
+        (p.0, k)
+    }
+
+    /// The ground atom behind a key.
+    fn decode(&self, (p, mut k): Key) -> GroundAtom {
+        let pred = self.model.predicate(PredicateId(p));
+        let mut args = vec![ConstantId(0); pred.arity()];
+        for (slot, d) in args.iter_mut().zip(&pred.args).rev() {
+            let s = self.sizes[d.index()].max(1) as u128;
+            *slot = ConstantId((k % s) as u32);
+            k /= s;
+        }
+        GroundAtom {
+            predicate: PredicateId(p),
+            args,
+        }
     }
 
     fn load_evidence(&mut self) {
@@ -680,19 +683,21 @@ impl<'a> Grounder<'a> {
     }
 
     fn truth(&self, a: &GroundAtom) -> Truth {
-        let k = self.key(a.predicate, &a.args);
+        self.truth_of(a.predicate, &a.args, self.key(a.predicate, &a.args))
+    }
+
+    /// The truth of `p(args)`, whose key is `k`.
+    #[inline]
+    fn truth_of(&self, p: PredicateId, args: &[ConstantId], k: Key) -> Truth {
         if let Some(&v) = self.evidence.get(&k) {
             return if v { Truth::True } else { Truth::False };
         }
-        if let Some(b) = self.model.predicate(a.predicate).block {
-            if self
-                .block_true
-                .contains_key(&self.block_key(a.predicate, &a.args, b))
-            {
+        if let Some(b) = self.model.predicate(p).block {
+            if self.block_true.contains_key(&self.block_key(p, args, b)) {
                 return Truth::False;
             }
         }
-        if self.closed[a.predicate.index()] {
+        if self.closed[p.index()] {
             Truth::False
         } else {
             Truth::Unknown
@@ -775,6 +780,7 @@ impl<'a> Grounder<'a> {
                     guards,
                 });
                 self.seen.push(FxSet::default());
+                self.seen_wide.push(FxSet::default());
             }
         }
         Ok(())
@@ -873,8 +879,8 @@ impl<'a> Grounder<'a> {
         let atoms = self
             .trace
             .iter()
-            .map(|(a, v)| {
-                let s = format_atom(self.model, self.db, a);
+            .map(|(k, v)| {
+                let s = format_atom(self.model, self.db, &self.decode(*k));
                 if *v { s } else { format!("!{s}") }
             })
             .collect();
@@ -990,46 +996,67 @@ impl<'a> Grounder<'a> {
         binding: &mut [Option<ConstantId>],
         each: Visit<'_, 'a>,
     ) -> Result<(), GroundError> {
+        // The index is read-only while grounding: take it out so that candidates can be
+        // borrowed from it while `self` grounds.
+        let index = std::mem::take(&mut self.index);
+        let r = self.enumerate_with(&index, t, binding, each);
+        self.index = index;
+        r
+    }
+
+    fn enumerate_with(
+        &mut self,
+        index: &FxMap<u32, TrueIndex>,
+        t: usize,
+        binding: &mut [Option<ConstantId>],
+        each: Visit<'_, 'a>,
+    ) -> Result<(), GroundError> {
         // Pick the guard with the fewest candidates given what is bound.
-        let mut best: Option<(usize, Vec<u32>)> = None;
+        let mut best: Option<(usize, Option<&[u32]>)> = None;
         let mut best_n = usize::MAX;
         for (gi, g) in self.templates[t].guards.iter().enumerate() {
-            let idx = &self.index[&g.predicate.0];
+            let idx = &index[&g.predicate.0];
             let mut n = idx.atoms.len();
-            let mut via = None;
+            let mut via: Option<&[u32]> = None;
             for (pos, term) in g.args.iter().enumerate() {
                 let c = match *term {
                     Term::Const { id, .. } => Some(id),
                     Term::Var(v) => binding[v.index()],
                 };
                 if let Some(c) = c {
-                    let m = idx.by_arg[pos].get(&c.0).map_or(0, |l| l.len());
-                    if m < n {
-                        n = m;
-                        via = Some((pos, c));
+                    let list = idx.by_arg[pos].get(&c.0).map_or(&[][..], |l| l.as_slice());
+                    if list.len() < n {
+                        n = list.len();
+                        via = Some(list);
                     }
                 }
             }
             if n < best_n {
                 best_n = n;
-                let cands = match via {
-                    Some((pos, c)) => idx.by_arg[pos].get(&c.0).cloned().unwrap_or_default(),
-                    None => (0..idx.atoms.len() as u32).collect(),
-                };
-                best = Some((gi, cands));
+                best = Some((gi, via));
             }
         }
         let vars = self.templates[t].vars.clone();
         let mut full = vec![ConstantId(0); binding.len()];
         match best {
             None => self.product(t, &vars, 0, binding, &mut full, each),
-            Some((gi, cands)) => {
+            Some((gi, via)) => {
                 let g = self.templates[t].guards[gi].clone();
-                for ci in cands {
-                    let args = self.index[&g.predicate.0].atoms[ci as usize].clone();
-                    let mut b2 = binding.to_vec();
+                let idx = &index[&g.predicate.0];
+                let all: Vec<u32>;
+                let cands = match via {
+                    Some(list) => list,
+                    None => {
+                        all = (0..idx.atoms.len() as u32).collect();
+                        &all
+                    }
+                };
+                let mut b2 = binding.to_vec();
+                for &ci in cands {
+                    let args = &idx.atoms[ci as usize];
+                    b2.copy_from_slice(binding);
                     let mut ok = true;
-                    for (term, &c) in g.args.iter().zip(&args) {
+                    for (term, &c) in g.args.iter().zip(args) {
                         match *term {
                             Term::Const { id, .. } => ok &= id == c,
                             Term::Var(v) => match b2[v.index()] {
@@ -1097,32 +1124,44 @@ impl<'a> Grounder<'a> {
     ) -> Prop {
         match f {
             Formula::Atom(a) => {
-                let args: Vec<ConstantId> = a
-                    .args
-                    .iter()
-                    .map(|t| match *t {
-                        Term::Var(v) => binding[v.index()],
-                        Term::Const { id, .. } => id,
-                    })
-                    .collect();
-                let ga = GroundAtom {
-                    predicate: a.predicate,
-                    args,
+                // Arities are small: resolve the arguments on the stack.
+                const INLINE: usize = 8;
+                let mut buf = [ConstantId(0); INLINE];
+                let heap: Vec<ConstantId>;
+                let args: &[ConstantId] = if a.args.len() <= INLINE {
+                    for (slot, t) in buf.iter_mut().zip(&a.args) {
+                        *slot = match *t {
+                            Term::Var(v) => binding[v.index()],
+                            Term::Const { id, .. } => id,
+                        };
+                    }
+                    &buf[..a.args.len()]
+                } else {
+                    heap = a
+                        .args
+                        .iter()
+                        .map(|t| match *t {
+                            Term::Var(v) => binding[v.index()],
+                            Term::Const { id, .. } => id,
+                        })
+                        .collect();
+                    &heap
                 };
-                match self.truth(&ga) {
+                let k = self.key(a.predicate, args);
+                match self.truth_of(a.predicate, args, k) {
                     Truth::True => {
-                        self.trace.push((ga, true));
+                        self.trace.push((k, true));
                         if positive { Prop::T } else { Prop::F }
                     }
                     Truth::False => {
-                        self.trace.push((ga, false));
+                        self.trace.push((k, false));
                         if positive { Prop::F } else { Prop::T }
                     }
                     Truth::Unknown => {
-                        let i = match self.local.iter().position(|x| *x == ga) {
+                        let i = match self.local.iter().position(|x| *x == k) {
                             Some(i) => i,
                             None => {
-                                self.local.push(ga);
+                                self.local.push(k);
                                 self.local.len() - 1
                             }
                         };
@@ -1176,9 +1215,8 @@ impl<'a> Grounder<'a> {
             Formula::Equiv(a, b) => {
                 // a <=> b is (!a v b) ^ (a v !b); its negation (a v b) ^ (!a v !b).
                 let pa = self.ground(def, a, binding, true);
-                let na = self.ground(def, a, binding, false);
                 let pb = self.ground(def, b, binding, positive);
-                let nb = self.ground(def, b, binding, !positive);
+                let (na, nb) = (negate(&pa), negate(&pb));
                 and(vec![or(vec![na, pb]), or(vec![pa, nb])])
             }
             Formula::Exists(vars, body) | Formula::Forall(vars, body) => {
@@ -1226,12 +1264,26 @@ impl<'a> Grounder<'a> {
 
     /// Grounds template `t` under `full` and keeps it as a factor if it is not fixed.
     fn add_grounding(&mut self, t: usize, full: &[ConstantId]) -> Result<(), GroundError> {
-        let key: Box<[u32]> = self.templates[t]
-            .vars
-            .iter()
-            .map(|v| full[v.index()].0)
-            .collect();
-        if !self.seen[t].insert(key) {
+        let def = self.def(t);
+        let mut packed: Option<u128> = Some(0);
+        for v in &self.templates[t].vars {
+            let size = self.sizes[def.variables[v.index()].domain.index()].max(1) as u128;
+            packed = packed
+                .and_then(|k| k.checked_mul(size))
+                .and_then(|k| k.checked_add(full[v.index()].0 as u128));
+        }
+        let fresh = match packed {
+            Some(k) => self.seen[t].insert(k),
+            None => {
+                let key: Box<[u32]> = self.templates[t]
+                    .vars
+                    .iter()
+                    .map(|v| full[v.index()].0)
+                    .collect();
+                self.seen_wide[t].insert(key)
+            }
+        };
+        if !fresh {
             return Ok(());
         }
         let p = self.ground_template(t, full);
@@ -1251,8 +1303,15 @@ impl<'a> Grounder<'a> {
         };
         let local = std::mem::take(&mut self.local);
         let mut ids = Vec::with_capacity(local.len());
-        for a in &local {
-            ids.push(self.register(a)?);
+        for &k in &local {
+            let id = match self.registry.get(&k) {
+                Some(&id) => id,
+                None => {
+                    let a = self.decode(k);
+                    self.register(&a)?
+                }
+            };
+            ids.push(id);
         }
         self.local = local;
         let clauses = clauses

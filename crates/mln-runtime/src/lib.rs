@@ -27,6 +27,7 @@ pub mod error;
 pub mod exact;
 pub mod gibbs;
 pub mod ground;
+mod hash;
 pub mod infer;
 pub mod learn;
 pub mod maxwalksat;

@@ -15,7 +15,8 @@
 //!   occurrences are adjacent;
 //! - blocks (`!` arguments): disjoint sets of atoms of which exactly one is true.
 
-use std::collections::HashMap;
+use crate::hash::{FxHasher, FxMap};
+use std::hash::{Hash, Hasher};
 
 /// Index of an unknown ground atom in a [`GroundNetwork`].
 pub type AtomId = u32;
@@ -324,7 +325,10 @@ impl NetworkBuilder {
 
         // Normalise every factor to positive weight and canonical CNF, then merge.
         let mut merged: Vec<(f64, u32, Vec<Vec<Lit>>)> = Vec::with_capacity(self.factors.len());
-        let mut index: HashMap<Vec<Vec<Lit>>, usize> = HashMap::new();
+        // Merging: factors by the hash of their canonical CNF, collisions chained.
+        const NONE: usize = usize::MAX;
+        let mut heads: FxMap<u64, usize> = FxMap::default();
+        let mut next: Vec<usize> = Vec::new();
         for (w, origin, clauses) in self.factors {
             if w == 0.0 || w.is_nan() {
                 continue;
@@ -382,14 +386,25 @@ impl NetworkBuilder {
             }
             if self.no_merge {
                 merged.push((w, origin, cnf));
-            } else if let Some(&i) = index.get(&cnf) {
+                continue;
+            }
+            let mut h = FxHasher::default();
+            cnf.hash(&mut h);
+            let h = h.finish();
+            let head = heads.get(&h).copied().unwrap_or(NONE);
+            let mut i = head;
+            while i != NONE && merged[i].2 != cnf {
+                i = next[i];
+            }
+            if i != NONE {
                 merged[i].0 += w;
             } else {
-                index.insert(cnf.clone(), merged.len());
+                heads.insert(h, merged.len());
+                next.push(head);
                 merged.push((w, origin, cnf));
             }
         }
-        drop(index);
+        drop(heads);
 
         let mut clause_start = vec![0u32];
         let mut lits = Vec::new();
