@@ -196,11 +196,10 @@ impl WorldState {
         if binary {
             vec![self.hard[b] < 0]
         } else {
-            let mut out = vec![false; len];
-            for j in 1..len {
-                out[j] = self.hard[b] + self.hard[b + j] < 0;
-            }
-            out
+            let hb = self.hard[b];
+            std::iter::once(false)
+                .chain(self.hard[b + 1..b + len].iter().map(|&h| hb + h < 0))
+                .collect()
         }
     }
 
