@@ -19,6 +19,21 @@ fn vm_hwm_kib() -> u64 {
         .unwrap_or(0)
 }
 
+/// CPU time of this process (user + system) in seconds, from /proc/self/stat: with other
+/// work on the machine, rates per CPU second are steadier than per wall-clock second.
+fn cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = stat.rsplit_once(')').map_or("", |r| r.1);
+    let f: Vec<u64> = rest
+        .split_whitespace()
+        .skip(11)
+        .take(2)
+        .filter_map(|x| x.parse().ok())
+        .collect();
+    f.iter().sum::<u64>() as f64 / 100.0
+}
+
 fn main() {
     let n: usize = std::env::args().nth(1).map_or(1000, |s| s.parse().unwrap());
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/bench/smokers");
@@ -60,30 +75,41 @@ fn main() {
     }
     let sweeps = (20_000_000 / net.n_atoms().max(1)).max(20);
     let t = Instant::now();
+    let c = cpu_seconds();
     for _ in 0..sweeps {
         chain.step(&mut rng);
         chain.tally(&mut counts);
     }
     let dt = t.elapsed().as_secs_f64();
+    let dc = cpu_seconds() - c;
+    let updates = (sweeps * net.n_atoms()) as f64;
     println!(
-        "gibbs: {sweeps} sweeps in {dt:.3}s = {:.2} M atom updates/s (with tallying)",
-        (sweeps * net.n_atoms()) as f64 / dt / 1e6
+        "gibbs: {sweeps} sweeps in {dt:.3}s = {:.2} M atom updates/s wall, {:.2} M per CPU second (with tallying)",
+        updates / dt / 1e6,
+        updates / dc / 1e6
     );
 
     // MC-SAT, one chain.
     let cfg = McSatConfig::default();
     let mut mc = McSatChain::new(net, vec![false; net.n_atoms()], cfg.sample_sat.clone());
-    let steps = (2_000_000 / net.n_atoms().max(1)).max(10);
+    // Burn in first: from the all-false start SampleSAT has less to do than at equilibrium.
+    for _ in 0..200 {
+        mc.step(&mut rng);
+    }
+    let steps = (4_000_000 / net.n_atoms().max(1)).max(20);
     let t = Instant::now();
+    let c = cpu_seconds();
     for _ in 0..steps {
         mc.step(&mut rng);
         mc.tally(&mut counts);
     }
     let dt = t.elapsed().as_secs_f64();
+    let dc = cpu_seconds() - c;
     println!(
-        "mc-sat: {steps} samples in {dt:.3}s = {:.1} samples/s = {:.2} M atom samples/s (failures {})",
+        "mc-sat: {steps} samples in {dt:.3}s = {:.1} samples/s wall, {:.1} per CPU second = {:.2} M atom samples per CPU second (failures {})",
         steps as f64 / dt,
-        (steps * net.n_atoms()) as f64 / dt / 1e6,
+        steps as f64 / dc,
+        (steps * net.n_atoms()) as f64 / dc / 1e6,
         mc.failures
     );
     println!(
