@@ -93,7 +93,7 @@ pub struct ClausalForm {
 }
 
 /// The clause count above which a formula's conversion is refused (distribution is
-/// exponential in the worst case).
+/// exponential in the worst case; so is negation normal form, see [`MAX_NNF_NODES`]).
 pub const MAX_CLAUSES_PER_FORMULA: usize = 4096;
 
 use crate::model::{Formula, FormulaDef, Model};
@@ -112,10 +112,21 @@ enum Nnf {
     Or(Vec<Nnf>),
 }
 
+/// The node count above which negation normal form is refused: each `<=>` doubles both of its
+/// sides, so nested equivalences grow exponentially (`A <=> (B <=> (C <=> ...))`).
+pub const MAX_NNF_NODES: usize = 200_000;
+
 /// `f` (negated if `negate`) in negation normal form as a [`Formula`]: only atoms, equalities,
-/// `Not` directly above those, `And`, `Or`, `Exists`, `Forall`.
-pub fn negation_normal_form(f: &Formula, negate: bool) -> Formula {
-    match f {
+/// `Not` directly above those, `And`, `Or`, `Exists`, `Forall`. `None` if the result would
+/// have more than [`MAX_NNF_NODES`] nodes.
+pub fn negation_normal_form(f: &Formula, negate: bool) -> Option<Formula> {
+    let mut budget = MAX_NNF_NODES;
+    nnf(f, negate, &mut budget)
+}
+
+fn nnf(f: &Formula, negate: bool, budget: &mut usize) -> Option<Formula> {
+    *budget = budget.checked_sub(1)?;
+    Some(match f {
         Formula::Atom(_) | Formula::Equal(..) => {
             if negate {
                 Formula::Not(Box::new(f.clone()))
@@ -123,9 +134,12 @@ pub fn negation_normal_form(f: &Formula, negate: bool) -> Formula {
                 f.clone()
             }
         }
-        Formula::Not(g) => negation_normal_form(g, !negate),
+        Formula::Not(g) => nnf(g, !negate, budget)?,
         Formula::And(gs) | Formula::Or(gs) => {
-            let parts = gs.iter().map(|g| negation_normal_form(g, negate)).collect();
+            let parts = gs
+                .iter()
+                .map(|g| nnf(g, negate, budget))
+                .collect::<Option<Vec<_>>>()?;
             if matches!(f, Formula::And(_)) != negate {
                 Formula::And(parts)
             } else {
@@ -134,8 +148,8 @@ pub fn negation_normal_form(f: &Formula, negate: bool) -> Formula {
         }
         Formula::Implies(a, b) => {
             // A => B is !A v B; its negation is A ^ !B.
-            let a = negation_normal_form(a, !negate);
-            let b = negation_normal_form(b, negate);
+            let a = nnf(a, !negate, budget)?;
+            let b = nnf(b, negate, budget)?;
             if negate {
                 Formula::And(vec![a, b])
             } else {
@@ -144,14 +158,8 @@ pub fn negation_normal_form(f: &Formula, negate: bool) -> Formula {
         }
         Formula::Equiv(a, b) => {
             // A <=> B is (!A v B) ^ (A v !B); its negation is (A v B) ^ (!A v !B).
-            let (pa, na) = (
-                negation_normal_form(a, false),
-                negation_normal_form(a, true),
-            );
-            let (pb, nb) = (
-                negation_normal_form(b, false),
-                negation_normal_form(b, true),
-            );
+            let (pa, na) = (nnf(a, false, budget)?, nnf(a, true, budget)?);
+            let (pb, nb) = (nnf(b, false, budget)?, nnf(b, true, budget)?);
             if negate {
                 Formula::And(vec![Formula::Or(vec![pa, pb]), Formula::Or(vec![na, nb])])
             } else {
@@ -159,14 +167,14 @@ pub fn negation_normal_form(f: &Formula, negate: bool) -> Formula {
             }
         }
         Formula::Exists(vars, body) | Formula::Forall(vars, body) => {
-            let body = Box::new(negation_normal_form(body, negate));
+            let body = Box::new(nnf(body, negate, budget)?);
             if matches!(f, Formula::Exists(..)) != negate {
                 Formula::Exists(vars.clone(), body)
             } else {
                 Formula::Forall(vars.clone(), body)
             }
         }
-    }
+    })
 }
 
 /// Turns an NNF formula into the clause tree; universals outside existentials vanish (their
@@ -221,6 +229,12 @@ fn distribute(n: Nnf) -> Option<Vec<Vec<Literal>>> {
             for p in parts {
                 let sub = distribute(p)?;
                 if acc.len().saturating_mul(sub.len()) > MAX_CLAUSES_PER_FORMULA {
+                    return None;
+                }
+                // Every clause of the product is a concatenation: bound the literal total too.
+                let width = acc.iter().map(Vec::len).max().unwrap_or(0)
+                    + sub.iter().map(Vec::len).max().unwrap_or(0);
+                if (acc.len() * sub.len()).saturating_mul(width) > MAX_NNF_NODES {
                     return None;
                 }
                 let mut next = Vec::with_capacity(acc.len() * sub.len());
@@ -295,7 +309,7 @@ fn simplify(literals: Vec<Literal>) -> Option<Vec<Literal>> {
 
 /// The clauses of one formula (literal lists), without weights.
 pub fn formula_clauses(def: &FormulaDef) -> Option<Vec<Vec<Literal>>> {
-    let tree = to_tree(negation_normal_form(&def.formula, false));
+    let tree = to_tree(negation_normal_form(&def.formula, false)?);
     let clauses = distribute(tree)?;
     Some(clauses.into_iter().filter_map(simplify).collect())
 }

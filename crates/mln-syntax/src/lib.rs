@@ -105,7 +105,8 @@ pub fn parse_databases(model: &Model, text: &str, path: &str) -> Result<Vec<Data
 }
 
 /// The clausal form of every formula of `model`, weights attached per `semantics`. Fails with
-/// a located error for a formula needing more than [`clause::MAX_CLAUSES_PER_FORMULA`] clauses.
+/// a located error for a formula needing more than [`clause::MAX_CLAUSES_PER_FORMULA`] clauses
+/// or [`clause::MAX_NNF_NODES`] nodes (nested `<=>` grow exponentially).
 pub fn clausal_form(model: &Model, semantics: Semantics) -> Result<ClausalForm, Error> {
     clause::clausal_form(model, semantics).map_err(|failures| {
         let mut diags = error::Diagnostics::default();
@@ -113,9 +114,11 @@ pub fn clausal_form(model: &Model, semantics: Semantics) -> Result<ClausalForm, 
             diags.push(model.diagnostic(
                 model.formulas[f.formula].span,
                 format!(
-                    "formula {} needs more than {} clauses in clausal form",
+                    "formula {} needs more than {} clauses (or {} nodes) in clausal form; \
+                     split it into smaller formulas",
                     f.formula,
-                    clause::MAX_CLAUSES_PER_FORMULA
+                    clause::MAX_CLAUSES_PER_FORMULA,
+                    clause::MAX_NNF_NODES
                 ),
             ));
         }

@@ -350,6 +350,21 @@ fn clausal_form_keeps_existentials_and_drops_tautologies() {
 }
 
 #[test]
+fn clausal_form_refuses_exponential_formulas() {
+    // Found by fuzzing: nested `<=>` doubles the formula at each level.
+    let text = format!("A(t)\n1 {}A(x)\n", "A(x) <=> ".repeat(60));
+    let m = parse(&text);
+    let err = mln_syntax::clausal_form(&m, Semantics::PerFormula).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("test.mln:2:1: formula 0 needs more than"),
+        "{err}"
+    );
+    let wide = format!("A(t)\n1 {}\n", vec!["(A(x) ^ A(y))"; 40].join(" v "));
+    assert!(mln_syntax::clausal_form(&parse(&wide), Semantics::PerFormula).is_err());
+}
+
+#[test]
 fn evaluating_a_grounding() {
     let m = parse("person = {A, B}\nR(person, person)\nP(person)\n1 P(x) => EXIST y (R(x, y))\n");
     let def = &m.formulas[0];
