@@ -58,8 +58,10 @@ pub struct McSatChain<'n> {
     keep: Vec<f64>,
     keep_bias: Vec<f64>,
     cfg: SampleSatConfig,
-    /// Steps whose SampleSAT gave up.
+    /// Steps whose SampleSAT gave up (the chain then stays where it was).
     pub failures: u64,
+    /// The state before the current step, restored if SampleSAT gives up.
+    prev: Vec<bool>,
 }
 
 impl<'n> McSatChain<'n> {
@@ -80,6 +82,7 @@ impl<'n> McSatChain<'n> {
             keep_bias,
             cfg,
             failures: 0,
+            prev: Vec::new(),
         }
     }
 
@@ -92,6 +95,8 @@ impl<'n> McSatChain<'n> {
 impl Chain for McSatChain<'_> {
     fn step(&mut self, rng: &mut Rng) {
         let net = self.s.st.net;
+        self.prev.clear();
+        self.prev.extend_from_slice(self.s.st.values());
         let s = &mut self.s;
         for f in 0..net.n_factors() {
             let sel = net.is_hard(f) || (s.st.factor_satisfied(f) && rng.chance(self.keep[f]));
@@ -109,7 +114,18 @@ impl Chain for McSatChain<'_> {
                 break;
             }
             if flips >= self.cfg.max_flips {
+                // Give up: stay at the previous state, which satisfies every hard factor.
                 self.failures += 1;
+                for a in 0..net.n_atoms() {
+                    if s.st.value[a] != self.prev[a] {
+                        s.flip(a as u32);
+                    }
+                }
+                for b in 0..net.n_blocks() {
+                    if let Some(&t) = net.block(b).iter().find(|&&a| s.st.value[a as usize]) {
+                        s.st.block_true[b] = t;
+                    }
+                }
                 break;
             }
             // An annealing move when satisfied, by chance, or when WalkSAT has no move.

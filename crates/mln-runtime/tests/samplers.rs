@@ -219,3 +219,26 @@ fn exact_agrees_with_brute_force_log_weights() {
     assert!((z - 1.0).abs() < 1e-9, "z = {z}");
     assert_close("brute force", &sums, &r.marginals.probs, 1e-9);
 }
+
+#[test]
+fn mcsat_stays_put_when_samplesat_gives_up() {
+    // With no flips allowed, every step gives up and the chain must keep its valid state.
+    let net = random_net(61, 10, 2, 10, 4);
+    if exact(&net, 1 << 20).is_err() {
+        return;
+    }
+    let init = max_walk_sat(&net, &MaxWalkSatConfig::default());
+    assert_eq!(init.hard_violations, 0);
+    let cfg = mln_runtime::SampleSatConfig {
+        max_flips: 0,
+        min_flips_per_atom: 1.0,
+        ..Default::default()
+    };
+    let mut m = mln_runtime::mcsat::McSatChain::new(&net, init.values.clone(), cfg);
+    let mut rng = Rng::new(1);
+    for _ in 0..100 {
+        m.step(&mut rng);
+        assert_eq!(m.values(), &init.values[..]);
+    }
+    assert_eq!(m.failures, 100);
+}
