@@ -247,3 +247,32 @@ fn discriminative_per_constant_formulas() {
     ]);
     assert!(!ok && err.contains("-ne"), "{err}");
 }
+
+#[test]
+fn fixed_formulas_are_reported_and_drop_zero_leaves_them_out() {
+    // Discriminative on Cancer: the Friends/Smokes formula has no query atom, so its weight
+    // cannot be learned (a warning) and stays at the prior mean 0: it is dropped.
+    let (model, out) = (tmp("drop-zero-in.mln"), tmp("drop-zero.mln"));
+    let text = std::fs::read_to_string(examples(SMOKERS)).unwrap();
+    std::fs::write(&model, format!("{text}\n0 Cancer(x)\n")).unwrap();
+    let (ok, err) = mlnc(&[
+        "learnwts",
+        "-i",
+        model.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "-t",
+        &examples(TRAIN),
+        "-d",
+        "-ne",
+        "Cancer",
+        "--drop-zero",
+    ]);
+    assert!(ok, "{err}");
+    assert!(err.contains("fixed by the evidence"), "{err}");
+    let m = mln_syntax::load_model(&out, &ParseOptions::default()).unwrap();
+    let printed = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(m.formulas.len(), 2, "{printed}");
+    assert!(!printed.contains("Friends(x, y) =>"), "{printed}");
+    assert!(weights(&out)[1] < 0.0, "{printed}");
+}

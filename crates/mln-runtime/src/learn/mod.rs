@@ -789,13 +789,16 @@ impl Learner {
     }
 
     fn describe(&self, def: &FormulaDef, index: usize) -> String {
-        match def.span {
-            Some(span) => self
-                .model
-                .diagnostic(Some(span), format!("formula #{index}"))
-                .to_string(),
-            None => format!("formula #{index}"),
-        }
+        // The formula as the printer writes it (the last line of a one-formula model).
+        let mut m = self.model.clone();
+        m.formulas = vec![def.clone()];
+        let text = mln_syntax::print_model(&m);
+        let line = text
+            .lines()
+            .rev()
+            .find(|l| !l.trim().is_empty())
+            .unwrap_or("");
+        format!("formula #{index} `{}`", line.trim())
     }
 }
 
