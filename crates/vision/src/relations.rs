@@ -30,7 +30,7 @@ pub struct RelationParams {
 impl Default for RelationParams {
     fn default() -> Self {
         RelationParams {
-            max_gap: 40,
+            max_gap: 120,
             min_ratio: 0.002,
             shape_filter: true,
         }

@@ -325,6 +325,7 @@ pub fn segment(
         .collect();
     let mut point_normals = None;
     let clusters: Vec<Vec<u32>> = match (&grid, params.method) {
+        _ if cand.is_empty() => Vec::new(),
         (Some(g), Method::RegionGrowing) => {
             let (c, nc) = region_growing(cloud, g, &cand, params);
             let mut pn = vec![[f32::NAN; 3]; cloud.len()];

@@ -39,11 +39,11 @@ fn region_growing_reaches_the_target() {
     }
     assert_eq!(t, 26, "2 + 3 + 7 + 14 ground-truth objects");
     let share = m as f64 / t as f64;
-    // Measured: 26/26 (every object matched); the target is 0.85.
+    // Measured: 25/26 (0.96); the target is 0.85.
     assert!(share >= 0.85, "matched {m}/{t} = {share:.2}: {lines:#?}");
     assert!(
         m >= 25,
-        "regression: measured 26/26, got {m}/{t}: {lines:#?}"
+        "regression: measured 25/26, got {m}/{t}: {lines:#?}"
     );
 }
 

@@ -46,6 +46,26 @@ impl Columns {
         }
     }
 
+    /// Mean of the points within `t` of `p`.
+    fn centre(&self, p: &Plane, t: f32) -> Option<V3> {
+        let (a, b, c, d) = (
+            p.normal.x as f32,
+            p.normal.y as f32,
+            p.normal.z as f32,
+            p.d as f32,
+        );
+        let mut s = V3::zeros();
+        let mut n = 0usize;
+        for k in 0..self.x.len() {
+            let (x, y, z) = (self.x[k], self.y[k], self.z[k]);
+            if (a * x + b * y + c * z + d).abs() <= t {
+                s += V3::new(x as f64, y as f64, z as f64);
+                n += 1;
+            }
+        }
+        (n > 0).then(|| s / n as f64)
+    }
+
     fn refit(&self, p: &Plane, t: f32) -> Option<Plane> {
         let (a, b, c, d) = (
             p.normal.x as f32,
@@ -69,6 +89,53 @@ impl Columns {
             d: -n.dot(&m.mean()),
         })
     }
+}
+
+/// Greedy coordinate ascent of the inlier count from `model`, steps halving when stuck.
+fn climb(
+    all: &Columns,
+    mut model: Plane,
+    mut count: usize,
+    t: f32,
+    step_deg: f64,
+    step_d: f64,
+    centre: &V3,
+) -> (Plane, usize) {
+    let (u, v) = crate::geom::plane_frame(&model.normal);
+    let mut step_a = step_deg.to_radians();
+    let mut step_d = step_d;
+    let mut evals = 0;
+    while evals < 120 && step_a > 0.005f64.to_radians() {
+        let mut improved = false;
+        let moves: [(V3, f64); 6] = [
+            (u, 0.0),
+            (-u, 0.0),
+            (v, 0.0),
+            (-v, 0.0),
+            (V3::zeros(), 1.0),
+            (V3::zeros(), -1.0),
+        ];
+        let offset = model.signed_distance(centre);
+        for (dir, dd) in moves {
+            let nn = (model.normal + dir * step_a.tan()).normalize();
+            let cand = Plane {
+                normal: nn,
+                d: -nn.dot(centre) + offset + dd * step_d,
+            };
+            evals += 1;
+            let c2 = all.count(&cand, t);
+            if c2 > count {
+                model = cand;
+                count = c2;
+                improved = true;
+            }
+        }
+        if !improved {
+            step_a *= 0.5;
+            step_d *= 0.5;
+        }
+    }
+    (model, count)
 }
 
 /// Fits the dominant plane of `points[indices]` (all finite).
@@ -129,7 +196,12 @@ pub fn fit_plane(
             }
         }
         it += batch;
-        let scores: Vec<usize> = hyps.par_iter().map(|h| sub.count(h, t)).collect();
+        // Small clouds: threads cost more than they save.
+        let scores: Vec<usize> = if sub.x.len() >= 8_192 {
+            hyps.par_iter().map(|h| sub.count(h, t)).collect()
+        } else {
+            hyps.iter().map(|h| sub.count(h, t)).collect()
+        };
         for (h, s) in hyps.into_iter().zip(scores) {
             if best.as_ref().is_none_or(|(_, b)| s > *b) {
                 best = Some((h, s));
@@ -160,42 +232,13 @@ pub fn fit_plane(
         model = m2;
         count = c2;
     }
-    // Hill-climb the full inlier count over small tilts and shifts of the plane: the
-    // least-squares plane is not the plane holding the most points within the threshold.
-    let (u, v) = crate::geom::plane_frame(&model.normal);
-    let mut step_a = 0.2f64.to_radians();
-    let mut step_d = params.threshold * 0.1;
-    let mut evals = 0;
-    while evals < 60 && step_a > 0.01f64.to_radians() {
-        let mut improved = false;
-        let centre = -model.normal * model.d;
-        let moves: [(V3, f64); 6] = [
-            (u, 0.0),
-            (-u, 0.0),
-            (v, 0.0),
-            (-v, 0.0),
-            (V3::zeros(), 1.0),
-            (V3::zeros(), -1.0),
-        ];
-        for (dir, dd) in moves {
-            let nn = (model.normal + dir * step_a.tan()).normalize();
-            let cand = Plane {
-                normal: nn,
-                d: -nn.dot(&centre) + dd * step_d,
-            };
-            evals += 1;
-            let c2 = all.count(&cand, t);
-            if c2 > count {
-                model = cand;
-                count = c2;
-                improved = true;
-            }
-        }
-        if !improved {
-            step_a *= 0.5;
-            step_d *= 0.5;
-        }
-    }
+    // Hill-climb the full inlier count over small tilts (about the inliers' centre) and shifts
+    // of the plane: the least-squares plane is not the plane holding the most points within
+    // the threshold. Two climbs, a coarse and a fine start; the better one wins.
+    let centre = all.centre(&model, t).unwrap_or(-model.normal * model.d);
+    let coarse = climb(&all, model, count, t, 1.0, params.threshold * 0.3, &centre);
+    let fine = climb(&all, model, count, t, 0.2, params.threshold * 0.1, &centre);
+    (model, _) = if fine.1 > coarse.1 { fine } else { coarse };
     let (a, b, c, d) = (
         model.normal.x as f32,
         model.normal.y as f32,

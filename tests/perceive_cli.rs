@@ -1,0 +1,140 @@
+//! `mlnc perceive` end to end on the shared captures.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn data(name: &str) -> PathBuf {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    std::env::var("MLNC_POINTCLOUDS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| root.join("../shared/data/pointclouds"))
+        .join(name)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("mlnc-perceive-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+fn mlnc(args: &[&std::ffi::OsStr]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_mlnc"))
+        .arg("perceive")
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn writes_evidence_picture_and_labels() {
+    let (db, png, labels) = (tmp("s36.db"), tmp("s36.png"), tmp("s36.pcd"));
+    let cap = data("osd_test36.pcd");
+    let out = mlnc(&[
+        cap.as_os_str(),
+        "--scene".as_ref(),
+        "table".as_ref(),
+        "-o".as_ref(),
+        db.as_os_str(),
+        "--png".as_ref(),
+        png.as_os_str(),
+        "--labels".as_ref(),
+        labels.as_os_str(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("3 segments"), "{stdout}");
+    assert!(stdout.contains("timings ms: read"), "{stdout}");
+    let text = std::fs::read_to_string(&db).unwrap();
+    assert!(text.lines().any(|l| l == "scene(table)"), "{text}");
+    // Three upright cylindrical containers: each shows a circle from above.
+    for k in 1..=3 {
+        assert!(text.contains(&format!("hasCircle(item{k})")), "{text}");
+    }
+    assert!(!text.contains("item4"), "{text}");
+    assert!(
+        text.contains("isLeftTo(item1, item3)") && text.contains("isRightTo(item3, item1)"),
+        "{text}"
+    );
+    let img = std::fs::read(&png).unwrap();
+    assert_eq!(&img[1..4], b"PNG");
+    let back = vision::read_pcd(&labels).unwrap();
+    let l = back.labels.expect("label field");
+    assert_eq!(l.len(), 307200);
+    assert!(l.iter().all(|&v| v <= 4));
+    assert!(l.contains(&1) && l.contains(&4));
+}
+
+#[test]
+fn evidence_goes_to_stdout_without_output_file() {
+    let cap = data("table_scene_mug_stereo_textured.pcd");
+    let out = mlnc(&[cap.as_os_str()]);
+    assert!(out.status.success());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.starts_with("// evidence from"), "{stdout}");
+    assert!(stdout.contains("hasCylinder(item1)"), "the mug: {stdout}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("segments"));
+}
+
+#[test]
+fn depth_png_with_colour_and_intrinsics() {
+    let d = data("robosherlock_depth_1522249987296654516.png");
+    let c = data("robosherlock_rgb_1522249987296654516.png");
+    let png = tmp("robo.png");
+    let out = mlnc(&[
+        d.as_os_str(),
+        "--rgb".as_ref(),
+        c.as_os_str(),
+        "--intrinsics".as_ref(),
+        "525,525,319.75,239.75".as_ref(),
+        "--png".as_ref(),
+        png.as_os_str(),
+        "-o".as_ref(),
+        tmp("robo.db").as_os_str(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(png.exists());
+}
+
+#[test]
+fn bad_input_is_a_clear_error() {
+    let out = mlnc(&["/nonexistent/x.pcd".as_ref()]);
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("/nonexistent/x.pcd"), "{e}");
+    // A truncated copy of a real capture.
+    let bytes = std::fs::read(data("colored_cloud.pcd")).unwrap();
+    let cut = tmp("cut.pcd");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let out = mlnc(&[cut.as_os_str()]);
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("cut.pcd: point "), "{e}");
+    // All NaN.
+    let nan = tmp("nan.pcd");
+    let mut b =
+        b"FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA ascii\n".to_vec();
+    b.extend_from_slice(b"nan nan nan\nnan nan nan\nnan nan nan\n");
+    std::fs::write(&nan, b).unwrap();
+    let out = mlnc(&[nan.as_os_str()]);
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("nan.pcd: all 3 points are NaN or infinite"),
+        "{e}"
+    );
+    // A bad scene name.
+    let out = mlnc(&[
+        data("milk.pcd").as_os_str(),
+        "--scene".as_ref(),
+        "a b".as_ref(),
+    ]);
+    assert!(!out.status.success());
+}
