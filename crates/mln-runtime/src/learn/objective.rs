@@ -256,16 +256,29 @@ impl WorldState {
                     prob[t] = z;
                     max = max.max(z);
                 }
+                // Values without counts of their own all score `sb`: one exponential for
+                // them (most of a block's values), one per value with counts.
+                let eb = (sb - max).exp();
                 let mut sum = (-max).exp();
                 for j in 0..k {
-                    sum += (prob[b + 1 + j] - max).exp();
+                    let t = b + 1 + j;
+                    let z = prob[t];
+                    let e = if z == f64::NEG_INFINITY {
+                        0.0
+                    } else if score[t] == 0.0 {
+                        eb
+                    } else {
+                        (z - max).exp()
+                    };
+                    prob[t] = e;
+                    sum += e;
                 }
-                let lse = max + sum.ln();
-                obj -= v.weight * lse;
+                obj -= v.weight * (max + sum.ln());
+                let inv = 1.0 / sum;
                 let mut others = 0.0;
                 for j in 0..k {
                     let t = b + 1 + j;
-                    let p = (prob[t] - lse).exp();
+                    let p = prob[t] * inv;
                     others += p;
                     prob[t] = v.weight * p;
                 }
