@@ -242,3 +242,53 @@ fn mcsat_stays_put_when_samplesat_gives_up() {
     }
     assert_eq!(m.failures, 100);
 }
+
+#[test]
+fn same_bits_on_any_number_of_threads() {
+    let net = random_net(8, 12, 2, 15, 2);
+    let cfg = GibbsConfig {
+        samples: 1000,
+        chains: 4,
+        seed: 3,
+        ..Default::default()
+    };
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| gibbs(&net, &cfg).unwrap())
+    };
+    assert_eq!(run(1), run(3));
+    let m = McSatConfig {
+        schedule: cfg.clone(),
+        ..Default::default()
+    };
+    let run_m = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| mc_sat(&net, &m).unwrap())
+    };
+    assert_eq!(run_m(1), run_m(2));
+}
+
+#[test]
+fn convergence_test_stops_early_and_stays_accurate() {
+    let net = random_net(2, 10, 0, 12, 0);
+    let want = exact(&net, 1 << 20).unwrap().marginals.probs;
+    let cfg = GibbsConfig {
+        samples: 1_000_000,
+        burn_in: 200,
+        chains: 4,
+        seed: 9,
+        convergence: Some(1.001),
+        check_every: 1000,
+        ..Default::default()
+    };
+    let m = gibbs(&net, &cfg).unwrap();
+    assert!(m.samples < cfg.samples, "ran all {} samples", m.samples);
+    assert!(m.rhat.unwrap() < 1.001);
+    assert_close("converged", &want, &m.probs, 0.03);
+}
