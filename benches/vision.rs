@@ -73,7 +73,7 @@ fn stages(c: &mut Criterion) {
                                 &params.shapes,
                             )
                         })
-                        .count()
+                        .collect::<Vec<_>>()
                 })
             });
             if let (Some(gr), Some(img)) = (&seg.grid, &seg.label_image) {
