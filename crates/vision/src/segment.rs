@@ -42,6 +42,8 @@ pub struct SegmentParams {
     pub min_height: f64,
     /// And end this far above it.
     pub max_height: f64,
+    /// Segments rising higher than this above the plane are walls, not objects.
+    pub max_object_height: f64,
     /// Objects farther from the sensor than this are not segmented: Kinect-class depth error
     /// grows with the square of the range (about 1.5 cm at 1.5 m), too coarse for the
     /// centimetre thresholds here.
@@ -97,6 +99,7 @@ impl Default for SegmentParams {
             min_plane_share: 0.1,
             min_height: 0.015,
             max_height: 1.0,
+            max_object_height: 0.45,
             max_range: 1.5,
             method: Method::RegionGrowing,
             cluster_tolerance: 0.02,
@@ -344,9 +347,21 @@ pub fn segment(
             params.min_segment,
         ),
     };
+    let tall = |c: &Vec<u32>| {
+        // A segment whose top reaches past `max_object_height` is a wall or shelf at the
+        // table's edge, not an object on it (95th percentile: robust to stray points).
+        let mut hs: Vec<f64> = c
+            .iter()
+            .map(|&i| plane.plane.signed_distance(&v3(&cloud.points[i as usize])))
+            .collect();
+        let k = (hs.len() as f64 * 0.95) as usize;
+        let k = k.min(hs.len().saturating_sub(1));
+        hs.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
+        hs[k] > params.max_object_height
+    };
     let mut segments: Vec<Segment> = clusters
         .into_iter()
-        .filter(|c| c.len() >= params.min_segment)
+        .filter(|c| c.len() >= params.min_segment && !tall(c))
         .map(|pts| make_segment(cloud, grid.as_ref(), pts))
         .collect();
     // Item order: left to right by centroid column (or x), ties by row (or y).
