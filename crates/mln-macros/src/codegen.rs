@@ -41,6 +41,8 @@ enum Kind {
     HardTrue,
     /// Must be false (a `-inf` weight).
     HardFalse,
+    /// Soft, one weight per member of a formula family (`__W{f}[member]`).
+    SoftTable,
 }
 
 /// An atom occurrence in a formula, in pre-order.
@@ -51,10 +53,28 @@ struct Occ {
     quantified: bool,
 }
 
-struct Form<'m> {
-    def: &'m FormulaDef,
+struct Form {
+    def: FormulaDef,
     kind: Kind,
     occs: Vec<Occ>,
+    /// A family of formulas that differ only in constants (and weights): compiled once, the
+    /// constants read from a table per member.
+    members: Option<Members>,
+}
+
+/// A family being collected: kind, abstracted formula, members' constants, weights, indices.
+type Group = (Kind, FormulaDef, Vec<Vec<u32>>, Vec<f64>, Vec<usize>);
+
+/// The members of a formula family.
+struct Members {
+    /// Each member's constants, one per constant slot (in order of appearance).
+    consts: Vec<Vec<u32>>,
+    /// Each member's weight (soft families).
+    weights: Vec<f64>,
+    /// The variables standing for the constant slots.
+    pseudo: Vec<VarId>,
+    /// The variable holding the member index.
+    member: VarId,
 }
 
 /// How one variable of a grounding gets its value, in order.
@@ -71,6 +91,8 @@ enum Step {
     Check { occ: usize },
     /// Loop over a domain.
     Domain { var: VarId, dom: usize },
+    /// Loop over the members of a formula family.
+    Member { var: VarId },
 }
 
 struct Plan {
@@ -87,9 +109,10 @@ struct Plan {
 }
 
 pub struct Gen<'m> {
+    _model: std::marker::PhantomData<&'m Model>,
     pub doms: Vec<DomInfo>,
     pub preds: Vec<PredInfo>,
-    forms: Vec<Form<'m>>,
+    forms: Vec<Form>,
     plans: Vec<Plan>,
     indexes: BTreeSet<(usize, Vec<usize>)>,
 }
@@ -184,8 +207,10 @@ impl<'m> Gen<'m> {
         if !errors.is_empty() {
             return Err(errors);
         }
-        let mut forms = Vec::new();
-        for def in &model.formulas {
+        // Group formulas that differ only in their constants and weights into families.
+        let mut groups: Vec<Group> = Vec::new();
+        let mut by_key: std::collections::HashMap<String, usize> = Default::default();
+        for (fi, def) in model.formulas.iter().enumerate() {
             let kind = match def.weight {
                 Weight::Hard => Kind::HardTrue,
                 Weight::Unspecified => continue,
@@ -194,11 +219,79 @@ impl<'m> Gen<'m> {
                 Weight::Soft(w) if w == f64::NEG_INFINITY => Kind::HardFalse,
                 Weight::Soft(w) => Kind::Soft(w),
             };
+            let (abstracted, consts) = abstract_constants(def);
+            let tag = match kind {
+                Kind::Soft(_) | Kind::SoftTable => 0,
+                Kind::HardTrue => 1,
+                Kind::HardFalse => 2,
+            };
+            let key = format!(
+                "{tag}|{:?}|{:?}",
+                abstracted.formula,
+                abstracted
+                    .variables
+                    .iter()
+                    .map(|v| (v.domain, v.quantified))
+                    .collect::<Vec<_>>()
+            );
+            let w = match kind {
+                Kind::Soft(w) => w,
+                _ => 0.0,
+            };
+            match by_key.get(&key) {
+                Some(&gi) => {
+                    groups[gi].2.push(consts);
+                    groups[gi].3.push(w);
+                    groups[gi].4.push(fi);
+                }
+                None => {
+                    by_key.insert(key, groups.len());
+                    groups.push((kind, abstracted, vec![consts], vec![w], vec![fi]));
+                }
+            }
+        }
+        let mut forms = Vec::new();
+        for (kind, abstracted, consts, weights, members) in groups {
+            let (def, kind, members) = if members.len() == 1 {
+                (model.formulas[members[0]].clone(), kind, None)
+            } else {
+                let n = model.formulas[members[0]].variables.len() as u32;
+                let slots = consts[0].len() as u32;
+                let mut def = abstracted;
+                let member = VarId(n + slots);
+                def.variables.push(mln_syntax::Variable {
+                    name: "member".into(),
+                    domain: mln_syntax::DomainId(0),
+                    per_constant: false,
+                    quantified: false,
+                });
+                let kind = if matches!(kind, Kind::Soft(_)) {
+                    Kind::SoftTable
+                } else {
+                    kind
+                };
+                (
+                    def,
+                    kind,
+                    Some(Members {
+                        consts,
+                        weights,
+                        pseudo: (n..n + slots).map(VarId).collect(),
+                        member,
+                    }),
+                )
+            };
             let mut occs = Vec::new();
             collect_occs(&def.formula, false, &mut occs);
-            forms.push(Form { def, kind, occs });
+            forms.push(Form {
+                def,
+                kind,
+                occs,
+                members,
+            });
         }
         let mut g = Gen {
+            _model: std::marker::PhantomData,
             doms,
             preds,
             forms,
@@ -229,9 +322,17 @@ impl<'m> Gen<'m> {
 
     fn plan(&self, f: usize, k: usize) -> Plan {
         let form = &self.forms[f];
-        let def = form.def;
+        let def = &form.def;
         let target = &form.occs[k];
         let mut bound: Vec<VarId> = Vec::new();
+        let mut steps = Vec::new();
+        let mut loop_vars = Vec::new();
+        if let Some(m) = &form.members {
+            steps.push(Step::Member { var: m.member });
+            loop_vars.push(m.member);
+            bound.push(m.member);
+            bound.extend(m.pseudo.iter().copied());
+        }
         for t in &target.args {
             if let Term::Var(v) = t {
                 if !def.variables[v.index()].quantified && !bound.contains(v) {
@@ -240,9 +341,7 @@ impl<'m> Gen<'m> {
             }
         }
         let free = def.free_variables();
-        let mut steps = Vec::new();
         let mut guards = Vec::new();
-        let mut loop_vars = Vec::new();
         // Guards: closed-world atoms outside quantifiers whose falsity fixes the formula.
         let candidates: Vec<usize> = (0..form.occs.len())
             .filter(|&j| {
@@ -616,6 +715,9 @@ impl<'m> Gen<'m> {
                     st_init.extend(quote! {
                         let mut #bt = Vec::with_capacity(g.#blk.len());
                         for &(s, l) in &g.#blk {
+                            for k in s..s + l {
+                                #st[g.#unk[k as usize] as usize] = 0;
+                            }
                             let j = s + rng.below(l);
                             #st[g.#unk[j as usize] as usize] = 1;
                             #bt.push(j);
@@ -868,6 +970,14 @@ impl<'m> Gen<'m> {
             if !p.query || p.block.is_some() {
                 continue;
             }
+            if self
+                .dyn_plans(pi)
+                .iter()
+                .any(|&pl| matches!(self.forms[self.plans[pl].f].kind, Kind::SoftTable))
+            {
+                // Per-member weights: no finite set of log-odds to tabulate; draws use `exp`.
+                continue;
+            }
             let slots = self.soft_slots(pi);
             let k = slots.len();
             let unk = format_ident!("unk_{}", pi);
@@ -963,7 +1073,10 @@ impl<'m> Gen<'m> {
                 quote! {}
             };
             let (zero, stride) = if p.block.is_none() {
-                (quote! { g.#th.zero[i] }, quote! { g.#th.stride[i] })
+                (
+                    quote! { g.#th.zero.get(i).copied().unwrap_or(u32::MAX) },
+                    quote! { g.#th.stride.get(i).copied().unwrap_or([0u32; #k]) },
+                )
             } else {
                 (quote! { u32::MAX }, quote! { [0u32; #k] })
             };
@@ -1014,7 +1127,7 @@ impl<'m> Gen<'m> {
     fn cluster_parts(&self) -> (TokenStream, TokenStream) {
         let mut links = TokenStream::new();
         for (pl, plan) in self.plans.iter().enumerate() {
-            if matches!(self.forms[plan.f].kind, Kind::Soft(_)) {
+            if matches!(self.forms[plan.f].kind, Kind::Soft(_) | Kind::SoftTable) {
                 continue;
             }
             let c = format_ident!("c_{}", pl);
@@ -1156,6 +1269,10 @@ impl<'m> Gen<'m> {
     fn fold_const(&self, plan: &Plan, base: TokenStream, hc: TokenStream) -> TokenStream {
         match self.forms[plan.f].kind {
             Kind::Soft(w) => quote! { #base += #w * ((t as i32 - f as i32) as f64); },
+            Kind::SoftTable => {
+                let wt = format_ident!("__W{}", plan.f);
+                quote! { #base += #wt[item[0] as usize] * ((t as i32 - f as i32) as f64); }
+            }
             Kind::HardTrue => quote! { #hc |= (!t) as u8 | (((!f) as u8) << 1); },
             Kind::HardFalse => quote! { #hc |= (t as u8) | ((f as u8) << 1); },
         }
@@ -1164,6 +1281,19 @@ impl<'m> Gen<'m> {
     /// The specialised functions of every plan, and the per-predicate delta and update.
     fn kernels(&self) -> TokenStream {
         let mut out = TokenStream::new();
+        for (f, form) in self.forms.iter().enumerate() {
+            let Some(m) = &form.members else { continue };
+            let kt = format_ident!("__K{}", f);
+            let n = m.consts.len();
+            let slots = m.pseudo.len();
+            let rows = m.consts.iter().map(|r| quote! { [#(#r),*] });
+            out.extend(quote! { static #kt: [[u32; #slots]; #n] = [#(#rows),*]; });
+            if matches!(form.kind, Kind::SoftTable) {
+                let wt = format_ident!("__W{}", f);
+                let ws = &m.weights;
+                out.extend(quote! { static #wt: [f64; #n] = [#(#ws),*]; });
+            }
+        }
         for (pl, plan) in self.plans.iter().enumerate() {
             out.extend(self.plan_fns(pl, plan));
         }
@@ -1177,8 +1307,9 @@ impl<'m> Gen<'m> {
             let hc = format_ident!("hc_{}", pi);
             let uarg = format_ident!("uarg_{}", pi);
             let mut counters = TokenStream::new();
-            let mut sum = quote! { g.#base[i] };
+            let mut sum = quote! { g.#base[i] + __dx };
             let soft_forms = self.soft_slots(pi);
+            counters.extend(quote! { let mut __dx = 0.0f64; });
             for f in &soft_forms {
                 let n = format_ident!("n_{}", f);
                 counters.extend(quote! { let mut #n = 0i32; });
@@ -1196,6 +1327,10 @@ impl<'m> Gen<'m> {
                     Kind::Soft(_) => {
                         let n = format_ident!("n_{}", plan.f);
                         quote! { #n += t as i32 - f as i32; }
+                    }
+                    Kind::SoftTable => {
+                        let wt = format_ident!("__W{}", plan.f);
+                        quote! { __dx += #wt[item[0] as usize] * ((t as i32 - f as i32) as f64); }
                     }
                     Kind::HardTrue => quote! { h |= (!t) as u8 | (((!f) as u8) << 1); },
                     Kind::HardFalse => quote! { h |= (t as u8) | ((f as u8) << 1); },
@@ -1267,18 +1402,18 @@ impl<'m> Gen<'m> {
                 /// atom `i` is true, and its hard flags (bit 0: a hard formula is violated if
                 /// the atom is true, bit 1: if false).
                 #[inline(always)]
-                fn #counts(g: &__Ground, st: &__State, i: usize) -> ([i32; #k], u8) {
+                fn #counts(g: &__Ground, st: &__State, i: usize) -> ([i32; #k], f64, u8) {
                     let m = &g.#meta[i];
                     let a: &[u32; #a] = &m.args;
                     let mut h = m.hc;
                     #counters
                     #body
-                    ([#(#ns),*], h)
+                    ([#(#ns),*], __dx, h)
                 }
                 /// Log-odds of unknown atom `i` and its hard flags.
                 #[inline(always)]
                 fn #delta(g: &__Ground, st: &__State, i: usize) -> (f64, u8) {
-                    let ([#(#ns),*], h) = #counts(g, st, i);
+                    let ([#(#ns),*], __dx, h) = #counts(g, st, i);
                     (#sum, h)
                 }
             });
@@ -1290,7 +1425,7 @@ impl<'m> Gen<'m> {
                 /// lookup against one random draw when its log-odds were precomputed.
                 #[inline(always)]
                 fn #draw(g: &__Ground, st: &__State, i: usize, cur: bool, rng: &mut ::mln_runtime::Rng) -> bool {
-                    let ([#(#ns),*], h) = #counts(g, st, i);
+                    let ([#(#ns),*], __dx, h) = #counts(g, st, i);
                     match h {
                         0 => {
                             let m = &g.#meta[i];
@@ -1314,9 +1449,15 @@ impl<'m> Gen<'m> {
 
     fn plan_fns(&self, pl: usize, plan: &Plan) -> TokenStream {
         let form = &self.forms[plan.f];
-        let def = form.def;
+        let def = &form.def;
         let target = &form.occs[plan.k];
         let a = target.args.len();
+        let pseudo: Vec<VarId> = form
+            .members
+            .as_ref()
+            .map(|m| m.pseudo.clone())
+            .unwrap_or_default();
+        let mut member_checks = Vec::new();
         let join = format_ident!("__join_{}", pl);
         let dynf = format_ident!("__dyn_{}", pl);
         let eval = format_ident!("__eval_{}", pl);
@@ -1329,6 +1470,10 @@ impl<'m> Gen<'m> {
                 Term::Const { id, .. } => {
                     let c = id.0;
                     checks.push(quote! { a[#i] == #c });
+                }
+                Term::Var(v) if pseudo.contains(v) => {
+                    let name = var_ident(*v);
+                    member_checks.push(quote! { a[#i] == #name });
                 }
                 Term::Var(v) => {
                     if let Some(&(_, j)) = seen.iter().find(|(u, _)| u == v) {
@@ -1396,6 +1541,22 @@ impl<'m> Gen<'m> {
                     let name = var_ident(*var);
                     let n = self.n_expr(*dom);
                     quote! { for #name in 0..(#n as u32) { #nest } }
+                }
+                Step::Member { var } => {
+                    let name = var_ident(*var);
+                    let m = form.members.as_ref().expect("a family");
+                    let count = m.consts.len() as u32;
+                    let kt = format_ident!("__K{}", plan.f);
+                    let binds = m.pseudo.iter().enumerate().map(|(j, v)| {
+                        let pv = var_ident(*v);
+                        quote! { let #pv: u32 = #kt[#name as usize][#j]; }
+                    });
+                    let mc = if member_checks.is_empty() {
+                        quote! {}
+                    } else {
+                        quote! { if !(#(#member_checks)&&*) { continue; } }
+                    };
+                    quote! { for #name in 0..#count { #(#binds)* #mc #nest } }
                 }
                 Step::Check { occ } => {
                     let o = &form.occs[*occ];
@@ -1476,7 +1637,7 @@ impl<'m> Gen<'m> {
         } else {
             quote! { #(#dyn_terms)||* }
         };
-        let item_binds: TokenStream = plan
+        let mut item_binds: TokenStream = plan
             .loop_vars
             .iter()
             .enumerate()
@@ -1485,6 +1646,14 @@ impl<'m> Gen<'m> {
                 quote! { let #name: u32 = item[#i]; }
             })
             .collect();
+        if let Some(m) = &form.members {
+            let mv = var_ident(m.member);
+            let kt = format_ident!("__K{}", plan.f);
+            for (j, v) in m.pseudo.iter().enumerate() {
+                let pv = var_ident(*v);
+                item_binds.extend(quote! { let #pv: u32 = #kt[#mv as usize][#j]; });
+            }
+        }
         // The other unknown atoms of a grounding (for hard clusters).
         let links_fn = format_ident!("__links_{}", pl);
         let mut link_stmts = TokenStream::new();
@@ -2107,6 +2276,45 @@ fn same_as_target(args: &[Term]) -> TokenStream {
         quote! { (#e) == a[#i] }
     });
     quote! { (true #(&& #conds)*) }
+}
+
+/// `def` with each constant replaced by a fresh free variable (appended to its variables, in
+/// order of appearance), and the constants' ids: the shape shared by a formula family.
+fn abstract_constants(def: &FormulaDef) -> (FormulaDef, Vec<u32>) {
+    fn walk(f: &mut Formula, vars: &mut Vec<mln_syntax::Variable>, consts: &mut Vec<u32>) {
+        let mut term = |t: &mut Term, vars: &mut Vec<mln_syntax::Variable>| {
+            if let Term::Const { domain, id } = *t {
+                *t = Term::Var(VarId(vars.len() as u32));
+                vars.push(mln_syntax::Variable {
+                    name: format!("k{}", consts.len()),
+                    domain,
+                    per_constant: false,
+                    quantified: false,
+                });
+                consts.push(id.0);
+            }
+        };
+        match f {
+            Formula::Atom(a) => a.args.iter_mut().for_each(|t| term(t, vars)),
+            Formula::Equal(l, r) => {
+                term(l, vars);
+                term(r, vars);
+            }
+            Formula::Not(g) => walk(g, vars, consts),
+            Formula::And(gs) | Formula::Or(gs) => gs.iter_mut().for_each(|g| walk(g, vars, consts)),
+            Formula::Implies(a, b) | Formula::Equiv(a, b) => {
+                walk(a, vars, consts);
+                walk(b, vars, consts);
+            }
+            Formula::Exists(_, b) | Formula::Forall(_, b) => walk(b, vars, consts),
+        }
+    }
+    let mut out = def.clone();
+    let mut consts = Vec::new();
+    walk(&mut out.formula, &mut out.variables, &mut consts);
+    out.weight = Weight::Unspecified;
+    out.span = None;
+    (out, consts)
 }
 
 /// The constant id at argument `d` of an occurrence, if it is a constant.

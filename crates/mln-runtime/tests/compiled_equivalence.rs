@@ -160,3 +160,82 @@ fn same_seed_same_bits() {
     let other = smokers::Model::new().gibbs(&ev, &GibbsConfig { seed: 6, ..c });
     assert_ne!(bits(&a), bits(&other));
 }
+
+// Formula families (same shape, other constants and weights) compiled once over a table, and
+// a 3-value block: evidence built with the typed API.
+mln_runtime::mln!(mod objects {
+    object = {Fork, Knife, Plate}
+    shape = {Long, Flat}
+    object(cluster, object!)
+    shape(cluster, shape)
+    isNextTo(cluster, cluster)
+    0.3 object(c, Fork)
+    -0.2 object(c, Knife)
+    1.5 shape(c, Long) ^ object(c, Fork)
+    1.2 shape(c, Long) ^ object(c, Knife)
+    2.0 shape(c, Flat) ^ object(c, Plate)
+    0.8 isNextTo(c, d) ^ object(c, Plate) ^ object(d, Fork)
+    0.6 isNextTo(c, d) ^ object(c, Fork) ^ object(d, Knife)
+    1.0 isNextTo(c, d) ^ object(c, o) ^ object(d, o)
+}, query = [object]);
+
+#[test]
+fn families_and_blocks() {
+    use objects::{Evidence, IsNextTo, Object, Shape, ShapeAtom};
+    let mut ev = Evidence::new();
+    let (a, b, c) = (ev.cluster("A"), ev.cluster("B"), ev.cluster("C"));
+    ev.assert(ShapeAtom(a, Shape::Long));
+    ev.assert(ShapeAtom(b, Shape::Flat));
+    for (x, y) in [(a, b), (b, c)] {
+        ev.assert(IsNextTo(x, y)).assert(IsNextTo(y, x));
+    }
+    ev.deny(objects::ObjectAtom(c, Object::Plate));
+    let model = parse_model(objects::SOURCE, "objects.mln", &ParseOptions::default()).unwrap();
+    let db = ev.to_database(&model).unwrap();
+    let opts = GroundOptions {
+        queries: vec!["object".into()],
+        ..Default::default()
+    };
+    let grounding = ground(&model, &db, &opts).unwrap();
+    let oracle = exact(&grounding.network, 1 << 22).unwrap().marginals.probs;
+    let m = objects::Model::new().gibbs(&ev, &cfg(4));
+    for (i, x) in [a, b, c].into_iter().enumerate() {
+        let d = m.object(x);
+        let total: f64 = d.iter().map(|(_, p)| p).sum();
+        assert!((total - 1.0).abs() < 1e-9);
+        for o in Object::ALL {
+            let name = format!("object({},{})", ["A", "B", "C"][i], o);
+            let want = (0..grounding.network.n_atoms())
+                .find(|&k| grounding.atom_name(k as u32) == name)
+                .map(|k| oracle[k])
+                .unwrap_or(0.0);
+            assert!(
+                (d.prob(o) - want).abs() < 0.03,
+                "{name}: exact {want:.4} generated {:.4}",
+                d.prob(o)
+            );
+        }
+    }
+    assert_eq!(m.object(c).prob(Object::Plate), 0.0);
+    let (best, p) = m.object(b).argmax();
+    assert!(Object::ALL.iter().all(|&o| m.object(b).prob(o) <= p));
+    assert_eq!(m.object(b).prob(best), p);
+    // The MAP world is exact enumeration's most probable state.
+    let best_state = exact(&grounding.network, 1 << 22).unwrap().map.values;
+    let world = objects::Model::new().map(&ev);
+    for (k, v) in best_state.iter().enumerate() {
+        let name = grounding.atom_name(k as u32).to_string();
+        let (_, args) = name.split_once('(').unwrap();
+        let (cl, o) = args.trim_end_matches(')').split_once(',').unwrap();
+        let x = [a, b, c][["A", "B", "C"].iter().position(|n| *n == cl).unwrap()];
+        if *v {
+            assert_eq!(
+                world.object(x),
+                o.parse::<Object>().unwrap(),
+                "MAP differs at {name}"
+            );
+        }
+    }
+    assert_eq!("Knife".parse::<Object>(), Ok(Object::Knife));
+    assert_eq!(Object::Fork.to_string(), "Fork");
+}
