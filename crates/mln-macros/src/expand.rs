@@ -137,3 +137,106 @@ mod tests {
         );
     }
 }
+
+/// The large-model requirement: `meals_any_for.mln` expands, and the generated code grows
+/// linearly in the number of formulas (code per formula shape; constants and weights in tables).
+#[cfg(test)]
+mod large {
+    use super::*;
+
+    const MEALS: &str = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/mln-examples/meals/mlns/meals_any_for.mln"
+    );
+
+    /// (formulas, functions, bytes of code outside the tables and the embedded model text,
+    /// bytes of tables, seconds).
+    fn expand_prefix(
+        text: &str,
+        formulas: usize,
+        dir: &std::path::Path,
+    ) -> (usize, usize, usize, usize, f64) {
+        // Declarations first, then the first `formulas` formula lines.
+        let mut out = String::new();
+        let mut n = 0;
+        for line in text.lines() {
+            let t = line.trim();
+            let is_formula = !t.is_empty()
+                && !t.starts_with("//")
+                && (t.ends_with('.')
+                    || t.starts_with("logx")
+                    || t.starts_with(|c: char| c.is_ascii_digit() || c == '-'));
+            if is_formula {
+                if n == formulas {
+                    continue;
+                }
+                n += 1;
+            }
+            out.push_str(line);
+            out.push('\n');
+        }
+        let name = format!("meals_{formulas}.mln");
+        std::fs::write(dir.join(&name), out).unwrap();
+        let env = Env {
+            manifest_dir: None,
+            out_dir: Some(dir.to_path_buf()),
+        };
+        let call = format!(
+            "mod meals = out_dir \"{name}\", query = [usesAnyForIn, consumesAnyIn, usesAnyIn, sitsAtIn, day, timeT]"
+        );
+        let t = std::time::Instant::now();
+        let code = expand(call.parse().unwrap(), &env).to_string();
+        let secs = t.elapsed().as_secs_f64();
+        assert!(
+            !code.contains("compile_error"),
+            "{}",
+            &code[..code.len().min(3000)]
+        );
+        let fns = code.matches(" fn ").count();
+        // A table is `static __K3 : [[u32 ; 3usize] ; 2106usize] = [[..] , ..] ;`.
+        let tables: usize = code
+            .split("static ")
+            .skip(1)
+            .map(|s| {
+                let start = s.find("= [").unwrap_or(0);
+                start + s[start..].find("] ;").unwrap_or(0)
+            })
+            .sum();
+        // `SOURCE`, the model text as a string literal, grows with the file, like the tables.
+        let source = code
+            .find("pub const SOURCE")
+            .and_then(|i| code[i..].find("\" ;").map(|j| j))
+            .unwrap_or(0);
+        (n, fns, code.len() - tables - source, tables, secs)
+    }
+
+    #[test]
+    fn meals_expands_and_grows_linearly() {
+        let text = std::fs::read_to_string(MEALS).unwrap();
+        let dir = std::env::temp_dir().join(format!("mln-macros-large-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut rows = Vec::new();
+        for n in [2_500, 5_000, 10_000, usize::MAX] {
+            rows.push(expand_prefix(&text, n, &dir));
+        }
+        for (n, fns, code, tables, secs) in &rows {
+            eprintln!(
+                "meals prefix: {n:>6} formulas -> {fns:>5} fns, {code:>8} B code (no tables, no SOURCE), {tables:>8} B tables ({:.1} B/formula), expansion {secs:.2} s",
+                *tables as f64 / *n as f64
+            );
+        }
+        let full = rows.last().unwrap();
+        assert!(full.0 > 19_000, "{full:?}");
+        // Tables per formula stay flat; code does not grow with the formula count past the
+        // point where every shape has appeared.
+        let per = |r: &(usize, usize, usize, usize, f64)| r.3 as f64 / r.0 as f64;
+        assert!(per(full) < 2.0 * per(&rows[1]) && per(&rows[1]) < 2.0 * per(full));
+        assert!(
+            2 * full.2 < 3 * rows[1].2,
+            "code {} vs {}",
+            full.2,
+            rows[1].2
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
