@@ -205,7 +205,7 @@ mod large {
         // `SOURCE`, the model text as a string literal, grows with the file, like the tables.
         let source = code
             .find("pub const SOURCE")
-            .and_then(|i| code[i..].find("\" ;").map(|j| j))
+            .and_then(|i| code[i..].find("\" ;"))
             .unwrap_or(0);
         (n, fns, code.len() - tables - source, tables, secs)
     }
