@@ -270,3 +270,25 @@ fn rewrite_leaves_other_commands_alone() {
     let (ok, _, err) = mlnc(&["infer", "--help"]);
     assert!(ok, "{err}");
 }
+
+#[test]
+fn query_file() {
+    let q = tmp("queries.txt");
+    std::fs::write(&q, "// the atoms we want\nCancer(Ivan)\nSmokes(John)\n\n").unwrap();
+    let (ok, out, err) = mlnc(&[
+        "infer",
+        "-i",
+        &examples(SMOKERS),
+        "-e",
+        &examples(SMOKERS_DB),
+        "-f",
+        q.to_str().unwrap(),
+        "--exact",
+    ]);
+    assert!(ok, "{err}");
+    let rows = parse_result(&out);
+    assert_eq!(
+        rows.iter().map(|r| r.0.as_str()).collect::<Vec<_>>(),
+        ["Cancer(Ivan)", "Smokes(John)"]
+    );
+}

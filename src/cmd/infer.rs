@@ -63,8 +63,16 @@ pub struct InferArgs {
     pub result: Option<PathBuf>,
     /// Query predicates or (partially) ground atoms, comma-separated [-q]:
     /// `Smokes,Cancer(Anna),Friends(Anna,y)`.
-    #[arg(short = 'q', long = "query", value_name = "QUERIES", required = true)]
+    #[arg(
+        short = 'q',
+        long = "query",
+        value_name = "QUERIES",
+        required_unless_present = "query_file"
+    )]
     pub query: Vec<String>,
+    /// A file of query atoms, one per line (`//` comments allowed) [-f].
+    #[arg(short = 'f', long = "query-file", value_name = "FILE")]
+    pub query_file: Option<PathBuf>,
     /// Closed-world predicates, comma-separated [-cw].
     #[arg(long = "cw", value_name = "PREDS", value_delimiter = ',')]
     pub closed_world: Vec<String>,
@@ -211,8 +219,19 @@ fn run_inner(args: &InferArgs) -> Result<(), String> {
     let model =
         mln_syntax::load_model(&args.input, &ParseOptions::default()).map_err(|e| e.to_string())?;
     let worlds = load_worlds(&model, &args.evidence)?;
+    let mut queries = args.query.clone();
+    if let Some(f) = &args.query_file {
+        let text = std::fs::read_to_string(f)
+            .map_err(|e| format!("error: cannot read {}: {e}", f.display()))?;
+        for line in text.lines() {
+            let line = line.split("//").next().unwrap_or("").trim();
+            if !line.is_empty() {
+                queries.push(line.to_string());
+            }
+        }
+    }
     let opts = GroundOptions {
-        queries: args.query.clone(),
+        queries,
         semantics: match args.semantics {
             SemanticsArg::PerFormula => Semantics::PerFormula,
             SemanticsArg::Alchemy => Semantics::AlchemyClauses,
