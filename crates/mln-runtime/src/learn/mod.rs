@@ -6,7 +6,7 @@
 //! Fast by construction: every objective above is a sum over *scored variables* (an atom, or
 //! a `!` block) of `log P(variable = data value | everything else)`, which depends on the
 //! weights only through how each formula's true-grounding count changes when that variable
-//! changes. [`counts`] computes those differences once per (formula, world), sparsely; an
+//! changes. The `counts` module computes those differences once per (formula, world), sparsely; an
 //! evaluation is then a scatter, one pass over the variables, and a gather. Counts are kept
 //! per formula, so that [`Learner::add_formula`] and [`Learner::remove_formula`] (what
 //! structure learning does in its inner loop) cost only that formula's grounding, and a
