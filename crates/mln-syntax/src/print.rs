@@ -18,7 +18,7 @@ pub(crate) fn print_model(model: &Model, dialect: Dialect) -> String {
         ..crate::ParseOptions::default()
     };
     match crate::parse_model(&text, "<printed>", &options) {
-        Ok(again) if again.domains() == model.domains_without_spans().as_slice() => text,
+        Ok(again) if again.domains_without_spans() == model.domains_without_spans() => text,
         _ => render(model, dialect, true),
     }
 }

@@ -686,3 +686,14 @@ fn models_built_in_code_print_and_parse() {
     m.formulas.remove(0);
     round_trip(&m);
 }
+
+#[test]
+fn printer_leaves_open_domains_implicit_when_the_text_reproduces_them() {
+    // Open domains come from predicate declarations and formula constants; the printer must
+    // not fall back to the explicit `#open` extension for an ordinary model.
+    let model =
+        parse("Smokes(person)\nCancer(person)\n1.5 Smokes(x) => Cancer(x)\n0.5 Smokes(Anna)\n");
+    let text = mln_syntax::print_model(&model);
+    assert!(!text.contains("#open"), "printed:\n{text}");
+    round_trip(&model);
+}
