@@ -25,8 +25,9 @@ pub struct Grid {
 
 impl Grid {
     /// The grid of a cloud: its own when organised, else a projection through `intr` when at
-    /// least 80% of the valid points fall in front of the camera and inside the image;
-    /// `None` otherwise (not a camera-frame cloud).
+    /// least 80% of the valid points fall in front of the camera and inside the image and they
+    /// cover at least 3% of its pixels; `None` otherwise (not a camera-frame cloud, or a sparse
+    /// one).
     pub fn of_cloud(cloud: &PointCloud, intr: &Intrinsics) -> Option<Grid> {
         let n = cloud.len();
         if cloud.is_organized() {
@@ -71,7 +72,9 @@ impl Grid {
                 pixel_of[i] = px as u32;
             }
         }
-        if valid == 0 || (inside as f64) < 0.8 * valid as f64 {
+        // Not a camera-frame cloud, or too sparse to be an image (pixel neighbourhoods would
+        // not be surface neighbourhoods).
+        if valid == 0 || (inside as f64) < 0.8 * valid as f64 || inside * 33 < w * h {
             return None;
         }
         // Points hidden behind a nearer one at the same pixel take that pixel's label later.

@@ -50,10 +50,10 @@ impl Default for ShapeParams {
             circle_share: 0.7,
             circle_threshold: 0.008,
             margin: 0.1,
-            max_points: 2000,
+            max_points: 1200,
             ransac: RansacParams {
                 threshold: 0.006,
-                max_iterations: 300,
+                max_iterations: 200,
                 min_iterations: 50,
                 confidence: 0.999,
                 seed: 0x5a9e,

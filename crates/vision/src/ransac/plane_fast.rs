@@ -29,11 +29,13 @@ impl Columns {
         );
         let chunk = 16_384;
         let count_range = |lo: usize, hi: usize| {
-            let mut n = 0usize;
-            for k in lo..hi {
-                n += ((a * self.x[k] + b * self.y[k] + c * self.z[k] + d).abs() <= t) as usize;
+            // Zipped slices without bounds checks and a u32 accumulator: this vectorises.
+            let (xs, ys, zs) = (&self.x[lo..hi], &self.y[lo..hi], &self.z[lo..hi]);
+            let mut n = 0u32;
+            for ((x, y), z) in xs.iter().zip(ys).zip(zs) {
+                n += ((a * x + b * y + c * z + d).abs() <= t) as u32;
             }
-            n
+            n as usize
         };
         let len = self.x.len();
         if len > 4 * chunk {
@@ -209,8 +211,10 @@ pub fn fit_plane(
         }
         if let Some((_, b)) = &best {
             let w = *b as f64 / sub.x.len() as f64;
-            needed = adaptive_iterations(w, 3, params.confidence)
-                .clamp(params.min_iterations, params.max_iterations);
+            // Nearly every point on one plane: nothing left to find.
+            let floor = if w >= 0.98 { 1 } else { params.min_iterations };
+            needed =
+                adaptive_iterations(w, 3, params.confidence).clamp(floor, params.max_iterations);
         }
     }
     let (mut model, _) = best?;
@@ -235,10 +239,12 @@ pub fn fit_plane(
     // Hill-climb the full inlier count over small tilts (about the inliers' centre) and shifts
     // of the plane: the least-squares plane is not the plane holding the most points within
     // the threshold. Two climbs, a coarse and a fine start; the better one wins.
-    let centre = all.centre(&model, t).unwrap_or(-model.normal * model.d);
-    let coarse = climb(&all, model, count, t, 1.0, params.threshold * 0.3, &centre);
-    let fine = climb(&all, model, count, t, 0.2, params.threshold * 0.1, &centre);
-    (model, _) = if fine.1 > coarse.1 { fine } else { coarse };
+    if count < n {
+        let centre = all.centre(&model, t).unwrap_or(-model.normal * model.d);
+        let coarse = climb(&all, model, count, t, 1.0, params.threshold * 0.3, &centre);
+        let fine = climb(&all, model, count, t, 0.2, params.threshold * 0.1, &centre);
+        (model, _) = if fine.1 > coarse.1 { fine } else { coarse };
+    }
     let (a, b, c, d) = (
         model.normal.x as f32,
         model.normal.y as f32,
