@@ -757,8 +757,10 @@ impl<'m> Gen<'m> {
                 let meta = format_ident!("meta_{}", pi);
                 let items = format_ident!("items_{}", pi);
                 let mty = format_ident!("__M{}", pi);
-                fields.extend(quote! { #meta: Vec<#mty>, #items: Vec<u32>, });
-                prep_fill.extend(quote! { #meta: Vec::new(), #items: Vec::new(), });
+                let mpos = format_ident!("mpos_{}", pi);
+                fields.extend(quote! { #meta: Vec<#mty>, #items: Vec<u32>, #mpos: Vec<u32>, });
+                prep_fill
+                    .extend(quote! { #meta: Vec::new(), #items: Vec::new(), #mpos: Vec::new(), });
                 if p.block.is_none() {
                     let sing = format_ident!("sing_{}", pi);
                     let th = format_ident!("th_{}", pi);
@@ -1050,24 +1052,38 @@ impl<'m> Gen<'m> {
                     );
                 }
             }
-            // Sweep order: atoms with the same numbers of cached groundings per plan next to
-            // each other (most first), so that the inner loops' trip counts repeat and their
-            // exits are predicted, as the hand-written sampler's degree order does.
+            // Sweep and memory order: atoms with the same numbers of cached groundings per
+            // plan next to each other (most first), so that the inner loops' trip counts repeat
+            // and their exits are predicted, and records are read in memory order, as the
+            // hand-written sampler's degree order does. Blocks keep their order (contiguous).
+            let mut key_parts = TokenStream::new();
+            for (j, &pl) in dyn_plans.iter().enumerate() {
+                let c = format_ident!("c_{}", pl);
+                let ca = format_ident!("ca_{}", pl);
+                let (r0, r1) = (2 * j, 2 * j + 1);
+                key_parts.extend(
+                    quote! { k[#r0] = g.#c.count(i) as u32; k[#r1] = g.#ca.count(i) as u32; },
+                );
+            }
             let sort = if p.block.is_none() {
-                let sing = format_ident!("sing_{}", pi);
                 quote! {
-                    {
-                        let meta = &g.#meta;
-                        let key = |i: u32| {
-                            let r = &meta[i as usize].r;
-                            let mut k = [0u32; 2 * #np];
-                            for j in 0..2 * #np { k[j] = r[j + 1] - r[j]; }
-                            ::std::cmp::Reverse(k)
-                        };
-                        let mut sing = ::std::mem::take(&mut g.#sing);
-                        sing.sort_by_key(|&i| key(i));
-                        g.#sing = sing;
-                    }
+                    order.sort_by_key(|&i| {
+                        let i = i as usize;
+                        let mut k = [0u32; 2 * #np];
+                        #key_parts
+                        ::std::cmp::Reverse(k)
+                    });
+                }
+            } else {
+                quote! {}
+            };
+            let sing = format_ident!("sing_{}", pi);
+            let mpos = format_ident!("mpos_{}", pi);
+            let resing = if p.block.is_none() {
+                quote! {
+                    let mut sing: Vec<u32> = g.#sing.iter().map(|&i| g.#mpos[i as usize]).collect();
+                    sing.sort_unstable();
+                    g.#sing = sing;
                 }
             } else {
                 quote! {}
@@ -1084,16 +1100,22 @@ impl<'m> Gen<'m> {
                 {
                     let mut __items: Vec<u32> = Vec::new();
                     let mut __meta: Vec<#mty> = Vec::with_capacity(g.#unk.len());
-                    for i in 0..g.#unk.len() {
+                    let mut order: Vec<u32> = (0..g.#unk.len() as u32).collect();
+                    #sort
+                    let mut __mpos = vec![0u32; g.#unk.len()];
+                    for (mi, &i) in order.iter().enumerate() {
+                        let i = i as usize;
+                        __mpos[i] = mi as u32;
                         let mut r = [0u32; 2 * #np + 1];
                         #fill
                         r[2 * #np] = __items.len() as u32;
-                        __meta.push(#mty { idx: g.#unk[i], zero: #zero, stride: #stride, r, args: g.#uarg[i], hc: g.#hc[i] });
+                        __meta.push(#mty { idx: g.#unk[i], i: i as u32, zero: #zero, stride: #stride, r, args: g.#uarg[i], hc: g.#hc[i] });
                     }
                     g.#items = __items;
                     g.#meta = __meta;
+                    g.#mpos = __mpos;
                     #free
-                    #sort
+                    #resing
                 }
             });
         }
@@ -1116,7 +1138,7 @@ impl<'m> Gen<'m> {
                 /// threshold-table entry and strides, the ranges of its cached groundings per
                 /// dynamic plan, its arguments and constant hard flags.
                 #[derive(Clone, Copy, Debug)]
-                struct #mty { idx: u32, zero: u32, stride: [u32; #k], r: [u32; 2 * #np + 1], args: [u32; #a], hc: u8 }
+                struct #mty { idx: u32, i: u32, zero: u32, stride: [u32; #k], r: [u32; 2 * #np + 1], args: [u32; #a], hc: u8 }
             });
         }
         out
@@ -1386,6 +1408,7 @@ impl<'m> Gen<'m> {
             }
             let counts = format_ident!("__counts_{}", pi);
             let meta = format_ident!("meta_{}", pi);
+            let mpos = format_ident!("mpos_{}", pi);
             let draw = format_ident!("__draw_{}", pi);
             let th = format_ident!("th_{}", pi);
             let k = soft_forms.len();
@@ -1402,8 +1425,8 @@ impl<'m> Gen<'m> {
                 /// atom `i` is true, and its hard flags (bit 0: a hard formula is violated if
                 /// the atom is true, bit 1: if false).
                 #[inline(always)]
-                fn #counts(g: &__Ground, st: &__State, i: usize) -> ([i32; #k], f64, u8) {
-                    let m = &g.#meta[i];
+                fn #counts(g: &__Ground, st: &__State, mi: usize) -> ([i32; #k], f64, u8) {
+                    let m = &g.#meta[mi];
                     let a: &[u32; #a] = &m.args;
                     let mut h = m.hc;
                     #counters
@@ -1413,7 +1436,7 @@ impl<'m> Gen<'m> {
                 /// Log-odds of unknown atom `i` and its hard flags.
                 #[inline(always)]
                 fn #delta(g: &__Ground, st: &__State, i: usize) -> (f64, u8) {
-                    let ([#(#ns),*], __dx, h) = #counts(g, st, i);
+                    let ([#(#ns),*], __dx, h) = #counts(g, st, g.#mpos[i] as usize);
                     (#sum, h)
                 }
             });
@@ -1424,11 +1447,12 @@ impl<'m> Gen<'m> {
                 /// Draws unknown atom `i` (not in a block) from its conditional: one table
                 /// lookup against one random draw when its log-odds were precomputed.
                 #[inline(always)]
-                fn #draw(g: &__Ground, st: &__State, i: usize, cur: bool, rng: &mut ::mln_runtime::Rng) -> bool {
-                    let ([#(#ns),*], __dx, h) = #counts(g, st, i);
+                fn #draw(g: &__Ground, st: &__State, mi: usize, cur: bool, rng: &mut ::mln_runtime::Rng) -> bool {
+                    let ([#(#ns),*], __dx, h) = #counts(g, st, mi);
                     match h {
                         0 => {
-                            let m = &g.#meta[i];
+                            let m = &g.#meta[mi];
+                            let i = m.i as usize;
                             let z = m.zero;
                             if z != u32::MAX {
                                 let idx = (z as i64 #(#idx_terms)*) as usize;
@@ -1920,16 +1944,16 @@ impl<'m> Gen<'m> {
                 let draw = format_ident!("__draw_{}", pi);
                 let meta = format_ident!("meta_{}", pi);
                 sweep.extend(quote! {
-                    for &i in &g.#sing {
-                        let i = i as usize;
-                        let a = g.#meta[i].idx as usize;
-                        let new = #draw(g, st, i, st.#s[a] != 0, rng);
+                    for &mi in &g.#sing {
+                        let mi = mi as usize;
+                        let a = g.#meta[mi].idx as usize;
+                        let new = #draw(g, st, mi, st.#s[a] != 0, rng);
                         st.#s[a] = new as u8;
                     }
                 });
                 icm.extend(quote! {
-                    for &i in &g.#sing {
-                        let i = i as usize;
+                    for &mi in &g.#sing {
+                        let i = g.#meta[mi as usize].i as usize;
                         let (d, h) = #delta(g, st, i);
                         let a = g.#unk[i] as usize;
                         let cur = st.#s[a] != 0;
