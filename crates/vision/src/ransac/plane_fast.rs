@@ -107,7 +107,7 @@ fn climb(
     let mut step_a = step_deg.to_radians();
     let mut step_d = step_d;
     let mut evals = 0;
-    while evals < 120 && step_a > 0.005f64.to_radians() {
+    while evals < 60 && step_a > 0.005f64.to_radians() {
         let mut improved = false;
         let moves: [(V3, f64); 6] = [
             (u, 0.0),
