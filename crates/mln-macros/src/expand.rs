@@ -26,10 +26,39 @@ pub fn expand(input: TokenStream, env: &Env) -> TokenStream {
 
 fn body(parsed: &MacroInput, env: &Env) -> Result<TokenStream, syn::Error> {
     let loaded = source::load(&parsed.source, env)?;
-    let model = &loaded.model;
     let at = match &parsed.source {
         Source::File(l) | Source::OutDir(l) => l.span(),
         Source::Inline(_, s) => *s,
+    };
+    // `+x` formulas become one formula per constant, each with its own weight. The constants
+    // must be known at compile time: the domain has to be an enum (constants in the model).
+    let expanded;
+    let model = if loaded
+        .model
+        .formulas
+        .iter()
+        .any(|f| f.has_per_constant_variables())
+    {
+        for f in &loaded.model.formulas {
+            for v in f.variables.iter().filter(|v| v.per_constant) {
+                if loaded.model.domain(v.domain).is_empty() {
+                    return Err(syn::Error::new(
+                        at,
+                        format!(
+                            "`+{}` ranges over domain `{}`, which has no constants in the model:                              mln! expands `+` variables at compile time, so declare the domain's                              constants (`{} = {{..}}`)",
+                            v.name,
+                            loaded.model.domain(v.domain).name(),
+                            loaded.model.domain(v.domain).name()
+                        ),
+                    ));
+                }
+            }
+        }
+        expanded = mln_syntax::expand_per_constant(&loaded.model, loaded.model.domains())
+            .map_err(|e| syn::Error::new(at, e.to_string()))?;
+        &expanded
+    } else {
+        &loaded.model
     };
     let mut query = Vec::new();
     let mut errors: Option<syn::Error> = None;
@@ -123,6 +152,21 @@ mod tests {
         let out = expand_str("mod m { P(a)\n 1 P(x) => }, query = [P]");
         assert!(out.contains("compile_error"), "{out}");
         assert!(out.contains(":2:"), "{out}");
+    }
+
+    #[test]
+    fn per_constant_formulas_are_expanded() {
+        let out = expand_str(
+            "mod m { shape = {Long, Flat}\n object = {Fork, Knife}\n shape(cluster, shape)\n object(cluster, object!)\n 1.5 shape(c, +s) ^ object(c, +o)\n }, query = [object]",
+        );
+        assert!(!out.contains("compile_error"), "{out}");
+        // 2 x 2 formulas of one shape: a family of four members.
+        assert!(
+            out.contains("static __K0 : [[u32 ; 2usize] ; 4usize]"),
+            "{out}"
+        );
+        let open = expand_str("mod m { P(thing)\n 1 P(+x)\n }, query = [P]");
+        assert!(open.contains("has no constants in the model"), "{open}");
     }
 
     #[test]
