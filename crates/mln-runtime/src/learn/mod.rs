@@ -40,6 +40,10 @@ use objective::{Role, WorldState};
 use rayon::prelude::*;
 use world::TrainingWorld;
 
+/// Training worlds evaluated by one parallel task (fixed, so that the order of summation, and
+/// with it every bit of the result, does not depend on the number of threads).
+const WORLDS_PER_TASK: usize = 4;
+
 /// The objective.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Method {
@@ -517,34 +521,38 @@ impl Learner {
         }
         let slots = &self.slots;
         let np = params.len();
-        let (obj, g) = self
+        // Worlds are evaluated in parallel in fixed chunks and the partial sums added in chunk
+        // order: a rayon fold/reduce would add them in an order that depends on work stealing,
+        // and the same seed and data must give the same weights bit for bit.
+        let partials: Vec<(f64, Vec<f64>)> = self
             .worlds
-            .par_iter_mut()
+            .par_chunks_mut(WORLDS_PER_TASK)
             .enumerate()
-            .fold(
-                || (0.0, vec![0.0; np]),
-                |(o, mut g), (j, ws)| {
+            .map(|(c, chunk)| {
+                let mut g = vec![0.0; np];
+                let mut o = 0.0;
+                for (k, ws) in chunk.iter_mut().enumerate() {
+                    let j = c * WORLDS_PER_TASK + k;
                     if ws.compiled.is_none() {
                         ws.compile(roles.iter().map(|&(role, i)| {
                             let s = slots[i].as_ref().expect("live slot");
                             (role, &s.counts[j])
                         }));
                     }
-                    let ow = ws.evaluate(weights, &mut g);
-                    (o + ow, g)
-                },
-            )
-            .reduce(
-                || (0.0, vec![0.0; np]),
-                |(oa, mut ga), (ob, gb)| {
-                    for (a, b) in ga.iter_mut().zip(&gb) {
-                        *a += b;
-                    }
-                    (oa + ob, ga)
-                },
-            );
+                    o += ws.evaluate(weights, &mut g);
+                }
+                (o, g)
+            })
+            .collect();
+        let mut obj = 0.0;
+        let mut g = vec![0.0; np];
+        for (o, gp) in &partials {
+            obj += o;
+            for (a, b) in g.iter_mut().zip(gp) {
+                *a += b;
+            }
+        }
         grad.copy_from_slice(&g);
-        let mut obj = obj;
         if let Some(p) = self.cfg.prior {
             let var = p.stdev * p.stdev;
             for (w, g) in weights.iter().zip(grad.iter_mut()) {

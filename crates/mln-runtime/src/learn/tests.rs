@@ -659,9 +659,18 @@ fn synthetic_scenes_learn_discriminatively() {
         r.minimum.stop
     );
     assert_eq!(l.parameters().len(), 500);
+    // Converged: a line search that fails at the limit of floating point is fine too, as long
+    // as the gradient is that of an optimum.
     assert!(
-        r.minimum.stop == Stop::Gradient || r.minimum.stop == Stop::NoProgress,
-        "{r:?}"
+        r.minimum.stop != Stop::MaxIterations,
+        "{:?}",
+        r.minimum.stop
+    );
+    assert!(
+        r.minimum.gradient_norm < 1e-4,
+        "gradient norm {} at stop {:?}",
+        r.minimum.gradient_norm,
+        r.minimum.stop
     );
     finite_difference_check(&mut l, 9);
 }
@@ -708,4 +717,34 @@ fn adding_and_removing_a_formula_is_incremental() {
     let mut g3 = vec![0.0; np - 1];
     assert!((fresh.objective(&w2, &mut g3) - f_removed).abs() < 1e-12);
     assert_eq!(small.formulas().len(), without.formulas.len() + 8);
+}
+
+#[test]
+fn learned_weights_do_not_depend_on_the_thread_count() {
+    let model = synthetic::scene_model();
+    let dbs = synthetic::scene_databases(23, 3);
+    let (m, dbs) = text(&model, &dbs);
+    let cfg = LearnConfig {
+        method: Method::Cll,
+        query: vec!["object".into()],
+        prior: Some(Prior::DISCRIMINATIVE),
+        ..LearnConfig::default()
+    };
+    let learn_with = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("thread pool");
+        pool.install(|| {
+            let mut l = Learner::new(&m, &dbs, &cfg).unwrap();
+            let r = l.optimise();
+            (
+                r.objective.to_bits(),
+                r.minimum.x.iter().map(|w| w.to_bits()).collect::<Vec<_>>(),
+            )
+        })
+    };
+    let one = learn_with(1);
+    assert_eq!(one, learn_with(2));
+    assert_eq!(one, learn_with(5));
 }
