@@ -44,7 +44,7 @@ fn meals_generated_equals_interpreted() {
     let interp = gibbs(&grounding.network, &cfg).unwrap().probs;
     let compiled = meals::Model::new().gibbs(&ev, &cfg);
     let mut worst = (0.0f64, String::new());
-    for a in 0..grounding.network.n_atoms() {
+    for (a, &interp_p) in interp.iter().enumerate() {
         let name = grounding.atom_name(a as u32).to_string();
         let (pred, args) = name.split_once('(').unwrap();
         let args: Vec<&str> = args
@@ -57,7 +57,7 @@ fn meals_generated_equals_interpreted() {
         if pred != "day" && pred != "timeT" {
             continue;
         }
-        let e = (got - interp[a]).abs();
+        let e = (got - interp_p).abs();
         if e > worst.0 {
             worst = (e, name);
         }
