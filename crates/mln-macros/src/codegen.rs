@@ -1871,6 +1871,7 @@ impl<'m> Gen<'m> {
         let mut tally = TokenStream::new();
         let mut icm = TokenStream::new();
         let mut max_block = quote! { 0usize };
+        let has_block = self.preds.iter().any(|p| p.query && p.block.is_some());
         for (pi, p) in self.preds.iter().enumerate() {
             if !p.query {
                 continue;
@@ -1901,7 +1902,7 @@ impl<'m> Gen<'m> {
                             best
                         }
                     } else {
-                        quote! { __rt::draw_block(rng, e) }
+                        quote! { __rt::draw_block_memo(rng, e, memo.get_mut(g.#off + s0..g.#off + s0 + l).unwrap_or_default()) }
                     };
                     quote! {
                         for b in 0..g.#blk.len() {
@@ -2003,18 +2004,22 @@ impl<'m> Gen<'m> {
                 g: &'g __Ground,
                 st: __State,
                 scratch: Vec<f64>,
+                // Per block atom: its last energy and that energy's `exp` (see `draw_block_memo`).
+                memo: Vec<[f64; 2]>,
             }
             impl<'g> __Chain<'g> {
                 fn new(g: &'g __Ground, rng: &mut ::mln_runtime::Rng) -> Self {
                     let scratch = vec![0.0; (#max_block).max(g.clusters.iter().map(|c| 1usize << c.len()).max().unwrap_or(0))];
-                    let mut c = __Chain { g, st: __State::random(g, rng), scratch };
+                    let memo = if #has_block { vec![[0.0, 1.0]; g.total] } else { Vec::new() };
+                    let mut c = __Chain { g, st: __State::random(g, rng), scratch, memo };
                     // A few sweeps that let the hard formulas settle before burn-in counts.
                     for _ in 0..3 { ::mln_runtime::Chain::step(&mut c, rng); }
                     c
                 }
             }
             #[inline(always)]
-            fn __sweep(g: &__Ground, st: &mut __State, scratch: &mut [f64], rng_out: &mut ::mln_runtime::Rng) {
+            fn __sweep(g: &__Ground, st: &mut __State, scratch: &mut [f64], memo: &mut [[f64; 2]], rng_out: &mut ::mln_runtime::Rng) {
+                let _ = &memo;
                 // A local copy keeps the generator's state in registers through the loops.
                 let mut rng_local = rng_out.clone();
                 let rng = &mut rng_local;
@@ -2039,7 +2044,7 @@ impl<'m> Gen<'m> {
             impl ::mln_runtime::Chain for __Chain<'_> {
                 #[inline]
                 fn step(&mut self, rng: &mut ::mln_runtime::Rng) {
-                    __sweep(self.g, &mut self.st, &mut self.scratch, rng);
+                    __sweep(self.g, &mut self.st, &mut self.scratch, &mut self.memo, rng);
                 }
                 fn tally(&self, counts: &mut [u64]) {
                     let g = self.g;
@@ -2052,13 +2057,14 @@ impl<'m> Gen<'m> {
                 g: __Ground,
                 st: __State,
                 scratch: Vec<f64>,
+                memo: Vec<[f64; 2]>,
                 rng: ::mln_runtime::Rng,
             }
             impl Sampler {
                 /// One sweep: every unknown atom (block, hard cluster) resampled once.
                 #[inline]
                 pub fn sweep(&mut self) {
-                    __sweep(&self.g, &mut self.st, &mut self.scratch, &mut self.rng);
+                    __sweep(&self.g, &mut self.st, &mut self.scratch, &mut self.memo, &mut self.rng);
                 }
                 /// Unknown atoms, i.e. atom updates per sweep.
                 pub fn unknown_atoms(&self) -> usize {
@@ -2067,7 +2073,7 @@ impl<'m> Gen<'m> {
                 /// Adds the current state of every unknown atom to `counts` (length
                 /// [`Sampler::unknown_atoms`]).
                 pub fn tally(&self, counts: &mut [u64]) {
-                    let c = __Chain { g: &self.g, st: self.st.clone(), scratch: Vec::new() };
+                    let c = __Chain { g: &self.g, st: self.st.clone(), scratch: Vec::new(), memo: Vec::new() };
                     ::mln_runtime::Chain::tally(&c, counts);
                 }
             }
@@ -2105,11 +2111,11 @@ impl<'m> Gen<'m> {
                 pub fn sampler(&self, ev: &Evidence, seed: u64) -> Sampler {
                     let g = __prepare(ev).unwrap_or_else(|e| panic!("{e}"));
                     let mut rng = ::mln_runtime::Rng::new(seed);
-                    let (st, scratch) = {
+                    let (st, scratch, memo) = {
                         let c = __Chain::new(&g, &mut rng);
-                        (c.st, c.scratch)
+                        (c.st, c.scratch, c.memo)
                     };
-                    Sampler { g, st, scratch, rng }
+                    Sampler { g, st, scratch, memo, rng }
                 }
 
                 /// A most probable world given `ev`: Gibbs marginals (a short run), rounded,

@@ -523,6 +523,39 @@ pub fn draw_block(rng: &mut Rng, energy: &mut [f64]) -> Option<usize> {
     pick
 }
 
+/// [`draw_block`] with memoised exponentials: `memo` holds, per value, the last energy seen
+/// (as bits) and its `exp`, so a value whose energy did not change since the block's last update
+/// takes no `exp`. Unnormalised `exp`s are used while the largest energy lies within
+/// `[-600, 600]`; outside that range (or if `memo` is too short) this is [`draw_block`].
+#[inline]
+pub fn draw_block_memo(rng: &mut Rng, energy: &mut [f64], memo: &mut [[f64; 2]]) -> Option<usize> {
+    let max = energy.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !(-600.0..=600.0).contains(&max) || memo.len() < energy.len() {
+        return draw_block(rng, energy);
+    }
+    let mut z = 0.0;
+    for (e, m) in energy.iter_mut().zip(memo.iter_mut()) {
+        if e.to_bits() != m[0].to_bits() {
+            m[0] = *e;
+            m[1] = e.exp();
+        }
+        *e = m[1];
+        z += *e;
+    }
+    let mut u = rng.next_f64() * z;
+    let mut pick = None;
+    for (i, &p) in energy.iter().enumerate() {
+        if p > 0.0 {
+            pick = Some(i);
+            if u < p {
+                break;
+            }
+            u -= p;
+        }
+    }
+    pick
+}
+
 /// Mixed-radix index of `args` with per-argument sizes `dims` (row-major).
 #[inline(always)]
 pub fn dense_index(args: &[u32], dims: &[usize]) -> usize {
@@ -550,6 +583,35 @@ pub fn dense_size(name: &str, dims: &[usize], limit: usize) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn block_memo_draws_like_block() {
+        // Frequencies of the memoised draw (the memo reused across calls, values changing
+        // between them) match the block's probabilities; -inf values are never drawn.
+        let mut rng = Rng::new(5);
+        let mut memo = vec![[0.0, 1.0]; 3];
+        let mut hits = [[0u32; 3]; 2];
+        for k in 0..40_000 {
+            let e = if k % 2 == 0 {
+                [0.0, 1.0, f64::NEG_INFINITY]
+            } else {
+                [2.0, 0.0, 0.5]
+            };
+            let mut s = e;
+            let j = draw_block_memo(&mut rng, &mut s, &mut memo).unwrap();
+            hits[k % 2][j] += 1;
+        }
+        let p1 = 1.0 / (1.0 + 1f64.exp());
+        assert!((hits[0][0] as f64 / 20_000.0 - p1).abs() < 0.02);
+        assert_eq!(hits[0][2], 0);
+        let z = 2f64.exp() + 1.0 + 0.5f64.exp();
+        assert!((hits[1][0] as f64 / 20_000.0 - 2f64.exp() / z).abs() < 0.02);
+        // Out of the memo's range: the plain draw.
+        let mut s = [1000.0, f64::NEG_INFINITY];
+        assert_eq!(draw_block_memo(&mut rng, &mut s, &mut memo), Some(0));
+        let mut s = [f64::NEG_INFINITY; 2];
+        assert_eq!(draw_block_memo(&mut rng, &mut s, &mut memo), None);
+    }
 
     #[test]
     fn csr_runs() {
