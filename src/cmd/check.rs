@@ -90,16 +90,7 @@ fn summary(model: &Model) -> String {
     }
     let _ = writeln!(out, "predicates: {}", model.predicates().len());
     for p in model.predicates() {
-        let args: Vec<String> = p
-            .args
-            .iter()
-            .enumerate()
-            .map(|(i, d)| {
-                let bang = if p.block == Some(i) { "!" } else { "" };
-                format!("{}{bang}", model.domain(*d).name())
-            })
-            .collect();
-        let _ = writeln!(out, "  {}({})", p.name, args.join(", "));
+        let _ = writeln!(out, "  {}", mln_syntax::predicate_declaration(model, p));
     }
     let count =
         |pred: fn(&Weight) -> bool| model.formulas.iter().filter(|f| pred(&f.weight)).count();

@@ -139,6 +139,11 @@ pub fn expand_per_constant(model: &Model, domains: &[Domain]) -> Result<Model, E
         .map_err(|e| Error::single(model.diagnostic(model.formulas[e.formula].span, e.to_string())))
 }
 
+/// A predicate's declaration as `.mln` text, e.g. `object(cluster, object!)`.
+pub fn predicate_declaration(model: &Model, predicate: &Predicate) -> String {
+    print::predicate_declaration(model, predicate)
+}
+
 /// Writes `model` as `.mln` text in its own dialect; the text parses back to the same model
 /// (up to spans).
 pub fn print_model(model: &Model) -> String {

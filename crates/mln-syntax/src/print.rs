@@ -4,7 +4,7 @@
 //! Sub-formulas that are not atoms, equalities or negated atoms are parenthesised, so the
 //! printed tree is exactly the model's tree (no reliance on precedence or associativity).
 
-use crate::model::{Dialect, Formula, FormulaDef, Model, Term, Weight};
+use crate::model::{Dialect, Formula, FormulaDef, Model, Predicate, Term, Weight};
 use std::fmt::Write;
 
 pub(crate) fn print_model(model: &Model, dialect: Dialect) -> String {
@@ -21,6 +21,20 @@ pub(crate) fn print_model(model: &Model, dialect: Dialect) -> String {
         Ok(again) if again.domains_without_spans() == model.domains_without_spans() => text,
         _ => render(model, dialect, true),
     }
+}
+
+/// A predicate's declaration as `.mln` text: `object(cluster, object!)`.
+pub(crate) fn predicate_declaration(model: &Model, p: &Predicate) -> String {
+    let args: Vec<String> = p
+        .args
+        .iter()
+        .enumerate()
+        .map(|(i, d)| {
+            let bang = if p.block == Some(i) { "!" } else { "" };
+            format!("{}{bang}", model.domain(*d).name())
+        })
+        .collect();
+    format!("{}({})", p.name, args.join(", "))
 }
 
 fn render(model: &Model, dialect: Dialect, explicit_domains: bool) -> String {
@@ -46,16 +60,7 @@ fn render(model: &Model, dialect: Dialect, explicit_domains: bool) -> String {
     if !model.predicates().is_empty() {
         out.push_str("// predicate declarations\n");
         for p in model.predicates() {
-            let args: Vec<String> = p
-                .args
-                .iter()
-                .enumerate()
-                .map(|(i, d)| {
-                    let bang = if p.block == Some(i) { "!" } else { "" };
-                    format!("{}{bang}", model.domain(*d).name())
-                })
-                .collect();
-            let _ = writeln!(out, "{}({})", p.name, args.join(", "));
+            let _ = writeln!(out, "{}", predicate_declaration(model, p));
         }
         out.push('\n');
     }
