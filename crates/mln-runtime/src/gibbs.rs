@@ -28,17 +28,12 @@ pub const MAX_HARD_CLUSTER: usize = 12;
 
 /// Groups the free atoms into connected components of hard factors; components of at most
 /// [`MAX_HARD_CLUSTER`] atoms without block atoms become clusters, the rest stay single.
+///
+/// The components are found by [`crate::compiled::hard_clusters`], the one implementation
+/// that generated samplers use too: every atom of a hard factor is linked to its first atom.
 fn hard_clusters(net: &GroundNetwork) -> (Vec<AtomId>, Vec<Vec<AtomId>>) {
     let n = net.n_atoms();
-    let mut parent: Vec<u32> = (0..n as u32).collect();
-    fn find(p: &mut [u32], mut x: u32) -> u32 {
-        while p[x as usize] != x {
-            p[x as usize] = p[p[x as usize] as usize];
-            x = p[x as usize];
-        }
-        x
-    }
-    let mut tied = vec![false; n];
+    let mut links = Vec::new();
     for f in 0..net.n_factors() {
         if !net.is_hard(f) {
             continue;
@@ -47,39 +42,15 @@ fn hard_clusters(net: &GroundNetwork) -> (Vec<AtomId>, Vec<Vec<AtomId>>) {
         for c in net.factor_clauses(f) {
             for l in net.clause(c) {
                 let a = l.atom();
-                tied[a as usize] = true;
-                match first {
-                    None => first = Some(a),
-                    Some(r) => {
-                        let (x, y) = (find(&mut parent, r), find(&mut parent, a));
-                        if x != y {
-                            parent[x as usize] = y;
-                        }
-                    }
-                }
+                let r = *first.get_or_insert(a);
+                links.push((r, a));
             }
         }
     }
-    let mut groups: std::collections::BTreeMap<u32, Vec<AtomId>> = Default::default();
-    for a in 0..n as u32 {
-        if tied[a as usize] {
-            let r = find(&mut parent, a);
-            groups.entry(r).or_default().push(a);
-        }
-    }
-    let mut in_cluster = vec![false; n];
-    let mut clusters = Vec::new();
-    for (_, g) in groups {
-        if g.len() >= 2
-            && g.len() <= MAX_HARD_CLUSTER
-            && g.iter().all(|&a| net.block_of(a).is_none())
-        {
-            for &a in &g {
-                in_cluster[a as usize] = true;
-            }
-            clusters.push(g);
-        }
-    }
+    let in_block: Vec<bool> = (0..n as AtomId)
+        .map(|a| net.block_of(a).is_some())
+        .collect();
+    let (clusters, in_cluster) = crate::compiled::hard_clusters(n, &links, &in_block);
     let singles = net
         .free_atoms()
         .iter()
