@@ -509,18 +509,7 @@ pub fn draw_block(rng: &mut Rng, energy: &mut [f64]) -> Option<usize> {
         *e = (*e - max).exp();
         z += *e;
     }
-    let mut u = rng.next_f64() * z;
-    let mut pick = None;
-    for (i, &p) in energy.iter().enumerate() {
-        if p > 0.0 {
-            pick = Some(i);
-            if u < p {
-                break;
-            }
-            u -= p;
-        }
-    }
-    pick
+    pick_weighted(rng, energy, z)
 }
 
 /// [`draw_block`] with memoised exponentials: `memo` holds, per value, the last energy seen
@@ -542,9 +531,16 @@ pub fn draw_block_memo(rng: &mut Rng, energy: &mut [f64], memo: &mut [[f64; 2]])
         *e = m[1];
         z += *e;
     }
+    pick_weighted(rng, energy, z)
+}
+
+/// Draws index `i` with probability `weights[i] / z` (`z` the sum of the weights); `None` if
+/// every weight is 0.
+#[inline]
+fn pick_weighted(rng: &mut Rng, weights: &[f64], z: f64) -> Option<usize> {
     let mut u = rng.next_f64() * z;
     let mut pick = None;
-    for (i, &p) in energy.iter().enumerate() {
+    for (i, &p) in weights.iter().enumerate() {
         if p > 0.0 {
             pick = Some(i);
             if u < p {
