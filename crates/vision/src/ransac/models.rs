@@ -11,6 +11,16 @@ fn pt(d: &Data, i: u32) -> V3 {
     v3(&d.points[i as usize])
 }
 
+/// First and second moments of the points `inl` (for least-squares plane and line refits).
+fn moments_of(d: &Data, inl: &[u32]) -> Moments {
+    let mut m = Moments::default();
+    for &i in inl {
+        let p = pt(d, i);
+        m.add([p.x, p.y, p.z]);
+    }
+    m
+}
+
 #[inline]
 fn nrm(d: &Data, i: u32) -> Option<V3> {
     d.normals.map(|n| v3(&n[i as usize]))
@@ -72,11 +82,7 @@ impl Model for Plane {
         (n.x as f32 * p[0] + n.y as f32 * p[1] + n.z as f32 * p[2] + self.d as f32).abs() as f64
     }
     fn refit(d: &Data, inl: &[u32]) -> Option<Self> {
-        let mut m = Moments::default();
-        for &i in inl {
-            let p = pt(d, i);
-            m.add([p.x, p.y, p.z]);
-        }
+        let m = moments_of(d, inl);
         if m.n < 3.0 {
             return None;
         }
@@ -344,11 +350,7 @@ impl Model for Line {
         (w - self.dir * w.dot(&self.dir)).norm()
     }
     fn refit(d: &Data, inl: &[u32]) -> Option<Self> {
-        let mut m = Moments::default();
-        for &i in inl {
-            let p = pt(d, i);
-            m.add([p.x, p.y, p.z]);
-        }
+        let m = moments_of(d, inl);
         if m.n < 2.0 {
             return None;
         }
