@@ -215,20 +215,23 @@ pub(crate) fn count_formula(
                 }
             }
         }
-        // Next grounding (last free variable fastest).
-        let mut pos = digits.len();
-        loop {
-            if pos == 0 {
-                return finish(out, raw);
-            }
-            pos -= 1;
-            digits[pos] += 1;
-            if digits[pos] < sizes[pos] {
-                break;
-            }
-            digits[pos] = 0;
+        if !next_binding(&mut digits, &sizes) {
+            return finish(out, raw);
         }
     }
+}
+
+/// Advances `digits` (one constant index per free variable, each below its `sizes` entry) to
+/// the next grounding, last variable fastest; false once every grounding has been visited.
+pub(super) fn next_binding(digits: &mut [usize], sizes: &[usize]) -> bool {
+    for pos in (0..digits.len()).rev() {
+        digits[pos] += 1;
+        if digits[pos] < sizes[pos] {
+            return true;
+        }
+        digits[pos] = 0;
+    }
+    false
 }
 
 fn finish(mut out: Entries, mut raw: Vec<(u32, i32)>) -> Entries {

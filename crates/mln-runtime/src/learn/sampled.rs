@@ -97,17 +97,8 @@ pub(crate) fn query_groundings(
             out.true_in_data += t as u64;
             out.n += 1;
         }
-        let mut pos = digits.len();
-        loop {
-            if pos == 0 {
-                return out;
-            }
-            pos -= 1;
-            digits[pos] += 1;
-            if digits[pos] < sizes[pos] {
-                break;
-            }
-            digits[pos] = 0;
+        if !super::counts::next_binding(&mut digits, &sizes) {
+            return out;
         }
     }
 }
