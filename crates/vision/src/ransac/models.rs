@@ -21,6 +21,20 @@ fn moments_of(d: &Data, inl: &[u32]) -> Moments {
     m
 }
 
+/// Distance of point `i` from a round surface of `radius`, given its radial vector (from the
+/// sphere's centre, or from the cylinder's axis); infinite when the point's normal is not
+/// roughly radial (an outlier on a curved model).
+#[inline]
+fn radial_residual(d: &Data, i: u32, radial: V3, radius: f64) -> f64 {
+    let dist = radial.norm();
+    if let Some(n) = nrm(d, i) {
+        if dist > 0.0 && (n.dot(&radial) / dist).abs() < NORMAL_COS {
+            return f64::INFINITY;
+        }
+    }
+    (dist - radius).abs()
+}
+
 #[inline]
 fn nrm(d: &Data, i: u32) -> Option<V3> {
     d.normals.map(|n| v3(&n[i as usize]))
@@ -136,15 +150,7 @@ impl Model for Sphere {
         sphere_ls(s.iter().map(|&i| pt(d, i)))
     }
     fn residual(&self, d: &Data, i: u32) -> f64 {
-        let p = pt(d, i);
-        let r = p - self.center;
-        let dist = r.norm();
-        if let Some(n) = nrm(d, i) {
-            if dist > 0.0 && (n.dot(&r) / dist).abs() < NORMAL_COS {
-                return f64::INFINITY;
-            }
-        }
-        (dist - self.radius).abs()
+        radial_residual(d, i, pt(d, i) - self.center, self.radius)
     }
     fn refit(d: &Data, inl: &[u32]) -> Option<Self> {
         sphere_ls(inl.iter().map(|&i| pt(d, i)))
@@ -202,15 +208,7 @@ impl Model for Cylinder {
         Some(Cylinder { radius: r, ..cyl })
     }
     fn residual(&self, d: &Data, i: u32) -> f64 {
-        let p = pt(d, i);
-        let rv = self.radial(&p);
-        let dist = rv.norm();
-        if let Some(n) = nrm(d, i) {
-            if dist > 0.0 && (n.dot(&rv) / dist).abs() < NORMAL_COS {
-                return f64::INFINITY;
-            }
-        }
-        (dist - self.radius).abs()
+        radial_residual(d, i, self.radial(&pt(d, i)), self.radius)
     }
     fn refit(d: &Data, inl: &[u32]) -> Option<Self> {
         // The axis is the direction the inlier normals are all orthogonal to.
