@@ -732,7 +732,14 @@ impl<'m> Gen<'m> {
                             #unk.extend(r);
                         }
                     });
-                    prep_fill.extend(quote! { #blk, });
+                    let bof = format_ident!("bof_{}", pi);
+                    fields.extend(quote! { #bof: Vec<u32>, });
+                    prep.extend(quote! {
+                        // The block of each unknown atom.
+                        let #bof: Vec<u32> = #blk.iter().enumerate()
+                            .flat_map(|(b, &(_, l))| ::std::iter::repeat_n(b as u32, l as usize)).collect();
+                    });
+                    prep_fill.extend(quote! { #blk, #bof, });
                 } else {
                     st_init.extend(quote! {
                         for &a in &g.#unk {
@@ -761,6 +768,37 @@ impl<'m> Gen<'m> {
                 fields.extend(quote! { #meta: Vec<#mty>, #items: Vec<u32>, #mpos: Vec<u32>, });
                 prep_fill
                     .extend(quote! { #meta: Vec::new(), #items: Vec::new(), #mpos: Vec::new(), });
+                // Linear neighbours (see `__rt::LinearGroup`), filled when the records are
+                // packed.
+                let lbase = format_ident!("lbase_{}", pi);
+                fields.extend(quote! { #lbase: Vec<f64>, });
+                prep_fill.extend(quote! { #lbase: Vec::new(), });
+                if p.block.is_none() {
+                    let lin = format_ident!("lin_{}", pi);
+                    let lgrp = format_ident!("lgrp_{}", pi);
+                    let lent = format_ident!("lent_{}", pi);
+                    let lty = format_ident!("__L{}", pi);
+                    fields.extend(
+                        quote! { #lin: Vec<#lty>, #lgrp: Vec<__rt::LinearGroup>, #lent: Vec<u32>, },
+                    );
+                    prep_fill
+                        .extend(quote! { #lin: Vec::new(), #lgrp: Vec::new(), #lent: Vec::new(), });
+                } else {
+                    let nb = self.lin_partners(pi).len();
+                    let agen = format_ident!("agen_{}", pi);
+                    let bgen = format_ident!("bgen_{}", pi);
+                    let pr = format_ident!("pr_{}", pi);
+                    let pairs = format_ident!("pairs_{}", pi);
+                    let pt = format_ident!("pt_{}", pi);
+                    fields.extend(quote! {
+                        #agen: Vec<u8>, #bgen: Vec<u8>, #pr: [Vec<u32>; #nb],
+                        #pairs: [Vec<[u32; 3]>; #nb], #pt: Vec<f64>,
+                    });
+                    prep_fill.extend(quote! {
+                        #agen: Vec::new(), #bgen: Vec::new(), #pr: Default::default(),
+                        #pairs: Default::default(), #pt: Vec::new(),
+                    });
+                }
                 if p.block.is_none() {
                     let sing = format_ident!("sing_{}", pi);
                     let th = format_ident!("th_{}", pi);
@@ -965,6 +1003,41 @@ impl<'m> Gen<'m> {
             .map(|(_, d)| d)
     }
 
+    /// Whether the cached groundings of plan `pl` may be *linear* (see
+    /// `__rt::LinearGroup`): a soft formula whose other query atoms `__links` reports in full
+    /// (none under a quantifier).
+    fn linear_ok(&self, pl: usize) -> bool {
+        let plan = &self.plans[pl];
+        let form = &self.forms[plan.f];
+        matches!(form.kind, Kind::Soft(_) | Kind::SoftTable)
+            && !form.occs.iter().enumerate().any(|(j, o)| {
+                j != plan.k && !plan.guards.contains(&j) && self.preds[o.pred].query && o.quantified
+            })
+    }
+
+    /// The partner predicates of query predicate `pi`: those whose atoms can be the one other
+    /// unknown atom of a linear grounding of its atoms. For a `!` predicate only `!`
+    /// predicates (their pairs become energy tables); other groundings stay generic.
+    fn lin_partners(&self, pi: usize) -> Vec<usize> {
+        let mut out = BTreeSet::new();
+        for pl in self.dyn_plans(pi) {
+            if !self.linear_ok(pl) {
+                continue;
+            }
+            let plan = &self.plans[pl];
+            for (j, o) in self.forms[plan.f].occs.iter().enumerate() {
+                if j != plan.k
+                    && !plan.guards.contains(&j)
+                    && self.preds[o.pred].query
+                    && (self.preds[pi].block.is_none() || self.preds[o.pred].block.is_some())
+                {
+                    out.insert(o.pred);
+                }
+            }
+        }
+        out.into_iter().collect()
+    }
+
     /// The threshold tables of `__prepare`.
     fn tables(&self) -> TokenStream {
         let mut out = TokenStream::new();
@@ -1011,6 +1084,9 @@ impl<'m> Gen<'m> {
                 }
             });
         }
+        // A scratch world for classifying groundings: evidence values, one neighbour set at a
+        // time.
+        out.extend(quote! { let mut __sc = __State::evidence(&g); });
         // Pack each atom's record and its cached groundings, in sweep order.
         for (pi, p) in self.preds.iter().enumerate() {
             if !p.query {
@@ -1028,6 +1104,15 @@ impl<'m> Gen<'m> {
             let k = self.soft_slots(pi).len();
             let mut fill = TokenStream::new();
             let mut free = TokenStream::new();
+            let is_block = p.block.is_some();
+            let partners = self.lin_partners(pi);
+            let slots = self.soft_slots(pi);
+            // Maps a partner predicate (run time `q`) to its slot.
+            let qk_arms = partners
+                .iter()
+                .enumerate()
+                .map(|(qk, &q)| quote! { #q => Some(#qk), });
+            let qk_of = quote! { match q { #(#qk_arms)* _ => None::<usize> } };
             for (j, &pl) in dyn_plans.iter().enumerate() {
                 let w = self.plans[pl].loop_vars.len();
                 for (part, c) in [format_ident!("c_{}", pl), format_ident!("ca_{}", pl)]
@@ -1036,6 +1121,83 @@ impl<'m> Gen<'m> {
                 {
                     let r = 2 * j + part;
                     fill.extend(quote! { r[#r] = __items.len() as u32; });
+                    if part == 0 && self.linear_ok(pl) && !partners.is_empty() {
+                        // A grounding whose one other unknown atom `u` is a partner's: its
+                        // count is `d0 + b * u`, found by evaluating with `u` false and true.
+                        let plan = &self.plans[pl];
+                        let links = format_ident!("__links_{}", pl);
+                        let evaln = format_ident!("__evaln_{}", pl);
+                        let weight = match self.forms[plan.f].kind {
+                            Kind::Soft(w) => quote! { #w },
+                            _ => {
+                                let wt = format_ident!("__W{}", plan.f);
+                                quote! { #wt[item[0] as usize] }
+                            }
+                        };
+                        let slot = match self.forms[plan.f].kind {
+                            Kind::Soft(_) => slots.iter().position(|&f| f == plan.f),
+                            _ => None,
+                        };
+                        let slot_code = match slot {
+                            Some(sj) => quote! {
+                                __an[#sj] += d0 as i64;
+                                let ie = __stride[#sj] as i64 * b as i64;
+                            },
+                            None => quote! { let ie = 0i64; },
+                        };
+                        let record = if is_block {
+                            let bof = format_ident!("bof_{}", pi);
+                            quote! {
+                                let (bq, s0q, lq, loc) = __blk_of(&g, q, idx);
+                                // An atom of the block itself is false while the block is
+                                // drawn: only `d0` counts.
+                                if !(q == #pi && bq == g.#bof[i]) {
+                                    __pt.add(qk, bq, s0q, lq, __ol, loc, i as u32 - __os0, w * b as f64);
+                                }
+                                let _ = ie;
+                            }
+                        } else {
+                            quote! { __lp.push(qk, idx, ie, w * b as f64); }
+                        };
+                        let (items_iter, generic) = if w == 0 {
+                            (
+                                quote! { (0..g.#c.count(i)).map(|_| &[][..]) },
+                                quote! { __items.push(0); },
+                            )
+                        } else {
+                            (
+                                quote! { g.#c.run(i).chunks_exact(#w) },
+                                quote! { __items.extend_from_slice(item); },
+                            )
+                        };
+                        fill.extend(quote! {
+                            for item in #items_iter {
+                                __others.clear();
+                                #links(&g, a, item, &mut |q, idx| __others.push((q, idx)));
+                                __others.sort_unstable();
+                                __others.dedup();
+                                let mut linear = false;
+                                if let [(q, idx)] = __others[..] {
+                                    if let Some(qk) = #qk_of {
+                                        let old = __get_q(&__sc, q, idx);
+                                        __set_q(&mut __sc, q, idx, 0);
+                                        let d0 = #evaln(&g, &__sc, a, item, true) as i32 - #evaln(&g, &__sc, a, item, false) as i32;
+                                        __set_q(&mut __sc, q, idx, 1);
+                                        let d1 = #evaln(&g, &__sc, a, item, true) as i32 - #evaln(&g, &__sc, a, item, false) as i32;
+                                        __set_q(&mut __sc, q, idx, old);
+                                        let b = d1 - d0;
+                                        let w: f64 = #weight;
+                                        __aw += w * d0 as f64;
+                                        #slot_code
+                                        #record
+                                        linear = true;
+                                    }
+                                }
+                                if !linear { #generic }
+                            }
+                        });
+                        continue;
+                    }
                     if w == 0 {
                         fill.extend(quote! { for _ in 0..g.#c.count(i) { __items.push(0); } });
                     } else {
@@ -1096,6 +1258,85 @@ impl<'m> Gen<'m> {
             } else {
                 (quote! { u32::MAX }, quote! { [0u32; #k] })
             };
+            let lbase = format_ident!("lbase_{}", pi);
+            let base = format_ident!("base_{}", pi);
+            let nq = partners.len();
+            let (lin_init, lin_atom, lin_store) = if is_block {
+                let agen = format_ident!("agen_{}", pi);
+                let bgen = format_ident!("bgen_{}", pi);
+                let pr = format_ident!("pr_{}", pi);
+                let pairs = format_ident!("pairs_{}", pi);
+                let pt = format_ident!("pt_{}", pi);
+                let blk = format_ident!("blk_{}", pi);
+                let bof = format_ident!("bof_{}", pi);
+                (
+                    quote! {
+                        let mut __pt = __rt::PairTables::default();
+                        let mut __pairs: [Vec<[u32; 3]>; #nq] = Default::default();
+                        let mut __pr: [Vec<u32>; #nq] = ::std::array::from_fn(|_| vec![0u32]);
+                        let mut __agen: Vec<u8> = Vec::with_capacity(g.#unk.len());
+                        let mut __bgen: Vec<u8> = Vec::with_capacity(g.#blk.len());
+                        let mut __bany = false;
+                    },
+                    quote! {
+                        __lbase.push(g.#base[i] + __aw);
+                        __agen.push(__gen as u8);
+                        __bany |= __gen;
+                        if i as u32 + 1 == __os0 + __ol {
+                            __pt.flush(__ol, &mut __pairs);
+                            for (pr, pairs) in __pr.iter_mut().zip(&__pairs) { pr.push(pairs.len() as u32); }
+                            __bgen.push(__bany as u8);
+                            __bany = false;
+                        }
+                    },
+                    quote! {
+                        g.#agen = __agen;
+                        g.#bgen = __bgen;
+                        g.#pr = __pr;
+                        g.#pairs = __pairs;
+                        g.#pt = __pt.pool;
+                        let _ = &g.#bof;
+                    },
+                )
+            } else {
+                let lin = format_ident!("lin_{}", pi);
+                let lgrp = format_ident!("lgrp_{}", pi);
+                let lent = format_ident!("lent_{}", pi);
+                let lty = format_ident!("__L{}", pi);
+                let nq1 = nq + 1;
+                (
+                    quote! {
+                        let mut __lp = __rt::LinearPacker::default();
+                        let mut __lin: Vec<#lty> = Vec::with_capacity(g.#unk.len());
+                        let mut __lgrp: Vec<__rt::LinearGroup> = Vec::new();
+                        let mut __lent: Vec<u32> = Vec::new();
+                    },
+                    quote! {
+                        let mut __zero: u32 = #zero;
+                        if __zero != u32::MAX {
+                            let mut z = __zero as i64;
+                            for (s, n) in __stride.iter().zip(&__an) { z += *s as i64 * *n; }
+                            __zero = z as u32;
+                        }
+                        let __le0 = __lent.len() as u32;
+                        let lr = __lp.pack::<#nq1>(&mut __lgrp, &mut __lent);
+                        __lin.push(#lty { idx: g.#unk[i], zero: __zero, le0: __le0, generic: __gen as u32, lr });
+                        __lbase.push(g.#base[i] + __aw);
+                    },
+                    quote! {
+                        g.#lin = __lin;
+                        g.#lgrp = __lgrp;
+                        g.#lent = __lent;
+                    },
+                )
+            };
+            let block_pos = if is_block {
+                let blk = format_ident!("blk_{}", pi);
+                let bof = format_ident!("bof_{}", pi);
+                quote! { let (__os0, __ol) = g.#blk[g.#bof[i] as usize]; }
+            } else {
+                quote! {}
+            };
             out.extend(quote! {
                 {
                     let mut __items: Vec<u32> = Vec::new();
@@ -1103,17 +1344,30 @@ impl<'m> Gen<'m> {
                     let mut order: Vec<u32> = (0..g.#unk.len() as u32).collect();
                     #sort
                     let mut __mpos = vec![0u32; g.#unk.len()];
+                    let mut __others: Vec<(usize, usize)> = Vec::new();
+                    let mut __lbase: Vec<f64> = Vec::with_capacity(g.#unk.len());
+                    #lin_init
                     for (mi, &i) in order.iter().enumerate() {
                         let i = i as usize;
                         __mpos[i] = mi as u32;
+                        let a = &g.#uarg[i];
+                        let __stride: [u32; #k] = #stride;
+                        let mut __an = [0i64; #k];
+                        let mut __aw = 0.0f64;
+                        #block_pos
+                        let __start = __items.len() as u32;
                         let mut r = [0u32; 2 * #np + 1];
                         #fill
                         r[2 * #np] = __items.len() as u32;
-                        __meta.push(#mty { idx: g.#unk[i], i: i as u32, zero: #zero, stride: #stride, r, args: g.#uarg[i], hc: g.#hc[i] });
+                        let __gen = r[2 * #np] > __start || g.#hc[i] != 0;
+                        #lin_atom
+                        __meta.push(#mty { idx: g.#unk[i], i: i as u32, zero: #zero, stride: __stride, r, args: g.#uarg[i], hc: g.#hc[i] });
                     }
                     g.#items = __items;
                     g.#meta = __meta;
                     g.#mpos = __mpos;
+                    g.#lbase = __lbase;
+                    #lin_store
                     #free
                     #resing
                 }
@@ -1140,6 +1394,18 @@ impl<'m> Gen<'m> {
                 #[derive(Clone, Copy, Debug)]
                 struct #mty { idx: u32, i: u32, zero: u32, stride: [u32; #k], r: [u32; 2 * #np + 1], args: [u32; #a], hc: u8 }
             });
+            if p.block.is_none() {
+                let lty = format_ident!("__L{}", pi);
+                let nq1 = self.lin_partners(pi).len() + 1;
+                out.extend(quote! {
+                    /// What the fast path of an update reads: the atom's state index, its
+                    /// threshold-table entry with every linear neighbour false (`u32::MAX`: no
+                    /// table), where its linear entries start, whether generic groundings or
+                    /// constant hard flags need the full path, and its groups per partner.
+                    #[derive(Clone, Copy, Debug)]
+                    struct #lty { idx: u32, zero: u32, le0: u32, generic: u32, lr: [u32; #nq1] }
+                });
+            }
         }
         out
     }
@@ -1303,6 +1569,44 @@ impl<'m> Gen<'m> {
     /// The specialised functions of every plan, and the per-predicate delta and update.
     fn kernels(&self) -> TokenStream {
         let mut out = TokenStream::new();
+        // Access to any query atom by (predicate, dense index), for `__prepare`.
+        let mut get_arms = TokenStream::new();
+        let mut set_arms = TokenStream::new();
+        let mut blk_arms = TokenStream::new();
+        for (pi, p) in self.preds.iter().enumerate() {
+            if !p.query {
+                continue;
+            }
+            let s = format_ident!("s_{}", pi);
+            get_arms.extend(quote! { #pi => st.#s[idx], });
+            set_arms.extend(quote! { #pi => st.#s[idx] = v, });
+            if p.block.is_some() {
+                let pos = format_ident!("pos_{}", pi);
+                let bof = format_ident!("bof_{}", pi);
+                let blk = format_ident!("blk_{}", pi);
+                blk_arms.extend(quote! {
+                    #pi => {
+                        let k = g.#pos[idx];
+                        let b = g.#bof[k as usize];
+                        let (s0, l) = g.#blk[b as usize];
+                        (b, s0, l, k - s0)
+                    }
+                });
+            }
+        }
+        out.extend(quote! {
+            fn __get_q(st: &__State, q: usize, idx: usize) -> u8 {
+                match q { #get_arms _ => unreachable!() }
+            }
+            fn __set_q(st: &mut __State, q: usize, idx: usize, v: u8) {
+                match q { #set_arms _ => unreachable!() }
+            }
+            /// The block of unknown atom `idx` of `!` predicate `q`: its index, first unknown
+            /// atom, length, and the atom's place in it.
+            fn __blk_of(g: &__Ground, q: usize, idx: usize) -> (u32, u32, u32, u32) {
+                match q { #blk_arms _ => unreachable!() }
+            }
+        });
         for (f, form) in self.forms.iter().enumerate() {
             let Some(m) = &form.members else { continue };
             let kt = format_ident!("__K{}", f);
@@ -1325,11 +1629,10 @@ impl<'m> Gen<'m> {
             }
             let a = p.args.len();
             let delta = format_ident!("__delta_{}", pi);
-            let base = format_ident!("base_{}", pi);
             let hc = format_ident!("hc_{}", pi);
             let uarg = format_ident!("uarg_{}", pi);
             let mut counters = TokenStream::new();
-            let mut sum = quote! { g.#base[i] + __dx };
+            let mut sum = quote! { __dx };
             let soft_forms = self.soft_slots(pi);
             counters.extend(quote! { let mut __dx = 0.0f64; });
             for f in &soft_forms {
@@ -1433,32 +1736,97 @@ impl<'m> Gen<'m> {
                     #body
                     ([#(#ns),*], __dx, h)
                 }
+            });
+            if p.block.is_some() {
+                out.extend(quote! {
+                    /// The generic groundings' part of the log-odds of block atom `i` (the
+                    /// constant and pairwise parts are `lbase` and the pair tables), and its
+                    /// hard flags.
+                    #[inline(always)]
+                    fn #delta(g: &__Ground, st: &__State, i: usize) -> (f64, u8) {
+                        let ([#(#ns),*], __dx, h) = #counts(g, st, g.#mpos[i] as usize);
+                        (#sum, h)
+                    }
+                });
+                continue;
+            }
+            let lin = format_ident!("lin_{}", pi);
+            let lgrp = format_ident!("lgrp_{}", pi);
+            let lent = format_ident!("lent_{}", pi);
+            let lbase = format_ident!("lbase_{}", pi);
+            let lty = format_ident!("__L{}", pi);
+            let lie = format_ident!("__lie_{}", pi);
+            let lwe = format_ident!("__lwe_{}", pi);
+            // Sums of neighbour bits per group, per partner predicate's state.
+            let walk = |field: TokenStream, acc_ty: TokenStream| {
+                let loops = self
+                    .lin_partners(pi)
+                    .into_iter()
+                    .enumerate()
+                    .map(|(qk, q)| {
+                        let sq = format_ident!("s_{}", q);
+                        let q1 = qk + 1;
+                        quote! {
+                            for grp in &g.#lgrp[l.lr[#qk] as usize..l.lr[#q1] as usize] {
+                                let end = grp.end as usize;
+                                let mut n = 0u32;
+                                for &u in &g.#lent[e..end] { n += st.#sq[u as usize] as u32; }
+                                acc += grp.#field * (n as #acc_ty);
+                                e = end;
+                            }
+                        }
+                    });
+                quote! {
+                    let mut e = l.le0 as usize;
+                    let mut acc: #acc_ty = Default::default();
+                    #(#loops)*
+                    acc
+                }
+            };
+            let lie_body = walk(quote! { ie }, quote! { i32 });
+            let lwe_body = walk(quote! { we }, quote! { f64 });
+            out.extend(quote! {
+                /// The linear neighbours' move of atom `l`'s threshold-table index.
+                #[inline(always)]
+                fn #lie(g: &__Ground, st: &__State, l: &#lty) -> i32 { #lie_body }
+                /// The linear neighbours' part of atom `l`'s log-odds.
+                #[inline(always)]
+                fn #lwe(g: &__Ground, st: &__State, l: &#lty) -> f64 { #lwe_body }
                 /// Log-odds of unknown atom `i` and its hard flags.
                 #[inline(always)]
                 fn #delta(g: &__Ground, st: &__State, i: usize) -> (f64, u8) {
-                    let ([#(#ns),*], __dx, h) = #counts(g, st, g.#mpos[i] as usize);
-                    (#sum, h)
+                    let mi = g.#mpos[i] as usize;
+                    let l = &g.#lin[mi];
+                    let d = g.#lbase[mi] + #lwe(g, st, l);
+                    if l.generic == 0 {
+                        return (d, 0);
+                    }
+                    let ([#(#ns),*], __dx, h) = #counts(g, st, mi);
+                    (d + #sum, h)
                 }
-            });
-            if p.block.is_some() {
-                continue;
-            }
-            out.extend(quote! {
-                /// Draws unknown atom `i` (not in a block) from its conditional: one table
-                /// lookup against one random draw when its log-odds were precomputed.
+                /// Draws unknown atom `mi` (in sweep order; not in a block) from its
+                /// conditional: with only linear neighbours and a table, one sum of neighbour
+                /// bits, one table lookup and one random draw.
                 #[inline(always)]
                 fn #draw(g: &__Ground, st: &__State, mi: usize, cur: bool, rng: &mut ::mln_runtime::Rng) -> bool {
+                    let l = &g.#lin[mi];
+                    if l.generic == 0 {
+                        return if l.zero != u32::MAX {
+                            let idx = (l.zero as i32 + #lie(g, st, l)) as usize;
+                            __rt::draw_threshold32(rng, g.#th.table[idx])
+                        } else {
+                            __rt::draw_logistic(rng, g.#lbase[mi] + #lwe(g, st, l))
+                        };
+                    }
                     let ([#(#ns),*], __dx, h) = #counts(g, st, mi);
                     match h {
                         0 => {
-                            let m = &g.#meta[mi];
-                            let i = m.i as usize;
-                            let z = m.zero;
-                            if z != u32::MAX {
-                                let idx = (z as i64 #(#idx_terms)*) as usize;
+                            if l.zero != u32::MAX {
+                                let m = &g.#meta[mi];
+                                let idx = (l.zero as i64 + #lie(g, st, l) as i64 #(#idx_terms)*) as usize;
                                 __rt::draw_threshold32(rng, g.#th.table[idx])
                             } else {
-                                __rt::draw_logistic(rng, #sum)
+                                __rt::draw_logistic(rng, g.#lbase[mi] + #lwe(g, st, l) + #sum)
                             }
                         }
                         1 => false,
@@ -1892,6 +2260,27 @@ impl<'m> Gen<'m> {
                 let blk = format_ident!("blk_{}", pi);
                 let bt = format_ident!("bt_{}", pi);
                 max_block = quote! { #max_block.max(g.#blk.iter().map(|b| b.1 as usize).max().unwrap_or(0)) };
+                let lbase = format_ident!("lbase_{}", pi);
+                let bgen = format_ident!("bgen_{}", pi);
+                let agen = format_ident!("agen_{}", pi);
+                let pr = format_ident!("pr_{}", pi);
+                let pairs = format_ident!("pairs_{}", pi);
+                let pt = format_ident!("pt_{}", pi);
+                let pair_loops: TokenStream = self
+                    .lin_partners(pi)
+                    .into_iter()
+                    .enumerate()
+                    .map(|(qk, q)| {
+                        let btq = format_ident!("bt_{}", q);
+                        quote! {
+                            for p in &g.#pairs[#qk][g.#pr[#qk][b] as usize..g.#pr[#qk][b + 1] as usize] {
+                                let row = (st.#btq[p[0] as usize] - p[1]) as usize;
+                                let t = &g.#pt[p[2] as usize + row * l..][..l];
+                                for (x, y) in e.iter_mut().zip(t) { *x += *y; }
+                            }
+                        }
+                    })
+                    .collect();
                 let block_update = |greedy: bool| {
                     let pick = if greedy {
                         quote! {
@@ -1910,19 +2299,26 @@ impl<'m> Gen<'m> {
                             let (s0, l) = (s0 as usize, l as usize);
                             let cur = st.#bt[b] as usize;
                             st.#s[g.#unk[cur] as usize] = 0;
-                            let mut need = 0usize;
-                            let mut needed = 0usize;
-                            for j in 0..l {
-                                let (d, h) = #delta(g, st, s0 + j);
-                                scratch[j] = if h & 1 != 0 { f64::NEG_INFINITY } else { d };
-                                if h & 2 != 0 { needed += 1; need = j; }
-                            }
-                            if needed >= 1 {
+                            // Energies: constants, one table column per neighbour block,
+                            // then the generic groundings of the atoms that have any.
+                            let e = &mut scratch[..l];
+                            e.copy_from_slice(&g.#lbase[s0..s0 + l]);
+                            #pair_loops
+                            if g.#bgen[b] != 0 {
+                                let mut need = 0usize;
+                                let mut needed = 0usize;
                                 for j in 0..l {
-                                    if needed > 1 || j != need { scratch[j] = f64::NEG_INFINITY; }
+                                    if g.#agen[s0 + j] == 0 { continue; }
+                                    let (d, h) = #delta(g, st, s0 + j);
+                                    e[j] = if h & 1 != 0 { f64::NEG_INFINITY } else { e[j] + d };
+                                    if h & 2 != 0 { needed += 1; need = j; }
+                                }
+                                if needed >= 1 {
+                                    for j in 0..l {
+                                        if needed > 1 || j != need { e[j] = f64::NEG_INFINITY; }
+                                    }
                                 }
                             }
-                            let e = &mut scratch[..l];
                             let pick: Option<usize> = { #pick };
                             let on = match pick { Some(j) => s0 + j, None => cur };
                             st.#s[g.#unk[on] as usize] = 1;
@@ -1944,10 +2340,11 @@ impl<'m> Gen<'m> {
                 let sing = format_ident!("sing_{}", pi);
                 let draw = format_ident!("__draw_{}", pi);
                 let meta = format_ident!("meta_{}", pi);
+                let lin = format_ident!("lin_{}", pi);
                 sweep.extend(quote! {
                     for &mi in &g.#sing {
                         let mi = mi as usize;
-                        let a = g.#meta[mi].idx as usize;
+                        let a = g.#lin[mi].idx as usize;
                         let new = #draw(g, st, mi, st.#s[a] != 0, rng);
                         st.#s[a] = new as u8;
                     }

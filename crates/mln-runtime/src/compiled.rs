@@ -857,3 +857,143 @@ impl<const K: usize> Thresholds<K> {
         t
     }
 }
+
+/// A run of an atom's *linear* neighbours that move its conditional by the same amount.
+///
+/// A cached grounding whose only other unknown atom is `u` contributes `a + b * u` to the net
+/// count of its formula (`a`, `b` found by evaluating it with `u` false and true), so the
+/// atom's log-odds are a constant plus a sum of neighbour bits times effects. Neighbours with
+/// equal effects share a group: an update sums their bytes, then multiplies once.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LinearGroup {
+    /// End of the group's neighbours in the entry list (it starts where the previous ends).
+    pub end: u32,
+    /// Effect of one true neighbour on the threshold-table index.
+    pub ie: i32,
+    /// Effect of one true neighbour on the log-odds.
+    pub we: f64,
+}
+
+/// Collects one atom's linear terms while `__prepare` walks its groundings, then packs them
+/// into [`LinearGroup`]s: terms on the same neighbour merged, neighbours grouped by effect.
+#[derive(Clone, Debug, Default)]
+pub struct LinearPacker {
+    /// `(partner predicate slot, neighbour's dense index, index effect, log-odds effect)`.
+    terms: Vec<(u32, u32, i64, f64)>,
+}
+
+impl LinearPacker {
+    /// A term: neighbour `idx` of partner slot `qk` moves the table index by `ie` and the
+    /// log-odds by `we` when true.
+    #[inline]
+    pub fn push(&mut self, qk: usize, idx: usize, ie: i64, we: f64) {
+        self.terms.push((qk as u32, idx as u32, ie, we));
+    }
+
+    /// Appends the atom's groups and entries; returns, per partner slot, where its groups
+    /// start in `groups`, and where they end (`NQ1` = slots + 1). Index effects are bounded
+    /// by the atom's table size ([`MAX_THRESHOLDS_PER_ATOM`]), so they fit an `i32`.
+    pub fn pack<const NQ1: usize>(
+        &mut self,
+        groups: &mut Vec<LinearGroup>,
+        entries: &mut Vec<u32>,
+    ) -> [u32; NQ1] {
+        self.terms.sort_unstable_by_key(|t| (t.0, t.1));
+        let mut merged: Vec<(u32, u32, i64, f64)> = Vec::with_capacity(self.terms.len());
+        for &t in &self.terms {
+            match merged.last_mut() {
+                Some(m) if m.0 == t.0 && m.1 == t.1 => {
+                    m.2 += t.2;
+                    m.3 += t.3;
+                }
+                _ => merged.push(t),
+            }
+        }
+        self.terms.clear();
+        merged.retain(|t| t.2 != 0 || t.3 != 0.0);
+        // Equal effects next to each other, neighbours in memory order within a group.
+        merged.sort_unstable_by_key(|t| (t.0, t.2, t.3.to_bits(), t.1));
+        let mut lr = [0u32; NQ1];
+        let mut slot = 0usize;
+        lr[0] = groups.len() as u32;
+        for (k, t) in merged.iter().enumerate() {
+            while slot < t.0 as usize {
+                slot += 1;
+                lr[slot] = groups.len() as u32;
+            }
+            entries.push(t.1);
+            let last = merged.get(k + 1);
+            if last.is_none_or(|n| (n.0, n.2, n.3.to_bits()) != (t.0, t.2, t.3.to_bits())) {
+                groups.push(LinearGroup {
+                    end: entries.len() as u32,
+                    ie: i32::try_from(t.2).expect("threshold index effects fit in i32"),
+                    we: t.3,
+                });
+            }
+        }
+        while slot + 1 < NQ1 {
+            slot += 1;
+            lr[slot] = groups.len() as u32;
+        }
+        lr
+    }
+}
+
+/// Pairwise energy tables between `!` blocks, shared when equal.
+///
+/// For a block atom whose grounding's only other unknown atom lies in another block `d`, the
+/// contribution depends only on which value of `d` is true: a table `rows(d) x cols(own)` of
+/// log-odds, added column-wise in one pass per neighbour block. Blocks with the same evidence
+/// pattern get equal tables, stored once in `pool`.
+#[derive(Clone, Debug, Default)]
+pub struct PairTables {
+    /// The tables, row-major (`row` = the neighbour block's true value).
+    pub pool: Vec<f64>,
+    index: HashMap<Vec<u64>, u32>,
+    /// The current block's tables being filled: `(slot, neighbour block) -> (neighbour's
+    /// first unknown atom, rows, table)`.
+    pending: std::collections::BTreeMap<(u32, u32), (u32, u32, Vec<f64>)>,
+}
+
+impl PairTables {
+    /// Adds `w` at (`row`, `col`) of the current block's table with neighbour block `d` of
+    /// partner slot `qk` (`d` starts at unknown atom `s0`, has `rows` values; the current
+    /// block has `cols`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn add(
+        &mut self,
+        qk: usize,
+        d: u32,
+        s0: u32,
+        rows: u32,
+        cols: u32,
+        row: u32,
+        col: u32,
+        w: f64,
+    ) {
+        let e = self
+            .pending
+            .entry((qk as u32, d))
+            .or_insert_with(|| (s0, rows, vec![0.0; (rows * cols) as usize]));
+        e.2[(row * cols + col) as usize] += w;
+    }
+
+    /// Closes the current block: appends `(neighbour block, its first unknown atom, table
+    /// offset)` to `out[slot]`, in neighbour order.
+    pub fn flush(&mut self, cols: u32, out: &mut [Vec<[u32; 3]>]) {
+        for ((qk, d), (s0, rows, t)) in std::mem::take(&mut self.pending) {
+            if t.iter().all(|&x| x == 0.0) {
+                continue;
+            }
+            let mut key: Vec<u64> = vec![rows as u64, cols as u64];
+            key.extend(t.iter().map(|x| x.to_bits()));
+            let pool = &mut self.pool;
+            let tid = *self.index.entry(key).or_insert_with(|| {
+                let at = pool.len() as u32;
+                pool.extend_from_slice(&t);
+                at
+            });
+            out[qk as usize].push([d, s0, tid]);
+        }
+    }
+}
