@@ -1038,52 +1038,21 @@ impl<'m> Gen<'m> {
         out.into_iter().collect()
     }
 
-    /// The threshold tables of `__prepare`.
-    fn tables(&self) -> TokenStream {
-        let mut out = TokenStream::new();
-        for (pi, p) in self.preds.iter().enumerate() {
-            if !p.query || p.block.is_some() {
-                continue;
-            }
-            if self
+    /// Whether query predicate `pi` (not a block) has full threshold tables: not when a
+    /// formula family with per-member weights touches it (no finite set of log-odds to
+    /// tabulate for its generic groundings).
+    fn full_tables(&self, pi: usize) -> bool {
+        self.preds[pi].block.is_none()
+            && !self
                 .dyn_plans(pi)
                 .iter()
                 .any(|&pl| matches!(self.forms[self.plans[pl].f].kind, Kind::SoftTable))
-            {
-                // Per-member weights: no finite set of log-odds to tabulate; draws use `exp`.
-                continue;
-            }
-            let slots = self.soft_slots(pi);
-            let k = slots.len();
-            let unk = format_ident!("unk_{}", pi);
-            let base = format_ident!("base_{}", pi);
-            let th = format_ident!("th_{}", pi);
-            let mut fill = TokenStream::new();
-            for (pl, plan) in self.plans.iter().enumerate() {
-                if plan.pred != pi {
-                    continue;
-                }
-                let Some(j) = slots.iter().position(|&f| f == plan.f) else {
-                    continue;
-                };
-                let c = format_ident!("c_{}", pl);
-                let ca = format_ident!("ca_{}", pl);
-                fill.extend(
-                    quote! { for i in 0..g.#unk.len() { __cnt[i][#j] += (g.#c.count(i) + g.#ca.count(i)) as u32; } },
-                );
-            }
-            let ws = slots.iter().map(|&f| match self.forms[f].kind {
-                Kind::Soft(w) => w,
-                _ => unreachable!(),
-            });
-            out.extend(quote! {
-                {
-                    let mut __cnt: Vec<[u32; #k]> = vec![[0u32; #k]; g.#unk.len()];
-                    #fill
-                    g.#th = __rt::Thresholds::build(&g.#base, &__cnt, &[#(#ws),*]);
-                }
-            });
-        }
+    }
+
+    /// The packing of `__prepare`: per query predicate, each atom's records, cached generic
+    /// groundings, linear neighbours and threshold table, in sweep order.
+    fn tables(&self) -> TokenStream {
+        let mut out = TokenStream::new();
         // A scratch world for classifying groundings: evidence values, one neighbour set at a
         // time.
         out.extend(quote! { let mut __sc = __State::evidence(&g); });
@@ -1250,13 +1219,37 @@ impl<'m> Gen<'m> {
             } else {
                 quote! {}
             };
-            let (zero, stride) = if p.block.is_none() {
-                (
-                    quote! { g.#th.zero.get(i).copied().unwrap_or(u32::MAX) },
-                    quote! { g.#th.stride.get(i).copied().unwrap_or([0u32; #k]) },
-                )
+            let base_id = format_ident!("base_{}", pi);
+            let full = self.full_tables(pi);
+            let stride = if full {
+                quote! { __rt::Thresholds::<#k>::strides(&__cnt) }
             } else {
-                (quote! { u32::MAX }, quote! { [0u32; #k] })
+                quote! { [0u32; #k] }
+            };
+            // Dynamic groundings per soft slot: the ranges of a full table.
+            let mut cnt_fill = TokenStream::new();
+            for (pl, plan) in self.plans.iter().enumerate() {
+                if plan.pred != pi || !plan.dynamic {
+                    continue;
+                }
+                let Some(j) = slots.iter().position(|&f| f == plan.f) else {
+                    continue;
+                };
+                let c = format_ident!("c_{}", pl);
+                let ca = format_ident!("ca_{}", pl);
+                cnt_fill.extend(quote! { __cnt[#j] += (g.#c.count(i) + g.#ca.count(i)) as u32; });
+            }
+            let ws: Vec<f64> = slots
+                .iter()
+                .map(|&f| match self.forms[f].kind {
+                    Kind::Soft(w) => w,
+                    _ => 0.0,
+                })
+                .collect();
+            let full_zero = if full {
+                quote! { __table.push_full(g.#base_id[i], &__cnt, &[#(#ws),*]) }
+            } else {
+                quote! { u32::MAX }
             };
             let lbase = format_ident!("lbase_{}", pi);
             let base = format_ident!("base_{}", pi);
@@ -1307,23 +1300,30 @@ impl<'m> Gen<'m> {
                 (
                     quote! {
                         let mut __lp = __rt::LinearPacker::default();
+                        let mut __table = __rt::Thresholds::<#k>::default();
                         let mut __lin: Vec<#lty> = Vec::with_capacity(g.#unk.len());
                         let mut __lgrp: Vec<__rt::LinearGroup> = Vec::new();
                         let mut __lent: Vec<u32> = Vec::new();
                     },
                     quote! {
-                        let mut __zero: u32 = #zero;
-                        if __zero != u32::MAX {
-                            let mut z = __zero as i64;
-                            for (s, n) in __stride.iter().zip(&__an) { z += *s as i64 * *n; }
-                            __zero = z as u32;
-                        }
                         let __le0 = __lent.len() as u32;
-                        let lr = __lp.pack::<#nq1>(&mut __lgrp, &mut __lent);
+                        let (lr, __zero) = if __gen {
+                            // The full table, its zero moved by the linear groundings' `d0`s.
+                            let mut z: u32 = #full_zero;
+                            if z != u32::MAX {
+                                let mut zz = z as i64;
+                                for (s, n) in __stride.iter().zip(&__an) { zz += *s as i64 * *n; }
+                                z = zz as u32;
+                            }
+                            (__lp.pack::<#nq1>(&mut __lgrp, &mut __lent), z)
+                        } else {
+                            __lp.pack_table::<#nq1>(g.#base[i] + __aw, &mut __lgrp, &mut __lent, &mut __table.table)
+                        };
                         __lin.push(#lty { idx: g.#unk[i], zero: __zero, le0: __le0, generic: __gen as u32, lr });
                         __lbase.push(g.#base[i] + __aw);
                     },
                     quote! {
+                        g.#th = __table;
                         g.#lin = __lin;
                         g.#lgrp = __lgrp;
                         g.#lent = __lent;
@@ -1351,6 +1351,8 @@ impl<'m> Gen<'m> {
                         let i = i as usize;
                         __mpos[i] = mi as u32;
                         let a = &g.#uarg[i];
+                        let mut __cnt = [0u32; #k];
+                        #cnt_fill
                         let __stride: [u32; #k] = #stride;
                         let mut __an = [0i64; #k];
                         let mut __aw = 0.0f64;
@@ -1361,7 +1363,7 @@ impl<'m> Gen<'m> {
                         r[2 * #np] = __items.len() as u32;
                         let __gen = r[2 * #np] > __start || g.#hc[i] != 0;
                         #lin_atom
-                        __meta.push(#mty { idx: g.#unk[i], i: i as u32, zero: #zero, stride: __stride, r, args: g.#uarg[i], hc: g.#hc[i] });
+                        __meta.push(#mty { idx: g.#unk[i], i: i as u32, stride: __stride, r, args: g.#uarg[i], hc: g.#hc[i] });
                     }
                     g.#items = __items;
                     g.#meta = __meta;
@@ -1392,7 +1394,7 @@ impl<'m> Gen<'m> {
                 /// threshold-table entry and strides, the ranges of its cached groundings per
                 /// dynamic plan, its arguments and constant hard flags.
                 #[derive(Clone, Copy, Debug)]
-                struct #mty { idx: u32, i: u32, zero: u32, stride: [u32; #k], r: [u32; 2 * #np + 1], args: [u32; #a], hc: u8 }
+                struct #mty { idx: u32, i: u32, stride: [u32; #k], r: [u32; 2 * #np + 1], args: [u32; #a], hc: u8 }
             });
             if p.block.is_none() {
                 let lty = format_ident!("__L{}", pi);
@@ -2342,11 +2344,21 @@ impl<'m> Gen<'m> {
                 let meta = format_ident!("meta_{}", pi);
                 let lin = format_ident!("lin_{}", pi);
                 sweep.extend(quote! {
-                    for &mi in &g.#sing {
-                        let mi = mi as usize;
-                        let a = g.#lin[mi].idx as usize;
-                        let new = #draw(g, st, mi, st.#s[a] != 0, rng);
-                        st.#s[a] = new as u8;
+                    // Usually no atom is in a hard cluster: then the singles are every atom,
+                    // in record order, and the loop needs no list.
+                    if g.#sing.len() == g.#lin.len() {
+                        for mi in 0..g.#lin.len() {
+                            let a = g.#lin[mi].idx as usize;
+                            let new = #draw(g, st, mi, st.#s[a] != 0, rng);
+                            st.#s[a] = new as u8;
+                        }
+                    } else {
+                        for &mi in &g.#sing {
+                            let mi = mi as usize;
+                            let a = g.#lin[mi].idx as usize;
+                            let new = #draw(g, st, mi, st.#s[a] != 0, rng);
+                            st.#s[a] = new as u8;
+                        }
                     }
                 });
                 icm.extend(quote! {

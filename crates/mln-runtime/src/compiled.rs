@@ -796,65 +796,68 @@ pub fn hard_clusters(
 /// [`draw_logistic`].
 pub const MAX_THRESHOLDS_PER_ATOM: usize = 4096;
 
-/// Most table entries in all (8 bytes each).
+/// Most table entries in all (4 bytes each).
 pub const MAX_THRESHOLDS: usize = 1 << 24;
 
-/// Precomputed draws: a compiled model knows every log-odds an atom can have. An atom's
-/// log-odds are `base + sum_f w_f * n_f`, where `n_f`, the net count of the formula's
-/// groundings made true by the atom, lies in `-cnt_f..=cnt_f` (`cnt_f` = its cached dynamic
-/// groundings of formula `f`); the table holds [`threshold`] of each combination, so that an
-/// update is one lookup against one random draw.
+/// Precomputed draws: a compiled model knows every log-odds an atom can have.
+///
+/// A *full* table serves an atom with generic groundings: its log-odds are
+/// `base + sum_f w_f * n_f`, where `n_f`, the net count of formula `f`'s groundings made true by
+/// the atom, lies in `-cnt_f..=cnt_f` (`cnt_f` = its cached dynamic groundings of `f`), and the
+/// table holds [`threshold32`] of each combination. An atom whose groundings are all linear
+/// gets a *compact* table over its neighbour groups instead ([`LinearPacker::pack_table`]).
+/// Either way an update is one lookup against one random draw.
 #[derive(Clone, Debug, Default)]
 pub struct Thresholds<const K: usize> {
-    /// The thresholds.
+    /// The thresholds of every atom, atom after atom.
     pub table: Vec<u32>,
-    /// Per atom: the entry of `n = 0` for every formula, or `u32::MAX` if the atom has no table.
-    pub zero: Vec<u32>,
-    /// Per atom: the stride of each formula's count.
-    pub stride: Vec<[u32; K]>,
 }
 
 impl<const K: usize> Thresholds<K> {
-    /// The table for atoms with constant log-odds `base[i]`, dynamic grounding counts
-    /// `counts[i][f]` and formula weights `w`.
-    pub fn build(base: &[f64], counts: &[[u32; K]], w: &[f64; K]) -> Self {
-        let mut t = Thresholds {
-            table: Vec::new(),
-            zero: Vec::with_capacity(base.len()),
-            stride: Vec::with_capacity(base.len()),
-        };
-        for (i, c) in counts.iter().enumerate() {
-            let mut stride = [0u32; K];
-            let mut size = 1usize;
-            for f in 0..K {
-                stride[f] = size as u32;
-                size = size.saturating_mul(2 * c[f] as usize + 1);
+    /// The strides of a full table for dynamic grounding counts `cnt`, or all zero when the
+    /// table would exceed [`MAX_THRESHOLDS_PER_ATOM`].
+    pub fn strides(cnt: &[u32; K]) -> [u32; K] {
+        let mut stride = [0u32; K];
+        let mut size = 1usize;
+        for f in 0..K {
+            stride[f] = size as u32;
+            size = size.saturating_mul(2 * cnt[f] as usize + 1);
+            if size > MAX_THRESHOLDS_PER_ATOM {
+                return [0; K];
             }
-            if size > MAX_THRESHOLDS_PER_ATOM || t.table.len() + size > MAX_THRESHOLDS {
-                t.zero.push(u32::MAX);
-                t.stride.push([0; K]);
-                continue;
-            }
-            let start = t.table.len();
-            let mut zero = start;
-            for f in 0..K {
-                zero += c[f] as usize * stride[f] as usize;
-            }
-            for e in 0..size {
-                let mut d = base[i];
-                let mut r = e;
-                for f in 0..K {
-                    let m = 2 * c[f] as usize + 1;
-                    let n = (r % m) as f64 - c[f] as f64;
-                    r /= m;
-                    d += w[f] * n;
-                }
-                t.table.push(threshold32(d));
-            }
-            t.zero.push(zero as u32);
-            t.stride.push(stride);
         }
-        t
+        stride
+    }
+
+    /// Appends the full table of an atom with constant log-odds `base`, dynamic grounding
+    /// counts `cnt` and formula weights `w`; returns the entry of `n = 0`, or `u32::MAX` when
+    /// the table would be too large (the atom then draws with [`draw_logistic`]).
+    pub fn push_full(&mut self, base: f64, cnt: &[u32; K], w: &[f64; K]) -> u32 {
+        let mut size = 1usize;
+        for c in cnt {
+            size = size.saturating_mul(2 * *c as usize + 1);
+        }
+        if size > MAX_THRESHOLDS_PER_ATOM || self.table.len() + size > MAX_THRESHOLDS {
+            return u32::MAX;
+        }
+        let stride = Self::strides(cnt);
+        let start = self.table.len();
+        let mut zero = start;
+        for f in 0..K {
+            zero += cnt[f] as usize * stride[f] as usize;
+        }
+        for e in 0..size {
+            let mut d = base;
+            let mut r = e;
+            for f in 0..K {
+                let m = 2 * cnt[f] as usize + 1;
+                let n = (r % m) as f64 - cnt[f] as f64;
+                r /= m;
+                d += w[f] * n;
+            }
+            self.table.push(threshold32(d));
+        }
+        zero as u32
     }
 }
 
@@ -936,6 +939,58 @@ impl LinearPacker {
             lr[slot] = groups.len() as u32;
         }
         lr
+    }
+}
+
+impl LinearPacker {
+    /// Like [`LinearPacker::pack`] for an atom whose groundings are all linear, with
+    /// constant log-odds `base`: neighbours grouped by log-odds effect, and a compact table
+    /// appended to `table` with one entry per combination of true neighbours per group (the
+    /// groups' `ie` become its strides). Returns the group ranges and the table start, or
+    /// `u32::MAX` when the table would be too large (then the draw uses the `we` sums).
+    pub fn pack_table<const NQ1: usize>(
+        &mut self,
+        base: f64,
+        groups: &mut Vec<LinearGroup>,
+        entries: &mut Vec<u32>,
+        table: &mut Vec<u32>,
+    ) -> ([u32; NQ1], u32) {
+        for t in &mut self.terms {
+            t.2 = 0;
+        }
+        let first = groups.len();
+        let first_entry = entries.len() as u32;
+        let lr = self.pack::<NQ1>(groups, entries);
+        let mut size = 1usize;
+        let mut start = first_entry;
+        for g in &groups[first..] {
+            size = size.saturating_mul((g.end - start) as usize + 1);
+            start = g.end;
+        }
+        if size > MAX_THRESHOLDS_PER_ATOM || table.len() + size > MAX_THRESHOLDS {
+            return (lr, u32::MAX);
+        }
+        let mut stride = 1usize;
+        let mut radix = Vec::with_capacity(groups.len() - first);
+        let mut start = first_entry;
+        for g in &mut groups[first..] {
+            g.ie = stride as i32;
+            let m = (g.end - start) as usize + 1;
+            radix.push((m, g.we));
+            stride *= m;
+            start = g.end;
+        }
+        let zero = table.len() as u32;
+        for e in 0..size {
+            let mut d = base;
+            let mut r = e;
+            for &(m, we) in &radix {
+                d += we * (r % m) as f64;
+                r /= m;
+            }
+            table.push(threshold32(d));
+        }
+        (lr, zero)
     }
 }
 
