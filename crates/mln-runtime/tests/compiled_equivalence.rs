@@ -239,3 +239,76 @@ fn families_and_blocks() {
     assert_eq!("Knife".parse::<Object>(), Ok(Object::Knife));
     assert_eq!(Object::Fork.to_string(), "Fork");
 }
+
+// Every path of the generated update in one model: linear neighbours of a single atom (same
+// and other predicates, asymmetric pairs, a `!` partner read bit by bit), pair tables between
+// blocks (a family with per-member weights, and a block shortened by evidence), generic
+// groundings (three unknown atoms, an `EXIST`, a block atom with a single partner), and a hard
+// formula tying atoms into clusters.
+mln_runtime::mln!(mod mixed {
+    kind = {A, B, C}
+    label(item, kind!)
+    flag(item)
+    hot(item)
+    near(item, item)
+    0.4 flag(x)
+    -0.3 hot(x)
+    0.9 near(x, y) ^ flag(x) => flag(y)
+    0.7 near(x, y) ^ flag(x) ^ flag(y) => hot(x)
+    1.1 label(x, A) => flag(x)
+    0.6 flag(x) ^ label(x, B)
+    -0.4 flag(x) ^ label(x, C)
+    0.8 near(x, y) ^ label(x, A) ^ label(y, A)
+    0.5 near(x, y) ^ label(x, B) ^ label(y, C)
+    -0.6 near(x, y) ^ label(x, C) ^ label(y, C)
+    -0.5 label(x, B) ^ hot(x)
+    0.6 (EXIST y (near(x, y) ^ hot(y))) => flag(x)
+    flag(x) ^ hot(x) => !label(x, C).
+}, query = [label, flag, hot]);
+
+#[test]
+fn linear_pair_and_generic_paths_agree_with_exact() {
+    use mixed::{Evidence, Flag, Hot, Kind, Label, Near};
+    let mut ev = Evidence::new();
+    let it: Vec<mixed::Item> = (0..4).map(|i| ev.item(&format!("I{i}"))).collect();
+    for (x, y) in [(0, 1), (1, 2), (2, 0), (1, 0), (3, 2)] {
+        ev.assert(Near(it[x], it[y]));
+    }
+    ev.assert(Flag(it[3]));
+    ev.deny(Hot(it[0]));
+    ev.deny(Label(it[2], Kind::B));
+    let model = parse_model(mixed::SOURCE, "mixed.mln", &ParseOptions::default()).unwrap();
+    let db = ev.to_database(&model).unwrap();
+    let opts = GroundOptions {
+        queries: vec!["label".into(), "flag".into(), "hot".into()],
+        ..Default::default()
+    };
+    let grounding = ground(&model, &db, &opts).unwrap();
+    let net = &grounding.network;
+    let oracle = exact(net, 1 << 22).unwrap().marginals.probs;
+    let compiled = mixed::Model::new().gibbs(&ev, &cfg(21));
+    let mut worst = 0.0f64;
+    for a in 0..net.n_atoms() {
+        let name = grounding.atom_name(a as u32).to_string();
+        let (pred, args) = name.split_once('(').unwrap();
+        let args: Vec<&str> = args
+            .trim_end_matches(')')
+            .split(',')
+            .map(str::trim)
+            .collect();
+        let got = compiled.by_name(pred, &args).unwrap();
+        assert!(
+            (got - oracle[a]).abs() < 0.03,
+            "{name}: exact {:.4} generated {got:.4}",
+            oracle[a]
+        );
+        worst = worst.max((got - oracle[a]).abs());
+    }
+    // The oracle is not trivial: some marginals are far from 1/2 and from each other.
+    let spread = oracle.iter().fold(0.0f64, |m, p| m.max((p - 0.5).abs()));
+    assert!(spread > 0.2, "{oracle:?}");
+    eprintln!(
+        "mixed: {} atoms, worst |generated - exact| = {worst:.4}",
+        net.n_atoms()
+    );
+}
