@@ -1390,9 +1390,9 @@ impl<'m> Gen<'m> {
             let k = self.soft_slots(pi).len();
             let a = p.args.len();
             out.extend(quote! {
-                /// What an update of one unknown atom reads, together: its dense index, its
-                /// threshold-table entry and strides, the ranges of its cached groundings per
-                /// dynamic plan, its arguments and constant hard flags.
+                /// What the generic part of an update reads, together: the atom's dense index,
+                /// the strides of its full threshold table, the ranges of its cached generic
+                /// groundings per dynamic plan, its arguments and constant hard flags.
                 #[derive(Clone, Copy, Debug)]
                 struct #mty { idx: u32, i: u32, stride: [u32; #k], r: [u32; 2 * #np + 1], args: [u32; #a], hc: u8 }
             });

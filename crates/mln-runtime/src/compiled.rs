@@ -581,6 +581,75 @@ mod tests {
     use super::*;
 
     #[test]
+    fn linear_terms_merge_and_group_by_effect() {
+        let mut p = LinearPacker::default();
+        // Slot 0: neighbour 7 twice (merged to effect 2), 3 and 9 with effect 1 (one group);
+        // a term cancelled to zero is dropped. Slot 1: neighbour 4.
+        p.push(0, 7, 1, 0.5);
+        p.push(0, 9, 1, 0.5);
+        p.push(0, 7, 1, 0.5);
+        p.push(0, 3, 1, 0.5);
+        p.push(1, 4, -2, -1.0);
+        p.push(0, 5, 1, 0.5);
+        p.push(0, 5, -1, -0.5);
+        let (mut groups, mut entries) = (Vec::new(), Vec::new());
+        let lr = p.pack::<3>(&mut groups, &mut entries);
+        assert_eq!(lr, [0, 2, 3]);
+        assert_eq!(entries, [3, 9, 7, 4]);
+        let g: Vec<(u32, i32, f64)> = groups.iter().map(|g| (g.end, g.ie, g.we)).collect();
+        assert_eq!(g, [(2, 1, 0.5), (3, 2, 1.0), (4, -2, -1.0)]);
+        // The packer is empty again for the next atom.
+        let lr = p.pack::<3>(&mut groups, &mut entries);
+        assert_eq!(lr, [3, 3, 3]);
+    }
+
+    #[test]
+    fn compact_table_holds_every_combination() {
+        let mut p = LinearPacker::default();
+        p.push(0, 1, 0, 0.7);
+        p.push(0, 2, 0, 0.7);
+        p.push(1, 0, 0, -1.3);
+        let (mut groups, mut entries, mut table) = (Vec::new(), Vec::new(), vec![9u32]);
+        let (lr, zero) = p.pack_table::<3>(0.25, &mut groups, &mut entries, &mut table);
+        assert_eq!((lr, zero), ([0, 1, 2], 1));
+        assert_eq!(table.len(), 1 + 3 * 2);
+        // Every state of the neighbours: the table entry the update computes is the
+        // threshold of the log-odds summed directly.
+        for bits in 0..8u32 {
+            let v = [0, bits & 1, (bits >> 1) & 1, bits >> 2];
+            let (n0, n1) = (v[1] + v[2], v[3]);
+            let idx = zero as i32 + groups[0].ie * n0 as i32 + groups[1].ie * n1 as i32;
+            let d = 0.25 + 0.7 * n0 as f64 - 1.3 * n1 as f64;
+            assert_eq!(table[idx as usize], threshold32(d));
+        }
+        // Too many combinations: no table, and the log-odds effects stay.
+        let mut p = LinearPacker::default();
+        for i in 1..14 {
+            p.push(0, i, 0, i as f64);
+        }
+        let (_, zero) = p.pack_table::<2>(0.0, &mut groups, &mut entries, &mut table);
+        assert_eq!(zero, u32::MAX);
+    }
+
+    #[test]
+    fn pair_tables_are_stored_once() {
+        let mut t = PairTables::default();
+        let mut out = vec![Vec::new(), Vec::new()];
+        for block in 0..2 {
+            t.add(0, 5 + block, 10, 2, 3, 1, 2, 0.5);
+            t.add(1, 1, 0, 2, 3, 0, 0, -1.0);
+            t.add(1, 2, 2, 2, 3, 0, 0, 0.0);
+            t.flush(3, &mut out);
+        }
+        // Equal tables share an offset; an all-zero table is left out.
+        assert_eq!(out[0], [[5, 10, 0], [6, 10, 0]]);
+        assert_eq!(out[1], [[1, 0, 6], [1, 0, 6]]);
+        assert_eq!(t.pool.len(), 12);
+        assert_eq!(t.pool[5], 0.5);
+        assert_eq!(t.pool[6], -1.0);
+    }
+
+    #[test]
     fn block_memo_draws_like_block() {
         // Frequencies of the memoised draw (the memo reused across calls, values changing
         // between them) match the block's probabilities; -inf values are never drawn.

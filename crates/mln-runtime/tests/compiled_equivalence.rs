@@ -288,7 +288,7 @@ fn linear_pair_and_generic_paths_agree_with_exact() {
     let oracle = exact(net, 1 << 22).unwrap().marginals.probs;
     let compiled = mixed::Model::new().gibbs(&ev, &cfg(21));
     let mut worst = 0.0f64;
-    for a in 0..net.n_atoms() {
+    for (a, want) in oracle.iter().enumerate() {
         let name = grounding.atom_name(a as u32).to_string();
         let (pred, args) = name.split_once('(').unwrap();
         let args: Vec<&str> = args
@@ -298,11 +298,10 @@ fn linear_pair_and_generic_paths_agree_with_exact() {
             .collect();
         let got = compiled.by_name(pred, &args).unwrap();
         assert!(
-            (got - oracle[a]).abs() < 0.03,
-            "{name}: exact {:.4} generated {got:.4}",
-            oracle[a]
+            (got - want).abs() < 0.03,
+            "{name}: exact {want:.4} generated {got:.4}"
         );
-        worst = worst.max((got - oracle[a]).abs());
+        worst = worst.max((got - want).abs());
     }
     // The oracle is not trivial: some marginals are far from 1/2 and from each other.
     let spread = oracle.iter().fold(0.0f64, |m, p| m.max((p - 0.5).abs()));
