@@ -60,8 +60,9 @@ fn bench_smokers(c: &mut Criterion) {
     g.finish();
 }
 
-fn bench_objects(c: &mut Criterion) {
-    // 300 clusters, each of one shape, 3 random neighbours (symmetric).
+/// The object-recognition workload: 300 clusters, each of one shape, 3 random neighbours
+/// (symmetric); the typed evidence, and the model and database for the interpreted engine.
+fn objects_inputs() -> (objects::Evidence, Model, mln_runtime::syntax::Database) {
     let mut ev = objects::Evidence::new();
     let mut rng = Rng::new(9);
     let clusters: Vec<objects::Cluster> = (0..300).map(|i| ev.cluster(&format!("C{i}"))).collect();
@@ -83,6 +84,12 @@ fn bench_objects(c: &mut Criterion) {
     .unwrap();
     let model = parse_model(&text, "objects20.mln", &ParseOptions::default()).unwrap();
     let db = ev.to_database(&model).unwrap();
+    (ev, model, db)
+}
+
+fn bench_objects(c: &mut Criterion) {
+    let (ev, model, db) = objects_inputs();
+    let mut rng = Rng::new(9);
     let net = interpreted(&model, &db, &["object"]);
     let mut generated = objects::Model::new().sampler(&ev, 1);
     assert_eq!(generated.unknown_atoms(), net.n_atoms());
@@ -146,6 +153,26 @@ fn report() {
         r[2] / 1e6,
         r[0] / r[1],
         r[0] / r[2]
+    );
+    let (ev, model, db) = objects_inputs();
+    let net = interpreted(&model, &db, &["object"]);
+    let mut generated = objects::Model::new().sampler(&ev, 1);
+    let values = mln_runtime::state::random_values(&net, &mut rng);
+    let mut chain = GibbsChain::new(&net, values);
+    let r = interleaved(
+        40,
+        50,
+        net.n_atoms(),
+        &mut [
+            ("generated", &mut || generated.sweep()),
+            ("interpreted", &mut || chain.step(&mut rng2)),
+        ],
+    );
+    println!(
+        "objects20_300 best-of-40 (M atom updates/s): generated {:.1}, interpreted {:.1}; generated/interpreted {:.2}",
+        r[0] / 1e6,
+        r[1] / 1e6,
+        r[0] / r[1]
     );
 }
 
