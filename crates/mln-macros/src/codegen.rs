@@ -805,6 +805,16 @@ impl<'m> Gen<'m> {
                     let k = self.soft_slots(pi).len();
                     fields.extend(quote! { #sing: Vec<u32>, #th: __rt::Thresholds<#k>, });
                     prep_fill.extend(quote! { #sing: Vec::new(), #th: Default::default(), });
+                    let nq = self.lin_partners(pi).len();
+                    let fast0 = format_ident!("fast0_{}", pi);
+                    let fast1 = format_ident!("fast1_{}", pi);
+                    let rest = format_ident!("rest_{}", pi);
+                    fields.extend(quote! {
+                        #fast0: Vec<(u32, u32)>, #fast1: [Vec<[u32; 3]>; #nq], #rest: Vec<u32>,
+                    });
+                    prep_fill.extend(quote! {
+                        #fast0: Vec::new(), #fast1: Default::default(), #rest: Vec::new(),
+                    });
                 }
                 total = quote! { #total + g.#unk.len() };
             }
@@ -1211,9 +1221,41 @@ impl<'m> Gen<'m> {
             let sing = format_ident!("sing_{}", pi);
             let mpos = format_ident!("mpos_{}", pi);
             let resing = if p.block.is_none() {
+                let nq = partners.len();
+                let lin = format_ident!("lin_{}", pi);
+                let lgrp = format_ident!("lgrp_{}", pi);
+                let lent = format_ident!("lent_{}", pi);
+                let fast0 = format_ident!("fast0_{}", pi);
+                let fast1 = format_ident!("fast1_{}", pi);
+                let rest = format_ident!("rest_{}", pi);
                 quote! {
                     let mut sing: Vec<u32> = g.#sing.iter().map(|&i| g.#mpos[i as usize]).collect();
                     sing.sort_unstable();
+                    // The sweep's classes of free atoms: a constant conditional (one
+                    // threshold), one linear neighbour (a two-entry table), and the rest.
+                    let mut fast0: Vec<(u32, u32)> = Vec::new();
+                    let mut fast1: [Vec<[u32; 3]>; #nq] = Default::default();
+                    let mut rest: Vec<u32> = Vec::new();
+                    for &mi in &sing {
+                        let l = &g.#lin[mi as usize];
+                        let groups = l.lr[#nq] - l.lr[0];
+                        if l.generic == 0 && l.zero != u32::MAX && groups == 0 {
+                            fast0.push((l.idx, g.#th.table[l.zero as usize]));
+                            continue;
+                        }
+                        if l.generic == 0 && l.zero != u32::MAX && groups == 1 {
+                            let grp = g.#lgrp[l.lr[0] as usize];
+                            if grp.end == l.le0 + 1 && grp.ie == 1 {
+                                let qk = (0..#nq).find(|&k| l.lr[k + 1] > l.lr[k]).unwrap_or(0);
+                                fast1[qk].push([l.idx, l.zero, g.#lent[l.le0 as usize]]);
+                                continue;
+                            }
+                        }
+                        rest.push(mi);
+                    }
+                    g.#fast0 = fast0;
+                    g.#fast1 = fast1;
+                    g.#rest = rest;
                     g.#sing = sing;
                 }
             } else {
@@ -2343,22 +2385,34 @@ impl<'m> Gen<'m> {
                 let draw = format_ident!("__draw_{}", pi);
                 let meta = format_ident!("meta_{}", pi);
                 let lin = format_ident!("lin_{}", pi);
+                let fast0 = format_ident!("fast0_{}", pi);
+                let fast1 = format_ident!("fast1_{}", pi);
+                let rest = format_ident!("rest_{}", pi);
+                let th = format_ident!("th_{}", pi);
+                let fast1_loops = self
+                    .lin_partners(pi)
+                    .into_iter()
+                    .enumerate()
+                    .map(|(qk, q)| {
+                        let sq = format_ident!("s_{}", q);
+                        quote! {
+                            for &[a, zero, u] in &g.#fast1[#qk] {
+                                let t = g.#th.table[(zero + st.#sq[u as usize] as u32) as usize];
+                                st.#s[a as usize] = __rt::draw_threshold32(rng, t) as u8;
+                            }
+                        }
+                    });
                 sweep.extend(quote! {
-                    // Usually no atom is in a hard cluster: then the singles are every atom,
-                    // in record order, and the loop needs no list.
-                    if g.#sing.len() == g.#lin.len() {
-                        for mi in 0..g.#lin.len() {
-                            let a = g.#lin[mi].idx as usize;
-                            let new = #draw(g, st, mi, st.#s[a] != 0, rng);
-                            st.#s[a] = new as u8;
-                        }
-                    } else {
-                        for &mi in &g.#sing {
-                            let mi = mi as usize;
-                            let a = g.#lin[mi].idx as usize;
-                            let new = #draw(g, st, mi, st.#s[a] != 0, rng);
-                            st.#s[a] = new as u8;
-                        }
+                    // The free atoms not in a hard cluster, class by class (see `__prepare`).
+                    for &(a, t) in &g.#fast0 {
+                        st.#s[a as usize] = __rt::draw_threshold32(rng, t) as u8;
+                    }
+                    #(#fast1_loops)*
+                    for &mi in &g.#rest {
+                        let mi = mi as usize;
+                        let a = g.#lin[mi].idx as usize;
+                        let new = #draw(g, st, mi, st.#s[a] != 0, rng);
+                        st.#s[a] = new as u8;
                     }
                 });
                 icm.extend(quote! {
