@@ -1,6 +1,8 @@
 //! One set of models, two engines, one assertion: the sampler that `mln!` generates against
 //! the interpreted runtime (grounding + Gibbs) and exact enumeration, on the shared examples.
 
+mod common;
+
 use mln_runtime::ground::{GroundOptions, ground};
 use mln_runtime::syntax::{ParseOptions, load_databases, parse_model};
 use mln_runtime::{GibbsConfig, exact, gibbs};
@@ -47,8 +49,7 @@ macro_rules! equivalent {
             let mut worst: (f64, String) = (0.0, String::new());
             for a in 0..net.n_atoms() {
                 let name = grounding.atom_name(a as u32).to_string();
-                let (pred, args) = name.split_once('(').unwrap();
-                let args: Vec<&str> = args.trim_end_matches(')').split(',').map(str::trim).collect();
+                let (pred, args) = common::split_atom(&name);
                 let got = compiled.by_name(pred, &args).unwrap_or_else(|| panic!("no atom {name}"));
                 assert!(
                     (got - oracle[a]).abs() < $tol && (interp[a] - oracle[a]).abs() < $tol,
@@ -290,12 +291,7 @@ fn linear_pair_and_generic_paths_agree_with_exact() {
     let mut worst = 0.0f64;
     for (a, want) in oracle.iter().enumerate() {
         let name = grounding.atom_name(a as u32).to_string();
-        let (pred, args) = name.split_once('(').unwrap();
-        let args: Vec<&str> = args
-            .trim_end_matches(')')
-            .split(',')
-            .map(str::trim)
-            .collect();
+        let (pred, args) = common::split_atom(&name);
         let got = compiled.by_name(pred, &args).unwrap();
         assert!(
             (got - want).abs() < 0.03,

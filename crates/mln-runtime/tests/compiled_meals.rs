@@ -4,6 +4,8 @@
 //! chains of either engine do not mix on `usesAnyForIn`, so marginals there are 0, 1/2 or 1 by
 //! chain and are not compared.)
 
+mod common;
+
 use mln_runtime::ground::{GroundOptions, ground};
 use mln_runtime::syntax::{ParseOptions, load_databases, parse_model};
 use mln_runtime::{GibbsConfig, gibbs};
@@ -46,12 +48,7 @@ fn meals_generated_equals_interpreted() {
     let mut worst = (0.0f64, String::new());
     for (a, &interp_p) in interp.iter().enumerate() {
         let name = grounding.atom_name(a as u32).to_string();
-        let (pred, args) = name.split_once('(').unwrap();
-        let args: Vec<&str> = args
-            .trim_end_matches(')')
-            .split(',')
-            .map(str::trim)
-            .collect();
+        let (pred, args) = common::split_atom(&name);
         let got = compiled.by_name(pred, &args).unwrap();
         assert!((0.0..=1.0).contains(&got), "{name}: {got}");
         if pred != "day" && pred != "timeT" {
