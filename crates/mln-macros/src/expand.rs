@@ -255,6 +255,50 @@ mod large {
     }
 
     #[test]
+    fn out_dir_models_are_read_from_out_dir_and_tracked() {
+        // What a build script that (re)learns a model does: write it into OUT_DIR, then
+        // `mln!(mod m = out_dir "x.mln", ..)` in the crate.
+        let dir = std::env::temp_dir().join(format!("mln-macros-outdir-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("table.mln");
+        std::fs::write(
+            &file,
+            "object = {Fork, Knife}\nobject(cluster, object!)\nhasLong(cluster)\n\
+             1.2 hasLong(c) ^ object(c, Knife)\n",
+        )
+        .unwrap();
+        let with = Env {
+            manifest_dir: Some(std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))),
+            out_dir: Some(dir.clone()),
+        };
+        let call = r#"mod table = out_dir "table.mln", query = [object]"#;
+        let out = expand(call.parse().unwrap(), &with).to_string();
+        assert!(!out.contains("compile_error"), "{out}");
+        assert!(out.contains("pub enum Object"));
+        // The file itself is tracked, so a build script rewriting it rebuilds the crate.
+        let tracked = format!("include_bytes ! ({:?})", file.to_string_lossy());
+        assert!(out.contains(&tracked), "{tracked} not in the expansion");
+        // An error in the written model names it as `$OUT_DIR/...`, with line and column.
+        std::fs::write(&file, "object(cluster, object!)\n1.2 object(c, Knife) ^\n").unwrap();
+        let out = expand(call.parse().unwrap(), &with).to_string();
+        assert!(
+            out.contains("compile_error") && out.contains("$OUT_DIR/table.mln:2:"),
+            "{out}"
+        );
+        // Without a build script there is no OUT_DIR: the error says so.
+        let without = Env {
+            out_dir: None,
+            ..with
+        };
+        let out = expand(call.parse().unwrap(), &without).to_string();
+        assert!(
+            out.contains("compile_error") && out.contains("OUT_DIR"),
+            "{out}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
     fn meals_expands_and_grows_linearly() {
         let text = std::fs::read_to_string(MEALS).unwrap();
         let dir = std::env::temp_dir().join(format!("mln-macros-large-{}", std::process::id()));
