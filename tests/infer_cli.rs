@@ -292,3 +292,18 @@ fn query_file() {
         ["Cancer(Ivan)", "Smokes(John)"]
     );
 }
+
+#[test]
+fn the_result_never_overwrites_an_input() {
+    let (model, db) = (tmp("guard.mln"), tmp("guard.db"));
+    std::fs::copy(examples(SMOKERS), &model).unwrap();
+    std::fs::copy(examples(SMOKERS_DB), &db).unwrap();
+    let before = std::fs::read(&db).unwrap();
+    let (m, d) = (model.to_str().unwrap(), db.to_str().unwrap());
+    for (target, what) in [(d, "the evidence file"), (m, "the model")] {
+        let (ok, _, err) = mlnc(&["infer", "-i", m, "-e", d, "-q", "Cancer", "-r", target]);
+        assert!(!ok);
+        assert!(err.contains(&format!("-r {target} is {what}")), "{err}");
+    }
+    assert_eq!(std::fs::read(&db).unwrap(), before);
+}

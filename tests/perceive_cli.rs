@@ -138,3 +138,32 @@ fn bad_input_is_a_clear_error() {
     ]);
     assert!(!out.status.success());
 }
+
+#[test]
+fn outputs_never_overwrite_the_capture_or_each_other() {
+    // A copy of a capture, so that a failure of the guard could not touch shared data.
+    let capture = tmp("guard.pcd");
+    std::fs::copy(data("milk.pcd"), &capture).unwrap();
+    let before = std::fs::read(&capture).unwrap();
+    let same = capture.parent().unwrap().join(".").join("guard.pcd");
+    let out = mlnc(&[capture.as_os_str(), "--labels".as_ref(), same.as_os_str()]);
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("--labels") && e.contains("is the capture"),
+        "{e}"
+    );
+    assert_eq!(std::fs::read(&capture).unwrap(), before);
+    let both = tmp("guard.out");
+    let out = mlnc(&[
+        capture.as_os_str(),
+        "-o".as_ref(),
+        both.as_os_str(),
+        "--png".as_ref(),
+        both.as_os_str(),
+    ]);
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("--png and -o are the same file"), "{e}");
+    assert!(!both.exists());
+}

@@ -216,6 +216,12 @@ pub fn run(args: &InferArgs) -> ExitCode {
 }
 
 fn run_inner(args: &InferArgs) -> Result<(), String> {
+    if let Some(result) = &args.result {
+        let mut inputs = vec![("model", args.input.as_path())];
+        inputs.extend(args.evidence.iter().map(|e| ("evidence file", e.as_path())));
+        inputs.extend(args.query_file.iter().map(|q| ("query file", q.as_path())));
+        super::output::check_outputs(&inputs, &[("-r", result)])?;
+    }
     let model =
         mln_syntax::load_model(&args.input, &ParseOptions::default()).map_err(|e| e.to_string())?;
     let worlds = load_worlds(&model, &args.evidence)?;

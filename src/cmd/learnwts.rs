@@ -10,7 +10,7 @@ use mln_runtime::learn::{LearnConfig, Learner, Method, Prior};
 use mln_syntax::{Database, Model, ParseOptions};
 use std::ffi::OsString;
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -109,19 +109,6 @@ pub fn run(args: &LearnwtsArgs) -> ExitCode {
     }
 }
 
-fn same_file(a: &Path, b: &Path) -> bool {
-    let canon = |p: &Path| {
-        p.canonicalize().ok().or_else(|| {
-            let parent = p.parent().filter(|q| !q.as_os_str().is_empty())?;
-            Some(parent.canonicalize().ok()?.join(p.file_name()?))
-        })
-    };
-    match (canon(a), canon(b)) {
-        (Some(x), Some(y)) => x == y,
-        _ => a == b,
-    }
-}
-
 fn config(args: &LearnwtsArgs) -> Result<LearnConfig, String> {
     let method = match (args.method, args.discriminative) {
         (Some(MethodArg::Cll), _) | (None, true) => Method::Cll,
@@ -177,12 +164,13 @@ fn load_worlds(model: &Model, files: &[PathBuf]) -> Result<Vec<Database>, String
 }
 
 fn learn(args: &LearnwtsArgs) -> Result<(), String> {
-    if same_file(&args.input, &args.output) {
-        return Err(format!(
-            "error: the output {} is the input file; choose another -o (the input is never overwritten)",
-            args.output.display()
-        ));
-    }
+    let mut inputs = vec![("input file", args.input.as_path())];
+    inputs.extend(
+        args.train
+            .iter()
+            .map(|t| ("training database", t.as_path())),
+    );
+    super::output::check_outputs(&inputs, &[("-o", &args.output)])?;
     let cfg = config(args)?;
     let start = Instant::now();
     let model =

@@ -4,4 +4,5 @@ pub mod alchemy_args;
 pub mod check;
 pub mod infer;
 pub mod learnwts;
+pub mod output;
 pub mod perceive;

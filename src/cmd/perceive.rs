@@ -103,6 +103,17 @@ pub fn run(args: &PerceiveArgs) -> ExitCode {
 }
 
 fn run_inner(args: &PerceiveArgs) -> Result<(), String> {
+    let mut inputs = vec![("capture", args.capture.as_path())];
+    inputs.extend(args.rgb.iter().map(|c| ("colour image", c.as_path())));
+    let outputs: Vec<(&str, &std::path::Path)> = [
+        ("-o", &args.output),
+        ("--png", &args.png),
+        ("--labels", &args.labels),
+    ]
+    .into_iter()
+    .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
+    .collect();
+    super::output::check_outputs(&inputs, &outputs)?;
     if let Some(s) = &args.scene {
         if !is_constant(s) {
             return Err(format!(
