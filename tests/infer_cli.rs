@@ -307,3 +307,46 @@ fn the_result_never_overwrites_an_input() {
     }
     assert_eq!(std::fs::read(&db).unwrap(), before);
 }
+
+#[test]
+fn max_seconds_bounds_a_long_run() {
+    let out = tmp("timed.result");
+    let o = out.to_str().unwrap();
+    let (m, d) = (examples(SMOKERS), examples(SMOKERS_DB));
+    // Alchemy's spelling, a run planned for far longer than the limit.
+    let (ok, _, err) = mlnc(&[
+        "infer",
+        "-i",
+        &m,
+        "-e",
+        &d,
+        "-q",
+        "Cancer",
+        "-r",
+        o,
+        "-p",
+        "-maxSteps",
+        "1000000000",
+        "-maxSeconds",
+        "0.3",
+    ]);
+    assert!(ok, "{err}");
+    assert!(err.contains("--max-seconds limit"), "{err}");
+    let got = parse_result(&std::fs::read_to_string(&out).unwrap());
+    assert!(!got.is_empty() && got.iter().all(|(_, p)| (0.0..=1.0).contains(p)));
+    let (ok, _, err) = mlnc(&[
+        "infer",
+        "-i",
+        &m,
+        "-e",
+        &d,
+        "-q",
+        "Cancer",
+        "--max-seconds",
+        "0",
+    ]);
+    assert!(
+        !ok && err.contains("not a positive number of seconds"),
+        "{err}"
+    );
+}

@@ -28,6 +28,7 @@ const ALCHEMY_FLAGS: &[(&str, &str)] = &[
     ("-numChains", "--chains"),
     ("-burnMinSteps", "--burn-in"),
     ("-burnMaxSteps", "--burn-max"),
+    ("-maxSeconds", "--max-seconds"),
     ("-mwsMaxSteps", "--max-flips"),
     ("-tries", "--tries"),
     ("-targetWt", "--target-cost"),
@@ -115,6 +116,11 @@ pub struct InferArgs {
     /// Stop sampling early once the Gelman-Rubin statistic of every atom is below this.
     #[arg(long = "convergence", value_name = "RHAT")]
     pub convergence: Option<f64>,
+    /// A wall-clock limit on burn-in and sampling, per world, checked between batches of
+    /// sweeps [-maxSeconds]. A run cut short by it depends on the machine's speed (a warning
+    /// says how many samples were taken); without it, a seed gives the same result file.
+    #[arg(long = "max-seconds", value_name = "SECONDS", value_parser = positive_seconds)]
+    pub max_seconds: Option<f64>,
     /// Stop sampling early at R-hat < 1.05 [-testConvergence].
     #[arg(long = "test-convergence")]
     pub test_convergence: bool,
@@ -174,6 +180,7 @@ impl InferArgs {
             chains: self.chains.max(1),
             seed: self.seed as u64,
             convergence: self.convergence.or(self.test_convergence.then_some(1.05)),
+            max_seconds: self.max_seconds,
             ..GibbsConfig::default()
         };
         if self.map || self.map_all {
@@ -201,6 +208,14 @@ impl InferArgs {
                 sample_sat,
             })
         }
+    }
+}
+
+/// `--max-seconds`: a positive, finite number of seconds.
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x > 0.0 && x.is_finite() => Ok(x),
+        _ => Err(format!("`{s}` is not a positive number of seconds")),
     }
 }
 
@@ -260,6 +275,20 @@ fn run_inner(args: &InferArgs) -> Result<(), String> {
                 }
             })?;
         bar.finish();
+        if let (Some(limit), Some(n)) = (args.max_seconds, r.samples) {
+            if n < args.samples {
+                let why = if args.convergence.is_some() || args.test_convergence {
+                    "at convergence or the time limit".to_string()
+                } else {
+                    format!("at the --max-seconds limit ({limit} s)")
+                };
+                eprintln!(
+                    "warning: world {}: sampling stopped {why} after {n} of {} samples per chain; a run cut short by time depends on the machine's speed",
+                    w + 1,
+                    args.samples
+                );
+            }
+        }
         if args.verbose {
             let net = &r.grounding.network;
             eprintln!(

@@ -7,6 +7,7 @@
 
 use crate::rng::Rng;
 use rayon::prelude::*;
+use std::time::{Duration, Instant};
 
 /// Sampling schedule and seed. `samples` and `burn_in` count sweeps per chain (Alchemy's
 /// `-maxSteps` and `-burnMinSteps`), `chains` is Alchemy's `-numChains`.
@@ -27,6 +28,11 @@ pub struct GibbsConfig {
     pub check_every: usize,
     /// Flips allowed to find each chain's initial state satisfying the hard formulas.
     pub init_max_flips: usize,
+    /// A wall-clock limit on burn-in and sampling together (Alchemy's `-maxSeconds`),
+    /// checked between batches; at least one batch is always tallied. When the limit cuts a
+    /// run short, how many sweeps were tallied, and so the result, depends on the machine's
+    /// speed: runs are reproducible only without a limit or when it is not reached.
+    pub max_seconds: Option<f64>,
 }
 
 impl Default for GibbsConfig {
@@ -39,6 +45,7 @@ impl Default for GibbsConfig {
             convergence: None,
             check_every: 100,
             init_max_flips: 1_000_000,
+            max_seconds: None,
         }
     }
 }
@@ -97,8 +104,12 @@ where
         .collect::<Result<_, E>>()?;
     let total = (cfg.burn_in + cfg.samples) as u64;
     let batch = cfg.check_every.max(1);
+    let deadline = cfg
+        .max_seconds
+        .and_then(|s| Instant::now().checked_add(Duration::try_from_secs_f64(s.max(0.0)).ok()?));
+    let out_of_time = || deadline.is_some_and(|d| Instant::now() >= d);
     let mut done = 0usize;
-    while done < cfg.burn_in {
+    while done < cfg.burn_in && !out_of_time() {
         let m = batch.min(cfg.burn_in - done);
         chains.par_iter_mut().for_each(|(c, rng, _)| {
             for _ in 0..m {
@@ -130,6 +141,9 @@ where
             if cfg.convergence.is_some_and(|t| r < t) && sampled >= batch.max(2) {
                 break;
             }
+        }
+        if out_of_time() {
+            break;
         }
     }
     let denom = (sampled * k).max(1) as f64;
@@ -177,4 +191,49 @@ pub fn gelman_rubin<'a>(chains: impl Iterator<Item = &'a [u64]> + Clone, n: usiz
         worst = worst.max(r);
     }
     worst
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A chain over one variable that flips every step.
+    struct Flip(bool);
+
+    impl Chain for Flip {
+        fn step(&mut self, _: &mut Rng) {
+            self.0 = !self.0;
+        }
+        fn tally(&self, counts: &mut [u64]) {
+            counts[0] += self.0 as u64;
+        }
+    }
+
+    #[test]
+    fn a_time_limit_ends_a_run_that_would_not_end() {
+        // Burn-in and sampling planned far beyond any test's patience: the limit ends both,
+        // and one batch is still tallied, so the marginal is defined.
+        let cfg = GibbsConfig {
+            samples: usize::MAX / 4,
+            burn_in: usize::MAX / 4,
+            check_every: 10,
+            chains: 2,
+            max_seconds: Some(0.05),
+            ..Default::default()
+        };
+        let r: Result<_, ()> = run_chains(&cfg, 1, |_, _| Ok(Flip(false)), None);
+        let m = r.unwrap();
+        assert!(m.samples >= 10 && m.samples % 10 == 0 && m.samples < cfg.samples);
+        assert!((m.probs[0] - 0.5).abs() < 1e-9, "{}", m.probs[0]);
+        // Without a limit, the plan is followed exactly.
+        let cfg = GibbsConfig {
+            samples: 30,
+            burn_in: 5,
+            check_every: 10,
+            max_seconds: None,
+            ..cfg
+        };
+        let r: Result<_, ()> = run_chains(&cfg, 1, |_, _| Ok(Flip(false)), None);
+        assert_eq!(r.unwrap().samples, 30);
+    }
 }

@@ -62,6 +62,9 @@ pub struct WorldResult {
     pub atoms: Vec<(String, f64)>,
     /// The grounding (network, atom names, figures).
     pub grounding: Grounding,
+    /// Tallied sweeps (or MC-SAT steps) per chain, for the sampling methods: fewer than
+    /// planned when a convergence test or a time limit stopped the run.
+    pub samples: Option<usize>,
 }
 
 /// Grounds `model` on `db` and runs `method`.
@@ -74,10 +77,19 @@ pub fn infer_world(
 ) -> Result<WorldResult, InferError> {
     let grounding = ground(model, db, opts)?;
     let net = &grounding.network;
+    let mut samples = None;
     let probs: Vec<f64> = match method {
         Method::Exact { limit } => exact(net, *limit)?.marginals.probs,
-        Method::Gibbs(cfg) => gibbs_with_progress(net, cfg, progress)?.probs,
-        Method::McSat(cfg) => mc_sat_with_progress(net, cfg, progress)?.probs,
+        Method::Gibbs(cfg) => {
+            let m = gibbs_with_progress(net, cfg, progress)?;
+            samples = Some(m.samples);
+            m.probs
+        }
+        Method::McSat(cfg) => {
+            let m = mc_sat_with_progress(net, cfg, progress)?;
+            samples = Some(m.samples);
+            m.probs
+        }
         Method::Map(cfg) => {
             let m = max_walk_sat(net, cfg);
             if m.hard_violations > 0 {
@@ -96,7 +108,11 @@ pub fn infer_world(
         .map(|&a| (grounding.atom_name(a).to_string(), probs[a as usize]))
         .collect();
     atoms.sort_by(|a, b| natural_cmp(&a.0, &b.0));
-    Ok(WorldResult { atoms, grounding })
+    Ok(WorldResult {
+        atoms,
+        grounding,
+        samples,
+    })
 }
 
 /// Compares strings with runs of digits compared as numbers (`P2` < `P10`).
