@@ -307,3 +307,54 @@ fn linear_pair_and_generic_paths_agree_with_exact() {
         net.n_atoms()
     );
 }
+
+// Two `!` predicates: pair tables between blocks of different predicates (the same cluster and
+// neighbours), next to a single atom that reads both.
+mln_runtime::mln!(mod two_blocks {
+    object = {Cup, Plate, Fork}
+    spot = {Table, Shelf}
+    object(item, object!)
+    place(item, spot!)
+    near(item, item)
+    moved(item)
+    0.7 object(x, Cup) ^ place(x, Shelf)
+    -0.4 object(x, Plate) ^ place(x, Shelf)
+    0.9 near(x, y) ^ place(x, Table) ^ object(y, Fork)
+    0.5 near(x, y) ^ place(x, s) ^ place(y, s)
+    1.2 moved(x) => place(x, Shelf)
+    -0.3 moved(x)
+}, query = [object, place, moved]);
+
+#[test]
+fn pair_tables_between_two_block_predicates_agree_with_exact() {
+    use two_blocks::{Evidence, Near, Object, ObjectAtom};
+    let mut ev = Evidence::new();
+    let it: Vec<two_blocks::Item> = (0..3).map(|i| ev.item(&format!("I{i}"))).collect();
+    for (x, y) in [(0, 1), (1, 2), (2, 1)] {
+        ev.assert(Near(it[x], it[y]));
+    }
+    ev.deny(ObjectAtom(it[1], Object::Cup));
+    let model = parse_model(
+        two_blocks::SOURCE,
+        "two_blocks.mln",
+        &ParseOptions::default(),
+    )
+    .unwrap();
+    let db = ev.to_database(&model).unwrap();
+    let opts = GroundOptions {
+        queries: vec!["object".into(), "place".into(), "moved".into()],
+        ..Default::default()
+    };
+    let grounding = ground(&model, &db, &opts).unwrap();
+    let oracle = exact(&grounding.network, 1 << 22).unwrap().marginals.probs;
+    let compiled = two_blocks::Model::new().gibbs(&ev, &cfg(5));
+    for (a, want) in oracle.iter().enumerate() {
+        let name = grounding.atom_name(a as u32).to_string();
+        let (pred, args) = common::split_atom(&name);
+        let got = compiled.by_name(pred, &args).unwrap();
+        assert!(
+            (got - want).abs() < 0.03,
+            "{name}: exact {want:.4} generated {got:.4}"
+        );
+    }
+}
