@@ -189,6 +189,13 @@ fn learn(args: &LearnwtsArgs) -> Result<(), String> {
         b
     });
     let verbose = args.verbose;
+    // Sampled (MC-SAT) learning cannot evaluate the conditional likelihood; it reports the
+    // query variables' pseudo-log-likelihood.
+    let objective_name = if learner.is_sampled() {
+        "objective (pseudo-log-likelihood of the query atoms; MC-SAT steps)"
+    } else {
+        "objective"
+    };
     let result = learner.optimise_with(|it| {
         if verbose {
             let line = format!(
@@ -218,7 +225,7 @@ fn learn(args: &LearnwtsArgs) -> Result<(), String> {
     let stats = learner.stats();
     eprintln!(
         "learned {} weights ({:?}) from {} world(s) in {:.3} s (counting {:.3} s, {} count differences); \
-         {} iterations, {} evaluations, objective {:.6}, gradient norm {:.2e} ({:?}); wrote {}",
+         {} iterations, {} evaluations, {objective_name} {:.6}, gradient norm {:.2e} ({:?}); wrote {}",
         learner.parameters().len(),
         cfg.method,
         stats.worlds,

@@ -718,9 +718,14 @@ impl Learner {
     }
 
     /// Sampled learning: diagonal Newton steps on MC-SAT gradients (Alchemy's approach).
+    /// The conditional likelihood itself would need the partition function, so the objective
+    /// reported (per iteration and in the result) is [`Learner::objective`]'s: the query
+    /// variables' pseudo-log-likelihood plus the log-prior, at the current weights.
     fn optimise_sampled(&mut self, observe: &mut dyn FnMut(&Iteration)) -> LearnResult {
         let params = self.parameters();
         let mut w = self.parameter_weights();
+        let mut scratch = vec![0.0; w.len()];
+        let mut f = self.objective(&w, &mut scratch);
         let sc = self.cfg.sampled.clone();
         let mut gnorm = f64::NAN;
         let mut done = 0;
@@ -747,9 +752,10 @@ impl Learner {
             }
             gnorm = g.iter().map(|x| x * x).sum::<f64>().sqrt();
             done = it + 1;
+            f = self.objective(&w, &mut scratch);
             observe(&Iteration {
                 iteration: done,
-                f: f64::NAN,
+                f: -f,
                 gradient_norm: gnorm,
                 evaluations: done,
             });
@@ -758,10 +764,10 @@ impl Learner {
             self.slots[h.0].as_mut().expect("live").weight = wi;
         }
         LearnResult {
-            objective: f64::NAN,
+            objective: f,
             minimum: Minimum {
                 x: w,
-                f: f64::NAN,
+                f: -f,
                 gradient_norm: gnorm,
                 iterations: done,
                 evaluations: done,

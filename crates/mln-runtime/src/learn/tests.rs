@@ -541,8 +541,18 @@ fn cll_with_linked_query_atoms_samples_the_exact_gradient() {
         samples: 100,
         ..SampledConfig::default()
     };
-    l.optimise();
+    let mut reported = Vec::new();
+    let r = l.optimise_with(|it| reported.push(it.f));
     assert!(l.parameter_weights().iter().all(|w| w.is_finite()));
+    // The reported objective is the pseudo-likelihood at the learned weights, every
+    // iteration's value finite.
+    assert_eq!(reported.len(), 20);
+    assert!(reported.iter().all(|f| f.is_finite()), "{reported:?}");
+    let mut g = vec![0.0; np];
+    let w = l.parameter_weights();
+    assert_eq!(r.objective, l.objective(&w, &mut g));
+    assert_eq!(r.minimum.f, -r.objective);
+    assert_eq!(*reported.last().unwrap(), r.minimum.f);
 }
 
 // ---------------------------------------------------------------------------------------------
