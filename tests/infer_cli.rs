@@ -350,3 +350,34 @@ fn max_seconds_bounds_a_long_run() {
         "{err}"
     );
 }
+
+#[test]
+fn adaptive_burn_in_is_reproducible() {
+    let (m, d) = (examples(SMOKERS), examples(SMOKERS_DB));
+    let args = [
+        "infer",
+        "-i",
+        &m,
+        "-e",
+        &d,
+        "-q",
+        "Cancer",
+        "-p",
+        "-numChains",
+        "3",
+        "-burnMinSteps",
+        "10",
+        "-burnMaxSteps",
+        "3000",
+        "-maxSteps",
+        "2000",
+        "-seed",
+        "4",
+    ];
+    let (ok, first, err) = mlnc(&args);
+    assert!(ok, "{err}");
+    let (_, second, _) = mlnc(&args);
+    assert_eq!(first, second);
+    let got = parse_result(&first);
+    assert!(!got.is_empty() && got.iter().all(|(_, p)| (0.0..=1.0).contains(p)));
+}

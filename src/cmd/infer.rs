@@ -103,9 +103,10 @@ pub struct InferArgs {
     /// Burn-in steps per chain [-burnMinSteps].
     #[arg(long = "burn-in", default_value_t = 100)]
     pub burn_in: usize,
-    /// Accepted for Alchemy compatibility; burn-in is exactly `--burn-in` steps
+    /// Burn-in may continue past `--burn-in`, up to this many steps, until the chains agree
+    /// (Gelman-Rubin below `--convergence`, 1.05 by default; needs 2+ chains)
     /// [-burnMaxSteps].
-    #[arg(long = "burn-max", hide = true)]
+    #[arg(long = "burn-max", value_name = "STEPS")]
     pub burn_max: Option<usize>,
     /// Chains, run in parallel [-numChains].
     #[arg(long = "chains", default_value_t = 2)]
@@ -181,6 +182,7 @@ impl InferArgs {
             seed: self.seed as u64,
             convergence: self.convergence.or(self.test_convergence.then_some(1.05)),
             max_seconds: self.max_seconds,
+            burn_in_max: self.burn_max,
             ..GibbsConfig::default()
         };
         if self.map || self.map_all {

@@ -28,6 +28,10 @@ pub struct GibbsConfig {
     pub check_every: usize,
     /// Flips allowed to find each chain's initial state satisfying the hard formulas.
     pub init_max_flips: usize,
+    /// Burn-in beyond `burn_in` sweeps, up to this many in all, until the chains agree
+    /// (Alchemy's `-burnMaxSteps`): their Gelman-Rubin statistic over the burn-in sweeps past
+    /// `burn_in` falls below `convergence` (1.05 if unset). Needs two or more chains.
+    pub burn_in_max: Option<usize>,
     /// A wall-clock limit on burn-in and sampling together (Alchemy's `-maxSeconds`),
     /// checked between batches; at least one batch is always tallied. When the limit cuts a
     /// run short, how many sweeps were tallied, and so the result, depends on the machine's
@@ -45,6 +49,7 @@ impl Default for GibbsConfig {
             convergence: None,
             check_every: 100,
             init_max_flips: 1_000_000,
+            burn_in_max: None,
             max_seconds: None,
         }
     }
@@ -121,6 +126,31 @@ where
             p(done as u64, total);
         }
     }
+    // Adaptive burn-in: tallied only to test agreement, then forgotten.
+    if let Some(max) = cfg.burn_in_max.filter(|_| k >= 2) {
+        let threshold = cfg.convergence.unwrap_or(1.05);
+        let mut extra = 0usize;
+        while done < max && !out_of_time() {
+            let m = batch.min(max - done);
+            chains.par_iter_mut().for_each(|(c, rng, counts)| {
+                for _ in 0..m {
+                    c.step(rng);
+                    c.tally(counts);
+                }
+            });
+            done += m;
+            extra += m;
+            if let Some(p) = progress {
+                p(done as u64, total);
+            }
+            if gelman_rubin(chains.iter().map(|c| c.2.as_slice()), extra) < threshold {
+                break;
+            }
+        }
+        for (_, _, counts) in &mut chains {
+            counts.iter_mut().for_each(|c| *c = 0);
+        }
+    }
     let mut sampled = 0usize;
     let mut rhat = None;
     while sampled < cfg.samples {
@@ -133,7 +163,7 @@ where
         });
         sampled += m;
         if let Some(p) = progress {
-            p((cfg.burn_in + sampled) as u64, total);
+            p((done + sampled) as u64, total.max((done + sampled) as u64));
         }
         if k >= 2 {
             let r = gelman_rubin(chains.iter().map(|c| c.2.as_slice()), sampled);
@@ -235,5 +265,51 @@ mod tests {
         };
         let r: Result<_, ()> = run_chains(&cfg, 1, |_, _| Ok(Flip(false)), None);
         assert_eq!(r.unwrap().samples, 30);
+    }
+
+    #[test]
+    fn adaptive_burn_in_stops_when_chains_agree() {
+        // Chains that agree at once (every chain flips in step): the extra burn-in stops
+        // after its first batch. Sweeps are counted through the progress callback.
+        let swept = std::sync::atomic::AtomicU64::new(0);
+        let seen = |done: u64, _: u64| {
+            swept.fetch_max(done, std::sync::atomic::Ordering::Relaxed);
+        };
+        let cfg = GibbsConfig {
+            samples: 20,
+            burn_in: 10,
+            burn_in_max: Some(1_000_000),
+            check_every: 10,
+            chains: 3,
+            ..Default::default()
+        };
+        let r: Result<_, ()> = run_chains(&cfg, 1, |_, _| Ok(Flip(false)), Some(&seen));
+        assert_eq!(r.unwrap().samples, 20);
+        assert_eq!(
+            swept.load(std::sync::atomic::Ordering::Relaxed),
+            10 + 10 + 20
+        );
+        // Chains that never agree (one stuck true, the others stuck false): burn-in runs to
+        // its maximum.
+        struct Stuck(bool);
+        impl Chain for Stuck {
+            fn step(&mut self, _: &mut Rng) {}
+            fn tally(&self, counts: &mut [u64]) {
+                counts[0] += self.0 as u64;
+            }
+        }
+        let swept = std::sync::atomic::AtomicU64::new(0);
+        let seen = |done: u64, _: u64| {
+            swept.fetch_max(done, std::sync::atomic::Ordering::Relaxed);
+        };
+        let cfg = GibbsConfig {
+            burn_in_max: Some(200),
+            ..cfg
+        };
+        let r: Result<_, ()> = run_chains(&cfg, 1, |i, _| Ok(Stuck(i == 0)), Some(&seen));
+        let m = r.unwrap();
+        assert_eq!(swept.load(std::sync::atomic::Ordering::Relaxed), 200 + 20);
+        // The burn-in tallies are forgotten: chain 0 alone is true in the samples.
+        assert!((m.probs[0] - 1.0 / 3.0).abs() < 1e-12, "{}", m.probs[0]);
     }
 }
