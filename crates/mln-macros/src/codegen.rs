@@ -1405,7 +1405,7 @@ impl<'m> Gen<'m> {
                         r[2 * #np] = __items.len() as u32;
                         let __gen = r[2 * #np] > __start || g.#hc[i] != 0;
                         #lin_atom
-                        __meta.push(#mty { idx: g.#unk[i], i: i as u32, stride: __stride, r, args: g.#uarg[i], hc: g.#hc[i] });
+                        __meta.push(#mty { i: i as u32, stride: __stride, r, args: g.#uarg[i], hc: g.#hc[i] });
                     }
                     g.#items = __items;
                     g.#meta = __meta;
@@ -1432,11 +1432,11 @@ impl<'m> Gen<'m> {
             let k = self.soft_slots(pi).len();
             let a = p.args.len();
             out.extend(quote! {
-                /// What the generic part of an update reads, together: the atom's dense index,
-                /// the strides of its full threshold table, the ranges of its cached generic
+                /// What the generic part of an update reads, together: the atom's index among
+                /// the unknown atoms, the strides of its full threshold table, the ranges of its cached generic
                 /// groundings per dynamic plan, its arguments and constant hard flags.
                 #[derive(Clone, Copy, Debug)]
-                struct #mty { idx: u32, i: u32, stride: [u32; #k], r: [u32; 2 * #np + 1], args: [u32; #a], hc: u8 }
+                struct #mty { i: u32, stride: [u32; #k], r: [u32; 2 * #np + 1], args: [u32; #a], hc: u8 }
             });
             if p.block.is_none() {
                 let lty = format_ident!("__L{}", pi);
