@@ -785,6 +785,17 @@ impl<'m> Gen<'m> {
                         .extend(quote! { #lin: Vec::new(), #lgrp: Vec::new(), #lent: Vec::new(), });
                 } else {
                     let nb = self.lin_partners(pi).len();
+                    let lin = format_ident!("lin_{}", pi);
+                    let lgrp = format_ident!("lgrp_{}", pi);
+                    let lent = format_ident!("lent_{}", pi);
+                    let lany = format_ident!("lany_{}", pi);
+                    let lty = format_ident!("__L{}", pi);
+                    fields.extend(quote! {
+                        #lin: Vec<#lty>, #lgrp: Vec<__rt::LinearGroup>, #lent: Vec<u32>, #lany: Vec<u8>,
+                    });
+                    prep_fill.extend(quote! {
+                        #lin: Vec::new(), #lgrp: Vec::new(), #lent: Vec::new(), #lany: Vec::new(),
+                    });
                     let agen = format_ident!("agen_{}", pi);
                     let bgen = format_ident!("bgen_{}", pi);
                     let pr = format_ident!("pr_{}", pi);
@@ -1048,6 +1059,32 @@ impl<'m> Gen<'m> {
         out.into_iter().collect()
     }
 
+    /// The partners of query predicate `pi` whose atoms its linear groups read bit by bit:
+    /// every partner of a single atom's predicate; the non-`!` partners of a `!` predicate
+    /// (its `!` partners go to pair tables).
+    fn group_partners(&self, pi: usize) -> Vec<usize> {
+        if self.preds[pi].block.is_none() {
+            return self.lin_partners(pi);
+        }
+        let mut out = BTreeSet::new();
+        for pl in self.dyn_plans(pi) {
+            if !self.linear_ok(pl) {
+                continue;
+            }
+            let plan = &self.plans[pl];
+            for (j, o) in self.forms[plan.f].occs.iter().enumerate() {
+                if j != plan.k
+                    && !plan.guards.contains(&j)
+                    && self.preds[o.pred].query
+                    && self.preds[o.pred].block.is_none()
+                {
+                    out.insert(o.pred);
+                }
+            }
+        }
+        out.into_iter().collect()
+    }
+
     /// Whether query predicate `pi` (not a block) has full threshold tables: not when a
     /// formula family with per-member weights touches it (no finite set of log-odds to
     /// tabulate for its generic groundings).
@@ -1085,9 +1122,18 @@ impl<'m> Gen<'m> {
             let mut free = TokenStream::new();
             let is_block = p.block.is_some();
             let partners = self.lin_partners(pi);
+            let groups = self.group_partners(pi);
             let slots = self.soft_slots(pi);
-            // Maps a partner predicate (run time `q`) to its slot.
-            let qk_arms = partners
+            // Maps a partner predicate (run time `q`) to its slot: for a `!` predicate, its
+            // pair-table partners first, then its group partners (offset by `npair`).
+            let npair = if is_block { partners.len() } else { 0 };
+            let mut all = if is_block {
+                partners.clone()
+            } else {
+                Vec::new()
+            };
+            all.extend(&groups);
+            let qk_arms = all
                 .iter()
                 .enumerate()
                 .map(|(qk, &q)| quote! { #q => Some(#qk), });
@@ -1100,7 +1146,7 @@ impl<'m> Gen<'m> {
                 {
                     let r = 2 * j + part;
                     fill.extend(quote! { r[#r] = __items.len() as u32; });
-                    if part == 0 && self.linear_ok(pl) && !partners.is_empty() {
+                    if part == 0 && self.linear_ok(pl) && !all.is_empty() {
                         // A grounding whose one other unknown atom `u` is a partner's: its
                         // count is `d0 + b * u`, found by evaluating with `u` false and true.
                         let plan = &self.plans[pl];
@@ -1127,11 +1173,15 @@ impl<'m> Gen<'m> {
                         let record = if is_block {
                             let bof = format_ident!("bof_{}", pi);
                             quote! {
-                                let (bq, s0q, lq, loc) = __blk_of(&g, q, idx);
-                                // An atom of the block itself is false while the block is
-                                // drawn: only `d0` counts.
-                                if !(q == #pi && bq == g.#bof[i]) {
-                                    __pt.add(qk, bq, s0q, lq, __ol, loc, i as u32 - __os0, w * b as f64);
+                                if qk < #npair {
+                                    let (bq, s0q, lq, loc) = __blk_of(&g, q, idx);
+                                    // An atom of the block itself is false while the block is
+                                    // drawn: only `d0` counts.
+                                    if !(q == #pi && bq == g.#bof[i]) {
+                                        __pt.add(qk, bq, s0q, lq, __ol, loc, i as u32 - __os0, w * b as f64);
+                                    }
+                                } else {
+                                    __lp.push(qk - #npair, idx, 0, w * b as f64);
                                 }
                                 let _ = ie;
                             }
@@ -1304,8 +1354,21 @@ impl<'m> Gen<'m> {
                 let pt = format_ident!("pt_{}", pi);
                 let blk = format_ident!("blk_{}", pi);
                 let bof = format_ident!("bof_{}", pi);
+                let lin = format_ident!("lin_{}", pi);
+                let lgrp = format_ident!("lgrp_{}", pi);
+                let lent = format_ident!("lent_{}", pi);
+                let lany = format_ident!("lany_{}", pi);
+                let lty = format_ident!("__L{}", pi);
+                let ng = groups.len();
+                let ng1 = ng + 1;
                 (
                     quote! {
+                        let mut __lp = __rt::LinearPacker::default();
+                        let mut __lin: Vec<#lty> = Vec::with_capacity(g.#unk.len());
+                        let mut __lgrp: Vec<__rt::LinearGroup> = Vec::new();
+                        let mut __lent: Vec<u32> = Vec::new();
+                        let mut __lany: Vec<u8> = Vec::with_capacity(g.#blk.len());
+                        let mut __bgrp = false;
                         let mut __pt = __rt::PairTables::default();
                         let mut __pairs: [Vec<[u32; 3]>; #nq] = Default::default();
                         let mut __pr: [Vec<u32>; #nq] = ::std::array::from_fn(|_| vec![0u32]);
@@ -1317,14 +1380,25 @@ impl<'m> Gen<'m> {
                         __lbase.push(g.#base[i] + __aw);
                         __agen.push(__gen as u8);
                         __bany |= __gen;
+                        // Neighbours outside blocks: log-odds groups, as for single atoms.
+                        let __le0 = __lent.len() as u32;
+                        let lr = __lp.pack::<#ng1>(&mut __lgrp, &mut __lent);
+                        __bgrp |= lr[#ng] > lr[0];
+                        __lin.push(#lty { idx: g.#unk[i], zero: u32::MAX, le0: __le0, generic: __gen as u32, lr });
                         if i as u32 + 1 == __os0 + __ol {
                             __pt.flush(__ol, &mut __pairs);
                             for (pr, pairs) in __pr.iter_mut().zip(&__pairs) { pr.push(pairs.len() as u32); }
                             __bgen.push(__bany as u8);
                             __bany = false;
+                            __lany.push(__bgrp as u8);
+                            __bgrp = false;
                         }
                     },
                     quote! {
+                        g.#lin = __lin;
+                        g.#lgrp = __lgrp;
+                        g.#lent = __lent;
+                        g.#lany = __lany;
                         g.#agen = __agen;
                         g.#bgen = __bgen;
                         g.#pr = __pr;
@@ -1438,9 +1512,9 @@ impl<'m> Gen<'m> {
                 #[derive(Clone, Copy, Debug)]
                 struct #mty { i: u32, stride: [u32; #k], r: [u32; 2 * #np + 1], args: [u32; #a], hc: u8 }
             });
-            if p.block.is_none() {
+            {
                 let lty = format_ident!("__L{}", pi);
-                let nq1 = self.lin_partners(pi).len() + 1;
+                let nq1 = self.group_partners(pi).len() + 1;
                 out.extend(quote! {
                     /// What the fast path of an update reads: the atom's state index, its
                     /// threshold-table entry with every linear neighbour false (`u32::MAX`: no
@@ -1781,19 +1855,6 @@ impl<'m> Gen<'m> {
                     ([#(#ns),*], __dx, h)
                 }
             });
-            if p.block.is_some() {
-                out.extend(quote! {
-                    /// The generic groundings' part of the log-odds of block atom `i` (the
-                    /// constant and pairwise parts are `lbase` and the pair tables), and its
-                    /// hard flags.
-                    #[inline(always)]
-                    fn #delta(g: &__Ground, st: &__State, i: usize) -> (f64, u8) {
-                        let ([#(#ns),*], __dx, h) = #counts(g, st, g.#mpos[i] as usize);
-                        (#sum, h)
-                    }
-                });
-                continue;
-            }
             let lin = format_ident!("lin_{}", pi);
             let lgrp = format_ident!("lgrp_{}", pi);
             let lent = format_ident!("lent_{}", pi);
@@ -1804,7 +1865,7 @@ impl<'m> Gen<'m> {
             // Sums of neighbour bits per group, per partner predicate's state.
             let walk = |field: TokenStream, acc_ty: TokenStream| {
                 let loops = self
-                    .lin_partners(pi)
+                    .group_partners(pi)
                     .into_iter()
                     .enumerate()
                     .map(|(qk, q)| {
@@ -1827,6 +1888,23 @@ impl<'m> Gen<'m> {
                     acc
                 }
             };
+            let lwe_body = walk(quote! { we }, quote! { f64 });
+            if p.block.is_some() {
+                out.extend(quote! {
+                    /// The generic groundings' part of the log-odds of block atom `i` (the
+                    /// constant and pairwise parts are `lbase` and the pair tables), and its
+                    /// hard flags.
+                    #[inline(always)]
+                    fn #delta(g: &__Ground, st: &__State, i: usize) -> (f64, u8) {
+                        let ([#(#ns),*], __dx, h) = #counts(g, st, g.#mpos[i] as usize);
+                        (#sum, h)
+                    }
+                    /// The log-odds groups of block atom `l`'s neighbours outside blocks.
+                    #[inline(always)]
+                    fn #lwe(g: &__Ground, st: &__State, l: &#lty) -> f64 { #lwe_body }
+                });
+                continue;
+            }
             let lie_body = walk(quote! { ie }, quote! { i32 });
             let lwe_body = walk(quote! { we }, quote! { f64 });
             out.extend(quote! {
@@ -2310,6 +2388,9 @@ impl<'m> Gen<'m> {
                 let pr = format_ident!("pr_{}", pi);
                 let pairs = format_ident!("pairs_{}", pi);
                 let pt = format_ident!("pt_{}", pi);
+                let lany = format_ident!("lany_{}", pi);
+                let lin = format_ident!("lin_{}", pi);
+                let lwe = format_ident!("__lwe_{}", pi);
                 let pair_loops: TokenStream = self
                     .lin_partners(pi)
                     .into_iter()
@@ -2348,6 +2429,11 @@ impl<'m> Gen<'m> {
                             let e = &mut scratch[..l];
                             e.copy_from_slice(&g.#lbase[s0..s0 + l]);
                             #pair_loops
+                            if g.#lany[b] != 0 {
+                                for (j, x) in e.iter_mut().enumerate() {
+                                    *x += #lwe(g, st, &g.#lin[s0 + j]);
+                                }
+                            }
                             if g.#bgen[b] != 0 {
                                 let mut need = 0usize;
                                 let mut needed = 0usize;

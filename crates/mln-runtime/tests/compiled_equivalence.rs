@@ -243,9 +243,9 @@ fn families_and_blocks() {
 
 // Every path of the generated update in one model: linear neighbours of a single atom (same
 // and other predicates, asymmetric pairs, a `!` partner read bit by bit), pair tables between
-// blocks (a family with per-member weights, and a block shortened by evidence), generic
-// groundings (three unknown atoms, an `EXIST`, a block atom with a single partner), and a hard
-// formula tying atoms into clusters.
+// blocks (a family with per-member weights, and a block shortened by evidence), log-odds
+// groups of block atoms whose neighbour is a single atom, generic groundings (three unknown
+// atoms, an `EXIST`), and a hard formula tying atoms into clusters.
 mln_runtime::mln!(mod mixed {
     kind = {A, B, C}
     label(item, kind!)
