@@ -69,27 +69,38 @@ pub fn soft_cost(net: &GroundNetwork, values: &[bool]) -> (f64, usize) {
     (cost, hard)
 }
 
-/// Runs MaxWalkSAT on `net`.
+/// A search from `values` whose cost is MaxWalkSAT's: the weight of violated soft factors and
+/// biases, hard factors costing more than all of them together.
+fn weighted_search(net: &GroundNetwork, values: Vec<bool>) -> Search<'_> {
+    let hard_cost = net.soft_weight_sum() + 1.0;
+    let mut s = Search::new(State::new(net, values));
+    for f in 0..net.n_factors() {
+        s.cost[f] = if net.is_hard(f) {
+            hard_cost
+        } else {
+            net.weight(f)
+        };
+    }
+    for a in 0..net.n_atoms() {
+        s.atom_cost[a] = net.bias(a as u32).abs();
+    }
+    s.reset();
+    s
+}
+
+/// Runs MaxWalkSAT on `net`, then a greedy descent from the best state found.
+///
+/// The descent matters when most soft factors stay violated at the optimum (a `!` block
+/// satisfies one of its values' formulas at a time): WalkSAT must flip an atom of the violated
+/// clause it picks, even when that costs more than it gains, so it wanders; the best state it
+/// met is then polished to a local optimum of single moves (flips and block swaps).
 pub fn max_walk_sat(net: &GroundNetwork, cfg: &MaxWalkSatConfig) -> MapState {
     let mut rng = Rng::new(cfg.seed);
-    let hard_cost = net.soft_weight_sum() + 1.0;
     let mut best: Option<(f64, Vec<bool>)> = None;
     let mut flips = 0u64;
+    let eps = 1e-9 * (1.0 + net.soft_weight_sum());
     'tries: for _ in 0..cfg.tries.max(1) {
-        let st = State::new(net, random_values(net, &mut rng));
-        let mut s = Search::new(st);
-        for f in 0..net.n_factors() {
-            s.cost[f] = if net.is_hard(f) {
-                hard_cost
-            } else {
-                net.weight(f)
-            };
-        }
-        for a in 0..net.n_atoms() {
-            s.atom_cost[a] = net.bias(a as u32).abs();
-        }
-        s.reset();
-        let eps = 1e-9 * (1.0 + net.soft_weight_sum());
+        let mut s = weighted_search(net, random_values(net, &mut rng));
         let consider = |s: &Search, best: &mut Option<(f64, Vec<bool>)>| {
             if best.as_ref().is_none_or(|(c, _)| s.total < *c - eps) {
                 *best = Some((s.total, s.st.values().to_vec()));
@@ -113,7 +124,12 @@ pub fn max_walk_sat(net: &GroundNetwork, cfg: &MaxWalkSatConfig) -> MapState {
             break;
         }
     }
-    let values = best.map(|b| b.1).unwrap_or_default();
+    let mut values = best.map(|b| b.1).unwrap_or_default();
+    if !values.is_empty() {
+        let mut s = weighted_search(net, values);
+        s.descend(1000, eps);
+        values = s.st.values().to_vec();
+    }
     let (cost, hard_violations) = soft_cost(net, &values);
     MapState {
         values,

@@ -267,6 +267,44 @@ impl<'n> Search<'n> {
         true
     }
 
+    /// Greedy descent: every free atom and every block in turn takes its move of least cost
+    /// change when that lowers the cost by more than `eps`; passes repeat until one changes
+    /// nothing or `max_passes` are done. Returns the moves applied. A hard factor costs more
+    /// than all soft weight together, so descent never breaks one it could keep.
+    pub fn descend(&mut self, max_passes: usize, eps: f64) -> usize {
+        let net = self.st.net;
+        let mut applied = 0;
+        for _ in 0..max_passes {
+            let mut changed = false;
+            for a in 0..net.n_atoms() as AtomId {
+                let b = net.block_of[a as usize];
+                // A block is visited once, at its true atom, whose moves are every swap.
+                if b != NO_BLOCK && self.st.block_true[b as usize] != a {
+                    continue;
+                }
+                self.moves.clear();
+                self.push_moves_of(a);
+                let mut best: Option<(f64, Move)> = None;
+                for i in 0..self.moves.len() {
+                    let m = self.moves[i];
+                    let d = self.move_delta(m);
+                    if d < -eps && best.is_none_or(|(bd, _)| d < bd) {
+                        best = Some((d, m));
+                    }
+                }
+                if let Some((_, m)) = best {
+                    self.apply(m);
+                    applied += 1;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        applied
+    }
+
     /// One simulated-annealing step at `temperature`: a uniformly random atom's move, accepted
     /// with the Metropolis rule on the cost.
     pub fn anneal_step(&mut self, rng: &mut Rng, temperature: f64) {

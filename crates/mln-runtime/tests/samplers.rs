@@ -292,3 +292,69 @@ fn convergence_test_stops_early_and_stays_accurate() {
     assert!(m.rhat.unwrap() < 1.001);
     assert_close("converged", &want, &m.probs, 0.03);
 }
+
+/// One network where every block satisfies one of its values' formulas at a time, so most
+/// soft factors stay violated at the optimum: 40 clusters of the 20-value object model of the
+/// benches, each with one shape and random neighbours.
+fn object_scene_net() -> GroundNetwork {
+    use mln_runtime::ground::{GroundOptions, ground};
+    use mln_runtime::syntax::{ParseOptions, parse_databases, parse_model};
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../benches/models/objects20.mln"
+    );
+    let model = parse_model(
+        &std::fs::read_to_string(path).unwrap(),
+        path,
+        &ParseOptions::default(),
+    )
+    .unwrap();
+    let mut rng = Rng::new(3);
+    let shapes = ["Flat", "Cylinder", "Long", "Round"];
+    let mut db = String::new();
+    for c in 0..40 {
+        db.push_str(&format!("shape(C{c}, {})\n", shapes[rng.below(4) as usize]));
+        for _ in 0..2 {
+            let d = rng.below(40);
+            if d != c {
+                db.push_str(&format!("isNextTo(C{c}, C{d})\nisNextTo(C{d}, C{c})\n"));
+            }
+        }
+    }
+    let db = parse_databases(&model, &db, "scene.db").unwrap().remove(0);
+    let opts = GroundOptions {
+        queries: vec!["object".into()],
+        ..Default::default()
+    };
+    ground(&model, &db, &opts).unwrap().network
+}
+
+#[test]
+fn maxwalksat_ends_in_a_local_optimum_of_block_moves() {
+    let net = object_scene_net();
+    let found = max_walk_sat(&net, &MaxWalkSatConfig::default());
+    assert_eq!(found.hard_violations, 0);
+    assert!(net.blocks_valid(&found.values));
+    // No single block move (one cluster taking another object) is more probable.
+    let lw = net.log_weight(&found.values);
+    let mut values = found.values.clone();
+    for b in 0..net.n_blocks() {
+        let atoms = net.block(b).to_vec();
+        let on = *atoms.iter().find(|&&a| values[a as usize]).unwrap();
+        for &other in &atoms {
+            values[on as usize] = false;
+            values[other as usize] = true;
+            assert!(
+                net.log_weight(&values) <= lw + 1e-9,
+                "block {b}: moving to atom {other} improves {lw} to {}",
+                net.log_weight(&values)
+            );
+            values[other as usize] = false;
+            values[on as usize] = true;
+        }
+    }
+    // And much better than a random assignment of objects.
+    let mut rng = Rng::new(5);
+    let random = mln_runtime::state::random_values(&net, &mut rng);
+    assert!(lw > net.log_weight(&random) + 10.0);
+}
