@@ -18,6 +18,7 @@ use crate::grid::{EMPTY, Grid};
 use crate::normals::{NormalCurv, build_tree, grid_normals, has_normal};
 use crate::ransac::{Plane, RansacParams, fit_plane};
 use kiddo::SquaredEuclidean;
+use rayon::prelude::*;
 use std::collections::HashMap;
 
 /// Which object segmentation to run.
@@ -314,8 +315,9 @@ pub fn segment(
     } else {
         f64::INFINITY
     };
+    // Independent per point; rayon's collect keeps the order of `valid`.
     let cand: Vec<u32> = valid
-        .iter()
+        .par_iter()
         .copied()
         .filter(|&i| {
             if is_plane[i as usize] {
@@ -481,14 +483,16 @@ pub fn euclidean_clusters(
 }
 
 /// Neighbouring, connected pixel pairs between different labels of `lab` (NONE = unlabelled),
-/// counted per unordered label pair, sorted.
+/// except those `skip(a, b)` rules out, counted per unordered label pair, sorted.
 fn patch_adjacency(
     lab: &[u32],
     w: usize,
     h: usize,
     connected: &impl Fn(usize, usize) -> bool,
+    skip: impl Fn(usize, usize) -> bool,
 ) -> Vec<((u32, u32), usize)> {
-    let mut adj: HashMap<(u32, u32), usize> = HashMap::new();
+    // One key per pixel pair, sorted and counted in runs: cheaper than hashing every pair.
+    let mut keys: Vec<u64> = Vec::new();
     for y in 0..h {
         for x in 0..w {
             let a = y * w + x;
@@ -503,15 +507,22 @@ fn patch_adjacency(
                 }
                 let b = yy as usize * w + xx as usize;
                 let lb = lab[b];
-                if lb == u32::MAX || lb == la || !connected(a, b) {
+                if lb == u32::MAX || lb == la || skip(a, b) || !connected(a, b) {
                     continue;
                 }
-                *adj.entry((la.min(lb), la.max(lb))).or_insert(0) += 1;
+                keys.push((la.min(lb) as u64) << 32 | la.max(lb) as u64);
             }
         }
     }
-    let mut v: Vec<_> = adj.into_iter().collect();
-    v.sort();
+    keys.sort_unstable();
+    let mut v: Vec<((u32, u32), usize)> = Vec::new();
+    for k in keys {
+        let pair = ((k >> 32) as u32, k as u32);
+        match v.last_mut() {
+            Some((p, c)) if *p == pair => *c += 1,
+            _ => v.push((pair, 1)),
+        }
+    }
     v
 }
 
@@ -589,6 +600,25 @@ struct PatchStats {
     nsum: V3,
 }
 
+/// The masked pixels in seed order: curvature ascending (by `total_cmp`, NaN last), then pixel
+/// index. Sorted as packed integer keys, which needs no lookups into `nc` while sorting.
+fn seed_order(mask: &[bool], nc: &[NormalCurv]) -> Vec<u32> {
+    // Unsigned keys in the order of `f32::total_cmp`.
+    let key = |c: f32| {
+        let b = c.to_bits();
+        if b >> 31 == 1 { !b } else { b | 1 << 31 }
+    };
+    let (mut num, mut nan): (Vec<u64>, Vec<u64>) = (Vec::new(), Vec::new());
+    for (px, _) in mask.iter().enumerate().filter(|(_, m)| **m) {
+        let c = nc[px].1;
+        let k = (key(c) as u64) << 32 | px as u64;
+        if c.is_nan() { nan.push(k) } else { num.push(k) }
+    }
+    num.sort_unstable();
+    nan.sort_unstable();
+    num.iter().chain(&nan).map(|&k| k as u32).collect()
+}
+
 /// Region growing on the grid followed by convexity merging; returns point index lists.
 pub fn region_growing(
     cloud: &PointCloud,
@@ -620,14 +650,7 @@ pub fn region_growing(
         d2 < tol * tol
     };
     let cos_smooth = params.smooth_angle.to_radians().cos() as f32;
-    let mut order: Vec<u32> = (0..npx as u32).filter(|&p| mask[p as usize]).collect();
-    order.sort_by(|&a, &b| {
-        let (ca, cb) = (nc[a as usize].1, nc[b as usize].1);
-        ca.is_nan()
-            .cmp(&cb.is_nan())
-            .then(ca.total_cmp(&cb))
-            .then(a.cmp(&b))
-    });
+    let order = seed_order(&mask, &nc);
     const NONE: u32 = u32::MAX;
     let mut region = vec![NONE; npx];
     let mut stats: Vec<PatchStats> = Vec::new();
@@ -691,7 +714,7 @@ pub fn region_growing(
             sizes[r as usize] += 1;
         }
     }
-    let adj = patch_adjacency(&region, w, h, &connected);
+    let adj = patch_adjacency(&region, w, h, &connected, |_, _| false);
     let mut dsu = Dsu((0..stats.len() as u32).collect());
     absorb(&mut dsu, &mut sizes, &adj, |own, _other, _border| {
         own < params.min_patch
@@ -706,21 +729,29 @@ pub fn region_growing(
     // patch centres.
     let t = params.tile.max(1);
     let mut tile_of = vec![NONE; npx];
-    let mut tile_key: HashMap<(u32, u32), u32> = HashMap::new();
     let mut tiles: Vec<PatchStats> = Vec::new();
     let mut tile_patch: Vec<u32> = Vec::new();
     let cells_x = w.div_ceil(t);
+    // The tiles of a cell as a linked list (a cell holds a few): newest first, then `next`.
+    let mut cell_head = vec![NONE; cells_x * h.div_ceil(t)];
+    let mut tile_next: Vec<u32> = Vec::new();
     for px in 0..npx {
         let r = region[px];
         if r == NONE {
             continue;
         }
-        let cell = ((px / w) / t * cells_x + (px % w) / t) as u32;
-        let id = *tile_key.entry((cell, r)).or_insert_with(|| {
+        let cell = (px / w) / t * cells_x + (px % w) / t;
+        let mut id = cell_head[cell];
+        while id != NONE && tile_patch[id as usize] != r {
+            id = tile_next[id as usize];
+        }
+        if id == NONE {
+            id = tiles.len() as u32;
             tiles.push(PatchStats::default());
             tile_patch.push(r);
-            tiles.len() as u32 - 1
-        });
+            tile_next.push(cell_head[cell]);
+            cell_head[cell] = id;
+        }
         tile_of[px] = id;
         let s = &mut tiles[id as usize];
         s.n += 1;
@@ -730,7 +761,8 @@ pub fn region_growing(
             s.nsum += v3(&n);
         }
     }
-    let tadj = patch_adjacency(&tile_of, w, h, &connected);
+    // Only seams between patches count below: pixel pairs inside one patch are skipped.
+    let tadj = patch_adjacency(&tile_of, w, h, &connected, |a, b| region[a] == region[b]);
     // Convexity (LCCP) of every tile seam between two patches, tallied per patch pair.
     let cos_flat = params.flat_angle.to_radians().cos();
     let sin_tol = params.convex_tolerance.to_radians().sin();
@@ -783,16 +815,49 @@ pub fn region_growing(
             && border >= params.min_boundary
             && (own as f64) < params.satellite_ratio * other as f64
     });
-    let mut groups: HashMap<u32, Vec<u32>> = HashMap::new();
+    let mut groups: Vec<Vec<u32>> = vec![Vec::new(); stats.len()];
     for px in 0..npx {
         let r = region[px];
         if r == NONE {
             continue;
         }
-        groups.entry(dsu.find(r)).or_default().push(grid.index[px]);
+        groups[dsu.find(r) as usize].push(grid.index[px]);
     }
-    let mut out: Vec<Vec<u32>> = groups.into_values().collect();
+    let mut out: Vec<Vec<u32>> = groups.into_iter().filter(|g| !g.is_empty()).collect();
     // Projected grids: points that lost the z-buffer follow their pixel later (in `segment`).
     out.sort_by_key(|g| g[0]);
     (out, nc)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seed_order_is_curvature_then_pixel_nan_last() {
+        let c = [
+            0.5,
+            f32::NAN,
+            -0.0,
+            0.0,
+            0.01,
+            f32::INFINITY,
+            0.01,
+            -1.0,
+            f32::NAN,
+            0.2,
+        ];
+        let nc: Vec<NormalCurv> = c.iter().map(|&k| ([0.0; 3], k)).collect();
+        let mask: Vec<bool> = (0..c.len()).map(|k| k != 9).collect();
+        let mut want: Vec<u32> = (0..9).collect();
+        want.sort_by(|&a, &b| {
+            let (ca, cb) = (c[a as usize], c[b as usize]);
+            ca.is_nan()
+                .cmp(&cb.is_nan())
+                .then(ca.total_cmp(&cb))
+                .then(a.cmp(&b))
+        });
+        assert_eq!(seed_order(&mask, &nc), want);
+        assert_eq!(want, [7, 2, 3, 4, 6, 0, 5, 1, 8]);
+    }
 }
