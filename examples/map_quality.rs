@@ -14,7 +14,10 @@ fn main() {
     let mut rng = Rng::new(9);
     let clusters: Vec<objects::Cluster> = (0..300).map(|i| ev.cluster(&format!("C{i}"))).collect();
     for &c in &clusters {
-        ev.assert(objects::ShapeAtom(c, objects::Shape::ALL[rng.below(4) as usize]));
+        ev.assert(objects::ShapeAtom(
+            c,
+            objects::Shape::ALL[rng.below(4) as usize],
+        ));
         for _ in 0..3 {
             let d = clusters[rng.below(300) as usize];
             if d != c {
