@@ -18,7 +18,12 @@ pub enum LzfError {
 ///
 /// Every index is checked, so hostile input yields an error, never a panic.
 pub fn decompress(input: &[u8], expected: usize) -> Result<Vec<u8>, LzfError> {
-    let mut out = Vec::with_capacity(expected);
+    // The output is written in place (`op` bytes so far) with `SLACK` spare bytes at the end,
+    // so that short copies can move a fixed 32 or 16 bytes (a few vector moves, no call):
+    // what they write past the copy's end is overwritten by the next ones, or cut off.
+    const SLACK: usize = 32;
+    let mut out = vec![0u8; expected + SLACK];
+    let mut op = 0usize;
     let mut ip = 0usize;
     while ip < input.len() {
         let ctrl = input[ip] as usize;
@@ -29,10 +34,15 @@ pub fn decompress(input: &[u8], expected: usize) -> Result<Vec<u8>, LzfError> {
             if ip + run > input.len() {
                 return Err(LzfError::Truncated(ip));
             }
-            if out.len() + run > expected {
+            if op + run > expected {
                 return Err(LzfError::Overflow(expected));
             }
-            out.extend_from_slice(&input[ip..ip + run]);
+            if ip + 32 <= input.len() {
+                out[op..op + 32].copy_from_slice(&input[ip..ip + 32]);
+            } else {
+                out[op..op + run].copy_from_slice(&input[ip..ip + run]);
+            }
+            op += run;
             ip += run;
         } else {
             let mut len = ctrl >> 5;
@@ -48,25 +58,34 @@ pub fn decompress(input: &[u8], expected: usize) -> Result<Vec<u8>, LzfError> {
             };
             ip += 1;
             let back = ((ctrl & 0x1f) << 8) + low as usize + 1;
-            if back > out.len() {
+            if back > op {
                 return Err(LzfError::BadReference(ip));
             }
             let len = len + 2;
-            if out.len() + len > expected {
+            if op + len > expected {
                 return Err(LzfError::Overflow(expected));
             }
-            let start = out.len() - back;
-            if back >= len {
-                out.extend_from_within(start..start + len);
+            let start = op - back;
+            if back >= 16 && len <= 16 {
+                // The 16 bytes read all precede `op`: no overlap.
+                out.copy_within(start..start + 16, op);
+            } else if back >= len {
+                out.copy_within(start..start + len, op);
             } else {
-                // The source overlaps the bytes being written: copy byte by byte.
-                for k in 0..len {
-                    let b = out[start + k];
-                    out.push(b);
+                // The source overlaps the bytes being written (a repeated pattern of period
+                // `back`): copy what is already written, which doubles each round.
+                let end = op + len;
+                while op < end {
+                    let avail = (op - start).min(end - op);
+                    out.copy_within(start..start + avail, op);
+                    op += avail;
                 }
+                continue;
             }
+            op += len;
         }
     }
+    out.truncate(op);
     Ok(out)
 }
 
@@ -97,6 +116,57 @@ mod tests {
         // "ab" literal, then a reference of length 4 at distance 2: "ababab".
         let c = [1u8, b'a', b'b', (2 << 5) as u8, 1];
         assert_eq!(decompress(&c, 6).unwrap(), b"ababab");
+    }
+
+    #[test]
+    fn long_and_overlapping_references() {
+        // Byte-at-a-time reference decoder of the same format.
+        fn naive(input: &[u8]) -> Vec<u8> {
+            let (mut out, mut ip) = (Vec::new(), 0);
+            while ip < input.len() {
+                let ctrl = input[ip] as usize;
+                ip += 1;
+                if ctrl < 32 {
+                    out.extend_from_slice(&input[ip..ip + ctrl + 1]);
+                    ip += ctrl + 1;
+                } else {
+                    let mut len = ctrl >> 5;
+                    if len == 7 {
+                        len += input[ip] as usize;
+                        ip += 1;
+                    }
+                    let back = ((ctrl & 0x1f) << 8) + input[ip] as usize + 1;
+                    ip += 1;
+                    for _ in 0..len + 2 {
+                        out.push(out[out.len() - back]);
+                    }
+                }
+            }
+            out
+        }
+        let lit: Vec<u8> = (0..32u8).map(|k| k * 3 + 1).collect();
+        let mut c = vec![31u8];
+        c.extend_from_slice(&lit);
+        // (length code, distance - 1): short and long, overlapping and not, near and far.
+        for (len, back) in [
+            (0usize, 3usize),
+            (5, 0),
+            (7 + 200, 2),
+            (3, 20),
+            (7 + 9, 31),
+            (1, 15),
+        ] {
+            let code = len.min(7);
+            c.push((code << 5 | back >> 8) as u8);
+            if code == 7 {
+                c.push((len - 7) as u8);
+            }
+            c.push(back as u8);
+        }
+        c.extend_from_slice(&[2, 9, 8, 7]);
+        let want = naive(&c);
+        assert_eq!(decompress(&c, want.len()).unwrap(), want);
+        assert!(decompress(&c, want.len() - 1).is_err());
     }
 
     #[test]

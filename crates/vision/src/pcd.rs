@@ -522,26 +522,52 @@ fn fill_binary(
                 .collect()
         }
     };
-    let (xs, ys, zs) = (column(lay.xyz[0]), column(lay.xyz[1]), column(lay.xyz[2]));
-    cloud.points = (0..n).map(|i| [xs[i], ys[i], zs[i]]).collect();
+    // The bytes of a 4-byte field stored as one contiguous column (binary_compressed data).
+    let packed4 = |f: usize| {
+        (h.fields[f].size == 4 && stride[f] == 4).then(|| &data[base[f]..base[f] + 4 * n])
+    };
+    let f32_at = |c: &[u8]| f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
+    let [fx, fy, fz] = lay.xyz;
+    cloud.points = match (packed4(fx), packed4(fy), packed4(fz)) {
+        // x, y, z are TYPE F (checked by `layout`): one pass over three columns.
+        (Some(xb), Some(yb), Some(zb)) => xb
+            .chunks_exact(4)
+            .zip(yb.chunks_exact(4))
+            .zip(zb.chunks_exact(4))
+            .map(|((x, y), z)| [f32_at(x), f32_at(y), f32_at(z)])
+            .collect(),
+        _ => {
+            let (xs, ys, zs) = (column(fx), column(fy), column(fz));
+            (0..n).map(|i| [xs[i], ys[i], zs[i]]).collect()
+        }
+    };
     if let Some(f) = lay.rgb {
-        let (b, st) = (base[f], stride[f]);
-        cloud.colors = Some(
-            (0..n)
-                .map(|i| {
-                    let o = b + i * st;
-                    // Little-endian packed 0x00RRGGBB: bytes are b, g, r, (alpha).
-                    [data[o + 2], data[o + 1], data[o]]
-                })
-                .collect(),
-        );
+        // Little-endian packed 0x00RRGGBB: bytes are b, g, r, (alpha).
+        cloud.colors = Some(match packed4(f) {
+            Some(cb) => cb.chunks_exact(4).map(|c| [c[2], c[1], c[0]]).collect(),
+            None => {
+                let (b, st) = (base[f], stride[f]);
+                (0..n)
+                    .map(|i| {
+                        let o = b + i * st;
+                        [data[o + 2], data[o + 1], data[o]]
+                    })
+                    .collect()
+            }
+        });
     }
     if let Some([a, b, c]) = lay.normal {
         let (na, nb, nc) = (column(a), column(b), column(c));
         cloud.normals = Some((0..n).map(|i| [na[i], nb[i], nc[i]]).collect());
     }
     if let Some(f) = lay.label {
-        cloud.labels = Some((0..n).map(|i| bits_u64(at(f, i)) as u32).collect());
+        cloud.labels = Some(match packed4(f) {
+            Some(lb) => lb
+                .chunks_exact(4)
+                .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect(),
+            None => (0..n).map(|i| bits_u64(at(f, i)) as u32).collect(),
+        });
     }
 }
 
