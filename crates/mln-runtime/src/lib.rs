@@ -2,7 +2,7 @@
 //!
 //! Builds on [`mln_syntax`] for the language. The engine works on a [`GroundNetwork`]: flat
 //! arrays of factors, clauses and literals over the unknown ground atoms, with per-atom
-//! occurrence lists and `!` blocks. On it run [`exact`] enumeration (the oracle), [`gibbs`]
+//! occurrence lists and `!` blocks. On it run [`exact()`] enumeration (the oracle), [`gibbs()`]
 //! sampling, [`mc_sat`] and [`max_walk_sat`], all seeded through [`Rng`] and scheduled by
 //! [`run_chains`], which the code that `mln!` generates shares.
 //!
