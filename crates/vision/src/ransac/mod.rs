@@ -35,6 +35,12 @@ pub trait Model: Sized + Clone + Send + Sync {
     fn from_sample(data: &Data, sample: &[u32]) -> Option<Self>;
     /// Distance of point `i` from the model (infinity when its normal disagrees).
     fn residual(&self, data: &Data, i: u32) -> f64;
+    /// Whether point `i` is an inlier: `residual <= threshold`, which models may answer with
+    /// less work (the cheap test first).
+    #[inline]
+    fn inlier(&self, data: &Data, i: u32, threshold: f64) -> bool {
+        self.residual(data, i) <= threshold
+    }
     /// Least-squares model of the given inliers.
     fn refit(data: &Data, inliers: &[u32]) -> Option<Self>;
 }
@@ -83,18 +89,28 @@ pub struct Fit<M> {
 /// Hypotheses evaluated per parallel batch.
 const BATCH: usize = 16;
 
-fn count<M: Model>(m: &M, data: &Data, thr: f64) -> usize {
-    data.indices
-        .iter()
-        .filter(|&&i| m.residual(data, i) <= thr)
-        .count()
+/// The inlier count of `m` if it exceeds `beat`; otherwise some count `<= beat` (scoring stops
+/// once more than `n - beat` points have missed, as the hypothesis can no longer win).
+fn count_beating<M: Model>(m: &M, data: &Data, thr: f64, beat: usize) -> usize {
+    let n = data.indices.len();
+    let max_misses = n.saturating_sub(beat);
+    let mut misses = 0;
+    for &i in data.indices {
+        if !m.inlier(data, i, thr) {
+            misses += 1;
+            if misses >= max_misses {
+                return n - misses;
+            }
+        }
+    }
+    n - misses
 }
 
 fn inliers_of<M: Model>(m: &M, data: &Data, thr: f64) -> Vec<u32> {
     data.indices
         .iter()
         .copied()
-        .filter(|&i| m.residual(data, i) <= thr)
+        .filter(|&i| m.inlier(data, i, thr))
         .collect()
 }
 
@@ -131,14 +147,13 @@ pub fn ransac_with<M: Model>(
             }
         }
         it += batch;
+        // Only a count above the best so far can matter (the best only grows).
+        let beat = best.as_ref().map_or(0, |b| b.1);
+        let score = |m: &M| count_beating(m, data, params.threshold, beat);
         let scores: Vec<usize> = if parallel {
-            hyps.par_iter()
-                .map(|m| count(m, data, params.threshold))
-                .collect()
+            hyps.par_iter().map(score).collect()
         } else {
-            hyps.iter()
-                .map(|m| count(m, data, params.threshold))
-                .collect()
+            hyps.iter().map(score).collect()
         };
         for (m, s) in hyps.into_iter().zip(scores) {
             if best.as_ref().is_none_or(|(_, b)| s > *b) {

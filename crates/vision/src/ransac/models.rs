@@ -35,6 +35,24 @@ fn radial_residual(d: &Data, i: u32, radial: V3, radius: f64) -> f64 {
     (dist - radius).abs()
 }
 
+/// `radial_residual(d, i, radial, radius) <= thr`, with the distance tested before the normal.
+#[inline]
+fn radial_inlier(d: &Data, i: u32, radial: V3, radius: f64, thr: f64) -> bool {
+    let dist = radial.norm();
+    let close = (dist - radius).abs() <= thr;
+    if !close {
+        return false;
+    }
+    match nrm(d, i) {
+        Some(n) if dist > 0.0 => {
+            // The negation of the outlier test, so that NaN goes the same way.
+            let off = (n.dot(&radial) / dist).abs() < NORMAL_COS;
+            !off
+        }
+        _ => true,
+    }
+}
+
 #[inline]
 fn nrm(d: &Data, i: u32) -> Option<V3> {
     d.normals.map(|n| v3(&n[i as usize]))
@@ -152,6 +170,10 @@ impl Model for Sphere {
     fn residual(&self, d: &Data, i: u32) -> f64 {
         radial_residual(d, i, pt(d, i) - self.center, self.radius)
     }
+    #[inline]
+    fn inlier(&self, d: &Data, i: u32, thr: f64) -> bool {
+        radial_inlier(d, i, pt(d, i) - self.center, self.radius, thr)
+    }
     fn refit(d: &Data, inl: &[u32]) -> Option<Self> {
         sphere_ls(inl.iter().map(|&i| pt(d, i)))
     }
@@ -209,6 +231,10 @@ impl Model for Cylinder {
     }
     fn residual(&self, d: &Data, i: u32) -> f64 {
         radial_residual(d, i, self.radial(&pt(d, i)), self.radius)
+    }
+    #[inline]
+    fn inlier(&self, d: &Data, i: u32, thr: f64) -> bool {
+        radial_inlier(d, i, self.radial(&pt(d, i)), self.radius, thr)
     }
     fn refit(d: &Data, inl: &[u32]) -> Option<Self> {
         // The axis is the direction the inlier normals are all orthogonal to.
