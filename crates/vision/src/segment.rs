@@ -278,19 +278,48 @@ pub fn find_support_plane(
 /// Convex hull of the inliers in the plane frame. Only the extreme points of 5 mm strips are
 /// hulled (linear time, same hull up to the strip width).
 fn plane_hull(cloud: &PointCloud, inliers: &[u32], u: &V3, v: &V3) -> Vec<[f64; 2]> {
-    let mut strips: HashMap<i64, (f64, f64)> = HashMap::new();
-    for &i in inliers {
-        let p = v3(&cloud.points[i as usize]);
-        let (a, b) = (p.dot(u), p.dot(v));
-        let e = strips.entry((a / 0.005).floor() as i64).or_insert((b, b));
-        e.0 = e.0.min(b);
-        e.1 = e.1.max(b);
+    let ab: Vec<(i64, f64)> = inliers
+        .iter()
+        .map(|&i| {
+            let p = v3(&cloud.points[i as usize]);
+            ((p.dot(u) / 0.005).floor() as i64, p.dot(v))
+        })
+        .collect();
+    let (lo, hi) = ab.iter().fold((i64::MAX, i64::MIN), |(lo, hi), &(k, _)| {
+        (lo.min(k), hi.max(k))
+    });
+    if ab.is_empty() {
+        return Vec::new();
     }
-    let mut pts = Vec::with_capacity(strips.len() * 2);
-    for (k, (lo, hi)) in strips {
+    let mut extremes: Vec<(i64, (f64, f64))> = Vec::new();
+    let span = hi as i128 - lo as i128;
+    if span <= 4 * ab.len() as i128 + 4096 {
+        // Strips indexed from the lowest (the plane's extent in 5 mm steps).
+        let mut strips: Vec<Option<(f64, f64)>> = vec![None; span as usize + 1];
+        for &(k, b) in &ab {
+            let e = strips[(k - lo) as usize].get_or_insert((b, b));
+            e.0 = e.0.min(b);
+            e.1 = e.1.max(b);
+        }
+        for (k, s) in strips.into_iter().enumerate() {
+            extremes.extend(s.map(|e| (k as i64 + lo, e)));
+        }
+    } else {
+        // A plane far wider than it has points (sparse scans): hash the strips instead.
+        let mut strips: HashMap<i64, (f64, f64)> = HashMap::new();
+        for &(k, b) in &ab {
+            let e = strips.entry(k).or_insert((b, b));
+            e.0 = e.0.min(b);
+            e.1 = e.1.max(b);
+        }
+        extremes.extend(strips);
+    }
+    // The hull sorts its points: the order they are listed in does not matter.
+    let mut pts = Vec::with_capacity(extremes.len() * 2);
+    for (k, (lo_b, hi_b)) in extremes {
         let a = (k as f64 + 0.5) * 0.005;
-        pts.push([a, lo]);
-        pts.push([a, hi]);
+        pts.push([a, lo_b]);
+        pts.push([a, hi_b]);
     }
     convex_hull(pts)
 }

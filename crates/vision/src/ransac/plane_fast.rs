@@ -21,31 +21,97 @@ struct Columns {
 
 impl Columns {
     fn count(&self, p: &Plane, t: f32) -> usize {
+        self.counts_n::<1>(std::slice::from_ref(p), t)[0]
+    }
+
+    /// The inlier counts of several planes, in one pass over the points per six planes (the
+    /// local optimisation and the climb count a few candidates of the same model at a time).
+    fn counts(&self, ps: &[Plane], t: f32) -> Vec<usize> {
+        match ps.len() {
+            0 => Vec::new(),
+            1 => self.counts_n::<1>(ps, t),
+            2 => self.counts_n::<2>(ps, t),
+            3 => self.counts_n::<3>(ps, t),
+            4 => self.counts_n::<4>(ps, t),
+            5 => self.counts_n::<5>(ps, t),
+            6 => self.counts_n::<6>(ps, t),
+            _ => ps.chunks(6).flat_map(|c| self.counts(c, t)).collect(),
+        }
+    }
+
+    /// The counts of the `N` planes `ps`; chunks of the points in parallel on large clouds.
+    fn counts_n<const N: usize>(&self, ps: &[Plane], t: f32) -> Vec<usize> {
+        let mut cf = [[0.0f32; 4]; N];
+        for (c, p) in cf.iter_mut().zip(ps) {
+            *c = [
+                p.normal.x as f32,
+                p.normal.y as f32,
+                p.normal.z as f32,
+                p.d as f32,
+            ];
+        }
+        let chunk = 16_384;
+        let count_range = |lo: usize, hi: usize| {
+            // Zipped slices without bounds checks and u32 accumulators: this vectorises.
+            let (xs, ys, zs) = (&self.x[lo..hi], &self.y[lo..hi], &self.z[lo..hi]);
+            let mut n = [0u32; N];
+            for ((x, y), z) in xs.iter().zip(ys).zip(zs) {
+                for k in 0..N {
+                    let [a, b, c, d] = cf[k];
+                    n[k] += ((a * x + b * y + c * z + d).abs() <= t) as u32;
+                }
+            }
+            n
+        };
+        let len = self.x.len();
+        let add = |mut a: [u32; N], b: [u32; N]| {
+            for k in 0..N {
+                a[k] += b[k];
+            }
+            a
+        };
+        let n = if len > 4 * chunk {
+            (0..len.div_ceil(chunk))
+                .into_par_iter()
+                .map(|k| count_range(k * chunk, ((k + 1) * chunk).min(len)))
+                .reduce(|| [0; N], add)
+        } else {
+            count_range(0, len)
+        };
+        n.iter().map(|&c| c as usize).collect()
+    }
+
+    /// Least-squares planes of the points within each threshold of `ts` of `p`, in one pass
+    /// (`None` for fewer than 3 points).
+    fn refits(&self, p: &Plane, ts: &[f32]) -> Vec<Option<Plane>> {
         let (a, b, c, d) = (
             p.normal.x as f32,
             p.normal.y as f32,
             p.normal.z as f32,
             p.d as f32,
         );
-        let chunk = 16_384;
-        let count_range = |lo: usize, hi: usize| {
-            // Zipped slices without bounds checks and a u32 accumulator: this vectorises.
-            let (xs, ys, zs) = (&self.x[lo..hi], &self.y[lo..hi], &self.z[lo..hi]);
-            let mut n = 0u32;
-            for ((x, y), z) in xs.iter().zip(ys).zip(zs) {
-                n += ((a * x + b * y + c * z + d).abs() <= t) as u32;
+        let mut ms = vec![Moments::default(); ts.len()];
+        for k in 0..self.x.len() {
+            let (x, y, z) = (self.x[k], self.y[k], self.z[k]);
+            let r = (a * x + b * y + c * z + d).abs();
+            for (m, &t) in ms.iter_mut().zip(ts) {
+                if r <= t {
+                    m.add([x as f64, y as f64, z as f64]);
+                }
             }
-            n as usize
-        };
-        let len = self.x.len();
-        if len > 4 * chunk {
-            (0..len.div_ceil(chunk))
-                .into_par_iter()
-                .map(|k| count_range(k * chunk, ((k + 1) * chunk).min(len)))
-                .sum()
-        } else {
-            count_range(0, len)
         }
+        ms.iter()
+            .map(|m| {
+                if m.n < 3.0 {
+                    return None;
+                }
+                let (n, _) = normal_and_curvature(&m.covariance());
+                Some(Plane {
+                    normal: n,
+                    d: -n.dot(&m.mean()),
+                })
+            })
+            .collect()
     }
 
     /// Mean of the points within `t` of `p`.
@@ -66,30 +132,6 @@ impl Columns {
             }
         }
         (n > 0).then(|| s / n as f64)
-    }
-
-    fn refit(&self, p: &Plane, t: f32) -> Option<Plane> {
-        let (a, b, c, d) = (
-            p.normal.x as f32,
-            p.normal.y as f32,
-            p.normal.z as f32,
-            p.d as f32,
-        );
-        let mut m = Moments::default();
-        for k in 0..self.x.len() {
-            let (x, y, z) = (self.x[k], self.y[k], self.z[k]);
-            if (a * x + b * y + c * z + d).abs() <= t {
-                m.add([x as f64, y as f64, z as f64]);
-            }
-        }
-        if m.n < 3.0 {
-            return None;
-        }
-        let (n, _) = normal_and_curvature(&m.covariance());
-        Some(Plane {
-            normal: n,
-            d: -n.dot(&m.mean()),
-        })
     }
 }
 
@@ -118,18 +160,32 @@ fn climb(
             (V3::zeros(), -1.0),
         ];
         let offset = model.signed_distance(centre);
-        for (dir, dd) in moves {
-            let nn = (model.normal + dir * step_a.tan()).normalize();
-            let cand = Plane {
-                normal: nn,
-                d: -nn.dot(centre) + offset + dd * step_d,
-            };
-            evals += 1;
-            let c2 = all.count(&cand, t);
-            if c2 > count {
-                model = cand;
-                count = c2;
-                improved = true;
+        // The moves are tried in order, each from the model as the earlier ones left it. All
+        // the remaining ones are counted in one pass from the current model; after the first
+        // that improves, the rest are counted again from the new model.
+        let mut next = 0;
+        while next < moves.len() {
+            let cands: Vec<Plane> = moves[next..]
+                .iter()
+                .map(|&(dir, dd)| {
+                    let nn = (model.normal + dir * step_a.tan()).normalize();
+                    Plane {
+                        normal: nn,
+                        d: -nn.dot(centre) + offset + dd * step_d,
+                    }
+                })
+                .collect();
+            let counts = all.counts(&cands, t);
+            let first = counts.iter().position(|&c2| c2 > count);
+            evals += first.map_or(cands.len(), |j| j + 1);
+            match first {
+                Some(j) => {
+                    model = cands[j];
+                    count = counts[j];
+                    improved = true;
+                    next += j + 1;
+                }
+                None => next = moves.len(),
             }
         }
         if !improved {
@@ -170,6 +226,7 @@ pub fn fit_plane(
             z: all.z.clone(),
         }
     };
+
     let t = params.threshold as f32;
     let local: Vec<u32> = (0..n as u32).collect();
     let mut rng = Pcg64Mcg::seed_from_u64(params.seed);
@@ -221,12 +278,13 @@ pub fn fit_plane(
     let mut count = all.count(&model, t);
     // Local optimisation: least squares on the inliers at the threshold and tighter ones.
     for _ in 0..params.refits.max(1) * 2 {
-        let cands: Vec<Plane> = [1.0f32, 0.7, 0.5]
-            .iter()
-            .filter_map(|&f| all.refit(&model, t * f))
+        let cands: Vec<Plane> = all
+            .refits(&model, &[t, t * 0.7, t * 0.5])
+            .into_iter()
+            .flatten()
             .collect();
         let scored: Vec<(Plane, usize)> =
-            cands.into_iter().map(|c| (c, all.count(&c, t))).collect();
+            cands.iter().copied().zip(all.counts(&cands, t)).collect();
         let Some((m2, c2)) = scored.into_iter().max_by_key(|x| x.1) else {
             break;
         };
