@@ -690,6 +690,15 @@ impl<'m> Gen<'m> {
                 let #dims: [usize; #a] = [#(#dim_exprs),*];
                 let mut #ev = __rt::evidence_array(#name, &ev.store.facts[#pi], &#dims, #open)?;
             });
+            if !p.query
+                && p.block.is_some()
+                && self
+                    .forms
+                    .iter()
+                    .any(|f| f.occs.iter().any(|o| o.pred == pi))
+            {
+                prep.extend(quote! { ev.store.check_closed_blocks(#pi)?; });
+            }
             let fill_ev = quote! { #ev, #dims, };
             prep_fill.extend(fill_ev);
             if p.query {

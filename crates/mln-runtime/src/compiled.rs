@@ -234,6 +234,56 @@ impl EvidenceStore {
         Ok(())
     }
 
+    /// Checks that every block of `!` predicate `pred`, closed world in the generated model,
+    /// has its true value in the evidence (otherwise all its values would be false, which `!`
+    /// forbids). Predicates with more than ten million blocks are not checked.
+    pub fn check_closed_blocks(&self, pred: usize) -> Result<(), PrepareError> {
+        let ps = &self.schema.predicates[pred];
+        let Some(b) = ps.block else {
+            return Ok(());
+        };
+        let sizes: Vec<usize> = ps
+            .args
+            .iter()
+            .enumerate()
+            .map(|(i, &d)| if i == b { 1 } else { self.domain_size(d) })
+            .collect();
+        let total = sizes.iter().try_fold(1usize, |t, &n| t.checked_mul(n));
+        if total.is_none_or(|t| t == 0 || t > 10_000_000) {
+            return Ok(());
+        }
+        let mut key = vec![0u32; sizes.len()];
+        loop {
+            key[b] = u32::MAX;
+            if !self.blocks[pred].contains_key(&key) {
+                let shown: Vec<&str> = key
+                    .iter()
+                    .zip(ps.args)
+                    .enumerate()
+                    .map(|(i, (&c, &d))| if i == b { "?" } else { self.domains[d].name(c) })
+                    .collect();
+                return Err(PrepareError::ClosedBlockWithoutValue(
+                    format!("{}({})", ps.name, shown.join(", ")),
+                    ps.name,
+                ));
+            }
+            key[b] = 0;
+            // Next combination of the other arguments, last fastest.
+            let mut pos = key.len();
+            loop {
+                if pos == 0 {
+                    return Ok(());
+                }
+                pos -= 1;
+                key[pos] += 1;
+                if (key[pos] as usize) < sizes[pos] {
+                    break;
+                }
+                key[pos] = 0;
+            }
+        }
+    }
+
     /// The evidence as a [`Database`] of `model` (the same `.mln` parsed at run time), for the
     /// interpreted engine: constants are matched by name, open-domain constants appended.
     pub fn to_database(&self, model: &Model) -> Result<Database, EvidenceError> {
@@ -704,6 +754,11 @@ pub enum PrepareError {
     /// A predicate has too many ground atoms to hold densely.
     #[error("predicate `{0}` has too many ground atoms for this evidence")]
     TooLarge(&'static str),
+    /// A closed-world `!` predicate has a block that the evidence gives no true value.
+    #[error(
+        "the evidence gives `{0}` no true value, but `!` requires exactly one and `{1}` is closed world (not in `query`): give its value, or add `{1}` to `query`"
+    )]
+    ClosedBlockWithoutValue(String, &'static str),
 }
 
 /// Most ground atoms of one predicate that a generated model holds (dense, one byte each).

@@ -94,6 +94,11 @@ pub enum GroundError {
     /// The evidence leaves a `!` block with no possible true value.
     #[error("the evidence makes every value of `{0}` false, but one must be true")]
     EmptyBlock(String),
+    /// A closed-world `!` predicate has a block that the evidence gives no true value.
+    #[error(
+        "the evidence gives `{0}` no true value, but `!` requires exactly one and `{1}` is closed world (not given = false): give its value, or make `{1}` open world (-ow {1}, or query it)"
+    )]
+    ClosedBlockWithoutValue(String, String),
     /// A grounding is too large to put in CNF.
     #[error("a grounding of formula #{0} needs more than {MAX_CNF_CLAUSES} clauses in CNF")]
     CnfTooLarge(usize),
@@ -374,6 +379,7 @@ pub fn ground(
         });
     }
     g.check_hard()?;
+    g.check_closed_blocks()?;
 
     // Seed the closure with the unknown query atoms.
     let mut query = Vec::new();
@@ -834,6 +840,76 @@ impl<'a> Grounder<'a> {
             total = total.saturating_add(best.min(full));
         }
         total.min(u64::MAX as u128) as u64
+    }
+
+    /// Checks that every block of a closed-world `!` predicate that a formula uses has its one
+    /// true value in the evidence: otherwise every value would be false, which `!` forbids.
+    /// (Predicates with more blocks than `MAX_CHECKED_BLOCKS` are not checked.)
+    fn check_closed_blocks(&self) -> Result<(), GroundError> {
+        const MAX_CHECKED_BLOCKS: usize = 10_000_000;
+        let mut used = vec![false; self.model.predicates().len()];
+        for t in &self.templates {
+            let mut atoms = Vec::new();
+            atoms_of(&t.body, &mut atoms);
+            for a in atoms {
+                used[a.predicate.index()] = true;
+            }
+        }
+        for (pi, pred) in self.model.predicates().iter().enumerate() {
+            let Some(b) = pred.block else { continue };
+            if !self.closed[pi] || !used[pi] {
+                continue;
+            }
+            let sizes: Vec<usize> = pred
+                .args
+                .iter()
+                .enumerate()
+                .map(|(i, d)| if i == b { 1 } else { self.sizes[d.index()] })
+                .collect();
+            let total = sizes.iter().try_fold(1usize, |t, &n| t.checked_mul(n));
+            if total.is_none_or(|t| t == 0 || t > MAX_CHECKED_BLOCKS) {
+                continue;
+            }
+            let p = PredicateId(pi as u32);
+            let mut digits = vec![0usize; sizes.len()];
+            loop {
+                let args: Vec<ConstantId> = digits.iter().map(|&c| ConstantId(c as u32)).collect();
+                if !self.block_true.contains_key(&self.block_key(p, &args, b)) {
+                    let shown: Vec<String> = args
+                        .iter()
+                        .zip(&pred.args)
+                        .enumerate()
+                        .map(|(i, (c, d))| {
+                            if i == b {
+                                "?".to_string()
+                            } else {
+                                self.db.domain(*d).constant_name(*c).to_string()
+                            }
+                        })
+                        .collect();
+                    return Err(GroundError::ClosedBlockWithoutValue(
+                        format!("{}({})", pred.name, shown.join(", ")),
+                        pred.name.clone(),
+                    ));
+                }
+                let mut pos = digits.len();
+                loop {
+                    if pos == 0 {
+                        break;
+                    }
+                    pos -= 1;
+                    digits[pos] += 1;
+                    if digits[pos] < sizes[pos] {
+                        break;
+                    }
+                    digits[pos] = 0;
+                }
+                if digits.iter().all(|&d| d == 0) {
+                    break;
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Checks every grounding of every hard template against the evidence.

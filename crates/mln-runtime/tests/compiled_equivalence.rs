@@ -358,3 +358,33 @@ fn pair_tables_between_two_block_predicates_agree_with_exact() {
         );
     }
 }
+
+mln_runtime::mln!(mod closed_block {
+    object = {Fork, Knife}
+    object(cluster, object!)
+    long(cluster)
+    grasp(cluster)
+    1.0 long(c) ^ object(c, Knife) => grasp(c)
+}, query = [grasp]);
+
+#[test]
+fn a_closed_world_block_without_a_value_is_a_prepare_error() {
+    use closed_block::{Evidence, Long, Object, ObjectAtom};
+    let mut ev = Evidence::new();
+    let (c1, c2) = (ev.cluster("C1"), ev.cluster("C2"));
+    ev.assert(ObjectAtom(c1, Object::Fork))
+        .assert(Long(c1))
+        .assert(Long(c2));
+    let model = closed_block::Model::new();
+    let err = model.try_gibbs(&ev, &cfg(1)).err().expect("an error");
+    assert_eq!(
+        err,
+        mln_runtime::compiled::PrepareError::ClosedBlockWithoutValue(
+            "object(C2, ?)".into(),
+            "object"
+        )
+    );
+    ev.assert(ObjectAtom(c2, Object::Knife));
+    let m = model.gibbs(&ev, &cfg(1));
+    assert!(m.grasp(c2) > m.grasp(c1));
+}

@@ -416,3 +416,30 @@ fn samples_never_violate_hard_formulas_of_real_models() {
         assert!(net.hard_satisfied(mc.values()));
     }
 }
+
+#[test]
+fn a_closed_world_block_without_a_value_is_an_error() {
+    let text = "object = {Fork, Knife}\nobject(cluster, object!)\nlong(cluster)\ngrasp(cluster)\n\
+                1.0 long(c) ^ object(c, Knife) => grasp(c)\n";
+    let model = mln_syntax::parse_model(text, "m.mln", &ParseOptions::default()).unwrap();
+    let db = "object(C1, Fork)\nlong(C1)\nlong(C2)\n";
+    let dbs = mln_syntax::parse_databases(&model, db, "scene.db").unwrap();
+    // `object` is evidence (closed world): C2 would have no object at all.
+    let err = ground(&model, &dbs[0], &opts(&["grasp"])).unwrap_err();
+    assert!(
+        matches!(&err, GroundError::ClosedBlockWithoutValue(atom, p) if atom == "object(C2, ?)" && p == "object"),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("-ow object"), "{err}");
+    // Open world (or queried), its value is inferred.
+    let open = GroundOptions {
+        open_world: vec!["object".into()],
+        ..opts(&["grasp"])
+    };
+    assert!(ground(&model, &dbs[0], &open).is_ok());
+    assert!(ground(&model, &dbs[0], &opts(&["grasp", "object"])).is_ok());
+    // Every block given: fine.
+    let full =
+        mln_syntax::parse_databases(&model, &format!("{db}object(C2, Knife)\n"), "s.db").unwrap();
+    assert!(ground(&model, &full[0], &opts(&["grasp"])).is_ok());
+}
