@@ -178,9 +178,9 @@ pub fn in_convex(hull: &[[f64; 2]], p: [f64; 2]) -> bool {
     if hull.len() < 3 {
         return false;
     }
-    for k in 0..hull.len() {
-        let a = hull[k];
-        let b = hull[(k + 1) % hull.len()];
+    // Edges (a, b) in order, the last closing the polygon (no modulo in the loop).
+    let edges = hull.iter().zip(hull.iter().skip(1).chain(&hull[..1]));
+    for (a, b) in edges {
         if (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) < 0.0 {
             return false;
         }

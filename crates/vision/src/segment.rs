@@ -517,12 +517,13 @@ fn patch_adjacency(
     lab: &[u32],
     w: usize,
     h: usize,
-    connected: &impl Fn(usize, usize) -> bool,
-    skip: impl Fn(usize, usize) -> bool,
+    connected: &(impl Fn(usize, usize) -> bool + Sync),
+    skip: impl Fn(usize, usize) -> bool + Sync,
 ) -> Vec<((u32, u32), usize)> {
-    // One key per pixel pair, sorted and counted in runs: cheaper than hashing every pair.
-    let mut keys: Vec<u64> = Vec::new();
-    for y in 0..h {
+    // One key per pixel pair, rows in parallel, then sorted and counted in runs: cheaper
+    // than hashing every pair, and the sort makes the row order irrelevant.
+    let row = |y: usize| {
+        let mut keys: Vec<u64> = Vec::new();
         for x in 0..w {
             let a = y * w + x;
             let la = lab[a];
@@ -542,8 +543,10 @@ fn patch_adjacency(
                 keys.push((la.min(lb) as u64) << 32 | la.max(lb) as u64);
             }
         }
-    }
-    keys.sort_unstable();
+        keys
+    };
+    let mut keys: Vec<u64> = (0..h).into_par_iter().flat_map_iter(row).collect();
+    keys.par_sort_unstable();
     let mut v: Vec<((u32, u32), usize)> = Vec::new();
     for k in keys {
         let pair = ((k >> 32) as u32, k as u32);
@@ -643,8 +646,9 @@ fn seed_order(mask: &[bool], nc: &[NormalCurv]) -> Vec<u32> {
         let k = (key(c) as u64) << 32 | px as u64;
         if c.is_nan() { nan.push(k) } else { num.push(k) }
     }
-    num.sort_unstable();
-    nan.sort_unstable();
+    // The keys are distinct (they hold the pixel), so an unstable sort gives the one order.
+    num.par_sort_unstable();
+    nan.par_sort_unstable();
     num.iter().chain(&nan).map(|&k| k as u32).collect()
 }
 
@@ -716,7 +720,7 @@ pub fn region_growing(
                     continue;
                 }
                 let q = y as usize * w + x as usize;
-                if !mask[q] || region[q] != NONE || !connected(s, q) {
+                if region[q] != NONE || !mask[q] || !connected(s, q) {
                     continue;
                 }
                 let nq = nc[q].0;
