@@ -21,26 +21,27 @@ struct Columns {
 
 impl Columns {
     fn count(&self, p: &Plane, t: f32) -> usize {
-        self.counts_n::<1>(std::slice::from_ref(p), t)[0]
+        self.counts_n::<1>(std::slice::from_ref(p), t, true)[0]
     }
 
     /// The inlier counts of several planes, in one pass over the points per six planes (the
     /// local optimisation and the climb count a few candidates of the same model at a time).
-    fn counts(&self, ps: &[Plane], t: f32) -> Vec<usize> {
+    fn counts(&self, ps: &[Plane], t: f32, par: bool) -> Vec<usize> {
         match ps.len() {
             0 => Vec::new(),
-            1 => self.counts_n::<1>(ps, t),
-            2 => self.counts_n::<2>(ps, t),
-            3 => self.counts_n::<3>(ps, t),
-            4 => self.counts_n::<4>(ps, t),
-            5 => self.counts_n::<5>(ps, t),
-            6 => self.counts_n::<6>(ps, t),
-            _ => ps.chunks(6).flat_map(|c| self.counts(c, t)).collect(),
+            1 => self.counts_n::<1>(ps, t, par),
+            2 => self.counts_n::<2>(ps, t, par),
+            3 => self.counts_n::<3>(ps, t, par),
+            4 => self.counts_n::<4>(ps, t, par),
+            5 => self.counts_n::<5>(ps, t, par),
+            6 => self.counts_n::<6>(ps, t, par),
+            _ => ps.chunks(6).flat_map(|c| self.counts(c, t, par)).collect(),
         }
     }
 
-    /// The counts of the `N` planes `ps`; chunks of the points in parallel on large clouds.
-    fn counts_n<const N: usize>(&self, ps: &[Plane], t: f32) -> Vec<usize> {
+    /// The counts of the `N` planes `ps`; with `par`, chunks of the points in parallel on
+    /// large clouds.
+    fn counts_n<const N: usize>(&self, ps: &[Plane], t: f32, par: bool) -> Vec<usize> {
         let mut cf = [[0.0f32; 4]; N];
         for (c, p) in cf.iter_mut().zip(ps) {
             *c = [
@@ -70,7 +71,7 @@ impl Columns {
             }
             a
         };
-        let n = if len > 4 * chunk {
+        let n = if par && len > 4 * chunk {
             (0..len.div_ceil(chunk))
                 .into_par_iter()
                 .map(|k| count_range(k * chunk, ((k + 1) * chunk).min(len)))
@@ -135,7 +136,8 @@ impl Columns {
     }
 }
 
-/// Greedy coordinate ascent of the inlier count from `model`, steps halving when stuck.
+/// Greedy coordinate ascent of the inlier count from `model`, steps halving when stuck (on
+/// one thread).
 fn climb(
     all: &Columns,
     mut model: Plane,
@@ -175,7 +177,8 @@ fn climb(
                     }
                 })
                 .collect();
-            let counts = all.counts(&cands, t);
+            // Sequential: the two climbs run side by side.
+            let counts = all.counts(&cands, t, false);
             let first = counts.iter().position(|&c2| c2 > count);
             evals += first.map_or(cands.len(), |j| j + 1);
             match first {
@@ -283,8 +286,11 @@ pub fn fit_plane(
             .into_iter()
             .flatten()
             .collect();
-        let scored: Vec<(Plane, usize)> =
-            cands.iter().copied().zip(all.counts(&cands, t)).collect();
+        let scored: Vec<(Plane, usize)> = cands
+            .iter()
+            .copied()
+            .zip(all.counts(&cands, t, true))
+            .collect();
         let Some((m2, c2)) = scored.into_iter().max_by_key(|x| x.1) else {
             break;
         };
@@ -299,8 +305,12 @@ pub fn fit_plane(
     // the threshold. Two climbs, a coarse and a fine start; the better one wins.
     if count < n {
         let centre = all.centre(&model, t).unwrap_or(-model.normal * model.d);
-        let coarse = climb(&all, model, count, t, 1.0, params.threshold * 0.3, &centre);
-        let fine = climb(&all, model, count, t, 0.2, params.threshold * 0.1, &centre);
+        // The climbs are independent: one per thread, each counting on its own (two long
+        // tasks instead of a fork and join per count).
+        let (coarse, fine) = rayon::join(
+            || climb(&all, model, count, t, 1.0, params.threshold * 0.3, &centre),
+            || climb(&all, model, count, t, 0.2, params.threshold * 0.1, &centre),
+        );
         (model, _) = if fine.1 > coarse.1 { fine } else { coarse };
     }
     let (a, b, c, d) = (
