@@ -57,10 +57,13 @@ fn main() {
     let values: Vec<bool> = (0..net.n_atoms())
         .map(|a| {
             let name = g.atom_name(a as u32);
-            let (_, args) = name.split_once('(').unwrap();
-            let (cl, o) = args.trim_end_matches(')').split_once(',').unwrap();
-            let i: usize = cl.trim_start_matches('C').parse().unwrap();
-            world.object(clusters[i]).to_string() == o
+            let (pred, args) = name.split_once('(').unwrap();
+            let args: Vec<&str> = args
+                .trim_end_matches(')')
+                .split(',')
+                .map(str::trim)
+                .collect();
+            world.by_name(pred, &args).unwrap()
         })
         .collect();
     println!(

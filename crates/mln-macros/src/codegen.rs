@@ -2703,6 +2703,7 @@ impl<'m> Gen<'m> {
         let mut marg = TokenStream::new();
         let mut world = TokenStream::new();
         let mut by_name = TokenStream::new();
+        let mut world_by_name = TokenStream::new();
         for (pi, p) in self.preds.iter().enumerate() {
             let acc = &p.acc;
             let ev = format_ident!("ev_{}", pi);
@@ -2732,6 +2733,12 @@ impl<'m> Gen<'m> {
                 if pred == SCHEMA.predicates[#pi].name {
                     let i = __rt::dense_index(&ids, &self.g.#dims);
                     return Some({ #prob_of });
+                }
+            });
+            world_by_name.extend(quote! {
+                if pred == SCHEMA.predicates[#pi].name {
+                    let i = __rt::dense_index(&ids, &self.g.#dims);
+                    return Some({ #val_of });
                 }
             });
             match p.block {
@@ -2831,7 +2838,22 @@ impl<'m> Gen<'m> {
                 st: __State,
                 store: __rt::EvidenceStore,
             }
-            impl World { #world }
+            impl World {
+                #world
+                /// The truth of `pred(args)` in this world by names (`None` for an unknown
+                /// name).
+                pub fn by_name(&self, pred: &str, args: &[&str]) -> Option<bool> {
+                    let p = SCHEMA.predicates.iter().position(|p| p.name == pred)?;
+                    let ds = SCHEMA.predicates[p].args;
+                    if ds.len() != args.len() { return None; }
+                    let mut ids = Vec::with_capacity(args.len());
+                    for (a, &d) in args.iter().zip(ds) {
+                        ids.push(self.store.domains[d].get(a)?);
+                    }
+                    #world_by_name
+                    None
+                }
+            }
         }
     }
 }

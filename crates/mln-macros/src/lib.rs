@@ -68,7 +68,8 @@
 //! - A predicate becomes a tuple struct of its argument types (`Friends(Person, Person)`); when
 //!   its CamelCase name is a domain's, it takes the suffix `Atom` (`ObjectAtom`).
 //! - `Marginals::<predicate>(args) -> f64`, or `-> Distribution<T>` for a predicate with a `!`
-//!   argument (`.prob(v)`, `.argmax()`, `.iter()`); `World::<predicate>(args) -> bool` or `T`.
+//!   argument (`.prob(v)`, `.argmax()`, `.iter()`); `World::<predicate>(args) -> bool` or `T`;
+//!   both also by names (`by_name("object", &["c1", "Fork"])`).
 //! - Per formula and per position of a query predicate in it, straight-line code that
 //!   enumerates the groundings holding an atom there (joining through indexes of the evidence)
 //!   and evaluates the formula with the atom true and false; `!` blocks are sampled as blocks.

@@ -236,7 +236,13 @@ fn families_and_blocks() {
                 "MAP differs at {name}"
             );
         }
+        // By names, the same world: every atom, true and false.
+        let (pred, args) = common::split_atom(&name);
+        assert_eq!(world.by_name(pred, &args), Some(*v), "{name}");
     }
+    assert_eq!(world.by_name("object", &["A"]), None);
+    assert_eq!(world.by_name("object", &["Nobody", "Fork"]), None);
+    assert_eq!(world.by_name("shape", &["A", "Long"]), Some(true));
     assert_eq!("Knife".parse::<Object>(), Ok(Object::Knife));
     assert_eq!(Object::Fork.to_string(), "Fork");
 }
