@@ -2819,18 +2819,20 @@ impl<'m> Gen<'m> {
                 #marg
                 /// The probability of `pred(args)` by names (`None` for an unknown name).
                 pub fn by_name(&self, pred: &str, args: &[&str]) -> Option<f64> {
-                    let p = SCHEMA.predicates.iter().position(|p| p.name == pred)?;
-                    let ds = SCHEMA.predicates[p].args;
-                    if ds.len() != args.len() { return None; }
-                    let mut ids = Vec::with_capacity(args.len());
-                    for (a, &d) in args.iter().zip(ds) {
-                        ids.push(self.store.domains[d].get(a)?);
-                    }
+                    let ids = __ids_by_name(&self.store, pred, args)?;
                     #by_name
                     None
                 }
                 /// The shared result type: probabilities of the unknown atoms, tallies, R-hat.
                 pub fn raw(&self) -> &::mln_runtime::Marginals { &self.raw }
+            }
+            /// The constant ids of `pred(args)` given by names, if the predicate, the arity and
+            /// every constant are known.
+            fn __ids_by_name(store: &__rt::EvidenceStore, pred: &str, args: &[&str]) -> Option<Vec<u32>> {
+                let p = SCHEMA.predicates.iter().position(|p| p.name == pred)?;
+                let ds = SCHEMA.predicates[p].args;
+                if ds.len() != args.len() { return None; }
+                args.iter().zip(ds).map(|(a, &d)| store.domains[d].get(a)).collect()
             }
             /// A complete world (the MAP state): one accessor per predicate.
             pub struct World {
@@ -2843,13 +2845,7 @@ impl<'m> Gen<'m> {
                 /// The truth of `pred(args)` in this world by names (`None` for an unknown
                 /// name).
                 pub fn by_name(&self, pred: &str, args: &[&str]) -> Option<bool> {
-                    let p = SCHEMA.predicates.iter().position(|p| p.name == pred)?;
-                    let ds = SCHEMA.predicates[p].args;
-                    if ds.len() != args.len() { return None; }
-                    let mut ids = Vec::with_capacity(args.len());
-                    for (a, &d) in args.iter().zip(ds) {
-                        ids.push(self.store.domains[d].get(a)?);
-                    }
+                    let ids = __ids_by_name(&self.store, pred, args)?;
                     #world_by_name
                     None
                 }

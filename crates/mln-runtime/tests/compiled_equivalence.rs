@@ -247,6 +247,27 @@ fn families_and_blocks() {
     assert_eq!(Object::Fork.to_string(), "Fork");
 }
 
+/// Asserts that the generated marginal of every atom of `grounding` (by name) is within 0.03
+/// of exact enumeration; returns the exact marginals and the largest difference.
+fn assert_exact(
+    grounding: &mln_runtime::ground::Grounding,
+    generated: impl Fn(&str, &[&str]) -> Option<f64>,
+) -> (Vec<f64>, f64) {
+    let oracle = exact(&grounding.network, 1 << 22).unwrap().marginals.probs;
+    let mut worst = 0.0f64;
+    for (a, want) in oracle.iter().enumerate() {
+        let name = grounding.atom_name(a as u32).to_string();
+        let (pred, args) = common::split_atom(&name);
+        let got = generated(pred, &args).unwrap_or_else(|| panic!("no atom {name}"));
+        assert!(
+            (got - want).abs() < 0.03,
+            "{name}: exact {want:.4} generated {got:.4}"
+        );
+        worst = worst.max((got - want).abs());
+    }
+    (oracle, worst)
+}
+
 // Every path of the generated update in one model: linear neighbours of a single atom (same
 // and other predicates, asymmetric pairs, a `!` partner read bit by bit), pair tables between
 // blocks (a family with per-member weights, and a block shortened by evidence), log-odds
@@ -291,26 +312,14 @@ fn linear_pair_and_generic_paths_agree_with_exact() {
         ..Default::default()
     };
     let grounding = ground(&model, &db, &opts).unwrap();
-    let net = &grounding.network;
-    let oracle = exact(net, 1 << 22).unwrap().marginals.probs;
     let compiled = mixed::Model::new().gibbs(&ev, &cfg(21));
-    let mut worst = 0.0f64;
-    for (a, want) in oracle.iter().enumerate() {
-        let name = grounding.atom_name(a as u32).to_string();
-        let (pred, args) = common::split_atom(&name);
-        let got = compiled.by_name(pred, &args).unwrap();
-        assert!(
-            (got - want).abs() < 0.03,
-            "{name}: exact {want:.4} generated {got:.4}"
-        );
-        worst = worst.max((got - want).abs());
-    }
+    let (oracle, worst) = assert_exact(&grounding, |p, a| compiled.by_name(p, a));
     // The oracle is not trivial: some marginals are far from 1/2 and from each other.
     let spread = oracle.iter().fold(0.0f64, |m, p| m.max((p - 0.5).abs()));
     assert!(spread > 0.2, "{oracle:?}");
     eprintln!(
         "mixed: {} atoms, worst |generated - exact| = {worst:.4}",
-        net.n_atoms()
+        oracle.len()
     );
 }
 
@@ -352,17 +361,8 @@ fn pair_tables_between_two_block_predicates_agree_with_exact() {
         ..Default::default()
     };
     let grounding = ground(&model, &db, &opts).unwrap();
-    let oracle = exact(&grounding.network, 1 << 22).unwrap().marginals.probs;
     let compiled = two_blocks::Model::new().gibbs(&ev, &cfg(5));
-    for (a, want) in oracle.iter().enumerate() {
-        let name = grounding.atom_name(a as u32).to_string();
-        let (pred, args) = common::split_atom(&name);
-        let got = compiled.by_name(pred, &args).unwrap();
-        assert!(
-            (got - want).abs() < 0.03,
-            "{name}: exact {want:.4} generated {got:.4}"
-        );
-    }
+    assert_exact(&grounding, |p, a| compiled.by_name(p, a));
 }
 
 mln_runtime::mln!(mod closed_block {
