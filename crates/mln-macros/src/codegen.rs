@@ -1047,34 +1047,23 @@ impl<'m> Gen<'m> {
 
     /// The partner predicates of query predicate `pi`: those whose atoms can be the one other
     /// unknown atom of a linear grounding of its atoms. For a `!` predicate only `!`
-    /// predicates (their pairs become energy tables); other groundings stay generic.
+    /// predicates (their pairs become energy tables); see also [`Gen::group_partners`].
     fn lin_partners(&self, pi: usize) -> Vec<usize> {
-        let mut out = BTreeSet::new();
-        for pl in self.dyn_plans(pi) {
-            if !self.linear_ok(pl) {
-                continue;
-            }
-            let plan = &self.plans[pl];
-            for (j, o) in self.forms[plan.f].occs.iter().enumerate() {
-                if j != plan.k
-                    && !plan.guards.contains(&j)
-                    && self.preds[o.pred].query
-                    && (self.preds[pi].block.is_none() || self.preds[o.pred].block.is_some())
-                {
-                    out.insert(o.pred);
-                }
-            }
-        }
-        out.into_iter().collect()
+        let block = self.preds[pi].block.is_some();
+        self.partners_where(pi, |q| !block || self.preds[q].block.is_some())
     }
 
     /// The partners of query predicate `pi` whose atoms its linear groups read bit by bit:
     /// every partner of a single atom's predicate; the non-`!` partners of a `!` predicate
     /// (its `!` partners go to pair tables).
     fn group_partners(&self, pi: usize) -> Vec<usize> {
-        if self.preds[pi].block.is_none() {
-            return self.lin_partners(pi);
-        }
+        let block = self.preds[pi].block.is_some();
+        self.partners_where(pi, |q| !block || self.preds[q].block.is_none())
+    }
+
+    /// The query predicates `q` with `keep(q)` that occur beside a position of `pi` in a
+    /// linear-capable plan (other than the plan's guards), in order.
+    fn partners_where(&self, pi: usize, keep: impl Fn(usize) -> bool) -> Vec<usize> {
         let mut out = BTreeSet::new();
         for pl in self.dyn_plans(pi) {
             if !self.linear_ok(pl) {
@@ -1085,7 +1074,7 @@ impl<'m> Gen<'m> {
                 if j != plan.k
                     && !plan.guards.contains(&j)
                     && self.preds[o.pred].query
-                    && self.preds[o.pred].block.is_none()
+                    && keep(o.pred)
                 {
                     out.insert(o.pred);
                 }
