@@ -285,22 +285,13 @@ pub fn draw_scene(
     cv.rect(x0, y, 10, 8, [60, 110, 255]);
     cv.text(x0 + 16, y, "support plane", 1, [140, 170, 255]);
     y += line;
-    cv.line(
-        [x0 as f64, y as f64 + 3.0],
-        [x0 as f64 + 10.0, y as f64 + 3.0],
-        2.0,
-        LEFT_COLOR,
-    );
-    cv.text(x0 + 16, y, "isleftto", 1, LEFT_COLOR);
-    y += line;
-    cv.line(
-        [x0 as f64, y as f64 + 3.0],
-        [x0 as f64 + 10.0, y as f64 + 3.0],
-        2.0,
-        ABOVE_COLOR,
-    );
-    cv.text(x0 + 16, y, "isabove", 1, ABOVE_COLOR);
-    y += line + 6;
+    for (name, color) in [("isleftto", LEFT_COLOR), ("isabove", ABOVE_COLOR)] {
+        let mid = y as f64 + 3.0;
+        cv.line([x0 as f64, mid], [x0 as f64 + 10.0, mid], 2.0, color);
+        cv.text(x0 + 16, y, name, 1, color);
+        y += line;
+    }
+    y += 6;
     for m in marks {
         if y > height as isize - 2 * line {
             cv.text(x0, y, "...", 1, [200, 200, 200]);
