@@ -17,7 +17,7 @@
 
 use super::world::{NO_VALUE, Override, Probe, TrainingWorld};
 use mln_syntax::eval::{self, Context};
-use mln_syntax::{ConstantId, FormulaDef};
+use mln_syntax::{ConstantId, FormulaDef, VarId};
 use std::collections::HashMap;
 
 /// One scored variable that some formula's counts refer to.
@@ -103,21 +103,13 @@ pub(crate) fn count_formula(
     scored: &[bool],
     scales: &[f64],
 ) -> Entries {
-    let free = def.free_variables();
-    let sizes: Vec<usize> = free
-        .iter()
-        .map(|v| world.sizes[def.variables[v.index()].domain.index()])
-        .collect();
     let mut out = Entries::default();
-    if sizes.contains(&0) {
-        return out;
-    }
     let ctx = Context {
         def,
         domain_sizes: &world.sizes,
     };
+    let mut groundings = Groundings::new(world, def);
     let mut binding = vec![ConstantId(0); def.variables.len()];
-    let mut digits = vec![0usize; free.len()];
     let mut rec: Vec<(u32, usize, u32)> = Vec::new();
     let mut raw: Vec<(u32, i32)> = Vec::new();
     let mut values: Vec<u32> = Vec::new();
@@ -133,10 +125,7 @@ pub(crate) fn count_formula(
         eval::formula(&ctx, &def.formula, binding, &mut probe) as i32
     };
 
-    loop {
-        for (&v, &d) in free.iter().zip(&digits) {
-            binding[v.index()] = ConstantId(d as u32);
-        }
+    while groundings.next(&mut binding) {
         rec.clear();
         let t0 = {
             let mut probe = Probe {
@@ -215,23 +204,63 @@ pub(crate) fn count_formula(
                 }
             }
         }
-        if !next_binding(&mut digits, &sizes) {
-            return finish(out, raw);
-        }
     }
+    finish(out, raw)
 }
 
-/// Advances `digits` (one constant index per free variable, each below its `sizes` entry) to
-/// the next grounding, last variable fastest; false once every grounding has been visited.
-pub(super) fn next_binding(digits: &mut [usize], sizes: &[usize]) -> bool {
-    for pos in (0..digits.len()).rev() {
-        digits[pos] += 1;
-        if digits[pos] < sizes[pos] {
-            return true;
+/// Every grounding of a formula's free variables in a training world, in odometer order (last
+/// variable fastest): the one enumeration behind counting and the sampled query groundings.
+pub(super) struct Groundings {
+    /// The free variables, in the order their values advance.
+    pub free: Vec<VarId>,
+    sizes: Vec<usize>,
+    digits: Vec<usize>,
+    started: bool,
+}
+
+impl Groundings {
+    /// The groundings of `def`'s free variables over `world`'s domains.
+    pub fn new(world: &TrainingWorld, def: &FormulaDef) -> Self {
+        let free = def.free_variables();
+        let sizes = free
+            .iter()
+            .map(|v| world.sizes[def.variables[v.index()].domain.index()])
+            .collect();
+        Groundings {
+            digits: vec![0; free.len()],
+            free,
+            sizes,
+            started: false,
         }
-        digits[pos] = 0;
     }
-    false
+
+    /// Writes the next grounding's constants into `binding` (indexed by variable); false once
+    /// every grounding has been visited, or at once when a domain is empty.
+    pub fn next(&mut self, binding: &mut [ConstantId]) -> bool {
+        if !self.started {
+            self.started = true;
+            if self.sizes.contains(&0) {
+                return false;
+            }
+        } else if !self.advance() {
+            return false;
+        }
+        for (&v, &d) in self.free.iter().zip(&self.digits) {
+            binding[v.index()] = ConstantId(d as u32);
+        }
+        true
+    }
+
+    fn advance(&mut self) -> bool {
+        for pos in (0..self.digits.len()).rev() {
+            self.digits[pos] += 1;
+            if self.digits[pos] < self.sizes[pos] {
+                return true;
+            }
+            self.digits[pos] = 0;
+        }
+        false
+    }
 }
 
 fn finish(mut out: Entries, mut raw: Vec<(u32, i32)>) -> Entries {

@@ -60,29 +60,18 @@ pub(crate) fn query_groundings(
     def: &FormulaDef,
     query: &[bool],
 ) -> QueryGroundings {
-    let free = def.free_variables();
-    let sizes: Vec<usize> = free
-        .iter()
-        .map(|v| world.sizes[def.variables[v.index()].domain.index()])
-        .collect();
+    let mut groundings = super::counts::Groundings::new(world, def);
     let mut out = QueryGroundings {
-        width: free.len(),
+        width: groundings.free.len(),
         ..Default::default()
     };
-    if sizes.contains(&0) {
-        return out;
-    }
     let ctx = Context {
         def,
         domain_sizes: &world.sizes,
     };
     let mut binding = vec![ConstantId(0); def.variables.len()];
-    let mut digits = vec![0usize; free.len()];
     let mut rec = Vec::new();
-    loop {
-        for (&v, &d) in free.iter().zip(&digits) {
-            binding[v.index()] = ConstantId(d as u32);
-        }
+    while groundings.next(&mut binding) {
         rec.clear();
         let mut probe = Probe {
             world,
@@ -93,14 +82,13 @@ pub(crate) fn query_groundings(
         };
         let t = eval::formula(&ctx, &def.formula, &mut binding, &mut probe);
         if !rec.is_empty() {
-            out.bindings.extend(free.iter().map(|v| binding[v.index()]));
+            out.bindings
+                .extend(groundings.free.iter().map(|v| binding[v.index()]));
             out.true_in_data += t as u64;
             out.n += 1;
         }
-        if !super::counts::next_binding(&mut digits, &sizes) {
-            return out;
-        }
     }
+    out
 }
 
 /// True groundings among `q` with the query atoms as in `state`.
