@@ -9,7 +9,7 @@ use std::collections::HashMap;
 
 fn data(rel: &str) -> String {
     format!(
-        "{}/../../../shared/data/mln-examples/{rel}",
+        "{}/../../shared/data/mln-examples/{rel}",
         env!("CARGO_MANIFEST_DIR")
     )
 }

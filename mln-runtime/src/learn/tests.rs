@@ -6,7 +6,7 @@ use mln_syntax::{ParseOptions, parse_databases, parse_model};
 
 const EXAMPLES: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/mln-examples"
+    "/../../shared/data/mln-examples"
 );
 
 fn load(model: &str, db: &str) -> (Model, Vec<Database>) {

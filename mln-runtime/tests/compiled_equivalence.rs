@@ -7,20 +7,20 @@ use mln_runtime::ground::{GroundOptions, ground};
 use mln_runtime::syntax::{ParseOptions, load_databases, parse_model};
 use mln_runtime::{GibbsConfig, exact, gibbs};
 
-mln_runtime::mln!(mod smokers = "../../../shared/data/mln-examples/smokers/mlns/wts.pybpll.smoking-train-smoking.mln",
+mln_runtime::mln!(mod smokers = "../../shared/data/mln-examples/smokers/mlns/wts.pybpll.smoking-train-smoking.mln",
     query = [Smokes, Cancer]);
-mln_runtime::mln!(mod tweety_conj = "../../../shared/data/mln-examples/tweety/mlns/tweety-conj.mln",
+mln_runtime::mln!(mod tweety_conj = "../../shared/data/mln-examples/tweety/mlns/tweety-conj.mln",
     query = [flies, penguin, bird]);
-mln_runtime::mln!(mod tweety_kreator = "../../../shared/data/mln-examples/tweety/mlns/tweety-kreator.mln",
+mln_runtime::mln!(mod tweety_kreator = "../../shared/data/mln-examples/tweety/mlns/tweety-kreator.mln",
     query = [flies, penguin]);
-mln_runtime::mln!(mod tweety_noisyor = "../../../shared/data/mln-examples/tweety/mlns/tweety-noisyor.mln",
+mln_runtime::mln!(mod tweety_noisyor = "../../shared/data/mln-examples/tweety/mlns/tweety-noisyor.mln",
     query = [flies, flyingBird, flyingPenguin, penguin]);
-mln_runtime::mln!(mod vegetarians = "../../../shared/data/mln-examples/vegetarians/mlns/vegetarian-motivation.mln",
+mln_runtime::mln!(mod vegetarians = "../../shared/data/mln-examples/vegetarians/mlns/vegetarian-motivation.mln",
     query = [vegetarian, vegetarianDish, orders, female, friends]);
 
 const EX: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/mln-examples/"
+    "/../../shared/data/mln-examples/"
 );
 
 fn cfg(seed: u64) -> GibbsConfig {

@@ -20,7 +20,7 @@ static ACCEPTED: AtomicU64 = AtomicU64::new(0);
 
 const EXAMPLES: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/mln-examples"
+    "/../../shared/data/mln-examples"
 );
 
 /// Pieces of MLN syntax and troublemakers, glued at random.

@@ -131,7 +131,7 @@ mod tests {
     #[test]
     fn smokers_expands() {
         let out = expand_str(
-            r#"pub mod smoking = "../../../shared/data/bench/smokers/smokers.mln", query = [Smokes, Cancer]"#,
+            r#"pub mod smoking = "../../shared/data/bench/smokers/smokers.mln", query = [Smokes, Cancer]"#,
         );
         assert!(!out.contains("compile_error"), "{out}");
         assert!(out.contains("pub struct Friends"));
@@ -190,7 +190,7 @@ mod large {
 
     const MEALS: &str = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/mln-examples/meals/mlns/meals_any_for.mln"
+        "/../../shared/data/mln-examples/meals/mlns/meals_any_for.mln"
     );
 
     /// (formulas, functions, bytes of code outside the tables and the embedded model text,

@@ -22,7 +22,7 @@
 //! one accessor per predicate:
 //!
 //! ```ignore
-//! // (Run as the integration test `crates/mln-runtime/tests/macro_tutorial.rs`.)
+//! // (Run as the integration test `mln-runtime/tests/macro_tutorial.rs`.)
 //! mln_runtime::mln!(pub mod smoking {
 //!     Friends(person, person)
 //!     Smokes(person)

@@ -301,7 +301,7 @@ fn object_scene_net() -> GroundNetwork {
     use mln_runtime::syntax::{ParseOptions, parse_databases, parse_model};
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../benches/models/objects20.mln"
+        "/../benches/models/objects20.mln"
     );
     let model = parse_model(
         &std::fs::read_to_string(path).unwrap(),

@@ -10,12 +10,12 @@ use mln_runtime::ground::{GroundOptions, ground};
 use mln_runtime::syntax::{ParseOptions, load_databases, parse_model};
 use mln_runtime::{GibbsConfig, gibbs};
 
-mln_runtime::mln!(mod meals = "../../../shared/data/mln-examples/meals/mlns/meals_any_for.mln",
+mln_runtime::mln!(mod meals = "../../shared/data/mln-examples/meals/mlns/meals_any_for.mln",
     query = [usesAnyForIn, consumesAnyIn, usesAnyIn, sitsAtIn, day, timeT]);
 
 const DB: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/mln-examples/meals/dbs/query1.db"
+    "/../../shared/data/mln-examples/meals/dbs/query1.db"
 );
 
 #[test]

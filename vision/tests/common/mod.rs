@@ -16,7 +16,7 @@ pub fn data_dir() -> PathBuf {
             return cand;
         }
     }
-    here.join("../../../shared/data/pointclouds")
+    here.join("../../shared/data/pointclouds")
 }
 
 /// A capture by file name.
