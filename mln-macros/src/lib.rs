@@ -82,6 +82,8 @@ mod codegen;
 mod expand;
 mod input;
 mod names;
+#[cfg(test)]
+mod snapshots;
 mod source;
 
 use proc_macro::TokenStream;
