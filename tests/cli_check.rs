@@ -1,27 +1,16 @@
 //! `mlnc check`: a summary on success, located errors and exit status 1 on failure.
 
-use std::process::Command;
+mod common;
 
-const EXAMPLES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/mln-examples");
-
-fn mlnc(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_mlnc"))
-        .args(args)
-        .output()
-        .expect("mlnc runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::{TempDir, example, mlnc};
+use std::ffi::OsStr;
 
 #[test]
 fn check_prints_a_summary_of_model_and_evidence() {
-    let model = format!("{EXAMPLES}/vegetarians/mlns/vegetarian-motivation.mln");
-    let db = format!("{EXAMPLES}/vegetarians/dbs/learning.db");
-    let (ok, stdout, stderr) = mlnc(&["check", &model, &db]);
-    assert!(ok, "{stderr}");
+    let model = example("vegetarians/mlns/vegetarian-motivation.mln");
+    let db = example("vegetarians/dbs/learning.db");
+    let r = mlnc([OsStr::new("check"), model.as_ref(), db.as_ref()]);
+    assert!(r.ok(), "{r}");
     for expected in [
         "domains: 2",
         "person (open): 0 constant(s)",
@@ -32,62 +21,86 @@ fn check_prints_a_summary_of_model_and_evidence() {
         "learning.db: 1 database(s)",
         "database 1: 6 true, 0 false atom(s); new constants: person +3, dish +2",
     ] {
-        assert!(stdout.contains(expected), "{expected:?} not in:\n{stdout}");
+        assert!(r.stdout.contains(expected), "{expected:?} not in:\n{r}");
     }
 }
 
 #[test]
 fn check_reports_located_errors_and_fails() {
-    let dir = std::env::temp_dir().join(format!("mlnc-check-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let model = dir.join("bad.mln");
-    std::fs::write(&model, "P(t)\n1 P(x) ^ Q(x)\n1 P(x, y)\n").unwrap();
-    let (ok, stdout, stderr) = mlnc(&["check", model.to_str().unwrap()]);
-    assert!(!ok);
-    assert!(stdout.is_empty(), "{stdout}");
+    let dir = TempDir::new("check-errors");
+    let model = dir.write("bad.mln", "P(t)\n1 P(x) ^ Q(x)\n1 P(x, y)\n");
+    let r = mlnc([OsStr::new("check"), model.as_ref()]);
+    assert!(!r.ok());
+    assert!(r.stdout.is_empty(), "{r}");
     assert!(
-        stderr.contains("bad.mln:2:10: undeclared predicate `Q`"),
-        "{stderr}"
+        r.stderr.contains("bad.mln:2:10: undeclared predicate `Q`"),
+        "{r}"
     );
     assert!(
-        stderr.contains("bad.mln:3:3: `P` takes 1 argument(s), found 2"),
-        "{stderr}"
+        r.stderr
+            .contains("bad.mln:3:3: `P` takes 1 argument(s), found 2"),
+        "{r}"
     );
     assert!(
-        stderr.contains("2 | 1 P(x) ^ Q(x)\n  |          ^"),
-        "{stderr}"
+        r.stderr.contains("2 | 1 P(x) ^ Q(x)\n  |          ^"),
+        "{r}"
     );
 
-    let good = dir.join("good.mln");
-    std::fs::write(&good, "person = {Anna}\nP(person)\n1 P(x)\n").unwrap();
-    let db = dir.join("bad.db");
-    std::fs::write(&db, "P(Anna)\n---\nP(Bob)\n").unwrap();
-    let (ok, _, stderr) = mlnc(&["check", good.to_str().unwrap(), db.to_str().unwrap()]);
-    assert!(!ok);
+    let good = dir.write("good.mln", "person = {Anna}\nP(person)\n1 P(x)\n");
+    let db = dir.write("bad.db", "P(Anna)\n---\nP(Bob)\n");
+    let r = mlnc([OsStr::new("check"), good.as_ref(), db.as_ref()]);
+    assert!(!r.ok());
     assert!(
-        stderr.contains("bad.db:3:3: constant `Bob` is not in the closed domain"),
-        "{stderr}"
+        r.stderr
+            .contains("bad.db:3:3: constant `Bob` is not in the closed domain"),
+        "{r}"
     );
-    std::fs::remove_dir_all(dir).unwrap();
 }
 
 #[test]
 fn check_refuses_unsupported_constructs_by_name() {
-    let model = format!("{EXAMPLES}/taxonomies/mlns/senses_and_roles.mln");
-    let (ok, _, stderr) = mlnc(&["check", &model]);
-    assert!(!ok);
+    let model = example("taxonomies/mlns/senses_and_roles.mln");
+    let r = mlnc([OsStr::new("check"), model.as_ref()]);
+    assert!(!r.ok());
     assert!(
-        stderr.contains("senses_and_roles.mln:2:1: unsupported construct `#fuzzy`"),
-        "{stderr}"
+        r.stderr
+            .contains("senses_and_roles.mln:2:1: unsupported construct `#fuzzy`"),
+        "{r}"
     );
 }
 
 #[test]
 fn check_accepts_a_dialect_override() {
-    let model = format!("{EXAMPLES}/smokers/mlns/smoking.mln");
+    let model = example("smokers/mlns/smoking.mln");
     // Forced pracmln, the lower-case `x` are constants: still a valid model.
-    let (ok, stdout, stderr) = mlnc(&["check", "--dialect", "pracmln", &model]);
-    assert!(ok, "{stderr}");
-    assert!(stdout.contains("pracmln syntax"), "{stdout}");
-    assert!(stdout.contains("person (open): 2 constant(s)"), "{stdout}");
+    let r = mlnc([
+        OsStr::new("check"),
+        "--dialect".as_ref(),
+        "pracmln".as_ref(),
+        model.as_ref(),
+    ]);
+    assert!(r.ok(), "{r}");
+    assert!(r.stdout.contains("pracmln syntax"), "{r}");
+    assert!(r.stdout.contains("person (open): 2 constant(s)"), "{r}");
+}
+
+#[test]
+fn errors_in_the_one_style() {
+    let dir = TempDir::new("check-style");
+    let model = dir.write("m.mln", "P(t)\n1 Q(x)\n");
+    common::assert_error(
+        &mlnc([OsStr::new("check"), model.as_ref()]),
+        &format!("{}:2:3: undeclared predicate `Q`", model.display()),
+    );
+    let good = dir.write("good.mln", "P(t)\n1 P(x)\n");
+    let db = dir.write("e.db", "P(A, B)\n");
+    common::assert_error(
+        &mlnc([OsStr::new("check"), good.as_ref(), db.as_ref()]),
+        &format!("{}:1:1: ", db.display()),
+    );
+    let missing = dir.path("missing.mln");
+    common::assert_error(
+        &mlnc([OsStr::new("check"), missing.as_ref()]),
+        &missing.display().to_string(),
+    );
 }

@@ -1,32 +1,12 @@
 //! `mlnc infer` end to end: flags (Alchemy's and long), result format, reproducibility, MAP,
 //! several worlds, errors.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
+
+use common::{TempDir, mlnc};
 
 fn examples(rel: &str) -> String {
-    format!(
-        "{}/../shared/data/mln-examples/{rel}",
-        env!("CARGO_MANIFEST_DIR")
-    )
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("mlnc-infer-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
-
-fn mlnc(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_mlnc"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8(out.stdout).unwrap(),
-        String::from_utf8(out.stderr).unwrap(),
-    )
+    common::example(rel).display().to_string()
 }
 
 const SMOKERS: &str = "smokers/mlns/learnt.bpll.smoking-train-smoking.mln";
@@ -43,21 +23,22 @@ fn parse_result(text: &str) -> Vec<(String, f64)> {
 
 #[test]
 fn exact_result_file_in_alchemy_format() {
-    let r = tmp("exact.result");
-    let (ok, _, err) = mlnc(&[
+    let dir = TempDir::new("infer-exact");
+    let result = dir.path("exact.result");
+    let r = mlnc([
         "infer",
         "-i",
         &examples(SMOKERS),
         "-e",
         &examples(SMOKERS_DB),
         "-r",
-        r.to_str().unwrap(),
+        result.to_str().unwrap(),
         "-q",
         "Smokes,Cancer",
         "--exact",
     ]);
-    assert!(ok, "{err}");
-    let text = std::fs::read_to_string(&r).unwrap();
+    assert!(r.ok(), "{r}");
+    let text = std::fs::read_to_string(&result).unwrap();
     let rows = parse_result(&text);
     // 4 unknown Smokes atoms and 6 Cancer atoms; the observed Smokes atoms are not inferred.
     assert_eq!(rows.len(), 10, "{text}");
@@ -74,9 +55,10 @@ fn exact_result_file_in_alchemy_format() {
 
 #[test]
 fn alchemy_flags_and_long_flags_agree_and_are_reproducible() {
-    let a = tmp("gibbs-a.result");
-    let b = tmp("gibbs-b.result");
-    let (ok, _, err) = mlnc(&[
+    let dir = TempDir::new("infer-flags");
+    let a = dir.path("gibbs-a.result");
+    let b = dir.path("gibbs-b.result");
+    let r = mlnc([
         "infer",
         "-i",
         &examples(SMOKERS),
@@ -96,8 +78,8 @@ fn alchemy_flags_and_long_flags_agree_and_are_reproducible() {
         "-seed",
         "5",
     ]);
-    assert!(ok, "{err}");
-    let (ok, _, err) = mlnc(&[
+    assert!(r.ok(), "{r}");
+    let r = mlnc([
         "infer",
         "--input",
         &examples(SMOKERS),
@@ -117,12 +99,12 @@ fn alchemy_flags_and_long_flags_agree_and_are_reproducible() {
         "--seed",
         "5",
     ]);
-    assert!(ok, "{err}");
+    assert!(r.ok(), "{r}");
     let ta = std::fs::read(&a).unwrap();
     assert_eq!(ta, std::fs::read(&b).unwrap(), "same seed, same bytes");
 
     // Close to exact.
-    let (ok, exact, err) = mlnc(&[
+    let r = mlnc([
         "infer",
         "-i",
         &examples(SMOKERS),
@@ -132,8 +114,8 @@ fn alchemy_flags_and_long_flags_agree_and_are_reproducible() {
         "Smokes,Cancer",
         "--exact",
     ]);
-    assert!(ok, "{err}");
-    let exact = parse_result(&exact);
+    assert!(r.ok(), "{r}");
+    let exact = parse_result(&r.stdout);
     let gibbs = parse_result(&String::from_utf8(ta).unwrap());
     for (e, g) in exact.iter().zip(&gibbs) {
         assert_eq!(e.0, g.0);
@@ -141,7 +123,7 @@ fn alchemy_flags_and_long_flags_agree_and_are_reproducible() {
     }
 
     // MC-SAT through Alchemy's -ms.
-    let (ok, out, err) = mlnc(&[
+    let r = mlnc([
         "infer",
         "-i",
         &examples(SMOKERS),
@@ -155,15 +137,15 @@ fn alchemy_flags_and_long_flags_agree_and_are_reproducible() {
         "-seed",
         "3",
     ]);
-    assert!(ok, "{err}");
-    for (e, m) in exact.iter().zip(&parse_result(&out)) {
+    assert!(r.ok(), "{r}");
+    for (e, m) in exact.iter().zip(&parse_result(&r.stdout)) {
         assert!((e.1 - m.1).abs() < 0.02, "{e:?} vs {m:?}");
     }
 }
 
 #[test]
 fn map_writes_the_true_atoms() {
-    let (ok, out, err) = mlnc(&[
+    let r = mlnc([
         "infer",
         "-i",
         &examples(SMOKERS),
@@ -175,12 +157,12 @@ fn map_writes_the_true_atoms() {
         "-seed",
         "2",
     ]);
-    assert!(ok, "{err}");
+    assert!(r.ok(), "{r}");
     // Smokers: everyone connected to a smoker smokes and has cancer in the MAP state.
-    let lines: Vec<&str> = out.lines().collect();
-    assert!(lines.contains(&"Cancer(Ivan)"), "{out}");
+    let lines: Vec<&str> = r.stdout.lines().collect();
+    assert!(lines.contains(&"Cancer(Ivan)"), "{r}");
     assert!(lines.iter().all(|l| !l.contains(' ')));
-    let (ok, all, _) = mlnc(&[
+    let r = mlnc([
         "infer",
         "-i",
         &examples(SMOKERS),
@@ -192,25 +174,25 @@ fn map_writes_the_true_atoms() {
         "-seed",
         "2",
     ]);
-    assert!(ok);
-    let trues: Vec<&str> = all
+    assert!(r.ok());
+    let trues: Vec<&str> = r
+        .stdout
         .lines()
         .filter(|l| l.ends_with(" 1"))
         .map(|l| l.trim_end_matches(" 1"))
         .collect();
     assert_eq!(trues, lines);
-    assert_eq!(all.lines().count(), 10);
+    assert_eq!(r.stdout.lines().count(), 10);
 }
 
 #[test]
 fn partially_ground_queries_and_several_worlds() {
-    let db = tmp("two-worlds.db");
-    std::fs::write(
-        &db,
+    let dir = TempDir::new("infer-worlds");
+    let db = dir.write(
+        "two-worlds.db",
         "Friends(Anna,Bob)\nFriends(Bob,Anna)\nSmokes(Anna)\n---\nFriends(Anna,Bob)\nFriends(Bob,Anna)\n!Smokes(Anna)\n",
-    )
-    .unwrap();
-    let (ok, out, err) = mlnc(&[
+    );
+    let r = mlnc([
         "infer",
         "-i",
         &examples(SMOKERS),
@@ -220,22 +202,22 @@ fn partially_ground_queries_and_several_worlds() {
         "Cancer(Bob),Smokes(Bob)",
         "--exact",
     ]);
-    assert!(ok, "{err}");
-    let worlds: Vec<&str> = out.split("---\n").collect();
-    assert_eq!(worlds.len(), 2, "{out}");
+    assert!(r.ok(), "{r}");
+    let worlds: Vec<&str> = r.stdout.split("---\n").collect();
+    assert_eq!(worlds.len(), 2, "{r}");
     let w1 = parse_result(worlds[0]);
     let w2 = parse_result(worlds[1]);
     assert_eq!(w1.len(), 2);
     assert_eq!(w1[0].0, "Cancer(Bob)");
     // Bob's friend smokes in the first world only.
-    assert!(w1[1].1 > w2[1].1 + 0.3, "{out}");
+    assert!(w1[1].1 > w2[1].1 + 0.3, "{r}");
 }
 
 #[test]
 fn contradicting_evidence_and_size_limit_are_errors() {
-    let db = tmp("bad.db");
-    std::fs::write(&db, "penguin(Opus)\n!bird(Opus)\n").unwrap();
-    let (ok, _, err) = mlnc(&[
+    let dir = TempDir::new("infer-contradiction");
+    let db = dir.write("bad.db", "penguin(Opus)\n!bird(Opus)\n");
+    let r = mlnc([
         "infer",
         "-i",
         &examples("tweety/mlns/tweety-kreator.mln"),
@@ -244,13 +226,13 @@ fn contradicting_evidence_and_size_limit_are_errors() {
         "-q",
         "flies",
     ]);
-    assert!(!ok);
+    assert!(!r.ok());
     assert!(
-        err.contains("contradicts hard formula") && err.contains("!bird(Opus)"),
-        "{err}"
+        r.stderr.contains("contradicts hard formula") && r.stderr.contains("!bird(Opus)"),
+        "{r}"
     );
 
-    let (ok, _, err) = mlnc(&[
+    let r = mlnc([
         "infer",
         "-i",
         &examples(SMOKERS),
@@ -261,21 +243,24 @@ fn contradicting_evidence_and_size_limit_are_errors() {
         "--max-ground-clauses",
         "3",
     ]);
-    assert!(!ok);
-    assert!(err.contains("about 14 ground formulas"), "{err}");
+    assert!(!r.ok());
+    assert!(r.stderr.contains("about 14 ground formulas"), "{r}");
 }
 
 #[test]
 fn rewrite_leaves_other_commands_alone() {
-    let (ok, _, err) = mlnc(&["infer", "--help"]);
-    assert!(ok, "{err}");
+    let r = mlnc(["infer", "--help"]);
+    assert!(r.ok(), "{r}");
 }
 
 #[test]
 fn query_file() {
-    let q = tmp("queries.txt");
-    std::fs::write(&q, "// the atoms we want\nCancer(Ivan)\nSmokes(John)\n\n").unwrap();
-    let (ok, out, err) = mlnc(&[
+    let dir = TempDir::new("infer-query-file");
+    let q = dir.write(
+        "queries.txt",
+        "// the atoms we want\nCancer(Ivan)\nSmokes(John)\n\n",
+    );
+    let r = mlnc([
         "infer",
         "-i",
         &examples(SMOKERS),
@@ -285,8 +270,8 @@ fn query_file() {
         q.to_str().unwrap(),
         "--exact",
     ]);
-    assert!(ok, "{err}");
-    let rows = parse_result(&out);
+    assert!(r.ok(), "{r}");
+    let rows = parse_result(&r.stdout);
     assert_eq!(
         rows.iter().map(|r| r.0.as_str()).collect::<Vec<_>>(),
         ["Cancer(Ivan)", "Smokes(John)"]
@@ -295,26 +280,27 @@ fn query_file() {
 
 #[test]
 fn the_result_never_overwrites_an_input() {
-    let (model, db) = (tmp("guard.mln"), tmp("guard.db"));
-    std::fs::copy(examples(SMOKERS), &model).unwrap();
-    std::fs::copy(examples(SMOKERS_DB), &db).unwrap();
+    let dir = TempDir::new("infer-guard");
+    let model = dir.copy(&common::example(SMOKERS), "guard.mln");
+    let db = dir.copy(&common::example(SMOKERS_DB), "guard.db");
     let before = std::fs::read(&db).unwrap();
     let (m, d) = (model.to_str().unwrap(), db.to_str().unwrap());
     for (target, what) in [(d, "the evidence file"), (m, "the model")] {
-        let (ok, _, err) = mlnc(&["infer", "-i", m, "-e", d, "-q", "Cancer", "-r", target]);
-        assert!(!ok);
-        assert!(err.contains(&format!("-r {target} is {what}")), "{err}");
+        let r = mlnc(["infer", "-i", m, "-e", d, "-q", "Cancer", "-r", target]);
+        assert!(!r.ok());
+        assert!(r.stderr.contains(&format!("-r {target} is {what}")), "{r}");
     }
     assert_eq!(std::fs::read(&db).unwrap(), before);
 }
 
 #[test]
 fn max_seconds_bounds_a_long_run() {
-    let out = tmp("timed.result");
+    let dir = TempDir::new("infer-timed");
+    let out = dir.path("timed.result");
     let o = out.to_str().unwrap();
     let (m, d) = (examples(SMOKERS), examples(SMOKERS_DB));
     // Alchemy's spelling, a run planned for far longer than the limit.
-    let (ok, _, err) = mlnc(&[
+    let r = mlnc([
         "infer",
         "-i",
         &m,
@@ -330,11 +316,11 @@ fn max_seconds_bounds_a_long_run() {
         "-maxSeconds",
         "0.3",
     ]);
-    assert!(ok, "{err}");
-    assert!(err.contains("--max-seconds limit"), "{err}");
+    assert!(r.ok(), "{r}");
+    assert!(r.stderr.contains("--max-seconds limit"), "{r}");
     let got = parse_result(&std::fs::read_to_string(&out).unwrap());
     assert!(!got.is_empty() && got.iter().all(|(_, p)| (0.0..=1.0).contains(p)));
-    let (ok, _, err) = mlnc(&[
+    let r = mlnc([
         "infer",
         "-i",
         &m,
@@ -346,8 +332,8 @@ fn max_seconds_bounds_a_long_run() {
         "0",
     ]);
     assert!(
-        !ok && err.contains("not a positive number of seconds"),
-        "{err}"
+        !r.ok() && r.stderr.contains("not a positive number of seconds"),
+        "{r}"
     );
 }
 
@@ -374,10 +360,45 @@ fn adaptive_burn_in_is_reproducible() {
         "-seed",
         "4",
     ];
-    let (ok, first, err) = mlnc(&args);
-    assert!(ok, "{err}");
-    let (_, second, _) = mlnc(&args);
-    assert_eq!(first, second);
-    let got = parse_result(&first);
+    let first = mlnc(args);
+    assert!(first.ok(), "{first}");
+    let second = mlnc(args);
+    assert_eq!(first.stdout, second.stdout);
+    let got = parse_result(&first.stdout);
     assert!(!got.is_empty() && got.iter().all(|(_, p)| (0.0..=1.0).contains(p)));
+}
+
+#[test]
+fn errors_in_the_one_style() {
+    let dir = TempDir::new("infer-style");
+    let bad = dir.write("bad.mln", "P(t)\n1 Q(x)\n");
+    let b = bad.to_str().unwrap();
+    common::assert_error(
+        &mlnc(["infer", "-i", b, "-q", "P"]),
+        &format!("{b}:2:3: undeclared predicate `Q`"),
+    );
+    let m = examples(SMOKERS);
+    common::assert_error(
+        &mlnc(["infer", "-i", &m, "-q", "Smokes(Anna"]),
+        "bad query `Smokes(Anna`",
+    );
+    let missing = dir.path("q.txt");
+    let q = missing.to_str().unwrap();
+    common::assert_error(
+        &mlnc(["infer", "-i", &m, "-f", q]),
+        &format!("cannot read {q}"),
+    );
+    let db = dir.write("ev.db", "Smokes(Anna\n");
+    common::assert_error(
+        &mlnc([
+            "infer",
+            "-i",
+            &m,
+            "-e",
+            db.to_str().unwrap(),
+            "-q",
+            "Cancer",
+        ]),
+        &format!("{}:1:", db.display()),
+    );
 }

@@ -1,32 +1,17 @@
 //! `mlnc learnwts` end to end: pracmln's smokers weights, Alchemy's flag spellings, several
 //! worlds, discriminative learning, the output parsing back, refusing to overwrite the input.
 
+mod common;
+
+use common::{TempDir, mlnc};
 use mln_syntax::{ParseOptions, Weight};
-use std::path::PathBuf;
-use std::process::Command;
+use std::path::Path;
 
 fn examples(rel: &str) -> String {
-    format!(
-        "{}/../shared/data/mln-examples/{rel}",
-        env!("CARGO_MANIFEST_DIR")
-    )
+    common::example(rel).display().to_string()
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("mlnc-learnwts-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
-
-fn mlnc(args: &[&str]) -> (bool, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_mlnc"))
-        .args(args)
-        .output()
-        .unwrap();
-    (out.status.success(), String::from_utf8(out.stderr).unwrap())
-}
-
-fn weights(path: &PathBuf) -> Vec<f64> {
+fn weights(path: &Path) -> Vec<f64> {
     let m = mln_syntax::load_model(path, &ParseOptions::default()).unwrap();
     m.formulas
         .iter()
@@ -42,8 +27,9 @@ const TRAIN: &str = "smokers/dbs/smoking-train.db";
 
 #[test]
 fn smokers_pll_gives_pracmln_weights() {
-    let out = tmp("smokers-pll.mln");
-    let (ok, err) = mlnc(&[
+    let dir = TempDir::new("learnwts-pll");
+    let out = dir.path("smokers-pll.mln");
+    let r = mlnc([
         "learnwts",
         "-i",
         &examples(SMOKERS),
@@ -55,7 +41,7 @@ fn smokers_pll_gives_pracmln_weights() {
         "pll",
         "--no-prior",
     ]);
-    assert!(ok, "{err}");
+    assert!(r.ok(), "{r}");
     let w = weights(&out);
     assert!(
         (w[0] - 0.646696).abs() < 5e-5 && (w[1] - 1.519900).abs() < 5e-5,
@@ -74,8 +60,9 @@ fn smokers_pll_gives_pracmln_weights() {
 
 #[test]
 fn alchemy_spellings_equal_long_options() {
-    let (a, b) = (tmp("alchemy.mln"), tmp("long.mln"));
-    let (ok, err) = mlnc(&[
+    let dir = TempDir::new("learnwts-spellings");
+    let (a, b) = (dir.path("alchemy.mln"), dir.path("long.mln"));
+    let r = mlnc([
         "learnwts",
         "-i",
         &examples(SMOKERS),
@@ -92,8 +79,8 @@ fn alchemy_spellings_equal_long_options() {
         "200",
         "-multipleDatabases",
     ]);
-    assert!(ok, "{err}");
-    let (ok, err) = mlnc(&[
+    assert!(r.ok(), "{r}");
+    let r = mlnc([
         "learnwts",
         "--input",
         &examples(SMOKERS),
@@ -110,7 +97,7 @@ fn alchemy_spellings_equal_long_options() {
         "--max-iter",
         "200",
     ]);
-    assert!(ok, "{err}");
+    assert!(r.ok(), "{r}");
     assert_eq!(
         std::fs::read_to_string(&a).unwrap(),
         std::fs::read_to_string(&b).unwrap()
@@ -125,14 +112,14 @@ fn several_worlds_sum() {
     // The same world twice, as two files and as one `---` file: the unregularised optimum
     // is that of one world.
     let text = std::fs::read_to_string(examples(TRAIN)).unwrap();
-    let two = tmp("two.db");
-    std::fs::write(&two, format!("{text}\n---\n{text}\n")).unwrap();
+    let dir = TempDir::new("learnwts-worlds");
+    let two = dir.write("two.db", format!("{text}\n---\n{text}\n"));
     for train in [
         format!("{},{}", examples(TRAIN), examples(TRAIN)),
         two.display().to_string(),
     ] {
-        let out = tmp("twice.mln");
-        let (ok, err) = mlnc(&[
+        let out = dir.path("twice.mln");
+        let r = mlnc([
             "learnwts",
             "-i",
             &examples(SMOKERS),
@@ -144,8 +131,8 @@ fn several_worlds_sum() {
             "bpll",
             "-noPrior",
         ]);
-        assert!(ok, "{err}");
-        assert!(err.contains("from 2 world(s)"), "{err}");
+        assert!(r.ok(), "{r}");
+        assert!(r.stderr.contains("from 2 world(s)"), "{r}");
         let w = weights(&out);
         assert!(
             (w[0] - 0.646696).abs() < 5e-5 && (w[1] - 1.519900).abs() < 5e-5,
@@ -156,10 +143,10 @@ fn several_worlds_sum() {
 
 #[test]
 fn never_overwrites_the_input() {
-    let input = tmp("input.mln");
-    std::fs::copy(examples(SMOKERS), &input).unwrap();
+    let dir = TempDir::new("learnwts-guard");
+    let input = dir.copy(&common::example(SMOKERS), "input.mln");
     let before = std::fs::read_to_string(&input).unwrap();
-    let (ok, err) = mlnc(&[
+    let r = mlnc([
         "learnwts",
         "-i",
         input.to_str().unwrap(),
@@ -168,8 +155,8 @@ fn never_overwrites_the_input() {
         "-t",
         &examples(TRAIN),
     ]);
-    assert!(!ok);
-    assert!(err.contains("is the input file"), "{err}");
+    assert!(!r.ok());
+    assert!(r.stderr.contains("is the input file"), "{r}");
     assert_eq!(std::fs::read_to_string(&input).unwrap(), before);
 }
 
@@ -198,10 +185,13 @@ object(D2, Fork)
 
 #[test]
 fn discriminative_per_constant_formulas() {
-    let (model, db, out) = (tmp("scene.mln"), tmp("scene.db"), tmp("scene-out.mln"));
-    std::fs::write(&model, SCENE).unwrap();
-    std::fs::write(&db, SCENE_DB).unwrap();
-    let (ok, err) = mlnc(&[
+    let dir = TempDir::new("learnwts-scene");
+    let (model, db) = (
+        dir.write("scene.mln", SCENE),
+        dir.write("scene.db", SCENE_DB),
+    );
+    let out = dir.path("scene-out.mln");
+    let r = mlnc([
         "learnwts",
         "-i",
         model.to_str().unwrap(),
@@ -214,8 +204,8 @@ fn discriminative_per_constant_formulas() {
         "object",
         "--verbose",
     ]);
-    assert!(ok, "{err}");
-    assert!(err.contains("iteration 1: objective"), "{err}");
+    assert!(r.ok(), "{r}");
+    assert!(r.stderr.contains("iteration 1: objective"), "{r}");
     let m = mln_syntax::load_model(&out, &ParseOptions::default()).unwrap();
     // 3 x 3 expanded formulas, then the hard one, still hard.
     assert_eq!(m.formulas.len(), 10);
@@ -235,7 +225,7 @@ fn discriminative_per_constant_formulas() {
         "{text}"
     );
     // Without -ne, discriminative learning is refused with a clear message.
-    let (ok, err) = mlnc(&[
+    let r = mlnc([
         "learnwts",
         "-i",
         model.to_str().unwrap(),
@@ -245,17 +235,18 @@ fn discriminative_per_constant_formulas() {
         db.to_str().unwrap(),
         "-d",
     ]);
-    assert!(!ok && err.contains("-ne"), "{err}");
+    assert!(!r.ok() && r.stderr.contains("-ne"), "{r}");
 }
 
 #[test]
 fn fixed_formulas_are_reported_and_drop_zero_leaves_them_out() {
     // Discriminative on Cancer: the Friends/Smokes formula has no query atom, so its weight
     // cannot be learned (a warning) and stays at the prior mean 0: it is dropped.
-    let (model, out) = (tmp("drop-zero-in.mln"), tmp("drop-zero.mln"));
+    let dir = TempDir::new("learnwts-drop-zero");
     let text = std::fs::read_to_string(examples(SMOKERS)).unwrap();
-    std::fs::write(&model, format!("{text}\n0 Cancer(x)\n")).unwrap();
-    let (ok, err) = mlnc(&[
+    let model = dir.write("drop-zero-in.mln", format!("{text}\n0 Cancer(x)\n"));
+    let out = dir.path("drop-zero.mln");
+    let r = mlnc([
         "learnwts",
         "-i",
         model.to_str().unwrap(),
@@ -268,11 +259,33 @@ fn fixed_formulas_are_reported_and_drop_zero_leaves_them_out() {
         "Cancer",
         "--drop-zero",
     ]);
-    assert!(ok, "{err}");
-    assert!(err.contains("fixed by the evidence"), "{err}");
+    assert!(r.ok(), "{r}");
+    assert!(r.stderr.contains("fixed by the evidence"), "{r}");
     let m = mln_syntax::load_model(&out, &ParseOptions::default()).unwrap();
     let printed = std::fs::read_to_string(&out).unwrap();
     assert_eq!(m.formulas.len(), 2, "{printed}");
     assert!(!printed.contains("Friends(x, y) =>"), "{printed}");
     assert!(weights(&out)[1] < 0.0, "{printed}");
+}
+
+#[test]
+fn errors_in_the_one_style() {
+    let dir = TempDir::new("learnwts-style");
+    let (m, t) = (examples(SMOKERS), examples(TRAIN));
+    let out = dir.path("out.mln");
+    let o = out.to_str().unwrap();
+    common::assert_error(
+        &mlnc(["learnwts", "-i", &m, "-o", o, "-t", &t, "-d"]),
+        "discriminative learning needs the query predicates",
+    );
+    let db = dir.write("bad.db", "Smokes(Anna)\nCancer(Anna, Bob)\n");
+    let d = db.to_str().unwrap();
+    common::assert_error(
+        &mlnc(["learnwts", "-i", &m, "-o", o, "-t", d]),
+        &format!("{d}:2:1: "),
+    );
+    common::assert_error(
+        &mlnc(["learnwts", "-i", &m, "-o", &m, "-t", &t]),
+        &format!("-o {m} is the input file"),
+    );
 }

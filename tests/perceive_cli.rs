@@ -1,35 +1,21 @@
 //! `mlnc perceive` end to end on the shared captures.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
 
-fn data(name: &str) -> PathBuf {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    std::env::var("MLNC_POINTCLOUDS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| root.join("../shared/data/pointclouds"))
-        .join(name)
-}
+use common::{Run, TempDir, capture as data};
+use std::ffi::OsStr;
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mlnc-perceive-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
-}
-
-fn mlnc(args: &[&std::ffi::OsStr]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_mlnc"))
-        .arg("perceive")
-        .args(args)
-        .output()
-        .unwrap()
+/// `mlnc perceive ARGS`.
+fn perceive(args: &[&OsStr]) -> Run {
+    common::mlnc(std::iter::once(OsStr::new("perceive")).chain(args.iter().copied()))
 }
 
 #[test]
 fn writes_evidence_picture_and_labels() {
-    let (db, png, labels) = (tmp("s36.db"), tmp("s36.png"), tmp("s36.pcd"));
+    let dir = TempDir::new("perceive-outputs");
+    let (db, png, labels) = (dir.path("s36.db"), dir.path("s36.png"), dir.path("s36.pcd"));
     let cap = data("osd_test36.pcd");
-    let out = mlnc(&[
+    let out = perceive(&[
         cap.as_os_str(),
         "--scene".as_ref(),
         "table".as_ref(),
@@ -40,12 +26,8 @@ fn writes_evidence_picture_and_labels() {
         "--labels".as_ref(),
         labels.as_os_str(),
     ]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let stdout = &out.stdout;
+    assert!(out.ok(), "{out}");
     assert!(stdout.contains("3 segments"), "{stdout}");
     assert!(stdout.contains("timings ms: read"), "{stdout}");
     let text = std::fs::read_to_string(&db).unwrap();
@@ -71,20 +53,21 @@ fn writes_evidence_picture_and_labels() {
 #[test]
 fn evidence_goes_to_stdout_without_output_file() {
     let cap = data("table_scene_mug_stereo_textured.pcd");
-    let out = mlnc(&[cap.as_os_str()]);
-    assert!(out.status.success());
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let out = perceive(&[cap.as_os_str()]);
+    assert!(out.ok());
+    let stdout = &out.stdout;
     assert!(stdout.starts_with("// evidence from"), "{stdout}");
     assert!(stdout.contains("hasCylinder(item1)"), "the mug: {stdout}");
-    assert!(String::from_utf8_lossy(&out.stderr).contains("segments"));
+    assert!(out.stderr.contains("segments"), "{out}");
 }
 
 #[test]
 fn depth_png_with_colour_and_intrinsics() {
     let d = data("robosherlock_depth_1522249987296654516.png");
     let c = data("robosherlock_rgb_1522249987296654516.png");
-    let png = tmp("robo.png");
-    let out = mlnc(&[
+    let dir = TempDir::new("perceive-depth");
+    let png = dir.path("robo.png");
+    let out = perceive(&[
         d.as_os_str(),
         "--rgb".as_ref(),
         c.as_os_str(),
@@ -93,77 +76,90 @@ fn depth_png_with_colour_and_intrinsics() {
         "--png".as_ref(),
         png.as_os_str(),
         "-o".as_ref(),
-        tmp("robo.db").as_os_str(),
+        dir.path("robo.db").as_os_str(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.ok(), "{out}");
     assert!(png.exists());
 }
 
 #[test]
 fn bad_input_is_a_clear_error() {
-    let out = mlnc(&["/nonexistent/x.pcd".as_ref()]);
-    assert!(!out.status.success());
-    let e = String::from_utf8_lossy(&out.stderr);
+    let out = perceive(&["/nonexistent/x.pcd".as_ref()]);
+    assert!(!out.ok());
+    let e = &out.stderr;
     assert!(e.contains("/nonexistent/x.pcd"), "{e}");
     // A truncated copy of a real capture.
     let bytes = std::fs::read(data("colored_cloud.pcd")).unwrap();
-    let cut = tmp("cut.pcd");
-    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
-    let out = mlnc(&[cut.as_os_str()]);
-    assert!(!out.status.success());
-    let e = String::from_utf8_lossy(&out.stderr);
+    let dir = TempDir::new("perceive-bad");
+    let cut = dir.write("cut.pcd", &bytes[..bytes.len() / 2]);
+    let out = perceive(&[cut.as_os_str()]);
+    assert!(!out.ok());
+    let e = &out.stderr;
     assert!(e.contains("cut.pcd: point "), "{e}");
     // All NaN.
-    let nan = tmp("nan.pcd");
+    let nan = dir.path("nan.pcd");
     let mut b =
         b"FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA ascii\n".to_vec();
     b.extend_from_slice(b"nan nan nan\nnan nan nan\nnan nan nan\n");
     std::fs::write(&nan, b).unwrap();
-    let out = mlnc(&[nan.as_os_str()]);
-    assert!(!out.status.success());
-    let e = String::from_utf8_lossy(&out.stderr);
+    let out = perceive(&[nan.as_os_str()]);
+    assert!(!out.ok());
+    let e = &out.stderr;
     assert!(
         e.contains("nan.pcd: all 3 points are NaN or infinite"),
         "{e}"
     );
     // A bad scene name.
-    let out = mlnc(&[
+    let out = perceive(&[
         data("milk.pcd").as_os_str(),
         "--scene".as_ref(),
         "a b".as_ref(),
     ]);
-    assert!(!out.status.success());
+    assert!(!out.ok());
 }
 
 #[test]
 fn outputs_never_overwrite_the_capture_or_each_other() {
     // A copy of a capture, so that a failure of the guard could not touch shared data.
-    let capture = tmp("guard.pcd");
-    std::fs::copy(data("milk.pcd"), &capture).unwrap();
+    let dir = TempDir::new("perceive-guard");
+    let capture = dir.copy(&data("milk.pcd"), "guard.pcd");
     let before = std::fs::read(&capture).unwrap();
     let same = capture.parent().unwrap().join(".").join("guard.pcd");
-    let out = mlnc(&[capture.as_os_str(), "--labels".as_ref(), same.as_os_str()]);
-    assert!(!out.status.success());
-    let e = String::from_utf8_lossy(&out.stderr);
+    let out = perceive(&[capture.as_os_str(), "--labels".as_ref(), same.as_os_str()]);
+    assert!(!out.ok());
+    let e = &out.stderr;
     assert!(
         e.contains("--labels") && e.contains("is the capture"),
         "{e}"
     );
     assert_eq!(std::fs::read(&capture).unwrap(), before);
-    let both = tmp("guard.out");
-    let out = mlnc(&[
+    let both = dir.path("guard.out");
+    let out = perceive(&[
         capture.as_os_str(),
         "-o".as_ref(),
         both.as_os_str(),
         "--png".as_ref(),
         both.as_os_str(),
     ]);
-    assert!(!out.status.success());
-    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.ok());
+    let e = &out.stderr;
     assert!(e.contains("--png and -o are the same file"), "{e}");
     assert!(!both.exists());
+}
+
+#[test]
+fn errors_in_the_one_style() {
+    common::assert_error(
+        &perceive(&["/nonexistent/x.pcd".as_ref()]),
+        "/nonexistent/x.pcd: ",
+    );
+    let milk = data("milk.pcd");
+    common::assert_error(
+        &perceive(&[milk.as_os_str(), "--scene".as_ref(), "a b".as_ref()]),
+        "--scene `a b` is not a constant",
+    );
+    common::assert_error(
+        &perceive(&[milk.as_os_str(), "--intrinsics".as_ref(), "1,2".as_ref()]),
+        "--intrinsics `1,2`",
+    );
 }

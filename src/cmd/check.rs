@@ -6,6 +6,8 @@ use std::fmt::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use super::report;
+
 /// Arguments of `mlnc check`.
 #[derive(clap::Args, Debug)]
 pub struct CheckArgs {
@@ -39,10 +41,7 @@ pub fn run(args: &CheckArgs) -> ExitCode {
     let mut failed = false;
     let model = match mln_syntax::load_model(&args.model, &options) {
         Ok(m) => m,
-        Err(e) => {
-            eprintln!("{e}");
-            return ExitCode::FAILURE;
-        }
+        Err(e) => return report::error(&e.into()),
     };
     let mut out = summary(&model);
     match mln_syntax::clausal_form(&model, Semantics::PerFormula) {
@@ -50,7 +49,7 @@ pub fn run(args: &CheckArgs) -> ExitCode {
             let _ = writeln!(out, "clauses: {}", cnf.clauses.len());
         }
         Err(e) => {
-            eprintln!("{e}");
+            report::error(&e.into());
             failed = true;
         }
     }
@@ -58,12 +57,14 @@ pub fn run(args: &CheckArgs) -> ExitCode {
         match mln_syntax::load_databases(&model, path) {
             Ok(worlds) => database_summary(&mut out, &model, &path.display().to_string(), &worlds),
             Err(e) => {
-                eprintln!("{e}");
+                report::error(&e.into());
                 failed = true;
             }
         }
     }
-    print!("{out}");
+    if let Err(e) = report::stdout(&out) {
+        return report::error(&e);
+    }
     if failed {
         ExitCode::FAILURE
     } else {

@@ -11,11 +11,13 @@ use mln_runtime::infer::{Method, infer_world};
 use mln_runtime::{GibbsConfig, MaxWalkSatConfig, McSatConfig, SampleSatConfig};
 use mln_syntax::{Database, Model, ParseOptions, Semantics};
 use std::ffi::OsString;
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
+
+use super::report;
 
 /// Alchemy's spellings (single dash, several letters) and the long options they stand for.
 const ALCHEMY_FLAGS: &[(&str, &str)] = &[
@@ -223,29 +225,22 @@ fn positive_seconds(s: &str) -> Result<f64, String> {
 
 /// Runs `mlnc infer`.
 pub fn run(args: &InferArgs) -> ExitCode {
-    match run_inner(args) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(msg) => {
-            eprintln!("{msg}");
-            ExitCode::FAILURE
-        }
-    }
+    report::finish(run_inner(args))
 }
 
-fn run_inner(args: &InferArgs) -> Result<(), String> {
+fn run_inner(args: &InferArgs) -> report::Result<()> {
     if let Some(result) = &args.result {
         let mut inputs = vec![("model", args.input.as_path())];
         inputs.extend(args.evidence.iter().map(|e| ("evidence file", e.as_path())));
         inputs.extend(args.query_file.iter().map(|q| ("query file", q.as_path())));
         super::output::check_outputs(&inputs, &[("-r", result)])?;
     }
-    let model =
-        mln_syntax::load_model(&args.input, &ParseOptions::default()).map_err(|e| e.to_string())?;
+    let model = mln_syntax::load_model(&args.input, &ParseOptions::default())?;
     let worlds = load_worlds(&model, &args.evidence)?;
     let mut queries = args.query.clone();
     if let Some(f) = &args.query_file {
-        let text = std::fs::read_to_string(f)
-            .map_err(|e| format!("error: cannot read {}: {e}", f.display()))?;
+        let text =
+            std::fs::read_to_string(f).map_err(|e| format!("cannot read {}: {e}", f.display()))?;
         for line in text.lines() {
             let line = line.split("//").next().unwrap_or("").trim();
             if !line.is_empty() {
@@ -272,8 +267,8 @@ fn run_inner(args: &InferArgs) -> Result<(), String> {
         let r =
             infer_world(&model, db, &opts, &method, Some(&progress)).map_err(|e| {
                 match worlds.len() {
-                    1 => format!("error: {e}"),
-                    _ => format!("error: world {}: {e}", w + 1),
+                    1 => e.to_string(),
+                    _ => format!("world {}: {e}", w + 1),
                 }
             })?;
         bar.finish();
@@ -284,16 +279,16 @@ fn run_inner(args: &InferArgs) -> Result<(), String> {
                 } else {
                     format!("at the --max-seconds limit ({limit} s)")
                 };
-                eprintln!(
-                    "warning: world {}: sampling stopped {why} after {n} of {} samples per chain; a run cut short by time depends on the machine's speed",
+                report::warning(format_args!(
+                    "world {}: sampling stopped {why} after {n} of {} samples per chain; a run cut short by time depends on the machine's speed",
                     w + 1,
                     args.samples
-                );
+                ));
             }
         }
         if args.verbose {
             let net = &r.grounding.network;
-            eprintln!(
+            report::line(format_args!(
                 "world {}: {} query atoms, network of {} atoms, {} factors, {} clauses ({} groundings kept, estimate {}); {:.3}s",
                 w + 1,
                 r.grounding.query.len(),
@@ -303,7 +298,7 @@ fn run_inner(args: &InferArgs) -> Result<(), String> {
                 r.grounding.stats.kept,
                 r.grounding.stats.estimate,
                 start.elapsed().as_secs_f64()
-            );
+            ));
         }
         if w > 0 {
             out.push_str("---\n");
@@ -323,30 +318,28 @@ fn run_inner(args: &InferArgs) -> Result<(), String> {
     }
     match &args.result {
         Some(path) => std::fs::write(path, out)
-            .map_err(|e| format!("error: cannot write {}: {e}", path.display())),
-        None => std::io::stdout()
-            .write_all(out.as_bytes())
-            .map_err(|e| format!("error: {e}")),
+            .map_err(|e| format!("cannot write {}: {e}", path.display()).into()),
+        None => report::stdout(&out),
     }
 }
 
 /// The worlds to infer: one per database when a file holds several (`---`), otherwise the
 /// files' evidence merged into one world, as Alchemy does with `-e a.db,b.db`.
-fn load_worlds(model: &Model, files: &[PathBuf]) -> Result<Vec<Database>, String> {
+fn load_worlds(model: &Model, files: &[PathBuf]) -> report::Result<Vec<Database>> {
     if files.is_empty() {
-        return mln_syntax::parse_databases(model, "", "<no evidence>").map_err(|e| e.to_string());
+        return Ok(mln_syntax::parse_databases(model, "", "<no evidence>")?);
     }
     let mut per_file = Vec::new();
     for f in files {
-        per_file.push(mln_syntax::load_databases(model, f).map_err(|e| e.to_string())?);
+        per_file.push(mln_syntax::load_databases(model, f)?);
     }
     if files.len() == 1 || per_file.iter().any(|w| w.len() > 1) {
         return Ok(per_file.into_iter().flatten().collect());
     }
     let mut text = String::new();
     for f in files {
-        let t = std::fs::read_to_string(f)
-            .map_err(|e| format!("error: cannot read {}: {e}", f.display()))?;
+        let t =
+            std::fs::read_to_string(f).map_err(|e| format!("cannot read {}: {e}", f.display()))?;
         text.push_str(&t);
         text.push('\n');
     }
@@ -355,7 +348,7 @@ fn load_worlds(model: &Model, files: &[PathBuf]) -> Result<Vec<Database>, String
         .map(|f| f.display().to_string())
         .collect::<Vec<_>>()
         .join(",");
-    mln_syntax::parse_databases(model, &text, &name).map_err(|e| e.to_string())
+    Ok(mln_syntax::parse_databases(model, &text, &name)?)
 }
 
 /// A progress bar on standard error that appears only on a terminal and only once a run has

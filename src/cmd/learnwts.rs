@@ -14,6 +14,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
+use super::report;
+
 /// Alchemy's single-dash spellings and the long options they stand for.
 const ALCHEMY_FLAGS: &[(&str, &str)] = &[
     ("-ne", "--ne"),
@@ -100,31 +102,24 @@ pub struct LearnwtsArgs {
 
 /// Runs `mlnc learnwts`.
 pub fn run(args: &LearnwtsArgs) -> ExitCode {
-    match learn(args) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("{e}");
-            ExitCode::FAILURE
-        }
-    }
+    report::finish(learn(args))
 }
 
-fn config(args: &LearnwtsArgs) -> Result<LearnConfig, String> {
+fn config(args: &LearnwtsArgs) -> report::Result<LearnConfig> {
     let method = match (args.method, args.discriminative) {
         (Some(MethodArg::Cll), _) | (None, true) => Method::Cll,
         (Some(m), true) => {
             return Err(format!(
-                "error: -d (discriminative) learns the conditional likelihood; --method {m:?} is generative"
-            ));
+                "-d (discriminative) learns the conditional likelihood; --method {m:?} is generative"
+            )
+            .into());
         }
         (Some(MethodArg::Pll), false) => Method::Pll,
         (Some(MethodArg::Bpll), false) => Method::Bpll,
         (Some(MethodArg::Wpll), false) | (None, false) => Method::Wpll,
     };
     if method == Method::Cll && args.non_evidence.is_empty() {
-        return Err(
-            "error: discriminative learning needs the query predicates: -ne PRED,...".into(),
-        );
+        return Err("discriminative learning needs the query predicates: -ne PRED,...".into());
     }
     let default = if method == Method::Cll {
         Prior::DISCRIMINATIVE
@@ -136,9 +131,7 @@ fn config(args: &LearnwtsArgs) -> Result<LearnConfig, String> {
     } else {
         let stdev = args.prior_stdev.unwrap_or(default.stdev);
         if !(stdev > 0.0 && stdev.is_finite()) {
-            return Err(format!(
-                "error: --prior-stdev must be positive, not {stdev}"
-            ));
+            return Err(format!("--prior-stdev must be positive, not {stdev}").into());
         }
         Some(Prior {
             mean: args.prior_mean.unwrap_or(default.mean),
@@ -155,15 +148,15 @@ fn config(args: &LearnwtsArgs) -> Result<LearnConfig, String> {
     Ok(cfg)
 }
 
-fn load_worlds(model: &Model, files: &[PathBuf]) -> Result<Vec<Database>, String> {
+fn load_worlds(model: &Model, files: &[PathBuf]) -> report::Result<Vec<Database>> {
     let mut worlds = Vec::new();
     for f in files {
-        worlds.extend(mln_syntax::load_databases(model, f).map_err(|e| e.to_string())?);
+        worlds.extend(mln_syntax::load_databases(model, f)?);
     }
     Ok(worlds)
 }
 
-fn learn(args: &LearnwtsArgs) -> Result<(), String> {
+fn learn(args: &LearnwtsArgs) -> report::Result<()> {
     let mut inputs = vec![("input file", args.input.as_path())];
     inputs.extend(
         args.train
@@ -173,12 +166,11 @@ fn learn(args: &LearnwtsArgs) -> Result<(), String> {
     super::output::check_outputs(&inputs, &[("-o", &args.output)])?;
     let cfg = config(args)?;
     let start = Instant::now();
-    let model =
-        mln_syntax::load_model(&args.input, &ParseOptions::default()).map_err(|e| e.to_string())?;
+    let model = mln_syntax::load_model(&args.input, &ParseOptions::default())?;
     let worlds = load_worlds(&model, &args.train)?;
-    let mut learner = Learner::new(&model, &worlds, &cfg).map_err(|e| format!("error: {e}"))?;
+    let mut learner = Learner::new(&model, &worlds, &cfg).map_err(|e| e.to_string())?;
     for w in learner.warnings() {
-        eprintln!("warning: {w}");
+        report::warning(w);
     }
     let counted = start.elapsed();
     let bar = std::io::stderr().is_terminal().then(|| {
@@ -204,7 +196,7 @@ fn learn(args: &LearnwtsArgs) -> Result<(), String> {
             );
             match &bar {
                 Some(b) => b.println(line),
-                None => eprintln!("{line}"),
+                None => report::line(line),
             }
         }
         if let Some(b) = &bar {
@@ -221,9 +213,9 @@ fn learn(args: &LearnwtsArgs) -> Result<(), String> {
     let learned = learner.model(args.drop_zero);
     let text = mln_syntax::print_model(&learned);
     std::fs::write(&args.output, &text)
-        .map_err(|e| format!("error: cannot write {}: {e}", args.output.display()))?;
+        .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
     let stats = learner.stats();
-    eprintln!(
+    report::line(format_args!(
         "learned {} weights ({:?}) from {} world(s) in {:.3} s (counting {:.3} s, {} count differences); \
          {} iterations, {} evaluations, {objective_name} {:.6}, gradient norm {:.2e} ({:?}); wrote {}",
         learner.parameters().len(),
@@ -238,6 +230,6 @@ fn learn(args: &LearnwtsArgs) -> Result<(), String> {
         result.minimum.gradient_norm,
         result.minimum.stop,
         args.output.display()
-    );
+    ));
     Ok(())
 }

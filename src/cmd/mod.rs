@@ -6,3 +6,4 @@ pub mod infer;
 pub mod learnwts;
 pub mod output;
 pub mod perceive;
+pub mod report;

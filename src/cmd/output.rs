@@ -27,13 +27,13 @@ pub fn check_outputs(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Res
     for (k, (flag, out)) in outputs.iter().enumerate() {
         if let Some((what, _)) = inputs.iter().find(|(_, i)| same_file(i, out)) {
             return Err(format!(
-                "error: {flag} {} is the {what}; choose another output (inputs are never overwritten)",
+                "{flag} {} is the {what}; choose another output (inputs are never overwritten)",
                 out.display()
             ));
         }
         if let Some((other, _)) = outputs[..k].iter().find(|(_, o)| same_file(o, out)) {
             return Err(format!(
-                "error: {flag} and {other} are the same file {}; choose two outputs",
+                "{flag} and {other} are the same file {}; choose two outputs",
                 out.display()
             ));
         }

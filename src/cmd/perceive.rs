@@ -7,6 +7,8 @@ use std::fmt::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
+
+use super::report;
 use vision::depth::{Intrinsics, depth_to_cloud, read_png};
 use vision::evidence::{is_constant, item_name};
 use vision::pcd::{PcdFormat, read_pcd, write_pcd};
@@ -93,16 +95,10 @@ fn parse_intrinsics(s: &str) -> Result<Intrinsics, String> {
 
 /// Runs `mlnc perceive`.
 pub fn run(args: &PerceiveArgs) -> ExitCode {
-    match run_inner(args) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("mlnc perceive: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    report::finish(run_inner(args))
 }
 
-fn run_inner(args: &PerceiveArgs) -> Result<(), String> {
+fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
     let mut inputs = vec![("capture", args.capture.as_path())];
     inputs.extend(args.rgb.iter().map(|c| ("colour image", c.as_path())));
     let outputs: Vec<(&str, &std::path::Path)> = [
@@ -116,9 +112,9 @@ fn run_inner(args: &PerceiveArgs) -> Result<(), String> {
     super::output::check_outputs(&inputs, &outputs)?;
     if let Some(s) = &args.scene {
         if !is_constant(s) {
-            return Err(format!(
-                "--scene `{s}` is not a constant (letters, digits, _ and -)"
-            ));
+            return Err(
+                format!("--scene `{s}` is not a constant (letters, digits, _ and -)").into(),
+            );
         }
     }
     let mut params = PerceiveParams::default();
@@ -139,7 +135,7 @@ fn run_inner(args: &PerceiveArgs) -> Result<(), String> {
     let t1 = Instant::now();
     match &args.output {
         Some(path) => std::fs::write(path, &db).map_err(|e| format!("{}: {e}", path.display()))?,
-        None => print!("{db}"),
+        None => report::stdout(&db)?,
     }
     let mut t_png = 0.0;
     if let Some(path) = &args.png {
@@ -230,9 +226,9 @@ fn run_inner(args: &PerceiveArgs) -> Result<(), String> {
         (t_read + t.total() + t_out) * 1e3
     );
     if args.output.is_some() {
-        print!("{s}");
+        report::stdout(&s)?;
     } else {
-        eprint!("{s}");
+        report::line(s.trim_end());
     }
     Ok(())
 }

@@ -4,10 +4,7 @@ use vision::grid::Grid;
 use vision::segment::{SegmentParams, segment};
 
 fn main() {
-    let dir = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../shared/data/pointclouds"
-    );
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data/pointclouds");
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut files: Vec<_> = std::fs::read_dir(dir)
         .unwrap()

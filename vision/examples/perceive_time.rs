@@ -13,10 +13,7 @@ fn cpu_ms() -> f64 {
 }
 
 fn main() {
-    let dir = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../shared/data/pointclouds"
-    );
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data/pointclouds");
     let reps: usize = std::env::var("REPS")
         .ok()
         .and_then(|v| v.parse().ok())
