@@ -652,7 +652,15 @@ fn seed_order(mask: &[bool], nc: &[NormalCurv]) -> Vec<u32> {
     num.iter().chain(&nan).map(|&k| k as u32).collect()
 }
 
+/// No patch or tile (a pixel outside the candidates).
+const NONE: u32 = u32::MAX;
+
 /// Region growing on the grid followed by convexity merging; returns point index lists.
+///
+/// Seven stages: the candidate mask and its normals; smooth patches grown from the flattest
+/// seeds; tiny patches joined to a neighbour; tiles (a patch's pixels in one grid cell);
+/// the convexity of every tile seam between two patches; patches merged across convex seams;
+/// satellites joined to the group they touch, and the groups as point lists.
 pub fn region_growing(
     cloud: &PointCloud,
     grid: &Grid,
@@ -660,14 +668,7 @@ pub fn region_growing(
     params: &SegmentParams,
 ) -> (Vec<Vec<u32>>, Vec<NormalCurv>) {
     let (w, h) = (grid.width, grid.height);
-    let npx = w * h;
-    let mut mask = vec![false; npx];
-    for &i in cand {
-        let px = grid.pixel_of[i as usize];
-        if px != EMPTY && grid.index[px as usize] == i {
-            mask[px as usize] = true;
-        }
-    }
+    let mask = candidate_mask(grid, cand);
     let nc: Vec<NormalCurv> = grid_normals(
         &cloud.points,
         grid,
@@ -682,11 +683,70 @@ pub fn region_growing(
         let tol = params.connect_jump * p[2].min(q[2]);
         d2 < tol * tol
     };
+    let (mut region, patches) = grow_patches(w, h, &mask, &nc, &connected, params);
+    // Tiny patches (edge and rim pixels that fitted no smooth neighbour) first join the
+    // neighbour they share the longest border with, so that the convexity test below sees the
+    // surfaces on both sides of an edge as neighbours.
+    let mut sizes = vec![0usize; patches];
+    for &r in &region {
+        if r != NONE {
+            sizes[r as usize] += 1;
+        }
+    }
+    let adj = patch_adjacency(&region, w, h, &connected, |_, _| false);
+    let mut dsu = Dsu((0..patches as u32).collect());
+    absorb(&mut dsu, &mut sizes, &adj, |own, _other, _border| {
+        own < params.min_patch
+    });
+    for r in region.iter_mut() {
+        if *r != NONE {
+            *r = dsu.find(*r);
+        }
+    }
+    let tiles = Tiles::of(&region, w, h, params.tile, &nc, pt);
+    // Only seams between patches count: pixel pairs inside one patch are skipped.
+    let tadj = patch_adjacency(&tiles.of_pixel, w, h, &connected, |a, b| {
+        region[a] == region[b]
+    });
+    let pairs = seam_convexity(&tiles, &tadj, params);
+    merge_convex(&pairs, &mut dsu, &mut sizes, params);
+    // Satellites (caps, handles, lids: much smaller than a group they touch along a real
+    // border) join it.
+    absorb(&mut dsu, &mut sizes, &adj, |own, other, border| {
+        own < params.satellite_max
+            && border >= params.min_boundary
+            && (own as f64) < params.satellite_ratio * other as f64
+    });
+    (groups(&region, &mut dsu, grid, patches), nc)
+}
+
+/// The grid pixels that hold a candidate point (the point the pixel keeps).
+fn candidate_mask(grid: &Grid, cand: &[u32]) -> Vec<bool> {
+    let mut mask = vec![false; grid.width * grid.height];
+    for &i in cand {
+        let px = grid.pixel_of[i as usize];
+        if px != EMPTY && grid.index[px as usize] == i {
+            mask[px as usize] = true;
+        }
+    }
+    mask
+}
+
+/// Smooth patches: from each unlabelled seed in [`seed_order`], the 8-neighbours that are
+/// connected, have a normal within `smooth_angle` of the growing pixel's, and are masked
+/// join; only those flatter than `curvature` grow further. Returns the patch of every pixel
+/// (`NONE` outside the mask) and the number of patches.
+fn grow_patches(
+    w: usize,
+    h: usize,
+    mask: &[bool],
+    nc: &[NormalCurv],
+    connected: &impl Fn(usize, usize) -> bool,
+    params: &SegmentParams,
+) -> (Vec<u32>, usize) {
     let cos_smooth = params.smooth_angle.to_radians().cos() as f32;
-    let order = seed_order(&mask, &nc);
-    const NONE: u32 = u32::MAX;
-    let mut region = vec![NONE; npx];
-    let mut stats: Vec<PatchStats> = Vec::new();
+    let mut region = vec![NONE; w * h];
+    let mut patches = 0usize;
     let mut stack = Vec::new();
     let nb8: [(isize, isize); 8] = [
         (-1, -1),
@@ -698,13 +758,13 @@ pub fn region_growing(
         (0, 1),
         (1, 1),
     ];
-    for &seed in &order {
+    for &seed in &seed_order(mask, nc) {
         let seed = seed as usize;
         if region[seed] != NONE {
             continue;
         }
-        let r = stats.len() as u32;
-        stats.push(PatchStats::default());
+        let r = patches as u32;
+        patches += 1;
         region[seed] = r;
         stack.clear();
         stack.push(seed);
@@ -738,75 +798,89 @@ pub fn region_growing(
             }
         }
     }
-    // Tiny patches (edge and rim pixels that fitted no smooth neighbour) first join the
-    // neighbour they share the longest border with, so that the convexity test below sees the
-    // surfaces on both sides of an edge as neighbours.
-    let mut sizes = vec![0usize; stats.len()];
-    for &r in &region {
-        if r != NONE {
-            sizes[r as usize] += 1;
+    (region, patches)
+}
+
+/// Tiles: the pixels of one patch inside one `tile x tile` cell. Their centroids and mean
+/// normals are local, so the convexity of a seam is judged where it is, not from far-away
+/// patch centres.
+struct Tiles {
+    /// The tile of every pixel (`NONE` outside the patches).
+    of_pixel: Vec<u32>,
+    /// Point count, coordinate sum and normal sum per tile.
+    stats: Vec<PatchStats>,
+    /// The patch of every tile.
+    patch: Vec<u32>,
+}
+
+impl Tiles {
+    fn of<'a>(
+        region: &[u32],
+        w: usize,
+        h: usize,
+        tile: usize,
+        nc: &[NormalCurv],
+        pt: impl Fn(usize) -> &'a [f32; 3],
+    ) -> Tiles {
+        let t = tile.max(1);
+        let mut tiles = Tiles {
+            of_pixel: vec![NONE; w * h],
+            stats: Vec::new(),
+            patch: Vec::new(),
+        };
+        let cells_x = w.div_ceil(t);
+        // The tiles of a cell as a linked list (a cell holds a few): newest first, then `next`.
+        let mut cell_head = vec![NONE; cells_x * h.div_ceil(t)];
+        let mut next: Vec<u32> = Vec::new();
+        for (px, &r) in region.iter().enumerate() {
+            if r == NONE {
+                continue;
+            }
+            let cell = (px / w) / t * cells_x + (px % w) / t;
+            let mut id = cell_head[cell];
+            while id != NONE && tiles.patch[id as usize] != r {
+                id = next[id as usize];
+            }
+            if id == NONE {
+                id = tiles.stats.len() as u32;
+                tiles.stats.push(PatchStats::default());
+                tiles.patch.push(r);
+                next.push(cell_head[cell]);
+                cell_head[cell] = id;
+            }
+            tiles.of_pixel[px] = id;
+            let s = &mut tiles.stats[id as usize];
+            s.n += 1;
+            s.sum += v3(pt(px));
+            let n = nc[px].0;
+            if has_normal(&n) {
+                s.nsum += v3(&n);
+            }
         }
+        tiles
     }
-    let adj = patch_adjacency(&region, w, h, &connected, |_, _| false);
-    let mut dsu = Dsu((0..stats.len() as u32).collect());
-    absorb(&mut dsu, &mut sizes, &adj, |own, _other, _border| {
-        own < params.min_patch
-    });
-    for r in region.iter_mut() {
-        if *r != NONE {
-            *r = dsu.find(*r);
-        }
-    }
-    // Tiles: the pixels of one patch inside one `tile x tile` cell. Their centroids and mean
-    // normals are local, so the convexity of a seam is judged where it is, not from far-away
-    // patch centres.
-    let t = params.tile.max(1);
-    let mut tile_of = vec![NONE; npx];
-    let mut tiles: Vec<PatchStats> = Vec::new();
-    let mut tile_patch: Vec<u32> = Vec::new();
-    let cells_x = w.div_ceil(t);
-    // The tiles of a cell as a linked list (a cell holds a few): newest first, then `next`.
-    let mut cell_head = vec![NONE; cells_x * h.div_ceil(t)];
-    let mut tile_next: Vec<u32> = Vec::new();
-    for px in 0..npx {
-        let r = region[px];
-        if r == NONE {
-            continue;
-        }
-        let cell = (px / w) / t * cells_x + (px % w) / t;
-        let mut id = cell_head[cell];
-        while id != NONE && tile_patch[id as usize] != r {
-            id = tile_next[id as usize];
-        }
-        if id == NONE {
-            id = tiles.len() as u32;
-            tiles.push(PatchStats::default());
-            tile_patch.push(r);
-            tile_next.push(cell_head[cell]);
-            cell_head[cell] = id;
-        }
-        tile_of[px] = id;
-        let s = &mut tiles[id as usize];
-        s.n += 1;
-        s.sum += v3(pt(px));
-        let n = nc[px].0;
-        if has_normal(&n) {
-            s.nsum += v3(&n);
-        }
-    }
-    // Only seams between patches count below: pixel pairs inside one patch are skipped.
-    let tadj = patch_adjacency(&tile_of, w, h, &connected, |a, b| region[a] == region[b]);
-    // Convexity (LCCP) of every tile seam between two patches, tallied per patch pair.
+}
+
+/// A patch pair (smaller id first) and its (convex, concave) border pixel pairs.
+type SeamTally = ((u32, u32), (usize, usize));
+
+/// Convexity (LCCP) of every tile seam between two patches, tallied per patch pair, sorted
+/// by pair.
+fn seam_convexity(
+    tiles: &Tiles,
+    tadj: &[((u32, u32), usize)],
+    params: &SegmentParams,
+) -> Vec<SeamTally> {
     let cos_flat = params.flat_angle.to_radians().cos();
     let sin_tol = params.convex_tolerance.to_radians().sin();
     let sin_step = params.step_angle.to_radians().sin();
     let mut tally: HashMap<(u32, u32), (usize, usize)> = HashMap::new();
-    for &((a, b), c) in &tadj {
-        let (pa, pb) = (tile_patch[a as usize], tile_patch[b as usize]);
+    for &((a, b), c) in tadj {
+        let (pa, pb) = (tiles.patch[a as usize], tiles.patch[b as usize]);
         if pa == pb {
             continue;
         }
-        let (sa, sb) = (&tiles[a as usize], &tiles[b as usize]);
+        let (sa, sb) = (&tiles.stats[a as usize], &tiles.stats[b as usize]);
         let (ca, cb) = (sa.sum / sa.n as f64, sb.sum / sb.n as f64);
         let (na, nb) = (sa.nsum.normalize(), sb.nsum.normalize());
         let d = ca - cb;
@@ -829,9 +903,14 @@ pub fn region_growing(
             e.1 += c;
         }
     }
-    let mut pairs: Vec<((u32, u32), (usize, usize))> = tally.into_iter().collect();
+    let mut pairs: Vec<SeamTally> = tally.into_iter().collect();
     pairs.sort();
-    for ((a, b), (cv, cc)) in pairs {
+    pairs
+}
+
+/// Merges the patch pairs whose seam is long enough and convex enough, in pair order.
+fn merge_convex(pairs: &[SeamTally], dsu: &mut Dsu, sizes: &mut [usize], params: &SegmentParams) {
+    for &((a, b), (cv, cc)) in pairs {
         if cv >= params.min_boundary && cv as f64 >= params.convex_share * (cv + cc) as f64 {
             let (ra, rb) = (dsu.find(a), dsu.find(b));
             if ra != rb {
@@ -841,16 +920,12 @@ pub fn region_growing(
             }
         }
     }
-    // Satellites (caps, handles, lids: much smaller than a group they touch along a real
-    // border) join it.
-    absorb(&mut dsu, &mut sizes, &adj, |own, other, border| {
-        own < params.satellite_max
-            && border >= params.min_boundary
-            && (own as f64) < params.satellite_ratio * other as f64
-    });
-    let mut groups: Vec<Vec<u32>> = vec![Vec::new(); stats.len()];
-    for px in 0..npx {
-        let r = region[px];
+}
+
+/// The point lists of the merged groups, ordered by their first point.
+fn groups(region: &[u32], dsu: &mut Dsu, grid: &Grid, patches: usize) -> Vec<Vec<u32>> {
+    let mut groups: Vec<Vec<u32>> = vec![Vec::new(); patches];
+    for (px, &r) in region.iter().enumerate() {
         if r == NONE {
             continue;
         }
@@ -859,7 +934,7 @@ pub fn region_growing(
     let mut out: Vec<Vec<u32>> = groups.into_iter().filter(|g| !g.is_empty()).collect();
     // Projected grids: points that lost the z-buffer follow their pixel later (in `segment`).
     out.sort_by_key(|g| g[0]);
-    (out, nc)
+    out
 }
 
 #[cfg(test)]
