@@ -1,5 +1,5 @@
 //! ARCHITECTURE.md stays true to the workspace: the crates sit at the top level, as the design
-//! draws them, and every member crate appears in the code map.
+//! draws them, every member crate appears in the code map, and every file it names exists.
 
 use std::path::Path;
 
@@ -59,4 +59,58 @@ fn every_workspace_member_is_a_top_level_crate_in_the_code_map() {
             "ARCHITECTURE.md's code map does not name `{member}`"
         );
     }
+}
+
+/// Every name of a file in `dir` and below, skipping `target` and hidden folders.
+fn file_names(dir: &Path, out: &mut Vec<String>) {
+    for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let path = entry.path();
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if path.is_dir() {
+            if name != "target" && !name.starts_with('.') {
+                file_names(&path, out);
+            }
+        } else {
+            out.push(name);
+        }
+    }
+}
+
+#[test]
+fn every_file_architecture_md_names_exists() {
+    // rapier's lesson: a document that names folders which are gone misleads. A path is looked
+    // up from the root, a member crate, or a member's `src/`; a bare file name anywhere.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let manifest = std::fs::read_to_string(root.join("Cargo.toml")).expect("Cargo.toml");
+    let architecture =
+        std::fs::read_to_string(root.join("ARCHITECTURE.md")).expect("ARCHITECTURE.md");
+    let members = workspace_members(&manifest);
+    let mut names = Vec::new();
+    file_names(root, &mut names);
+    let is_path_char = |c: char| c.is_ascii_alphanumeric() || "_./-".contains(c);
+    let mut checked = 0;
+    for (k, quoted) in architecture.split('`').enumerate() {
+        let is_file = [".rs", ".md", ".toml"].iter().any(|e| quoted.ends_with(e));
+        if k % 2 == 0 || !(is_file || quoted.ends_with('/')) || !quoted.chars().all(is_path_char) {
+            continue;
+        }
+        checked += 1;
+        let found = if quoted.contains('/') {
+            let p = quoted.trim_end_matches('/');
+            root.join(p).exists()
+                || members.iter().any(|m| {
+                    root.join(m).join(p).exists() || root.join(m).join("src").join(p).exists()
+                })
+        } else {
+            names.iter().any(|n| n == quoted)
+        };
+        assert!(
+            found,
+            "ARCHITECTURE.md names `{quoted}`, which does not exist"
+        );
+    }
+    assert!(
+        checked > 50,
+        "only {checked} file names found in ARCHITECTURE.md"
+    );
 }
