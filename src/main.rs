@@ -2,12 +2,12 @@
 
 mod cmd;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::process::ExitCode;
 
 /// Markov Logic Networks for robot perception.
 #[derive(Parser)]
-#[command(name = "mlnc", version, about)]
+#[command(name = "mlnc", version, about, disable_help_subcommand = true)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -23,16 +23,61 @@ enum Command {
     Perceive(cmd::perceive::PerceiveArgs),
     /// Infer query probabilities or the MAP state (Alchemy's `infer` flags are accepted).
     Infer(Box<cmd::infer::InferArgs>),
+    /// Print this message or the help of the given subcommand.
+    Help {
+        /// The subcommand whose help to print.
+        command: Option<String>,
+    },
 }
 
+/// The Alchemy spellings of each subcommand that accepts them.
+const ALCHEMY_SPELLINGS: &[(&str, cmd::alchemy_args::Spellings)] = &[
+    ("infer", cmd::infer::ALCHEMY_FLAGS),
+    ("learnwts", cmd::learnwts::ALCHEMY_FLAGS),
+];
+
 fn main() -> ExitCode {
-    let cli = Cli::parse_from(cmd::learnwts::rewrite_alchemy_flags(
-        cmd::infer::rewrite_alchemy_flags(std::env::args_os()),
-    ));
+    let mut command = Cli::command();
+    command.build();
+    let args = cmd::alchemy_args::rewrite(std::env::args_os(), &command, ALCHEMY_SPELLINGS)
+        .unwrap_or_else(|e| e.exit());
+    let cli = command
+        .try_get_matches_from_mut(args)
+        .and_then(|m| Cli::from_arg_matches(&m))
+        .unwrap_or_else(|e| e.format(&mut command).exit());
     match cli.command {
         Command::Check(args) => cmd::check::run(&args),
         Command::Learnwts(args) => cmd::learnwts::run(&args),
         Command::Perceive(args) => cmd::perceive::run(&args),
         Command::Infer(args) => cmd::infer::run(&args),
+        Command::Help { command: name } => help(&mut command, name.as_deref()),
+    }
+}
+
+/// `mlnc help [COMMAND]`: the long help of `mlnc` or of one subcommand.
+fn help(command: &mut clap::Command, name: Option<&str>) -> ExitCode {
+    let names: Vec<String> = command
+        .get_subcommands()
+        .map(|c| c.get_name().to_string())
+        .collect();
+    let target = match name {
+        None => command,
+        Some(n) => match command.find_subcommand_mut(n) {
+            Some(sub) => sub,
+            None => {
+                let hint = cmd::report::did_you_mean(n, names.iter().map(String::as_str));
+                return cmd::report::error(
+                    &format!(
+                        "no subcommand `{n}`{hint} (subcommands: {})",
+                        names.join(", ")
+                    )
+                    .into(),
+                );
+            }
+        },
+    };
+    match target.print_long_help() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => cmd::report::error(&format!("cannot write the help: {e}").into()),
     }
 }

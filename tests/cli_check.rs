@@ -104,3 +104,40 @@ fn errors_in_the_one_style() {
         &missing.display().to_string(),
     );
 }
+
+#[test]
+fn an_empty_model_passes_with_a_warning() {
+    let dir = TempDir::new("check-empty");
+    let model = dir.write("empty.mln", "// a model to be\n");
+    let r = mlnc([OsStr::new("check"), model.as_ref()]);
+    assert!(r.ok(), "{r}");
+    common::assert_warning(&r, &format!("{}: the model is empty", model.display()));
+    let r = mlnc([
+        OsStr::new("check"),
+        example("smokers/mlns/smoking.mln").as_ref(),
+    ]);
+    assert!(r.ok() && !r.stderr.contains("warning"), "{r}");
+}
+
+#[test]
+fn help_works_for_help_and_every_subcommand() {
+    let r = mlnc(["help", "--help"]);
+    assert!(r.ok(), "{r}");
+    assert!(r.stdout.contains("Usage: mlnc help [COMMAND]"), "{r}");
+    let r = mlnc(["help"]);
+    assert!(r.ok() && r.stdout.contains("Usage: mlnc <COMMAND>"), "{r}");
+    for sub in ["check", "infer", "learnwts", "perceive"] {
+        let r = mlnc(["help", sub]);
+        assert!(r.ok(), "{r}");
+        assert!(r.stdout.contains(&format!("Usage: mlnc {sub} ")), "{r}");
+    }
+    let r = mlnc(["help", "infr"]);
+    common::assert_error(&r, "no subcommand `infr`; did you mean `infer`?");
+    // Unknown single-dash words are refused as typed for every subcommand.
+    let r = mlnc(["check", "m.mln", "-dialect", "alchemy"]);
+    common::assert_error(&r, "unexpected argument '-dialect' found");
+    assert!(
+        r.stderr.contains("similar argument exists: '--dialect'"),
+        "{r}"
+    );
+}

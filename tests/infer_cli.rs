@@ -402,3 +402,152 @@ fn errors_in_the_one_style() {
         &format!("{}:1:", db.display()),
     );
 }
+
+#[test]
+fn misspelt_flags_are_reported_as_typed_with_the_nearest() {
+    let (m, d) = (examples(SMOKERS), examples(SMOKERS_DB));
+    let base = ["infer", "-i", &m, "-e", &d, "-q", "Cancer"];
+    for (typed, near) in [("-maxStep", "-maxSteps"), ("-numChain", "-numChains")] {
+        let r = mlnc(base.iter().copied().chain([typed, "10"]));
+        assert_eq!(r.code, Some(2), "{r}");
+        common::assert_error(&r, &format!("unexpected argument '{typed}' found"));
+        assert!(
+            r.stderr
+                .contains(&format!("a similar argument exists: '{near}'")),
+            "{r}"
+        );
+    }
+    // Nothing near: not read as `-f ooBar` either.
+    let r = mlnc(base.iter().copied().chain(["-fooBar", "3"]));
+    common::assert_error(&r, "unexpected argument '-fooBar' found");
+    assert!(r.stderr.contains("write '-f ooBar'"), "{r}");
+    // A negative value is judged as the option's value.
+    let r = mlnc(base.iter().copied().chain(["-maxSteps", "-5"]));
+    common::assert_error(&r, "invalid value '-5' for '--samples");
+}
+
+#[test]
+fn unknown_predicates_get_the_nearest_predicate() {
+    let (m, d) = (examples(SMOKERS), examples(SMOKERS_DB));
+    let r = mlnc(["infer", "-i", &m, "-e", &d, "-q", "Smoke"]);
+    common::assert_error(
+        &r,
+        "bad query `Smoke`: no such predicate; did you mean `Smokes`?",
+    );
+    let r = mlnc([
+        "infer", "-i", &m, "-e", &d, "-q", "Cancer", "--cw", "Friend",
+    ]);
+    common::assert_error(
+        &r,
+        "unknown predicate `Friend` in -cw/-ow; did you mean `Friends`?",
+    );
+    // Nothing near: no guess.
+    let r = mlnc(["infer", "-i", &m, "-e", &d, "-q", "Xyzzy(A)"]);
+    common::assert_error(&r, "bad query `Xyzzy(A)`: no such predicate");
+    assert!(!r.stderr.contains("did you mean"), "{r}");
+}
+
+#[test]
+fn infer_says_what_it_wrote() {
+    let dir = TempDir::new("infer-summary");
+    let (m, d) = (examples(SMOKERS), examples(SMOKERS_DB));
+    let out = dir.path("out.result");
+    let o = out.to_str().unwrap();
+    let r = mlnc(["infer", "-i", &m, "-e", &d, "-q", "Smokes,Cancer", "-r", o]);
+    assert!(r.ok(), "{r}");
+    assert!(
+        r.stderr
+            .contains(&format!("wrote 10 query atoms (1 world) to {o} in ")),
+        "{r}"
+    );
+    assert!(
+        r.stderr
+            .contains(": MC-SAT, 1000 samples per chain x 2 chains"),
+        "{r}"
+    );
+    let r = mlnc(["infer", "-i", &m, "-e", &d, "-q", "Cancer", "-m"]);
+    let written = r.stdout.lines().count();
+    assert!(
+        r.stderr.contains(&format!(
+            "wrote {written} query atom{} (1 world) to standard output",
+            if written == 1 { "" } else { "s" }
+        )) && r
+            .stderr
+            .contains("MAP by MaxWalkSAT, 1 try of up to 100000 flips"),
+        "{r}"
+    );
+    let r = mlnc(["infer", "-i", &m, "-e", &d, "-q", "Cancer", "--exact"]);
+    assert!(
+        r.stderr.contains("6 query atoms (1 world)") && r.stderr.contains("exact enumeration"),
+        "{r}"
+    );
+}
+
+#[test]
+fn empty_evidence_and_queries_with_nothing_to_infer_warn() {
+    let dir = TempDir::new("infer-warnings");
+    let m = examples(SMOKERS);
+    let empty = dir.write("empty.db", "// nothing yet\n");
+    let e = empty.to_str().unwrap();
+    let r = mlnc(["infer", "-i", &m, "-e", e, "-q", "Cancer", "--exact"]);
+    assert!(r.ok(), "{r}");
+    common::assert_warning(&r, &format!("{e}: the evidence file gives no atom"));
+    // No constants at all: no atom exists.
+    common::assert_warning(&r, "nothing to infer for `Cancer`: no such atom exists");
+    assert!(r.stdout.is_empty(), "{r}");
+    // Every queried atom given.
+    let db = dir.write("given.db", "Smokes(Anna)\n!Smokes(Bob)\n");
+    let r = mlnc([
+        "infer",
+        "-i",
+        &m,
+        "-e",
+        db.to_str().unwrap(),
+        "-q",
+        "Smokes(Anna),Cancer",
+        "--exact",
+    ]);
+    assert!(r.ok(), "{r}");
+    common::assert_warning(
+        &r,
+        "nothing to infer for `Smokes`: the evidence gives every one of its 1 queried atom(s)",
+    );
+    assert!(!r.stderr.contains("for `Cancer`"), "{r}");
+    // A query predicate also closed world.
+    let r = mlnc([
+        "infer",
+        "-i",
+        &m,
+        "-e",
+        db.to_str().unwrap(),
+        "-q",
+        "Cancer",
+        "--cw",
+        "Cancer",
+    ]);
+    common::assert_warning(
+        &r,
+        "nothing to infer for `Cancer`: it is closed world (--cw)",
+    );
+}
+
+#[test]
+fn the_usage_line_and_the_missing_argument_error_agree() {
+    let usage = |text: &str| {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with("Usage: "))
+            .unwrap_or_else(|| panic!("no usage line in {text}"))
+            .to_string();
+        line.replace(" [OPTIONS]", "")
+    };
+    let help = mlnc(["infer", "--help"]);
+    assert!(help.ok(), "{help}");
+    let missing = mlnc(["infer", "-i", "m.mln"]);
+    common::assert_error(
+        &missing,
+        "the following required arguments were not provided",
+    );
+    assert_eq!(usage(&help.stdout), usage(&missing.stderr));
+    assert!(usage(&help.stdout).contains("--query <QUERIES>|--query-file <FILE>"));
+}

@@ -289,3 +289,40 @@ fn errors_in_the_one_style() {
         &format!("-o {m} is the input file"),
     );
 }
+
+#[test]
+fn misspelt_alchemy_flags_are_reported_as_typed() {
+    let (m, t) = (examples(SMOKERS), examples(TRAIN));
+    let r = mlnc([
+        "learnwts",
+        "-i",
+        &m,
+        "-o",
+        "out.mln",
+        "-t",
+        &t,
+        "-priorStdev",
+        "2",
+    ]);
+    assert_eq!(r.code, Some(2), "{r}");
+    common::assert_error(&r, "unexpected argument '-priorStdev' found");
+    assert!(
+        r.stderr
+            .contains("a similar argument exists: '-priorStdDev'"),
+        "{r}"
+    );
+    let r = mlnc([
+        "learnwts",
+        "-i",
+        &m,
+        "-o",
+        "out.mln",
+        "-t",
+        &t,
+        "-priorMean",
+        "-0.5",
+        "-maxIter",
+        "x",
+    ]);
+    common::assert_error(&r, "invalid value 'x' for '--max-iter");
+}

@@ -163,3 +163,23 @@ fn errors_in_the_one_style() {
         "--intrinsics `1,2`",
     );
 }
+
+#[test]
+fn dashed_values_and_misspelt_flags_are_reported_as_typed() {
+    let milk = data("milk.pcd");
+    // A negative focal length is judged as the value of --intrinsics.
+    common::assert_error(
+        &perceive(&[
+            milk.as_os_str(),
+            "--intrinsics".as_ref(),
+            "-525,525,319.5,239.5".as_ref(),
+        ]),
+        "--intrinsics `-525,525,319.5,239.5`: expected four numbers",
+    );
+    let r = perceive(&[milk.as_os_str(), "-output".as_ref(), "x.db".as_ref()]);
+    common::assert_error(&r, "unexpected argument '-output' found");
+    assert!(
+        r.stderr.contains("similar argument exists: '--output'"),
+        "{r}"
+    );
+}

@@ -43,6 +43,12 @@ pub fn run(args: &CheckArgs) -> ExitCode {
         Ok(m) => m,
         Err(e) => return report::error(&e.into()),
     };
+    if model.predicates().is_empty() && model.formulas.is_empty() {
+        report::warning(format_args!(
+            "{}: the model is empty: no predicate and no formula (is it the right file?)",
+            args.model.display()
+        ));
+    }
     let mut out = summary(&model);
     match mln_syntax::clausal_form(&model, Semantics::PerFormula) {
         Ok(cnf) => {

@@ -3,24 +3,26 @@
 //! state) in Alchemy's result format.
 //!
 //! Alchemy's single-dash long flags (`-maxSteps`, `-numChains`, `-ms`, ...) are accepted:
-//! [`rewrite_alchemy_flags`] turns them into the long options below before clap parses.
+//! [`ALCHEMY_FLAGS`] lists them; `alchemy_args` turns them into the long options below before
+//! clap parses.
 
 use indicatif::{ProgressBar, ProgressStyle};
 use mln_runtime::ground::GroundOptions;
 use mln_runtime::infer::{Method, infer_world};
 use mln_runtime::{GibbsConfig, MaxWalkSatConfig, McSatConfig, SampleSatConfig};
 use mln_syntax::{Database, Model, ParseOptions, Semantics};
-use std::ffi::OsString;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
+use super::infer_report::{self, Summary};
 use super::report;
 
-/// Alchemy's spellings (single dash, several letters) and the long options they stand for.
-const ALCHEMY_FLAGS: &[(&str, &str)] = &[
+/// Alchemy's spellings (single dash, several letters) and the long options they stand for
+/// (see [`super::alchemy_args`]).
+pub const ALCHEMY_FLAGS: super::alchemy_args::Spellings = &[
     ("-ms", "--mcsat"),
     ("-cw", "--cw"),
     ("-ow", "--ow"),
@@ -40,14 +42,15 @@ const ALCHEMY_FLAGS: &[(&str, &str)] = &[
     ("-lazy", "--lazy"),
 ];
 
-/// Rewrites Alchemy's single-dash long flags after the `infer` subcommand into the long
-/// options clap knows; everything else is left as it is (values such as `-5` included).
-pub fn rewrite_alchemy_flags(args: impl IntoIterator<Item = OsString>) -> Vec<OsString> {
-    super::alchemy_args::rewrite(args, "infer", ALCHEMY_FLAGS)
-}
-
 /// Arguments of `mlnc infer` (Alchemy's spellings in brackets).
 #[derive(clap::Args, Debug)]
+// One group for `-q` and `-f`, so that the usage line and the missing-argument error agree.
+#[command(group(
+    clap::ArgGroup::new("queries")
+        .required(true)
+        .multiple(true)
+        .args(["query", "query_file"])
+))]
 pub struct InferArgs {
     /// The `.mln` model [-i].
     #[arg(short = 'i', long = "input", value_name = "MLN")]
@@ -66,12 +69,7 @@ pub struct InferArgs {
     pub result: Option<PathBuf>,
     /// Query predicates or (partially) ground atoms, comma-separated [-q]:
     /// `Smokes,Cancer(Anna),Friends(Anna,y)`.
-    #[arg(
-        short = 'q',
-        long = "query",
-        value_name = "QUERIES",
-        required_unless_present = "query_file"
-    )]
+    #[arg(short = 'q', long = "query", value_name = "QUERIES")]
     pub query: Vec<String>,
     /// A file of query atoms, one per line (`//` comments allowed) [-f].
     #[arg(short = 'f', long = "query-file", value_name = "FILE")]
@@ -259,19 +257,28 @@ fn run_inner(args: &InferArgs) -> report::Result<()> {
         max_ground_clauses: args.max_ground_clauses,
     };
     let method = args.method();
+    let run_start = Instant::now();
+    let mut summary = Summary {
+        lines: 0,
+        worlds: worlds.len(),
+        samples: None,
+    };
     let mut out = String::new();
     for (w, db) in worlds.iter().enumerate() {
         let start = Instant::now();
         let bar = LazyBar::new(start);
         let progress = |done: u64, total: u64| bar.update(done, total);
-        let r =
-            infer_world(&model, db, &opts, &method, Some(&progress)).map_err(|e| {
-                match worlds.len() {
-                    1 => e.to_string(),
-                    _ => format!("world {}: {e}", w + 1),
-                }
-            })?;
+        let r = infer_world(&model, db, &opts, &method, Some(&progress)).map_err(|e| {
+            let e = infer_report::explain(&model, &e);
+            match worlds.len() {
+                1 => e,
+                _ => format!("world {}: {e}", w + 1),
+            }
+        })?;
         bar.finish();
+        let numbered = (worlds.len() > 1).then_some(w + 1);
+        infer_report::warn_unmatched(&model, &opts, &r.grounding, numbered);
+        summary.add_samples(r.samples);
         if let (Some(limit), Some(n)) = (args.max_seconds, r.samples) {
             if n < args.samples {
                 let why = if args.convergence.is_some() || args.test_convergence {
@@ -304,6 +311,7 @@ fn run_inner(args: &InferArgs) -> report::Result<()> {
             out.push_str("---\n");
         }
         for (atom, p) in &r.atoms {
+            summary.lines += usize::from(!args.map || *p > 0.5);
             if args.map {
                 if *p > 0.5 {
                     out.push_str(atom);
@@ -316,11 +324,19 @@ fn run_inner(args: &InferArgs) -> report::Result<()> {
             }
         }
     }
-    match &args.result {
-        Some(path) => std::fs::write(path, out)
-            .map_err(|e| format!("cannot write {}: {e}", path.display()).into()),
-        None => report::stdout(&out),
-    }
+    let dest = match &args.result {
+        Some(path) => {
+            std::fs::write(path, out)
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+            path.display().to_string()
+        }
+        None => {
+            report::stdout(&out)?;
+            "standard output".to_string()
+        }
+    };
+    summary.print(&method, &dest, run_start.elapsed().as_secs_f64());
+    Ok(())
 }
 
 /// The worlds to infer: one per database when a file holds several (`---`), otherwise the
@@ -331,7 +347,9 @@ fn load_worlds(model: &Model, files: &[PathBuf]) -> report::Result<Vec<Database>
     }
     let mut per_file = Vec::new();
     for f in files {
-        per_file.push(mln_syntax::load_databases(model, f)?);
+        let worlds = mln_syntax::load_databases(model, f)?;
+        infer_report::warn_if_empty(f, &worlds);
+        per_file.push(worlds);
     }
     if files.len() == 1 || per_file.iter().any(|w| w.len() > 1) {
         return Ok(per_file.into_iter().flatten().collect());

@@ -3,12 +3,11 @@
 //!
 //! Every world of every training file (files may hold `---`-separated worlds) is its own
 //! world with its own constants. Alchemy's spellings (`-ne`, `-priorMean`, `-priorStdDev`,
-//! `-noPrior`, `-maxIter`, `-multipleDatabases`) are accepted through [`rewrite_alchemy_flags`].
+//! `-noPrior`, `-maxIter`, `-multipleDatabases`) are accepted through [`ALCHEMY_FLAGS`].
 
 use indicatif::{ProgressBar, ProgressStyle};
 use mln_runtime::learn::{LearnConfig, Learner, Method, Prior};
 use mln_syntax::{Database, Model, ParseOptions};
-use std::ffi::OsString;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -16,8 +15,9 @@ use std::time::Instant;
 
 use super::report;
 
-/// Alchemy's single-dash spellings and the long options they stand for.
-const ALCHEMY_FLAGS: &[(&str, &str)] = &[
+/// Alchemy's single-dash spellings and the long options they stand for (see
+/// [`super::alchemy_args`]).
+pub const ALCHEMY_FLAGS: super::alchemy_args::Spellings = &[
     ("-ne", "--ne"),
     ("-priorMean", "--prior-mean"),
     ("-priorStdDev", "--prior-stdev"),
@@ -26,11 +26,6 @@ const ALCHEMY_FLAGS: &[(&str, &str)] = &[
     ("-dNumIter", "--max-iter"),
     ("-multipleDatabases", "--multiple-databases"),
 ];
-
-/// Rewrites Alchemy's flags after `learnwts` (see [`super::alchemy_args`]).
-pub fn rewrite_alchemy_flags(args: impl IntoIterator<Item = OsString>) -> Vec<OsString> {
-    super::alchemy_args::rewrite(args, "learnwts", ALCHEMY_FLAGS)
-}
 
 /// The `--method` values.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]

@@ -3,6 +3,7 @@
 pub mod alchemy_args;
 pub mod check;
 pub mod infer;
+pub mod infer_report;
 pub mod learnwts;
 pub mod output;
 pub mod perceive;

@@ -82,9 +82,72 @@ pub fn stdout(text: &str) -> Result<()> {
         .map_err(|e| Error::Plain(format!("cannot write to standard output: {e}")))
 }
 
+/// The candidate nearest to `name` by edit distance (case differences count half), if it is
+/// near enough to be what was meant: at most a third of the longer name's length.
+pub fn nearest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let mut best: Option<(usize, &str)> = None;
+    for c in candidates {
+        let d = distance(name, c);
+        if best.is_none_or(|(b, _)| d < b) {
+            best = Some((d, c));
+        }
+    }
+    let (d, c) = best?;
+    let limit = name.chars().count().max(c.chars().count()).max(3);
+    // Distances are doubled (a case change costs 1, any other edit 2).
+    (d <= 2 * limit / 3).then_some(c)
+}
+
+/// `; did you mean `X`?` for the nearest candidate, or nothing.
+pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+    nearest(name, candidates)
+        .map(|c| format!("; did you mean `{c}`?"))
+        .unwrap_or_default()
+}
+
+/// Doubled Levenshtein distance where changing only a letter's case costs 1 instead of 2.
+fn distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).map(|j| 2 * j).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut row = vec![2 * (i + 1); b.len() + 1];
+        for (j, &cb) in b.iter().enumerate() {
+            let swap = if ca == cb {
+                0
+            } else if ca.eq_ignore_ascii_case(&cb) {
+                1
+            } else {
+                2
+            };
+            row[j + 1] = (prev[j] + swap).min(prev[j + 1] + 2).min(row[j] + 2);
+        }
+        prev = row;
+    }
+    prev[b.len()]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_nearest_name_is_suggested_only_when_near() {
+        let flags = ["-maxSteps", "-mcmcMaxSteps", "-numChains", "-seed"];
+        assert_eq!(nearest("-maxStep", flags), Some("-maxSteps"));
+        assert_eq!(nearest("-numChain", flags), Some("-numChains"));
+        assert_eq!(nearest("-maxsteps", flags), Some("-maxSteps"));
+        assert_eq!(nearest("-fooBar", flags), None);
+        assert_eq!(
+            nearest("Smoke", ["Smokes", "Cancer", "Friends"]),
+            Some("Smokes")
+        );
+        assert_eq!(nearest("x", ["Smokes"]), None);
+        assert_eq!(nearest("x", []), None);
+        assert_eq!(
+            did_you_mean("Cancr", ["Cancer"]),
+            "; did you mean `Cancer`?"
+        );
+    }
 
     #[test]
     fn errors_share_one_prefix() {
