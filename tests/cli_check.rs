@@ -141,3 +141,15 @@ fn help_works_for_help_and_every_subcommand() {
         "{r}"
     );
 }
+
+#[test]
+fn a_full_standard_output_is_an_error_not_a_panic() {
+    // Linux's /dev/full refuses every write; elsewhere there is nothing to test.
+    let Ok(full) = std::fs::File::options().write(true).open("/dev/full") else {
+        return;
+    };
+    let model = example("smokers/mlns/smoking.mln");
+    let r = common::mlnc_with_stdout([OsStr::new("check"), model.as_ref()], full);
+    assert_eq!(r.code, Some(1), "{r}");
+    common::assert_error(&r, "cannot write to standard output");
+}

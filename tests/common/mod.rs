@@ -40,10 +40,24 @@ impl Run {
 
 /// Runs the built `mlnc` with `args`.
 pub fn mlnc<S: AsRef<OsStr>>(args: impl IntoIterator<Item = S>) -> Run {
-    let out = Command::new(env!("CARGO_BIN_EXE_mlnc"))
-        .args(args)
-        .output()
-        .expect("mlnc runs");
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_mlnc"));
+    cmd.args(args);
+    run(cmd)
+}
+
+/// Runs the built `mlnc` with `args` and its standard output going to `stdout` (e.g.
+/// `/dev/full`); `Run::stdout` is then empty.
+pub fn mlnc_with_stdout<S: AsRef<OsStr>>(
+    args: impl IntoIterator<Item = S>,
+    stdout: std::fs::File,
+) -> Run {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_mlnc"));
+    cmd.args(args).stdout(stdout);
+    run(cmd)
+}
+
+fn run(mut cmd: Command) -> Run {
+    let out = cmd.output().expect("mlnc runs");
     Run {
         code: out.status.code(),
         stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
