@@ -39,12 +39,12 @@ const ALCHEMY_SPELLINGS: &[(&str, cmd::alchemy_args::Spellings)] = &[
 fn main() -> ExitCode {
     let mut command = Cli::command();
     command.build();
-    let args = cmd::alchemy_args::rewrite(std::env::args_os(), &command, ALCHEMY_SPELLINGS)
+    let rewritten = cmd::alchemy_args::rewrite(std::env::args_os(), &command, ALCHEMY_SPELLINGS)
         .unwrap_or_else(|e| e.exit());
     let cli = command
-        .try_get_matches_from_mut(args)
+        .try_get_matches_from_mut(&rewritten.args)
         .and_then(|m| Cli::from_arg_matches(&m))
-        .unwrap_or_else(|e| e.format(&mut command).exit());
+        .unwrap_or_else(|e| rewritten.as_typed(e).exit());
     match cli.command {
         Command::Check(args) => cmd::check::run(&args),
         Command::Learnwts(args) => cmd::learnwts::run(&args),

@@ -423,7 +423,10 @@ fn misspelt_flags_are_reported_as_typed_with_the_nearest() {
     assert!(r.stderr.contains("write '-f ooBar'"), "{r}");
     // A negative value is judged as the option's value.
     let r = mlnc(base.iter().copied().chain(["-maxSteps", "-5"]));
-    common::assert_error(&r, "invalid value '-5' for '--samples");
+    common::assert_error(
+        &r,
+        "invalid value '-5' for '-maxSteps (--samples <SAMPLES>)'",
+    );
 }
 
 #[test]

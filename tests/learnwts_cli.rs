@@ -324,5 +324,5 @@ fn misspelt_alchemy_flags_are_reported_as_typed() {
         "-maxIter",
         "x",
     ]);
-    common::assert_error(&r, "invalid value 'x' for '--max-iter");
+    common::assert_error(&r, "invalid value 'x' for '-maxIter (--max-iter <N>)'");
 }

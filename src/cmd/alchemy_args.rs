@@ -13,6 +13,32 @@ use std::ffi::OsString;
 /// The Alchemy spellings (`-maxSteps`) of one subcommand and the long options they stand for.
 pub type Spellings = &'static [(&'static str, &'static str)];
 
+/// The arguments for clap, and the Alchemy spellings that were rewritten (as typed, as long
+/// option), so that clap's errors can name the flag the user typed ([`Rewritten::as_typed`]).
+pub struct Rewritten {
+    /// The arguments to parse.
+    pub args: Vec<OsString>,
+    /// `(typed, long)` per rewritten spelling, e.g. `("-maxSteps", "--samples")`.
+    pub spelled: Vec<(&'static str, &'static str)>,
+}
+
+impl Rewritten {
+    /// `e` with the option it is about named as typed: `'-maxSteps (--samples <SAMPLES>)'`
+    /// instead of `'--samples <SAMPLES>'`.
+    pub fn as_typed(&self, mut e: clap::Error) -> clap::Error {
+        use clap::error::{ContextKind, ContextValue};
+        let Some(ContextValue::String(arg)) = e.get(ContextKind::InvalidArg) else {
+            return e;
+        };
+        let option = arg.split([' ', '=']).next().unwrap_or("");
+        if let Some((typed, _)) = self.spelled.iter().find(|(_, long)| *long == option) {
+            let named = format!("{typed} ({arg})");
+            e.insert(ContextKind::InvalidArg, ContextValue::String(named));
+        }
+        e
+    }
+}
+
 /// Rewrites the arguments after the subcommand (the first argument after the program name)
 /// for clap: Alchemy spellings become their long options, values starting with `-` are
 /// attached to their long option, and an unknown single-dash word is an error naming it.
@@ -22,23 +48,22 @@ pub fn rewrite(
     args: impl IntoIterator<Item = OsString>,
     command: &clap::Command,
     tables: &[(&str, Spellings)],
-) -> Result<Vec<OsString>, clap::Error> {
+) -> Result<Rewritten, clap::Error> {
     let mut args = args.into_iter();
-    let mut out: Vec<OsString> = args.by_ref().take(2).collect();
-    let Some(sub) = out.get(1).and_then(|s| s.to_str()) else {
-        out.extend(args);
-        return Ok(out);
+    let mut out = Rewritten {
+        args: args.by_ref().take(2).collect(),
+        spelled: Vec::new(),
     };
-    let Some(cmd) = command.find_subcommand(sub) else {
-        out.extend(args);
+    let sub = out.args.get(1).and_then(|s| s.to_str());
+    let Some(cmd) = sub.and_then(|s| command.find_subcommand(s)) else {
+        out.args.extend(args);
         return Ok(out);
     };
     let table = tables
         .iter()
-        .find(|(name, _)| *name == sub)
+        .find(|(name, _)| Some(*name) == sub)
         .map_or(&[][..], |(_, t)| *t);
-    let rest: Vec<OsString> = args.collect();
-    out.extend(rewrite_subcommand(rest, cmd, table)?);
+    rewrite_subcommand(args, cmd, table, &mut out)?;
     Ok(out)
 }
 
@@ -58,12 +83,13 @@ fn takes_value(cmd: &clap::Command, long: &str) -> bool {
 }
 
 fn rewrite_subcommand(
-    args: Vec<OsString>,
+    args: impl Iterator<Item = OsString>,
     cmd: &clap::Command,
     table: Spellings,
-) -> Result<Vec<OsString>, clap::Error> {
-    let mut out = Vec::new();
-    let mut args = args.into_iter().peekable();
+    rewritten: &mut Rewritten,
+) -> Result<(), clap::Error> {
+    let out = &mut rewritten.args;
+    let mut args = args.peekable();
     while let Some(a) = args.next() {
         let Some(s) = a.to_str() else {
             out.push(a);
@@ -74,7 +100,8 @@ fn rewrite_subcommand(
             out.extend(args.by_ref());
             break;
         }
-        let long = if let Some((_, long)) = table.iter().find(|(k, _)| *k == s) {
+        let long = if let Some(&(typed, long)) = table.iter().find(|(k, _)| *k == s) {
+            rewritten.spelled.push((typed, long));
             long.to_string()
         } else if s.starts_with("--") {
             s.to_string()
@@ -98,7 +125,7 @@ fn rewrite_subcommand(
             out.push(OsString::from(long));
         }
     }
-    Ok(out)
+    Ok(())
 }
 
 /// A single-dash word (`-fooBar`, `-maxStep`) that is neither a negative number nor a bundle
@@ -186,7 +213,12 @@ mod tests {
 
     fn run(args: &[&str]) -> Result<Vec<String>, String> {
         rewrite(args.iter().map(OsString::from), &cli(), &[("infer", TABLE)])
-            .map(|v| v.into_iter().map(|s| s.into_string().unwrap()).collect())
+            .map(|r| {
+                r.args
+                    .into_iter()
+                    .map(|s| s.into_string().unwrap())
+                    .collect()
+            })
             .map_err(|e| e.to_string())
     }
 
