@@ -260,7 +260,7 @@ fn fixed_formulas_are_reported_and_drop_zero_leaves_them_out() {
         "--drop-zero",
     ]);
     assert!(r.ok(), "{r}");
-    assert!(r.stderr.contains("fixed by the evidence"), "{r}");
+    common::assert_warning(&r, "fixed by the evidence");
     let m = mln_syntax::load_model(&out, &ParseOptions::default()).unwrap();
     let printed = std::fs::read_to_string(&out).unwrap();
     assert_eq!(m.formulas.len(), 2, "{printed}");
