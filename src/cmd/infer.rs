@@ -227,6 +227,7 @@ pub fn run(args: &InferArgs) -> ExitCode {
 }
 
 fn run_inner(args: &InferArgs) -> report::Result<()> {
+    let run_start = Instant::now();
     if let Some(result) = &args.result {
         let mut inputs = vec![("model", args.input.as_path())];
         inputs.extend(args.evidence.iter().map(|e| ("evidence file", e.as_path())));
@@ -257,7 +258,6 @@ fn run_inner(args: &InferArgs) -> report::Result<()> {
         max_ground_clauses: args.max_ground_clauses,
     };
     let method = args.method();
-    let run_start = Instant::now();
     let mut summary = Summary {
         lines: 0,
         worlds: worlds.len(),
