@@ -1,0 +1,166 @@
+//! Emission of the hard clusters: their computation in `__prepare` and the joint update.
+
+use super::*;
+
+impl Gen<'_> {
+    /// The hard-cluster computation of `__prepare`, and the functions that reach an unknown
+    /// atom of any predicate by its global id.
+    pub(super) fn cluster_parts(&self) -> (TokenStream, TokenStream) {
+        let mut links = TokenStream::new();
+        for (pl, plan) in self.plans.iter().enumerate() {
+            if matches!(self.forms[plan.f].kind, Kind::Soft(_) | Kind::SoftTable) {
+                continue;
+            }
+            let c = format_ident!("c_{}", pl);
+            let unk = format_ident!("unk_{}", plan.pred);
+            let uarg = format_ident!("uarg_{}", plan.pred);
+            let off = format_ident!("off_{}", plan.pred);
+            let lf = format_ident!("__links_{}", pl);
+            let w = plan.loop_vars.len();
+            for c in [c.clone(), format_ident!("ca_{}", pl)] {
+                let iter = if w == 0 {
+                    quote! { (0..g.#c.count(i)).map(|_| &[][..]) }
+                } else {
+                    quote! { g.#c.run(i).chunks_exact(#w) }
+                };
+                links.extend(quote! {
+                    for i in 0..g.#unk.len() {
+                        let a = &g.#uarg[i];
+                        let me = (g.#off + i) as u32;
+                        for item in #iter {
+                            #lf(&g, a, item, &mut |q, idx| __links.push((me, __gid(&g, q, idx) as u32)));
+                        }
+                    }
+                });
+            }
+        }
+        let mut blocks = TokenStream::new();
+        let mut sings = TokenStream::new();
+        let mut gid_arms = TokenStream::new();
+        let mut delta_arms = TokenStream::new();
+        let mut get_arms = TokenStream::new();
+        let mut set_arms = TokenStream::new();
+        for (pi, p) in self.preds.iter().enumerate() {
+            if !p.query {
+                continue;
+            }
+            let unk = format_ident!("unk_{}", pi);
+            let off = format_ident!("off_{}", pi);
+            let pos = format_ident!("pos_{}", pi);
+            let s = format_ident!("s_{}", pi);
+            let delta = format_ident!("__delta_{}", pi);
+            gid_arms.extend(quote! { #pi => g.#off + g.#pos[idx] as usize, });
+            if p.block.is_some() {
+                blocks
+                    .extend(quote! { for i in 0..g.#unk.len() { __in_block[g.#off + i] = true; } });
+            } else {
+                let sing = format_ident!("sing_{}", pi);
+                sings.extend(quote! {
+                    g.#sing = (0..g.#unk.len() as u32).filter(|&i| !__member[g.#off + i as usize]).collect();
+                });
+                let range = quote! { gid >= g.#off && gid < g.#off + g.#unk.len() };
+                delta_arms.extend(quote! { if #range { return #delta(g, st, gid - g.#off); } });
+                get_arms.extend(
+                    quote! { if #range { return st.#s[g.#unk[gid - g.#off] as usize] != 0; } },
+                );
+                set_arms.extend(quote! { if #range { st.#s[g.#unk[gid - g.#off] as usize] = v as u8; return; } });
+            }
+        }
+        let clusters = quote! {
+            {
+                let mut __links: Vec<(u32, u32)> = Vec::new();
+                #links
+                let mut __in_block = vec![false; g.total];
+                #blocks
+                let (cl, __member) = __rt::hard_clusters(g.total, &__links, &__in_block);
+                g.clusters = cl;
+                #sings
+            }
+        };
+        let any_fns = quote! {
+            /// The global id (tally index) of unknown atom `idx` of query predicate `q`.
+            fn __gid(g: &__Ground, q: usize, idx: usize) -> usize {
+                match q { #gid_arms _ => unreachable!() }
+            }
+            #[inline]
+            fn __delta_any(g: &__Ground, st: &__State, gid: usize) -> (f64, u8) {
+                #delta_arms
+                unreachable!()
+            }
+            #[inline]
+            fn __get_any(g: &__Ground, st: &__State, gid: usize) -> bool {
+                #get_arms
+                unreachable!()
+            }
+            #[inline]
+            fn __set_any(g: &__Ground, st: &mut __State, gid: usize, v: bool) {
+                #set_arms
+                unreachable!()
+            }
+            /// Resamples (or with `greedy`, maximises) the atoms of each hard cluster jointly:
+            /// their `2^k` states in Gray-code order, infeasible states excluded.
+            fn __clusters(g: &__Ground, st: &mut __State, scratch: &mut [f64], rng: &mut ::mln_runtime::Rng, greedy: bool) -> bool {
+                let mut changed = false;
+                for atoms in &g.clusters {
+                    let k = atoms.len();
+                    let feasible = |st: &__State| atoms.iter().all(|&a| {
+                        let (_, h) = __delta_any(g, st, a as usize);
+                        h & (if __get_any(g, st, a as usize) { 1 } else { 2 }) == 0
+                    });
+                    let mut energy = 0.0;
+                    let mut mask = 0usize;
+                    scratch[0] = if feasible(st) { 0.0 } else { f64::NEG_INFINITY };
+                    for i in 1..1usize << k {
+                        let j = i.trailing_zeros() as usize;
+                        let a = atoms[j] as usize;
+                        let (d, _) = __delta_any(g, st, a);
+                        let cur = __get_any(g, st, a);
+                        energy += if cur { -d } else { d };
+                        __set_any(g, st, a, !cur);
+                        mask ^= 1 << j;
+                        scratch[mask] = if feasible(st) { energy } else { f64::NEG_INFINITY };
+                    }
+                    let e = &mut scratch[..1usize << k];
+                    let pick = if greedy {
+                        let mut best: Option<usize> = None;
+                        for m in 0..e.len() {
+                            if e[m] > f64::NEG_INFINITY && best.is_none_or(|b| e[m] > e[b]) { best = Some(m); }
+                        }
+                        best.unwrap_or(0)
+                    } else {
+                        __rt::draw_block(rng, e).unwrap_or(0)
+                    };
+                    if pick != 0 { changed = true; }
+                    let mut diff = mask ^ pick;
+                    while diff != 0 {
+                        let j = diff.trailing_zeros() as usize;
+                        let a = atoms[j] as usize;
+                        let cur = __get_any(g, st, a);
+                        __set_any(g, st, a, !cur);
+                        diff &= diff - 1;
+                    }
+                }
+                changed
+            }
+        };
+        (clusters, any_fns)
+    }
+
+    /// Adds a folded grounding's `t`/`f` to the atom's constant part.
+    pub(super) fn fold_const(
+        &self,
+        plan: &Plan,
+        base: TokenStream,
+        hc: TokenStream,
+    ) -> TokenStream {
+        match self.forms[plan.f].kind {
+            Kind::Soft(w) => quote! { #base += #w * ((t as i32 - f as i32) as f64); },
+            Kind::SoftTable => {
+                let wt = format_ident!("__W{}", plan.f);
+                quote! { #base += #wt[item[0] as usize] * ((t as i32 - f as i32) as f64); }
+            }
+            Kind::HardTrue => quote! { #hc |= (!t) as u8 | (((!f) as u8) << 1); },
+            Kind::HardFalse => quote! { #hc |= (t as u8) | ((f as u8) << 1); },
+        }
+    }
+}

@@ -1,0 +1,327 @@
+//! Emission of `__prepare`: the prepared grounding `__Ground`, the chain state `__State`, the
+//! evidence arrays, join indexes and per-atom grounding caches.
+
+use super::*;
+
+impl Gen<'_> {
+    pub(super) fn n_expr(&self, d: usize) -> TokenStream {
+        quote! { g.n[#d] }
+    }
+
+    /// Fields of the prepared grounding and the chain state.
+    pub(super) fn ground(&self) -> TokenStream {
+        let mut fields = TokenStream::new();
+        let mut st_fields = TokenStream::new();
+        let mut st_init = TokenStream::new();
+        let mut st_from_ev = TokenStream::new();
+        let mut prep = TokenStream::new();
+        let mut prep_fill = TokenStream::new();
+        let mut total = quote! { 0usize };
+        for (pi, p) in self.preds.iter().enumerate() {
+            let a = p.args.len();
+            let dims = format_ident!("dims_{}", pi);
+            let ev = format_ident!("ev_{}", pi);
+            let name = &p.name;
+            let dim_exprs = p.args.iter().map(|&d| self.n_expr(d));
+            let open = p.query;
+            fields.extend(quote! { #dims: [usize; #a], #ev: Vec<u8>, });
+            prep.extend(quote! {
+                let #dims: [usize; #a] = [#(#dim_exprs),*];
+                let mut #ev = __rt::evidence_array(#name, &ev.store.facts[#pi], &#dims, #open)?;
+            });
+            if !p.query
+                && p.block.is_some()
+                && self
+                    .forms
+                    .iter()
+                    .any(|f| f.occs.iter().any(|o| o.pred == pi))
+            {
+                prep.extend(quote! { ev.store.check_closed_blocks(#pi)?; });
+            }
+            let fill_ev = quote! { #ev, #dims, };
+            prep_fill.extend(fill_ev);
+            if p.query {
+                let unk = format_ident!("unk_{}", pi);
+                let uarg = format_ident!("uarg_{}", pi);
+                let base = format_ident!("base_{}", pi);
+                let hc = format_ident!("hc_{}", pi);
+                let pos = format_ident!("pos_{}", pi);
+                let off = format_ident!("off_{}", pi);
+                let st = format_ident!("s_{}", pi);
+                fields.extend(quote! {
+                    #unk: Vec<u32>, #uarg: Vec<[u32; #a]>, #base: Vec<f64>, #hc: Vec<u8>,
+                    #pos: Vec<u32>, #off: usize,
+                });
+                st_fields.extend(quote! { #st: Vec<u8>, });
+                st_from_ev.extend(quote! { #st: g.#ev.clone(), });
+                if let Some(b) = p.block {
+                    let blk = format_ident!("blk_{}", pi);
+                    let bt = format_ident!("bt_{}", pi);
+                    fields.extend(quote! { #blk: Vec<(u32, u32)>, });
+                    st_fields.extend(quote! { #bt: Vec<u32>, });
+                    st_from_ev.extend(quote! { #bt: Vec::new(), });
+                    st_init.extend(quote! {
+                        let mut #bt = Vec::with_capacity(g.#blk.len());
+                        for &(s, l) in &g.#blk {
+                            for k in s..s + l {
+                                #st[g.#unk[k as usize] as usize] = 0;
+                            }
+                            let j = s + rng.below(l);
+                            #st[g.#unk[j as usize] as usize] = 1;
+                            #bt.push(j);
+                        }
+                    });
+                    prep.extend(quote! {
+                        let __runs = __rt::resolve_blocks(#name, &mut #ev, &#dims, #b)?;
+                        let mut #unk: Vec<u32> = Vec::new();
+                        let mut #blk: Vec<(u32, u32)> = Vec::new();
+                        for r in __runs {
+                            #blk.push((#unk.len() as u32, r.len() as u32));
+                            #unk.extend(r);
+                        }
+                    });
+                    let bof = format_ident!("bof_{}", pi);
+                    fields.extend(quote! { #bof: Vec<u32>, });
+                    prep.extend(quote! {
+                        // The block of each unknown atom.
+                        let #bof: Vec<u32> = #blk.iter().enumerate()
+                            .flat_map(|(b, &(_, l))| ::std::iter::repeat_n(b as u32, l as usize)).collect();
+                    });
+                    prep_fill.extend(quote! { #blk, #bof, });
+                } else {
+                    st_init.extend(quote! {
+                        for &a in &g.#unk {
+                            #st[a as usize] = (rng.next_u64() >> 63) as u8;
+                        }
+                    });
+                    prep.extend(quote! {
+                        let #unk: Vec<u32> = #ev.iter().enumerate()
+                            .filter(|(_, v)| **v == __rt::UNKNOWN).map(|(i, _)| i as u32).collect();
+                    });
+                }
+                prep.extend(quote! {
+                    let #uarg: Vec<[u32; #a]> = #unk.iter().map(|&i| __rt::decode(i as usize, &#dims)).collect();
+                    let mut #pos = vec![u32::MAX; #ev.len()];
+                    for (k, &i) in #unk.iter().enumerate() { #pos[i as usize] = k as u32; }
+                    let #off = __total;
+                    __total += #unk.len();
+                    let #base = vec![0.0f64; #unk.len()];
+                    let #hc = vec![0u8; #unk.len()];
+                });
+                prep_fill.extend(quote! { #unk, #uarg, #base, #hc, #pos, #off, });
+                let meta = format_ident!("meta_{}", pi);
+                let items = format_ident!("items_{}", pi);
+                let mty = format_ident!("__M{}", pi);
+                let mpos = format_ident!("mpos_{}", pi);
+                fields.extend(quote! { #meta: Vec<#mty>, #items: Vec<u32>, #mpos: Vec<u32>, });
+                prep_fill
+                    .extend(quote! { #meta: Vec::new(), #items: Vec::new(), #mpos: Vec::new(), });
+                // Linear neighbours (see `__rt::LinearGroup`), filled when the records are
+                // packed.
+                let lbase = format_ident!("lbase_{}", pi);
+                fields.extend(quote! { #lbase: Vec<f64>, });
+                prep_fill.extend(quote! { #lbase: Vec::new(), });
+                if p.block.is_none() {
+                    let lin = format_ident!("lin_{}", pi);
+                    let lgrp = format_ident!("lgrp_{}", pi);
+                    let lent = format_ident!("lent_{}", pi);
+                    let lty = format_ident!("__L{}", pi);
+                    fields.extend(
+                        quote! { #lin: Vec<#lty>, #lgrp: Vec<__rt::LinearGroup>, #lent: Vec<u32>, },
+                    );
+                    prep_fill
+                        .extend(quote! { #lin: Vec::new(), #lgrp: Vec::new(), #lent: Vec::new(), });
+                } else {
+                    let nb = self.lin_partners(pi).len();
+                    let lin = format_ident!("lin_{}", pi);
+                    let lgrp = format_ident!("lgrp_{}", pi);
+                    let lent = format_ident!("lent_{}", pi);
+                    let lany = format_ident!("lany_{}", pi);
+                    let lty = format_ident!("__L{}", pi);
+                    fields.extend(quote! {
+                        #lin: Vec<#lty>, #lgrp: Vec<__rt::LinearGroup>, #lent: Vec<u32>, #lany: Vec<u8>,
+                    });
+                    prep_fill.extend(quote! {
+                        #lin: Vec::new(), #lgrp: Vec::new(), #lent: Vec::new(), #lany: Vec::new(),
+                    });
+                    let agen = format_ident!("agen_{}", pi);
+                    let bgen = format_ident!("bgen_{}", pi);
+                    let pr = format_ident!("pr_{}", pi);
+                    let pairs = format_ident!("pairs_{}", pi);
+                    let pt = format_ident!("pt_{}", pi);
+                    fields.extend(quote! {
+                        #agen: Vec<u8>, #bgen: Vec<u8>, #pr: [Vec<u32>; #nb],
+                        #pairs: [Vec<[u32; 3]>; #nb], #pt: Vec<f64>,
+                    });
+                    prep_fill.extend(quote! {
+                        #agen: Vec::new(), #bgen: Vec::new(), #pr: Default::default(),
+                        #pairs: Default::default(), #pt: Vec::new(),
+                    });
+                }
+                if p.block.is_none() {
+                    let sing = format_ident!("sing_{}", pi);
+                    let th = format_ident!("th_{}", pi);
+                    let k = self.soft_slots(pi).len();
+                    fields.extend(quote! { #sing: Vec<u32>, #th: __rt::Thresholds<#k>, });
+                    prep_fill.extend(quote! { #sing: Vec::new(), #th: Default::default(), });
+                    let nq = self.lin_partners(pi).len();
+                    let fast0 = format_ident!("fast0_{}", pi);
+                    let fast1 = format_ident!("fast1_{}", pi);
+                    let rest = format_ident!("rest_{}", pi);
+                    fields.extend(quote! {
+                        #fast0: Vec<(u32, u32)>, #fast1: [Vec<[u32; 3]>; #nq], #rest: Vec<u32>,
+                    });
+                    prep_fill.extend(quote! {
+                        #fast0: Vec::new(), #fast1: Default::default(), #rest: Vec::new(),
+                    });
+                }
+                total = quote! { #total + g.#unk.len() };
+            }
+        }
+        for (ip, (pred, bound)) in self.indexes.iter().enumerate() {
+            let name = format_ident!("ix_{}", ip);
+            let ev = format_ident!("ev_{}", pred);
+            let dims = format_ident!("dims_{}", pred);
+            fields.extend(quote! { #name: __rt::Csr, });
+            prep.extend(quote! { let #name = __rt::build_index(&#ev, &#dims, &[#(#bound),*]); });
+            prep_fill.extend(quote! { #name, });
+        }
+        for (pl, _) in self.plans.iter().enumerate() {
+            let c = format_ident!("c_{}", pl);
+            let ca = format_ident!("ca_{}", pl);
+            fields.extend(quote! { #c: __rt::Csr, #ca: __rt::Csr, });
+            prep_fill.extend(quote! { #c: __rt::Csr::default(), #ca: __rt::Csr::default(), });
+        }
+        // Caches and constant parts, plan by plan.
+        let mut caches = TokenStream::new();
+        for (pl, plan) in self.plans.iter().enumerate() {
+            let c = format_ident!("c_{}", pl);
+            let ca = format_ident!("ca_{}", pl);
+            let aliasf = format_ident!("__alias_{}", pl);
+            let unk = format_ident!("unk_{}", plan.pred);
+            let uarg = format_ident!("uarg_{}", plan.pred);
+            let base = format_ident!("base_{}", plan.pred);
+            let hc = format_ident!("hc_{}", plan.pred);
+            let join = format_ident!("__join_{}", pl);
+            let dynf = format_ident!("__dyn_{}", pl);
+            let eval = format_ident!("__eval_{}", pl);
+            let w = plan.loop_vars.len();
+            let fold = self.fold_const(plan, quote! { __base[i] }, quote! { __hc[i] });
+            caches.extend(quote! {
+                {
+                    let mut __b = __rt::CsrBuilder::new(#w);
+                    let mut __ba = __rt::CsrBuilder::new(#w);
+                    let mut __base = ::std::mem::take(&mut g.#base);
+                    let mut __hc = ::std::mem::take(&mut g.#hc);
+                    {
+                        let g = &g;
+                        let st = &__st0;
+                        for i in 0..g.#unk.len() {
+                            let a = &g.#uarg[i];
+                            #join(g, a, &mut |item: &[u32]| {
+                                if #dynf(g, a, item) {
+                                    if #aliasf(g, a, item) { __ba.push(item); } else { __b.push(item); }
+                                } else {
+                                    let t = #eval(g, st, a, item, true);
+                                    let f = #eval(g, st, a, item, false);
+                                    #fold
+                                }
+                            });
+                            __b.end_key();
+                            __ba.end_key();
+                        }
+                    }
+                    g.#base = __base;
+                    g.#hc = __hc;
+                    g.#c = __b.finish();
+                    g.#ca = __ba.finish();
+                }
+            });
+        }
+        // (assembled below with explicit parts; see `ground_impl`)
+        self.ground_impl(
+            fields, st_fields, st_init, st_from_ev, prep, prep_fill, caches, total,
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn ground_impl(
+        &self,
+        fields: TokenStream,
+        st_fields: TokenStream,
+        st_init: TokenStream,
+        st_from_ev: TokenStream,
+        prep: TokenStream,
+        prep_fill: TokenStream,
+        caches: TokenStream,
+        total: TokenStream,
+    ) -> TokenStream {
+        let nd = self.doms.len();
+        let sizes = self.doms.iter().enumerate().map(|(i, d)| {
+            if d.is_enum {
+                let n = d.consts.len();
+                quote! { #n }
+            } else {
+                quote! { ev.store.domain_size(#i) }
+            }
+        });
+        let st_names: Vec<Ident> = self
+            .preds
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.query)
+            .flat_map(|(i, p)| {
+                let mut v = vec![format_ident!("s_{}", i)];
+                if p.block.is_some() {
+                    v.push(format_ident!("bt_{}", i));
+                }
+                v
+            })
+            .collect();
+        let _ = total;
+        let (clusters, any_fns) = self.cluster_parts();
+        let tables = self.tables();
+        let meta_defs = self.meta_defs();
+        quote! {
+            /// Everything inference needs about one evidence, prepared once.
+            struct __Ground {
+                n: [usize; #nd],
+                total: usize,
+                /// Sets of unknown atoms tied by hard formulas, resampled jointly (ids as in
+                /// the tallies).
+                clusters: Vec<Vec<u32>>,
+                #fields
+            }
+            #any_fns
+            #meta_defs
+            /// A chain's world: the values of the query predicates' atoms.
+            #[derive(Clone)]
+            struct __State { #st_fields }
+
+            impl __State {
+                fn evidence(g: &__Ground) -> Self { __State { #st_from_ev } }
+                fn random(g: &__Ground, rng: &mut ::mln_runtime::Rng) -> Self {
+                    let __State { #(mut #st_names),* } = Self::evidence(g);
+                    #st_init
+                    __State { #(#st_names),* }
+                }
+            }
+
+            fn __prepare(ev: &Evidence) -> Result<__Ground, __rt::PrepareError> {
+                let n: [usize; #nd] = [#(#sizes),*];
+                let g_n = n;
+                let mut __total = 0usize;
+                let g = __N { n };
+                #prep
+                let mut g = __Ground { n: g_n, total: __total, clusters: Vec::new(), #prep_fill };
+                let __st0 = __State::evidence(&g);
+                #caches
+                #clusters
+                #tables
+                Ok(g)
+            }
+            /// Domain sizes, for the dims of `__prepare` before the grounding exists.
+            struct __N { n: [usize; #nd] }
+        }
+    }
+}

@@ -1,0 +1,438 @@
+//! Emission of the packed tables of `__prepare`: per-atom records, linear neighbours,
+//! threshold and pair tables, in sweep order.
+
+use super::*;
+
+impl Gen<'_> {
+    /// The packing of `__prepare`: per query predicate, each atom's records, cached generic
+    /// groundings, linear neighbours and threshold table, in sweep order.
+    pub(super) fn tables(&self) -> TokenStream {
+        let mut out = TokenStream::new();
+        // A scratch world for classifying groundings: evidence values, one neighbour set at a
+        // time.
+        out.extend(quote! { let mut __sc = __State::evidence(&g); });
+        // Pack each atom's record and its cached groundings, in sweep order.
+        for (pi, p) in self.preds.iter().enumerate() {
+            if !p.query {
+                continue;
+            }
+            let unk = format_ident!("unk_{}", pi);
+            let uarg = format_ident!("uarg_{}", pi);
+            let hc = format_ident!("hc_{}", pi);
+            let th = format_ident!("th_{}", pi);
+            let meta = format_ident!("meta_{}", pi);
+            let items = format_ident!("items_{}", pi);
+            let mty = format_ident!("__M{}", pi);
+            let dyn_plans = self.dyn_plans(pi);
+            let np = dyn_plans.len();
+            let k = self.soft_slots(pi).len();
+            let mut fill = TokenStream::new();
+            let mut free = TokenStream::new();
+            let is_block = p.block.is_some();
+            let partners = self.lin_partners(pi);
+            let groups = self.group_partners(pi);
+            let slots = self.soft_slots(pi);
+            // Maps a partner predicate (run time `q`) to its slot: for a `!` predicate, its
+            // pair-table partners first, then its group partners (offset by `npair`).
+            let npair = if is_block { partners.len() } else { 0 };
+            let mut all = if is_block {
+                partners.clone()
+            } else {
+                Vec::new()
+            };
+            all.extend(&groups);
+            let qk_arms = all
+                .iter()
+                .enumerate()
+                .map(|(qk, &q)| quote! { #q => Some(#qk), });
+            let qk_of = quote! { match q { #(#qk_arms)* _ => None::<usize> } };
+            for (j, &pl) in dyn_plans.iter().enumerate() {
+                let w = self.plans[pl].loop_vars.len();
+                for (part, c) in [format_ident!("c_{}", pl), format_ident!("ca_{}", pl)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    let r = 2 * j + part;
+                    fill.extend(quote! { r[#r] = __items.len() as u32; });
+                    if part == 0 && self.linear_ok(pl) && !all.is_empty() {
+                        // A grounding whose one other unknown atom `u` is a partner's: its
+                        // count is `d0 + b * u`, found by evaluating with `u` false and true.
+                        let plan = &self.plans[pl];
+                        let links = format_ident!("__links_{}", pl);
+                        let evaln = format_ident!("__evaln_{}", pl);
+                        let weight = match self.forms[plan.f].kind {
+                            Kind::Soft(w) => quote! { #w },
+                            _ => {
+                                let wt = format_ident!("__W{}", plan.f);
+                                quote! { #wt[item[0] as usize] }
+                            }
+                        };
+                        let slot = match self.forms[plan.f].kind {
+                            Kind::Soft(_) => slots.iter().position(|&f| f == plan.f),
+                            _ => None,
+                        };
+                        let slot_code = match slot {
+                            Some(sj) => quote! {
+                                __an[#sj] += d0 as i64;
+                                let ie = __stride[#sj] as i64 * b as i64;
+                            },
+                            None => quote! { let ie = 0i64; },
+                        };
+                        let record = if is_block {
+                            let bof = format_ident!("bof_{}", pi);
+                            quote! {
+                                if qk < #npair {
+                                    let (bq, s0q, lq, loc) = __blk_of(&g, q, idx);
+                                    // An atom of the block itself is false while the block is
+                                    // drawn: only `d0` counts.
+                                    if !(q == #pi && bq == g.#bof[i]) {
+                                        __pt.add(qk, bq, s0q, lq, __ol, loc, i as u32 - __os0, w * b as f64);
+                                    }
+                                } else {
+                                    __lp.push(qk - #npair, idx, 0, w * b as f64);
+                                }
+                                let _ = ie;
+                            }
+                        } else {
+                            quote! { __lp.push(qk, idx, ie, w * b as f64); }
+                        };
+                        let (items_iter, generic) = if w == 0 {
+                            (
+                                quote! { (0..g.#c.count(i)).map(|_| &[][..]) },
+                                quote! { __items.push(0); },
+                            )
+                        } else {
+                            (
+                                quote! { g.#c.run(i).chunks_exact(#w) },
+                                quote! { __items.extend_from_slice(item); },
+                            )
+                        };
+                        fill.extend(quote! {
+                            for item in #items_iter {
+                                __others.clear();
+                                #links(&g, a, item, &mut |q, idx| __others.push((q, idx)));
+                                __others.sort_unstable();
+                                __others.dedup();
+                                let mut linear = false;
+                                if let [(q, idx)] = __others[..] {
+                                    if let Some(qk) = #qk_of {
+                                        let old = __get_q(&__sc, q, idx);
+                                        __set_q(&mut __sc, q, idx, 0);
+                                        let d0 = #evaln(&g, &__sc, a, item, true) as i32 - #evaln(&g, &__sc, a, item, false) as i32;
+                                        __set_q(&mut __sc, q, idx, 1);
+                                        let d1 = #evaln(&g, &__sc, a, item, true) as i32 - #evaln(&g, &__sc, a, item, false) as i32;
+                                        __set_q(&mut __sc, q, idx, old);
+                                        let b = d1 - d0;
+                                        let w: f64 = #weight;
+                                        __aw += w * d0 as f64;
+                                        #slot_code
+                                        #record
+                                        linear = true;
+                                    }
+                                }
+                                if !linear { #generic }
+                            }
+                        });
+                        continue;
+                    }
+                    if w == 0 {
+                        fill.extend(quote! { for _ in 0..g.#c.count(i) { __items.push(0); } });
+                    } else {
+                        fill.extend(quote! { __items.extend_from_slice(g.#c.run(i)); });
+                    }
+                }
+            }
+            for (pl, plan) in self.plans.iter().enumerate() {
+                if plan.pred == pi {
+                    let c = format_ident!("c_{}", pl);
+                    let ca = format_ident!("ca_{}", pl);
+                    free.extend(
+                        quote! { g.#c = __rt::Csr::default(); g.#ca = __rt::Csr::default(); },
+                    );
+                }
+            }
+            // Sweep and memory order: atoms with the same numbers of cached groundings per
+            // plan next to each other (most first), so that the inner loops' trip counts repeat
+            // and their exits are predicted, and records are read in memory order, as the
+            // hand-written sampler's degree order does. Blocks keep their order (contiguous).
+            let mut key_parts = TokenStream::new();
+            for (j, &pl) in dyn_plans.iter().enumerate() {
+                let c = format_ident!("c_{}", pl);
+                let ca = format_ident!("ca_{}", pl);
+                let (r0, r1) = (2 * j, 2 * j + 1);
+                key_parts.extend(
+                    quote! { k[#r0] = g.#c.count(i) as u32; k[#r1] = g.#ca.count(i) as u32; },
+                );
+            }
+            let sort = if p.block.is_none() {
+                quote! {
+                    order.sort_by_key(|&i| {
+                        let i = i as usize;
+                        let mut k = [0u32; 2 * #np];
+                        #key_parts
+                        ::std::cmp::Reverse(k)
+                    });
+                }
+            } else {
+                quote! {}
+            };
+            let sing = format_ident!("sing_{}", pi);
+            let mpos = format_ident!("mpos_{}", pi);
+            let resing = if p.block.is_none() {
+                let nq = partners.len();
+                let lin = format_ident!("lin_{}", pi);
+                let lgrp = format_ident!("lgrp_{}", pi);
+                let lent = format_ident!("lent_{}", pi);
+                let fast0 = format_ident!("fast0_{}", pi);
+                let fast1 = format_ident!("fast1_{}", pi);
+                let rest = format_ident!("rest_{}", pi);
+                quote! {
+                    let mut sing: Vec<u32> = g.#sing.iter().map(|&i| g.#mpos[i as usize]).collect();
+                    sing.sort_unstable();
+                    // The sweep's classes of free atoms: a constant conditional (one
+                    // threshold), one linear neighbour (a two-entry table), and the rest.
+                    let mut fast0: Vec<(u32, u32)> = Vec::new();
+                    let mut fast1: [Vec<[u32; 3]>; #nq] = Default::default();
+                    let mut rest: Vec<u32> = Vec::new();
+                    for &mi in &sing {
+                        let l = &g.#lin[mi as usize];
+                        let groups = l.lr[#nq] - l.lr[0];
+                        if l.generic == 0 && l.zero != u32::MAX && groups == 0 {
+                            fast0.push((l.idx, g.#th.table[l.zero as usize]));
+                            continue;
+                        }
+                        if l.generic == 0 && l.zero != u32::MAX && groups == 1 {
+                            let grp = g.#lgrp[l.lr[0] as usize];
+                            if grp.end == l.le0 + 1 && grp.ie == 1 {
+                                let qk = (0..#nq).find(|&k| l.lr[k + 1] > l.lr[k]).unwrap_or(0);
+                                fast1[qk].push([l.idx, l.zero, g.#lent[l.le0 as usize]]);
+                                continue;
+                            }
+                        }
+                        rest.push(mi);
+                    }
+                    g.#fast0 = fast0;
+                    g.#fast1 = fast1;
+                    g.#rest = rest;
+                    g.#sing = sing;
+                }
+            } else {
+                quote! {}
+            };
+            let base_id = format_ident!("base_{}", pi);
+            let full = self.full_tables(pi);
+            let stride = if full {
+                quote! { __rt::Thresholds::<#k>::strides(&__cnt) }
+            } else {
+                quote! { [0u32; #k] }
+            };
+            // Dynamic groundings per soft slot: the ranges of a full table.
+            let mut cnt_fill = TokenStream::new();
+            for (pl, plan) in self.plans.iter().enumerate() {
+                if plan.pred != pi || !plan.dynamic {
+                    continue;
+                }
+                let Some(j) = slots.iter().position(|&f| f == plan.f) else {
+                    continue;
+                };
+                let c = format_ident!("c_{}", pl);
+                let ca = format_ident!("ca_{}", pl);
+                cnt_fill.extend(quote! { __cnt[#j] += (g.#c.count(i) + g.#ca.count(i)) as u32; });
+            }
+            let ws: Vec<f64> = slots
+                .iter()
+                .map(|&f| match self.forms[f].kind {
+                    Kind::Soft(w) => w,
+                    _ => 0.0,
+                })
+                .collect();
+            let full_zero = if full {
+                quote! { __table.push_full(g.#base_id[i], &__cnt, &[#(#ws),*]) }
+            } else {
+                quote! { u32::MAX }
+            };
+            let lbase = format_ident!("lbase_{}", pi);
+            let base = format_ident!("base_{}", pi);
+            let nq = partners.len();
+            let (lin_init, lin_atom, lin_store) = if is_block {
+                let agen = format_ident!("agen_{}", pi);
+                let bgen = format_ident!("bgen_{}", pi);
+                let pr = format_ident!("pr_{}", pi);
+                let pairs = format_ident!("pairs_{}", pi);
+                let pt = format_ident!("pt_{}", pi);
+                let blk = format_ident!("blk_{}", pi);
+                let bof = format_ident!("bof_{}", pi);
+                let lin = format_ident!("lin_{}", pi);
+                let lgrp = format_ident!("lgrp_{}", pi);
+                let lent = format_ident!("lent_{}", pi);
+                let lany = format_ident!("lany_{}", pi);
+                let lty = format_ident!("__L{}", pi);
+                let ng = groups.len();
+                let ng1 = ng + 1;
+                (
+                    quote! {
+                        let mut __lp = __rt::LinearPacker::default();
+                        let mut __lin: Vec<#lty> = Vec::with_capacity(g.#unk.len());
+                        let mut __lgrp: Vec<__rt::LinearGroup> = Vec::new();
+                        let mut __lent: Vec<u32> = Vec::new();
+                        let mut __lany: Vec<u8> = Vec::with_capacity(g.#blk.len());
+                        let mut __bgrp = false;
+                        let mut __pt = __rt::PairTables::default();
+                        let mut __pairs: [Vec<[u32; 3]>; #nq] = Default::default();
+                        let mut __pr: [Vec<u32>; #nq] = ::std::array::from_fn(|_| vec![0u32]);
+                        let mut __agen: Vec<u8> = Vec::with_capacity(g.#unk.len());
+                        let mut __bgen: Vec<u8> = Vec::with_capacity(g.#blk.len());
+                        let mut __bany = false;
+                    },
+                    quote! {
+                        __lbase.push(g.#base[i] + __aw);
+                        __agen.push(__gen as u8);
+                        __bany |= __gen;
+                        // Neighbours outside blocks: log-odds groups, as for single atoms.
+                        let __le0 = __lent.len() as u32;
+                        let lr = __lp.pack::<#ng1>(&mut __lgrp, &mut __lent);
+                        __bgrp |= lr[#ng] > lr[0];
+                        __lin.push(#lty { idx: g.#unk[i], zero: u32::MAX, le0: __le0, generic: __gen as u32, lr });
+                        if i as u32 + 1 == __os0 + __ol {
+                            __pt.flush(__ol, &mut __pairs);
+                            for (pr, pairs) in __pr.iter_mut().zip(&__pairs) { pr.push(pairs.len() as u32); }
+                            __bgen.push(__bany as u8);
+                            __bany = false;
+                            __lany.push(__bgrp as u8);
+                            __bgrp = false;
+                        }
+                    },
+                    quote! {
+                        g.#lin = __lin;
+                        g.#lgrp = __lgrp;
+                        g.#lent = __lent;
+                        g.#lany = __lany;
+                        g.#agen = __agen;
+                        g.#bgen = __bgen;
+                        g.#pr = __pr;
+                        g.#pairs = __pairs;
+                        g.#pt = __pt.pool;
+                        let _ = &g.#bof;
+                    },
+                )
+            } else {
+                let lin = format_ident!("lin_{}", pi);
+                let lgrp = format_ident!("lgrp_{}", pi);
+                let lent = format_ident!("lent_{}", pi);
+                let lty = format_ident!("__L{}", pi);
+                let nq1 = nq + 1;
+                (
+                    quote! {
+                        let mut __lp = __rt::LinearPacker::default();
+                        let mut __table = __rt::Thresholds::<#k>::default();
+                        let mut __lin: Vec<#lty> = Vec::with_capacity(g.#unk.len());
+                        let mut __lgrp: Vec<__rt::LinearGroup> = Vec::new();
+                        let mut __lent: Vec<u32> = Vec::new();
+                    },
+                    quote! {
+                        let __le0 = __lent.len() as u32;
+                        let (lr, __zero) = if __gen {
+                            // The full table, its zero moved by the linear groundings' `d0`s.
+                            let mut z: u32 = #full_zero;
+                            if z != u32::MAX {
+                                let mut zz = z as i64;
+                                for (s, n) in __stride.iter().zip(&__an) { zz += *s as i64 * *n; }
+                                z = zz as u32;
+                            }
+                            (__lp.pack::<#nq1>(&mut __lgrp, &mut __lent), z)
+                        } else {
+                            __lp.pack_table::<#nq1>(g.#base[i] + __aw, &mut __lgrp, &mut __lent, &mut __table.table)
+                        };
+                        __lin.push(#lty { idx: g.#unk[i], zero: __zero, le0: __le0, generic: __gen as u32, lr });
+                        __lbase.push(g.#base[i] + __aw);
+                    },
+                    quote! {
+                        g.#th = __table;
+                        g.#lin = __lin;
+                        g.#lgrp = __lgrp;
+                        g.#lent = __lent;
+                    },
+                )
+            };
+            let block_pos = if is_block {
+                let blk = format_ident!("blk_{}", pi);
+                let bof = format_ident!("bof_{}", pi);
+                quote! { let (__os0, __ol) = g.#blk[g.#bof[i] as usize]; }
+            } else {
+                quote! {}
+            };
+            out.extend(quote! {
+                {
+                    let mut __items: Vec<u32> = Vec::new();
+                    let mut __meta: Vec<#mty> = Vec::with_capacity(g.#unk.len());
+                    let mut order: Vec<u32> = (0..g.#unk.len() as u32).collect();
+                    #sort
+                    let mut __mpos = vec![0u32; g.#unk.len()];
+                    let mut __others: Vec<(usize, usize)> = Vec::new();
+                    let mut __lbase: Vec<f64> = Vec::with_capacity(g.#unk.len());
+                    #lin_init
+                    for (mi, &i) in order.iter().enumerate() {
+                        let i = i as usize;
+                        __mpos[i] = mi as u32;
+                        let a = &g.#uarg[i];
+                        let mut __cnt = [0u32; #k];
+                        #cnt_fill
+                        let __stride: [u32; #k] = #stride;
+                        let mut __an = [0i64; #k];
+                        let mut __aw = 0.0f64;
+                        #block_pos
+                        let __start = __items.len() as u32;
+                        let mut r = [0u32; 2 * #np + 1];
+                        #fill
+                        r[2 * #np] = __items.len() as u32;
+                        let __gen = r[2 * #np] > __start || g.#hc[i] != 0;
+                        #lin_atom
+                        __meta.push(#mty { i: i as u32, stride: __stride, r, args: g.#uarg[i], hc: g.#hc[i] });
+                    }
+                    g.#items = __items;
+                    g.#meta = __meta;
+                    g.#mpos = __mpos;
+                    g.#lbase = __lbase;
+                    #lin_store
+                    #free
+                    #resing
+                }
+            });
+        }
+        out
+    }
+
+    /// The per-atom record type of each query predicate.
+    pub(super) fn meta_defs(&self) -> TokenStream {
+        let mut out = TokenStream::new();
+        for (pi, p) in self.preds.iter().enumerate() {
+            if !p.query {
+                continue;
+            }
+            let mty = format_ident!("__M{}", pi);
+            let np = self.dyn_plans(pi).len();
+            let k = self.soft_slots(pi).len();
+            let a = p.args.len();
+            out.extend(quote! {
+                /// What the generic part of an update reads, together: the atom's index among
+                /// the unknown atoms, the strides of its full threshold table, the ranges of its cached generic
+                /// groundings per dynamic plan, its arguments and constant hard flags.
+                #[derive(Clone, Copy, Debug)]
+                struct #mty { i: u32, stride: [u32; #k], r: [u32; 2 * #np + 1], args: [u32; #a], hc: u8 }
+            });
+            {
+                let lty = format_ident!("__L{}", pi);
+                let nq1 = self.group_partners(pi).len() + 1;
+                out.extend(quote! {
+                    /// What the fast path of an update reads: the atom's state index, its
+                    /// threshold-table entry with every linear neighbour false (`u32::MAX`: no
+                    /// table), where its linear entries start, whether generic groundings or
+                    /// constant hard flags need the full path, and its groups per partner.
+                    #[derive(Clone, Copy, Debug)]
+                    struct #lty { idx: u32, zero: u32, le0: u32, generic: u32, lr: [u32; #nq1] }
+                });
+            }
+        }
+        out
+    }
+}
