@@ -140,7 +140,7 @@ impl Gen<'_> {
             let ctor = &d.ctor;
             let ty = &d.ty;
             let doc = format!("The `{}` constant called `name` (the same name gives the same value).", d.name);
-            let name_fn = format_ident!("{}_name", d.ctor);
+            let name_fn = &d.name_of;
             let doc2 = format!("The name of a `{}` constant.", d.name);
             quote! {
                 #[doc = #doc]

@@ -11,13 +11,13 @@ impl Gen<'_> {
             if matches!(self.forms[plan.f].kind, Kind::Soft(_) | Kind::SoftTable) {
                 continue;
             }
-            let c = format_ident!("c_{}", pl);
-            let unk = format_ident!("unk_{}", plan.pred);
-            let uarg = format_ident!("uarg_{}", plan.pred);
-            let off = format_ident!("off_{}", plan.pred);
-            let lf = format_ident!("__links_{}", pl);
+            let c = &self.ids.plans[pl].c;
+            let unk = &self.ids.preds[plan.pred].unk;
+            let uarg = &self.ids.preds[plan.pred].uarg;
+            let off = &self.ids.preds[plan.pred].off;
+            let lf = &self.ids.plans[pl].links;
             let w = plan.loop_vars.len();
-            for c in [c.clone(), format_ident!("ca_{}", pl)] {
+            for c in [c, &self.ids.plans[pl].ca] {
                 let iter = if w == 0 {
                     quote! { (0..g.#c.count(i)).map(|_| &[][..]) }
                 } else {
@@ -44,17 +44,17 @@ impl Gen<'_> {
             if !p.query {
                 continue;
             }
-            let unk = format_ident!("unk_{}", pi);
-            let off = format_ident!("off_{}", pi);
-            let pos = format_ident!("pos_{}", pi);
-            let s = format_ident!("s_{}", pi);
-            let delta = format_ident!("__delta_{}", pi);
+            let unk = &self.ids.preds[pi].unk;
+            let off = &self.ids.preds[pi].off;
+            let pos = &self.ids.preds[pi].pos;
+            let s = &self.ids.preds[pi].s;
+            let delta = &self.ids.preds[pi].delta;
             gid_arms.extend(quote! { #pi => g.#off + g.#pos[idx] as usize, });
             if p.block.is_some() {
                 blocks
                     .extend(quote! { for i in 0..g.#unk.len() { __in_block[g.#off + i] = true; } });
             } else {
-                let sing = format_ident!("sing_{}", pi);
+                let sing = &self.ids.preds[pi].sing;
                 sings.extend(quote! {
                     g.#sing = (0..g.#unk.len() as u32).filter(|&i| !__member[g.#off + i as usize]).collect();
                 });
@@ -156,7 +156,7 @@ impl Gen<'_> {
         match self.forms[plan.f].kind {
             Kind::Soft(w) => quote! { #base += #w * ((t as i32 - f as i32) as f64); },
             Kind::SoftTable => {
-                let wt = format_ident!("__W{}", plan.f);
+                let wt = &self.ids.forms[plan.f].weights;
                 quote! { #base += #wt[item[0] as usize] * ((t as i32 - f as i32) as f64); }
             }
             Kind::HardTrue => quote! { #hc |= (!t) as u8 | (((!f) as u8) << 1); },

@@ -3,8 +3,10 @@
 
 use super::*;
 
+/// How a compiled formula counts.
 #[derive(Clone, Copy, PartialEq)]
 pub(super) enum Kind {
+    /// Soft, with this weight.
     Soft(f64),
     /// Must be true.
     HardTrue,
@@ -16,23 +18,27 @@ pub(super) enum Kind {
 
 /// An atom occurrence in a formula, in pre-order.
 pub(super) struct Occ {
+    /// The predicate (model index).
     pub(super) pred: usize,
+    /// Its arguments.
     pub(super) args: Vec<Term>,
     /// Inside `EXIST`/`FORALL`.
     pub(super) quantified: bool,
 }
 
+/// A compiled formula: one of the model's, or a family of them.
 pub(super) struct Form {
+    /// The formula (for a family: its shape, constants replaced by the `pseudo` variables,
+    /// plus the `member` variable).
     pub(super) def: FormulaDef,
+    /// How it counts.
     pub(super) kind: Kind,
+    /// Its atom occurrences, in pre-order.
     pub(super) occs: Vec<Occ>,
     /// A family of formulas that differ only in constants (and weights): compiled once, the
     /// constants read from a table per member.
     pub(super) members: Option<Members>,
 }
-
-/// A family being collected: kind, abstracted formula, members' constants, weights, indices.
-pub(super) type Group = (Kind, FormulaDef, Vec<Vec<u32>>, Vec<f64>, Vec<usize>);
 
 /// The members of a formula family.
 pub(super) struct Members {
@@ -44,6 +50,122 @@ pub(super) struct Members {
     pub(super) pseudo: Vec<VarId>,
     /// The variable holding the member index.
     pub(super) member: VarId,
+}
+
+/// A family being collected.
+struct Group {
+    /// The first member's kind.
+    kind: Kind,
+    /// The shared shape (see [`abstract_constants`]).
+    abstracted: FormulaDef,
+    /// Each member's constants.
+    consts: Vec<Vec<u32>>,
+    /// Each member's weight (0 for hard members).
+    weights: Vec<f64>,
+    /// Each member's index among the model's formulas.
+    members: Vec<usize>,
+}
+
+/// The model's formulas as compiled: those with a weight that counts, formulas that differ only
+/// in their constants and weights grouped into families, in order of first appearance.
+pub(super) fn forms(model: &Model) -> Vec<Form> {
+    groups(model)
+        .into_iter()
+        .map(|g| {
+            let (def, kind, members) = if g.members.len() == 1 {
+                (model.formulas[g.members[0]].clone(), g.kind, None)
+            } else {
+                family(model, g)
+            };
+            let mut occs = Vec::new();
+            collect_occs(&def.formula, false, &mut occs);
+            Form {
+                def,
+                kind,
+                occs,
+                members,
+            }
+        })
+        .collect()
+}
+
+/// Groups the formulas by shape (kind, formula with constants abstracted, variable domains).
+fn groups(model: &Model) -> Vec<Group> {
+    let mut groups: Vec<Group> = Vec::new();
+    let mut by_key: std::collections::HashMap<String, usize> = Default::default();
+    for (fi, def) in model.formulas.iter().enumerate() {
+        let kind = match def.weight {
+            Weight::Hard => Kind::HardTrue,
+            Weight::Unspecified => continue,
+            Weight::Soft(w) if w == 0.0 || w.is_nan() => continue,
+            Weight::Soft(w) if w == f64::INFINITY => Kind::HardTrue,
+            Weight::Soft(w) if w == f64::NEG_INFINITY => Kind::HardFalse,
+            Weight::Soft(w) => Kind::Soft(w),
+        };
+        let (abstracted, consts) = abstract_constants(def);
+        let tag = match kind {
+            Kind::Soft(_) | Kind::SoftTable => 0,
+            Kind::HardTrue => 1,
+            Kind::HardFalse => 2,
+        };
+        let key = format!(
+            "{tag}|{:?}|{:?}",
+            abstracted.formula,
+            abstracted
+                .variables
+                .iter()
+                .map(|v| (v.domain, v.quantified))
+                .collect::<Vec<_>>()
+        );
+        let w = match kind {
+            Kind::Soft(w) => w,
+            _ => 0.0,
+        };
+        match by_key.get(&key) {
+            Some(&gi) => {
+                groups[gi].consts.push(consts);
+                groups[gi].weights.push(w);
+                groups[gi].members.push(fi);
+            }
+            None => {
+                by_key.insert(key, groups.len());
+                groups.push(Group {
+                    kind,
+                    abstracted,
+                    consts: vec![consts],
+                    weights: vec![w],
+                    members: vec![fi],
+                });
+            }
+        }
+    }
+    groups
+}
+
+/// A group of two or more formulas as one family: the shape with a `member` variable.
+fn family(model: &Model, g: Group) -> (FormulaDef, Kind, Option<Members>) {
+    let n = model.formulas[g.members[0]].variables.len() as u32;
+    let slots = g.consts[0].len() as u32;
+    let mut def = g.abstracted;
+    let member = VarId(n + slots);
+    def.variables.push(mln_syntax::Variable {
+        name: "member".into(),
+        domain: mln_syntax::DomainId(0),
+        per_constant: false,
+        quantified: false,
+    });
+    let kind = if matches!(g.kind, Kind::Soft(_)) {
+        Kind::SoftTable
+    } else {
+        g.kind
+    };
+    let members = Members {
+        consts: g.consts,
+        weights: g.weights,
+        pseudo: (n..n + slots).map(VarId).collect(),
+        member,
+    };
+    (def, kind, Some(members))
 }
 
 /// `def` with each constant replaced by a fresh free variable (appended to its variables, in
@@ -89,6 +211,7 @@ pub(super) fn abstract_constants(def: &FormulaDef) -> (FormulaDef, Vec<u32>) {
     (out, consts)
 }
 
+/// Appends the atom occurrences of `f` to `out`, in pre-order.
 pub(super) fn collect_occs(f: &Formula, quantified: bool, out: &mut Vec<Occ>) {
     match f {
         Formula::Atom(a) => out.push(Occ {

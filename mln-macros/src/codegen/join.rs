@@ -15,9 +15,9 @@ impl Gen<'_> {
             .map(|m| m.pseudo.clone())
             .unwrap_or_default();
         let mut member_checks = Vec::new();
-        let join = format_ident!("__join_{}", pl);
-        let dynf = format_ident!("__dyn_{}", pl);
-        let eval = format_ident!("__eval_{}", pl);
+        let join = &self.ids.plans[pl].join;
+        let dynf = &self.ids.plans[pl].dynf;
+        let eval = &self.ids.plans[pl].eval;
         // Target checks: constants and repeated variables.
         let mut checks = Vec::new();
         let mut binds = TokenStream::new();
@@ -92,7 +92,7 @@ impl Gen<'_> {
         };
         // Build the loop nest inside out.
         let mut nest = emit;
-        for (si, s) in plan.steps.iter().enumerate().rev() {
+        for s in plan.steps.iter().rev() {
             nest = match s {
                 Step::Domain { var, dom } => {
                     let name = var_ident(*var);
@@ -103,7 +103,7 @@ impl Gen<'_> {
                     let name = var_ident(*var);
                     let m = form.members.as_ref().expect("a family");
                     let count = m.consts.len() as u32;
-                    let kt = format_ident!("__K{}", plan.f);
+                    let kt = &self.ids.forms[plan.f].consts;
                     let binds = m.pseudo.iter().enumerate().map(|(j, v)| {
                         let pv = var_ident(*v);
                         quote! { let #pv: u32 = #kt[#name as usize][#j]; }
@@ -118,7 +118,7 @@ impl Gen<'_> {
                 Step::Check { occ } => {
                     let o = &form.occs[*occ];
                     let idx = self.index_expr(o.pred, &o.args);
-                    let ev = format_ident!("ev_{}", o.pred);
+                    let ev = &self.ids.preds[o.pred].ev;
                     quote! { if g.#ev[#idx] == 1 { #nest } }
                 }
                 Step::Index {
@@ -133,8 +133,8 @@ impl Gen<'_> {
                         .iter()
                         .position(|(p, b)| p == pred && b == bound)
                         .expect("index was registered");
-                    let ix = format_ident!("ix_{}", ip);
-                    let dims = format_ident!("dims_{}", pred);
+                    let ix = &self.ids.indexes[ip];
+                    let dims = &self.ids.preds[*pred].dims;
                     let mut key = quote! { 0usize };
                     for &b in bound {
                         let e = term_expr(&o.args[b]);
@@ -158,8 +158,6 @@ impl Gen<'_> {
                     } else {
                         quote! { if !(#(#eqs)&&*) { continue; } }
                     };
-                    let label = format_ident!("__s{}", si);
-                    let _ = label;
                     quote! {
                         for __it in g.#ix.run(#key).chunks_exact(#width) {
                             #lets
@@ -180,7 +178,7 @@ impl Gen<'_> {
                 dyn_terms.push(quote! { true });
                 continue;
             }
-            let ev = format_ident!("ev_{}", o.pred);
+            let ev = &self.ids.preds[o.pred].ev;
             let idx = self.index_expr(o.pred, &o.args);
             if o.pred == plan.pred {
                 let same = same_as_target(&o.args);
@@ -205,21 +203,21 @@ impl Gen<'_> {
             .collect();
         if let Some(m) = &form.members {
             let mv = var_ident(m.member);
-            let kt = format_ident!("__K{}", plan.f);
+            let kt = &self.ids.forms[plan.f].consts;
             for (j, v) in m.pseudo.iter().enumerate() {
                 let pv = var_ident(*v);
                 item_binds.extend(quote! { let #pv: u32 = #kt[#mv as usize][#j]; });
             }
         }
         // The other unknown atoms of a grounding (for hard clusters).
-        let links_fn = format_ident!("__links_{}", pl);
+        let links_fn = &self.ids.plans[pl].links;
         let mut link_stmts = TokenStream::new();
         for (j, o) in form.occs.iter().enumerate() {
             if j == plan.k || plan.guards.contains(&j) || !self.preds[o.pred].query || o.quantified
             {
                 continue;
             }
-            let ev = format_ident!("ev_{}", o.pred);
+            let ev = &self.ids.preds[o.pred].ev;
             let idx = self.index_expr(o.pred, &o.args);
             let q = o.pred;
             let skip = if o.pred == plan.pred {
@@ -236,8 +234,8 @@ impl Gen<'_> {
         let body = self.eval_expr(&def.formula, form, plan, &mut counter, false);
         let mut counter = 0;
         let body_plain = self.eval_expr(&def.formula, form, plan, &mut counter, true);
-        let evaln = format_ident!("__evaln_{}", pl);
-        let aliasf = format_ident!("__alias_{}", pl);
+        let evaln = &self.ids.plans[pl].evaln;
+        let aliasf = &self.ids.plans[pl].alias;
         let alias_terms: Vec<TokenStream> = form
             .occs
             .iter()
@@ -298,7 +296,7 @@ impl Gen<'_> {
 
     /// Dense index of `pred(args)` with arguments as expressions.
     pub(super) fn index_expr(&self, pred: usize, args: &[Term]) -> TokenStream {
-        let dims = format_ident!("dims_{}", pred);
+        let dims = &self.ids.preds[pred].dims;
         let mut e = quote! { 0usize };
         for (i, t) in args.iter().enumerate() {
             let te = term_expr(t);
@@ -334,10 +332,10 @@ impl Gen<'_> {
                 let p = atom.predicate.index();
                 let idx = self.index_expr(p, &atom.args);
                 let look = if self.preds[p].query {
-                    let s = format_ident!("s_{}", p);
+                    let s = &self.ids.preds[p].s;
                     quote! { (st.#s[#idx] != 0) }
                 } else {
-                    let ev = format_ident!("ev_{}", p);
+                    let ev = &self.ids.preds[p].ev;
                     quote! { (g.#ev[#idx] != 0) }
                 };
                 // In a grounding known not to alias the atom (`plain`), a same-predicate atom

@@ -15,13 +15,13 @@ impl Gen<'_> {
             if !p.query {
                 continue;
             }
-            let s = format_ident!("s_{}", pi);
+            let s = &self.ids.preds[pi].s;
             get_arms.extend(quote! { #pi => st.#s[idx], });
             set_arms.extend(quote! { #pi => st.#s[idx] = v, });
             if p.block.is_some() {
-                let pos = format_ident!("pos_{}", pi);
-                let bof = format_ident!("bof_{}", pi);
-                let blk = format_ident!("blk_{}", pi);
+                let pos = &self.ids.preds[pi].pos;
+                let bof = &self.ids.preds[pi].bof;
+                let blk = &self.ids.preds[pi].blk;
                 blk_arms.extend(quote! {
                     #pi => {
                         let k = g.#pos[idx];
@@ -47,13 +47,13 @@ impl Gen<'_> {
         });
         for (f, form) in self.forms.iter().enumerate() {
             let Some(m) = &form.members else { continue };
-            let kt = format_ident!("__K{}", f);
+            let kt = &self.ids.forms[f].consts;
             let n = m.consts.len();
             let slots = m.pseudo.len();
             let rows = m.consts.iter().map(|r| quote! { [#(#r),*] });
             out.extend(quote! { static #kt: [[u32; #slots]; #n] = [#(#rows),*]; });
             if matches!(form.kind, Kind::SoftTable) {
-                let wt = format_ident!("__W{}", f);
+                let wt = &self.ids.forms[f].weights;
                 let ws = &m.weights;
                 out.extend(quote! { static #wt: [f64; #n] = [#(#ws),*]; });
             }
@@ -66,39 +66,39 @@ impl Gen<'_> {
                 continue;
             }
             let a = p.args.len();
-            let delta = format_ident!("__delta_{}", pi);
-            let hc = format_ident!("hc_{}", pi);
-            let uarg = format_ident!("uarg_{}", pi);
+            let delta = &self.ids.preds[pi].delta;
+            let hc = &self.ids.preds[pi].hc;
+            let uarg = &self.ids.preds[pi].uarg;
             let mut counters = TokenStream::new();
             let mut sum = quote! { __dx };
             let soft_forms = self.soft_slots(pi);
             counters.extend(quote! { let mut __dx = 0.0f64; });
             for f in &soft_forms {
-                let n = format_ident!("n_{}", f);
+                let n = &self.ids.forms[*f].count;
                 counters.extend(quote! { let mut #n = 0i32; });
             }
-            let items = format_ident!("items_{}", pi);
+            let items = &self.ids.preds[pi].items;
             let dyn_plans = self.dyn_plans(pi);
             let dispatch = self.dispatch_position(&dyn_plans);
             let mut generic = TokenStream::new();
             let mut arms: std::collections::BTreeMap<u32, TokenStream> = Default::default();
             for (slot, &pl) in dyn_plans.iter().enumerate() {
                 let plan = &self.plans[pl];
-                let eval = format_ident!("__eval_{}", pl);
+                let eval = &self.ids.plans[pl].eval;
                 let w = plan.loop_vars.len();
                 let acc = match self.forms[plan.f].kind {
                     Kind::Soft(_) => {
-                        let n = format_ident!("n_{}", plan.f);
+                        let n = &self.ids.forms[plan.f].count;
                         quote! { #n += t as i32 - f as i32; }
                     }
                     Kind::SoftTable => {
-                        let wt = format_ident!("__W{}", plan.f);
+                        let wt = &self.ids.forms[plan.f].weights;
                         quote! { __dx += #wt[item[0] as usize] * ((t as i32 - f as i32) as f64); }
                     }
                     Kind::HardTrue => quote! { h |= (!t) as u8 | (((!f) as u8) << 1); },
                     Kind::HardFalse => quote! { h |= (t as u8) | ((f as u8) << 1); },
                 };
-                let evaln = format_ident!("__evaln_{}", pl);
+                let evaln = &self.ids.plans[pl].evaln;
                 let (r0, r1, r2) = (2 * slot, 2 * slot + 1, 2 * slot + 2);
                 let plain = quote! { g.#items[m.r[#r0] as usize..m.r[#r1] as usize] };
                 let alias = quote! { g.#items[m.r[#r1] as usize..m.r[#r2] as usize] };
@@ -141,21 +141,21 @@ impl Gen<'_> {
             }
             let _ = (hc, uarg);
             for &f in &soft_forms {
-                let n = format_ident!("n_{}", f);
+                let n = &self.ids.forms[f].count;
                 let Kind::Soft(w) = self.forms[f].kind else {
                     unreachable!()
                 };
                 sum = quote! { #sum + #w * (#n as f64) };
             }
-            let counts = format_ident!("__counts_{}", pi);
-            let meta = format_ident!("meta_{}", pi);
-            let mpos = format_ident!("mpos_{}", pi);
-            let draw = format_ident!("__draw_{}", pi);
-            let th = format_ident!("th_{}", pi);
+            let counts = &self.ids.preds[pi].counts;
+            let meta = &self.ids.preds[pi].meta;
+            let mpos = &self.ids.preds[pi].mpos;
+            let draw = &self.ids.preds[pi].draw;
+            let th = &self.ids.preds[pi].th;
             let k = soft_forms.len();
-            let ns: Vec<Ident> = soft_forms
+            let ns: Vec<&Ident> = soft_forms
                 .iter()
-                .map(|f| format_ident!("n_{}", f))
+                .map(|&f| &self.ids.forms[f].count)
                 .collect();
             let idx_terms = (0..k).map(|j| {
                 let n = &ns[j];
@@ -175,13 +175,13 @@ impl Gen<'_> {
                     ([#(#ns),*], __dx, h)
                 }
             });
-            let lin = format_ident!("lin_{}", pi);
-            let lgrp = format_ident!("lgrp_{}", pi);
-            let lent = format_ident!("lent_{}", pi);
-            let lbase = format_ident!("lbase_{}", pi);
-            let lty = format_ident!("__L{}", pi);
-            let lie = format_ident!("__lie_{}", pi);
-            let lwe = format_ident!("__lwe_{}", pi);
+            let lin = &self.ids.preds[pi].lin;
+            let lgrp = &self.ids.preds[pi].lgrp;
+            let lent = &self.ids.preds[pi].lent;
+            let lbase = &self.ids.preds[pi].lbase;
+            let lty = &self.ids.preds[pi].lty;
+            let lie = &self.ids.preds[pi].lie;
+            let lwe = &self.ids.preds[pi].lwe;
             // Sums of neighbour bits per group, per partner predicate's state.
             let walk = |field: TokenStream, acc_ty: TokenStream| {
                 let loops = self
@@ -189,7 +189,7 @@ impl Gen<'_> {
                     .into_iter()
                     .enumerate()
                     .map(|(qk, q)| {
-                        let sq = format_ident!("s_{}", q);
+                        let sq = &self.ids.preds[q].s;
                         let q1 = qk + 1;
                         quote! {
                             for grp in &g.#lgrp[l.lr[#qk] as usize..l.lr[#q1] as usize] {

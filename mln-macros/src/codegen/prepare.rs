@@ -19,8 +19,8 @@ impl Gen<'_> {
         let mut total = quote! { 0usize };
         for (pi, p) in self.preds.iter().enumerate() {
             let a = p.args.len();
-            let dims = format_ident!("dims_{}", pi);
-            let ev = format_ident!("ev_{}", pi);
+            let dims = &self.ids.preds[pi].dims;
+            let ev = &self.ids.preds[pi].ev;
             let name = &p.name;
             let dim_exprs = p.args.iter().map(|&d| self.n_expr(d));
             let open = p.query;
@@ -41,13 +41,13 @@ impl Gen<'_> {
             let fill_ev = quote! { #ev, #dims, };
             prep_fill.extend(fill_ev);
             if p.query {
-                let unk = format_ident!("unk_{}", pi);
-                let uarg = format_ident!("uarg_{}", pi);
-                let base = format_ident!("base_{}", pi);
-                let hc = format_ident!("hc_{}", pi);
-                let pos = format_ident!("pos_{}", pi);
-                let off = format_ident!("off_{}", pi);
-                let st = format_ident!("s_{}", pi);
+                let unk = &self.ids.preds[pi].unk;
+                let uarg = &self.ids.preds[pi].uarg;
+                let base = &self.ids.preds[pi].base;
+                let hc = &self.ids.preds[pi].hc;
+                let pos = &self.ids.preds[pi].pos;
+                let off = &self.ids.preds[pi].off;
+                let st = &self.ids.preds[pi].s;
                 fields.extend(quote! {
                     #unk: Vec<u32>, #uarg: Vec<[u32; #a]>, #base: Vec<f64>, #hc: Vec<u8>,
                     #pos: Vec<u32>, #off: usize,
@@ -55,8 +55,8 @@ impl Gen<'_> {
                 st_fields.extend(quote! { #st: Vec<u8>, });
                 st_from_ev.extend(quote! { #st: g.#ev.clone(), });
                 if let Some(b) = p.block {
-                    let blk = format_ident!("blk_{}", pi);
-                    let bt = format_ident!("bt_{}", pi);
+                    let blk = &self.ids.preds[pi].blk;
+                    let bt = &self.ids.preds[pi].bt;
                     fields.extend(quote! { #blk: Vec<(u32, u32)>, });
                     st_fields.extend(quote! { #bt: Vec<u32>, });
                     st_from_ev.extend(quote! { #bt: Vec::new(), });
@@ -80,7 +80,7 @@ impl Gen<'_> {
                             #unk.extend(r);
                         }
                     });
-                    let bof = format_ident!("bof_{}", pi);
+                    let bof = &self.ids.preds[pi].bof;
                     fields.extend(quote! { #bof: Vec<u32>, });
                     prep.extend(quote! {
                         // The block of each unknown atom.
@@ -109,23 +109,23 @@ impl Gen<'_> {
                     let #hc = vec![0u8; #unk.len()];
                 });
                 prep_fill.extend(quote! { #unk, #uarg, #base, #hc, #pos, #off, });
-                let meta = format_ident!("meta_{}", pi);
-                let items = format_ident!("items_{}", pi);
-                let mty = format_ident!("__M{}", pi);
-                let mpos = format_ident!("mpos_{}", pi);
+                let meta = &self.ids.preds[pi].meta;
+                let items = &self.ids.preds[pi].items;
+                let mty = &self.ids.preds[pi].mty;
+                let mpos = &self.ids.preds[pi].mpos;
                 fields.extend(quote! { #meta: Vec<#mty>, #items: Vec<u32>, #mpos: Vec<u32>, });
                 prep_fill
                     .extend(quote! { #meta: Vec::new(), #items: Vec::new(), #mpos: Vec::new(), });
                 // Linear neighbours (see `__rt::LinearGroup`), filled when the records are
                 // packed.
-                let lbase = format_ident!("lbase_{}", pi);
+                let lbase = &self.ids.preds[pi].lbase;
                 fields.extend(quote! { #lbase: Vec<f64>, });
                 prep_fill.extend(quote! { #lbase: Vec::new(), });
                 if p.block.is_none() {
-                    let lin = format_ident!("lin_{}", pi);
-                    let lgrp = format_ident!("lgrp_{}", pi);
-                    let lent = format_ident!("lent_{}", pi);
-                    let lty = format_ident!("__L{}", pi);
+                    let lin = &self.ids.preds[pi].lin;
+                    let lgrp = &self.ids.preds[pi].lgrp;
+                    let lent = &self.ids.preds[pi].lent;
+                    let lty = &self.ids.preds[pi].lty;
                     fields.extend(
                         quote! { #lin: Vec<#lty>, #lgrp: Vec<__rt::LinearGroup>, #lent: Vec<u32>, },
                     );
@@ -133,22 +133,22 @@ impl Gen<'_> {
                         .extend(quote! { #lin: Vec::new(), #lgrp: Vec::new(), #lent: Vec::new(), });
                 } else {
                     let nb = self.lin_partners(pi).len();
-                    let lin = format_ident!("lin_{}", pi);
-                    let lgrp = format_ident!("lgrp_{}", pi);
-                    let lent = format_ident!("lent_{}", pi);
-                    let lany = format_ident!("lany_{}", pi);
-                    let lty = format_ident!("__L{}", pi);
+                    let lin = &self.ids.preds[pi].lin;
+                    let lgrp = &self.ids.preds[pi].lgrp;
+                    let lent = &self.ids.preds[pi].lent;
+                    let lany = &self.ids.preds[pi].lany;
+                    let lty = &self.ids.preds[pi].lty;
                     fields.extend(quote! {
                         #lin: Vec<#lty>, #lgrp: Vec<__rt::LinearGroup>, #lent: Vec<u32>, #lany: Vec<u8>,
                     });
                     prep_fill.extend(quote! {
                         #lin: Vec::new(), #lgrp: Vec::new(), #lent: Vec::new(), #lany: Vec::new(),
                     });
-                    let agen = format_ident!("agen_{}", pi);
-                    let bgen = format_ident!("bgen_{}", pi);
-                    let pr = format_ident!("pr_{}", pi);
-                    let pairs = format_ident!("pairs_{}", pi);
-                    let pt = format_ident!("pt_{}", pi);
+                    let agen = &self.ids.preds[pi].agen;
+                    let bgen = &self.ids.preds[pi].bgen;
+                    let pr = &self.ids.preds[pi].pr;
+                    let pairs = &self.ids.preds[pi].pairs;
+                    let pt = &self.ids.preds[pi].pt;
                     fields.extend(quote! {
                         #agen: Vec<u8>, #bgen: Vec<u8>, #pr: [Vec<u32>; #nb],
                         #pairs: [Vec<[u32; 3]>; #nb], #pt: Vec<f64>,
@@ -159,15 +159,15 @@ impl Gen<'_> {
                     });
                 }
                 if p.block.is_none() {
-                    let sing = format_ident!("sing_{}", pi);
-                    let th = format_ident!("th_{}", pi);
+                    let sing = &self.ids.preds[pi].sing;
+                    let th = &self.ids.preds[pi].th;
                     let k = self.soft_slots(pi).len();
                     fields.extend(quote! { #sing: Vec<u32>, #th: __rt::Thresholds<#k>, });
                     prep_fill.extend(quote! { #sing: Vec::new(), #th: Default::default(), });
                     let nq = self.lin_partners(pi).len();
-                    let fast0 = format_ident!("fast0_{}", pi);
-                    let fast1 = format_ident!("fast1_{}", pi);
-                    let rest = format_ident!("rest_{}", pi);
+                    let fast0 = &self.ids.preds[pi].fast0;
+                    let fast1 = &self.ids.preds[pi].fast1;
+                    let rest = &self.ids.preds[pi].rest;
                     fields.extend(quote! {
                         #fast0: Vec<(u32, u32)>, #fast1: [Vec<[u32; 3]>; #nq], #rest: Vec<u32>,
                     });
@@ -179,32 +179,32 @@ impl Gen<'_> {
             }
         }
         for (ip, (pred, bound)) in self.indexes.iter().enumerate() {
-            let name = format_ident!("ix_{}", ip);
-            let ev = format_ident!("ev_{}", pred);
-            let dims = format_ident!("dims_{}", pred);
+            let name = &self.ids.indexes[ip];
+            let ev = &self.ids.preds[*pred].ev;
+            let dims = &self.ids.preds[*pred].dims;
             fields.extend(quote! { #name: __rt::Csr, });
             prep.extend(quote! { let #name = __rt::build_index(&#ev, &#dims, &[#(#bound),*]); });
             prep_fill.extend(quote! { #name, });
         }
         for (pl, _) in self.plans.iter().enumerate() {
-            let c = format_ident!("c_{}", pl);
-            let ca = format_ident!("ca_{}", pl);
+            let c = &self.ids.plans[pl].c;
+            let ca = &self.ids.plans[pl].ca;
             fields.extend(quote! { #c: __rt::Csr, #ca: __rt::Csr, });
             prep_fill.extend(quote! { #c: __rt::Csr::default(), #ca: __rt::Csr::default(), });
         }
         // Caches and constant parts, plan by plan.
         let mut caches = TokenStream::new();
         for (pl, plan) in self.plans.iter().enumerate() {
-            let c = format_ident!("c_{}", pl);
-            let ca = format_ident!("ca_{}", pl);
-            let aliasf = format_ident!("__alias_{}", pl);
-            let unk = format_ident!("unk_{}", plan.pred);
-            let uarg = format_ident!("uarg_{}", plan.pred);
-            let base = format_ident!("base_{}", plan.pred);
-            let hc = format_ident!("hc_{}", plan.pred);
-            let join = format_ident!("__join_{}", pl);
-            let dynf = format_ident!("__dyn_{}", pl);
-            let eval = format_ident!("__eval_{}", pl);
+            let c = &self.ids.plans[pl].c;
+            let ca = &self.ids.plans[pl].ca;
+            let aliasf = &self.ids.plans[pl].alias;
+            let unk = &self.ids.preds[plan.pred].unk;
+            let uarg = &self.ids.preds[plan.pred].uarg;
+            let base = &self.ids.preds[plan.pred].base;
+            let hc = &self.ids.preds[plan.pred].hc;
+            let join = &self.ids.plans[pl].join;
+            let dynf = &self.ids.plans[pl].dynf;
+            let eval = &self.ids.plans[pl].eval;
             let w = plan.loop_vars.len();
             let fold = self.fold_const(plan, quote! { __base[i] }, quote! { __hc[i] });
             caches.extend(quote! {
@@ -265,15 +265,15 @@ impl Gen<'_> {
                 quote! { ev.store.domain_size(#i) }
             }
         });
-        let st_names: Vec<Ident> = self
+        let st_names: Vec<&Ident> = self
             .preds
             .iter()
             .enumerate()
             .filter(|(_, p)| p.query)
             .flat_map(|(i, p)| {
-                let mut v = vec![format_ident!("s_{}", i)];
+                let mut v = vec![&self.ids.preds[i].s];
                 if p.block.is_some() {
-                    v.push(format_ident!("bt_{}", i));
+                    v.push(&self.ids.preds[i].bt);
                 }
                 v
             })

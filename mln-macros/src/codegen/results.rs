@@ -10,12 +10,12 @@ impl Gen<'_> {
         let mut world_by_name = TokenStream::new();
         for (pi, p) in self.preds.iter().enumerate() {
             let acc = &p.acc;
-            let ev = format_ident!("ev_{}", pi);
-            let dims = format_ident!("dims_{}", pi);
-            let pos = format_ident!("pos_{}", pi);
-            let off = format_ident!("off_{}", pi);
-            let s = format_ident!("s_{}", pi);
-            let params: Vec<Ident> = (0..p.args.len()).map(|i| format_ident!("a{}", i)).collect();
+            let ev = &self.ids.preds[pi].ev;
+            let dims = &self.ids.preds[pi].dims;
+            let pos = &self.ids.preds[pi].pos;
+            let off = &self.ids.preds[pi].off;
+            let s = &self.ids.preds[pi].s;
+            let params: Vec<Ident> = (0..p.args.len()).map(param_ident).collect();
             let idx_args: Vec<TokenStream> = params
                 .iter()
                 .map(|x| quote! { __rt::DomainValue::index(#x) as u32 })

@@ -13,10 +13,10 @@ impl Gen<'_> {
             if !p.query {
                 continue;
             }
-            let delta = format_ident!("__delta_{}", pi);
-            let unk = format_ident!("unk_{}", pi);
-            let off = format_ident!("off_{}", pi);
-            let s = format_ident!("s_{}", pi);
+            let delta = &self.ids.preds[pi].delta;
+            let unk = &self.ids.preds[pi].unk;
+            let off = &self.ids.preds[pi].off;
+            let s = &self.ids.preds[pi].s;
             tally.extend(quote! {
                 {
                     let c = &mut counts[g.#off..g.#off + g.#unk.len()];
@@ -26,24 +26,24 @@ impl Gen<'_> {
                 }
             });
             if p.block.is_some() {
-                let blk = format_ident!("blk_{}", pi);
-                let bt = format_ident!("bt_{}", pi);
+                let blk = &self.ids.preds[pi].blk;
+                let bt = &self.ids.preds[pi].bt;
                 max_block = quote! { #max_block.max(g.#blk.iter().map(|b| b.1 as usize).max().unwrap_or(0)) };
-                let lbase = format_ident!("lbase_{}", pi);
-                let bgen = format_ident!("bgen_{}", pi);
-                let agen = format_ident!("agen_{}", pi);
-                let pr = format_ident!("pr_{}", pi);
-                let pairs = format_ident!("pairs_{}", pi);
-                let pt = format_ident!("pt_{}", pi);
-                let lany = format_ident!("lany_{}", pi);
-                let lin = format_ident!("lin_{}", pi);
-                let lwe = format_ident!("__lwe_{}", pi);
+                let lbase = &self.ids.preds[pi].lbase;
+                let bgen = &self.ids.preds[pi].bgen;
+                let agen = &self.ids.preds[pi].agen;
+                let pr = &self.ids.preds[pi].pr;
+                let pairs = &self.ids.preds[pi].pairs;
+                let pt = &self.ids.preds[pi].pt;
+                let lany = &self.ids.preds[pi].lany;
+                let lin = &self.ids.preds[pi].lin;
+                let lwe = &self.ids.preds[pi].lwe;
                 let pair_loops: TokenStream = self
                     .lin_partners(pi)
                     .into_iter()
                     .enumerate()
                     .map(|(qk, q)| {
-                        let btq = format_ident!("bt_{}", q);
+                        let btq = &self.ids.preds[q].bt;
                         quote! {
                             for p in &g.#pairs[#qk][g.#pr[#qk][b] as usize..g.#pr[#qk][b + 1] as usize] {
                                 let row = (st.#btq[p[0] as usize] - p[1]) as usize;
@@ -114,20 +114,20 @@ impl Gen<'_> {
                     }
                 });
             } else {
-                let sing = format_ident!("sing_{}", pi);
-                let draw = format_ident!("__draw_{}", pi);
-                let meta = format_ident!("meta_{}", pi);
-                let lin = format_ident!("lin_{}", pi);
-                let fast0 = format_ident!("fast0_{}", pi);
-                let fast1 = format_ident!("fast1_{}", pi);
-                let rest = format_ident!("rest_{}", pi);
-                let th = format_ident!("th_{}", pi);
+                let sing = &self.ids.preds[pi].sing;
+                let draw = &self.ids.preds[pi].draw;
+                let meta = &self.ids.preds[pi].meta;
+                let lin = &self.ids.preds[pi].lin;
+                let fast0 = &self.ids.preds[pi].fast0;
+                let fast1 = &self.ids.preds[pi].fast1;
+                let rest = &self.ids.preds[pi].rest;
+                let th = &self.ids.preds[pi].th;
                 let fast1_loops = self
                     .lin_partners(pi)
                     .into_iter()
                     .enumerate()
                     .map(|(qk, q)| {
-                        let sq = format_ident!("s_{}", q);
+                        let sq = &self.ids.preds[q].s;
                         quote! {
                             for &[a, zero, u] in &g.#fast1[#qk] {
                                 let t = g.#th.table[(zero + st.#sq[u as usize] as u32) as usize];
@@ -167,12 +167,12 @@ impl Gen<'_> {
             if !p.query {
                 continue;
             }
-            let unk = format_ident!("unk_{}", pi);
-            let off = format_ident!("off_{}", pi);
-            let s = format_ident!("s_{}", pi);
+            let unk = &self.ids.preds[pi].unk;
+            let off = &self.ids.preds[pi].off;
+            let s = &self.ids.preds[pi].s;
             if p.block.is_some() {
-                let blk = format_ident!("blk_{}", pi);
-                let bt = format_ident!("bt_{}", pi);
+                let blk = &self.ids.preds[pi].blk;
+                let bt = &self.ids.preds[pi].bt;
                 from_marg.extend(quote! {
                     for b in 0..g.#blk.len() {
                         let (s0, l) = g.#blk[b];

@@ -16,13 +16,13 @@ impl Gen<'_> {
             if !p.query {
                 continue;
             }
-            let unk = format_ident!("unk_{}", pi);
-            let uarg = format_ident!("uarg_{}", pi);
-            let hc = format_ident!("hc_{}", pi);
-            let th = format_ident!("th_{}", pi);
-            let meta = format_ident!("meta_{}", pi);
-            let items = format_ident!("items_{}", pi);
-            let mty = format_ident!("__M{}", pi);
+            let unk = &self.ids.preds[pi].unk;
+            let uarg = &self.ids.preds[pi].uarg;
+            let hc = &self.ids.preds[pi].hc;
+            let th = &self.ids.preds[pi].th;
+            let meta = &self.ids.preds[pi].meta;
+            let items = &self.ids.preds[pi].items;
+            let mty = &self.ids.preds[pi].mty;
             let dyn_plans = self.dyn_plans(pi);
             let np = dyn_plans.len();
             let k = self.soft_slots(pi).len();
@@ -48,7 +48,7 @@ impl Gen<'_> {
             let qk_of = quote! { match q { #(#qk_arms)* _ => None::<usize> } };
             for (j, &pl) in dyn_plans.iter().enumerate() {
                 let w = self.plans[pl].loop_vars.len();
-                for (part, c) in [format_ident!("c_{}", pl), format_ident!("ca_{}", pl)]
+                for (part, c) in [&self.ids.plans[pl].c, &self.ids.plans[pl].ca]
                     .into_iter()
                     .enumerate()
                 {
@@ -58,12 +58,12 @@ impl Gen<'_> {
                         // A grounding whose one other unknown atom `u` is a partner's: its
                         // count is `d0 + b * u`, found by evaluating with `u` false and true.
                         let plan = &self.plans[pl];
-                        let links = format_ident!("__links_{}", pl);
-                        let evaln = format_ident!("__evaln_{}", pl);
+                        let links = &self.ids.plans[pl].links;
+                        let evaln = &self.ids.plans[pl].evaln;
                         let weight = match self.forms[plan.f].kind {
                             Kind::Soft(w) => quote! { #w },
                             _ => {
-                                let wt = format_ident!("__W{}", plan.f);
+                                let wt = &self.ids.forms[plan.f].weights;
                                 quote! { #wt[item[0] as usize] }
                             }
                         };
@@ -79,7 +79,7 @@ impl Gen<'_> {
                             None => quote! { let ie = 0i64; },
                         };
                         let record = if is_block {
-                            let bof = format_ident!("bof_{}", pi);
+                            let bof = &self.ids.preds[pi].bof;
                             quote! {
                                 if qk < #npair {
                                     let (bq, s0q, lq, loc) = __blk_of(&g, q, idx);
@@ -144,8 +144,8 @@ impl Gen<'_> {
             }
             for (pl, plan) in self.plans.iter().enumerate() {
                 if plan.pred == pi {
-                    let c = format_ident!("c_{}", pl);
-                    let ca = format_ident!("ca_{}", pl);
+                    let c = &self.ids.plans[pl].c;
+                    let ca = &self.ids.plans[pl].ca;
                     free.extend(
                         quote! { g.#c = __rt::Csr::default(); g.#ca = __rt::Csr::default(); },
                     );
@@ -157,8 +157,8 @@ impl Gen<'_> {
             // hand-written sampler's degree order does. Blocks keep their order (contiguous).
             let mut key_parts = TokenStream::new();
             for (j, &pl) in dyn_plans.iter().enumerate() {
-                let c = format_ident!("c_{}", pl);
-                let ca = format_ident!("ca_{}", pl);
+                let c = &self.ids.plans[pl].c;
+                let ca = &self.ids.plans[pl].ca;
                 let (r0, r1) = (2 * j, 2 * j + 1);
                 key_parts.extend(
                     quote! { k[#r0] = g.#c.count(i) as u32; k[#r1] = g.#ca.count(i) as u32; },
@@ -176,16 +176,16 @@ impl Gen<'_> {
             } else {
                 quote! {}
             };
-            let sing = format_ident!("sing_{}", pi);
-            let mpos = format_ident!("mpos_{}", pi);
+            let sing = &self.ids.preds[pi].sing;
+            let mpos = &self.ids.preds[pi].mpos;
             let resing = if p.block.is_none() {
                 let nq = partners.len();
-                let lin = format_ident!("lin_{}", pi);
-                let lgrp = format_ident!("lgrp_{}", pi);
-                let lent = format_ident!("lent_{}", pi);
-                let fast0 = format_ident!("fast0_{}", pi);
-                let fast1 = format_ident!("fast1_{}", pi);
-                let rest = format_ident!("rest_{}", pi);
+                let lin = &self.ids.preds[pi].lin;
+                let lgrp = &self.ids.preds[pi].lgrp;
+                let lent = &self.ids.preds[pi].lent;
+                let fast0 = &self.ids.preds[pi].fast0;
+                let fast1 = &self.ids.preds[pi].fast1;
+                let rest = &self.ids.preds[pi].rest;
                 quote! {
                     let mut sing: Vec<u32> = g.#sing.iter().map(|&i| g.#mpos[i as usize]).collect();
                     sing.sort_unstable();
@@ -219,7 +219,7 @@ impl Gen<'_> {
             } else {
                 quote! {}
             };
-            let base_id = format_ident!("base_{}", pi);
+            let base_id = &self.ids.preds[pi].base;
             let full = self.full_tables(pi);
             let stride = if full {
                 quote! { __rt::Thresholds::<#k>::strides(&__cnt) }
@@ -235,8 +235,8 @@ impl Gen<'_> {
                 let Some(j) = slots.iter().position(|&f| f == plan.f) else {
                     continue;
                 };
-                let c = format_ident!("c_{}", pl);
-                let ca = format_ident!("ca_{}", pl);
+                let c = &self.ids.plans[pl].c;
+                let ca = &self.ids.plans[pl].ca;
                 cnt_fill.extend(quote! { __cnt[#j] += (g.#c.count(i) + g.#ca.count(i)) as u32; });
             }
             let ws: Vec<f64> = slots
@@ -251,22 +251,22 @@ impl Gen<'_> {
             } else {
                 quote! { u32::MAX }
             };
-            let lbase = format_ident!("lbase_{}", pi);
-            let base = format_ident!("base_{}", pi);
+            let lbase = &self.ids.preds[pi].lbase;
+            let base = &self.ids.preds[pi].base;
             let nq = partners.len();
             let (lin_init, lin_atom, lin_store) = if is_block {
-                let agen = format_ident!("agen_{}", pi);
-                let bgen = format_ident!("bgen_{}", pi);
-                let pr = format_ident!("pr_{}", pi);
-                let pairs = format_ident!("pairs_{}", pi);
-                let pt = format_ident!("pt_{}", pi);
-                let blk = format_ident!("blk_{}", pi);
-                let bof = format_ident!("bof_{}", pi);
-                let lin = format_ident!("lin_{}", pi);
-                let lgrp = format_ident!("lgrp_{}", pi);
-                let lent = format_ident!("lent_{}", pi);
-                let lany = format_ident!("lany_{}", pi);
-                let lty = format_ident!("__L{}", pi);
+                let agen = &self.ids.preds[pi].agen;
+                let bgen = &self.ids.preds[pi].bgen;
+                let pr = &self.ids.preds[pi].pr;
+                let pairs = &self.ids.preds[pi].pairs;
+                let pt = &self.ids.preds[pi].pt;
+                let blk = &self.ids.preds[pi].blk;
+                let bof = &self.ids.preds[pi].bof;
+                let lin = &self.ids.preds[pi].lin;
+                let lgrp = &self.ids.preds[pi].lgrp;
+                let lent = &self.ids.preds[pi].lent;
+                let lany = &self.ids.preds[pi].lany;
+                let lty = &self.ids.preds[pi].lty;
                 let ng = groups.len();
                 let ng1 = ng + 1;
                 (
@@ -316,10 +316,10 @@ impl Gen<'_> {
                     },
                 )
             } else {
-                let lin = format_ident!("lin_{}", pi);
-                let lgrp = format_ident!("lgrp_{}", pi);
-                let lent = format_ident!("lent_{}", pi);
-                let lty = format_ident!("__L{}", pi);
+                let lin = &self.ids.preds[pi].lin;
+                let lgrp = &self.ids.preds[pi].lgrp;
+                let lent = &self.ids.preds[pi].lent;
+                let lty = &self.ids.preds[pi].lty;
                 let nq1 = nq + 1;
                 (
                     quote! {
@@ -355,8 +355,8 @@ impl Gen<'_> {
                 )
             };
             let block_pos = if is_block {
-                let blk = format_ident!("blk_{}", pi);
-                let bof = format_ident!("bof_{}", pi);
+                let blk = &self.ids.preds[pi].blk;
+                let bof = &self.ids.preds[pi].bof;
                 quote! { let (__os0, __ol) = g.#blk[g.#bof[i] as usize]; }
             } else {
                 quote! {}
@@ -409,7 +409,7 @@ impl Gen<'_> {
             if !p.query {
                 continue;
             }
-            let mty = format_ident!("__M{}", pi);
+            let mty = &self.ids.preds[pi].mty;
             let np = self.dyn_plans(pi).len();
             let k = self.soft_slots(pi).len();
             let a = p.args.len();
@@ -421,7 +421,7 @@ impl Gen<'_> {
                 struct #mty { i: u32, stride: [u32; #k], r: [u32; 2 * #np + 1], args: [u32; #a], hc: u8 }
             });
             {
-                let lty = format_ident!("__L{}", pi);
+                let lty = &self.ids.preds[pi].lty;
                 let nq1 = self.group_partners(pi).len() + 1;
                 out.extend(quote! {
                     /// What the fast path of an update reads: the atom's state index, its
