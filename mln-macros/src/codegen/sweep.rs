@@ -3,17 +3,18 @@
 use super::*;
 
 impl Gen<'_> {
+    /// The sweep, ICM and MAP start over every query predicate, and the items around them.
     pub(super) fn inference(&self) -> TokenStream {
         let mut sweep = TokenStream::new();
         let mut tally = TokenStream::new();
         let mut icm = TokenStream::new();
+        let mut from_marg = TokenStream::new();
         let mut max_block = quote! { 0usize };
         let has_block = self.preds.iter().any(|p| p.query && p.block.is_some());
         for (pi, p) in self.preds.iter().enumerate() {
             if !p.query {
                 continue;
             }
-            let delta = &self.ids.preds[pi].delta;
             let unk = &self.ids.preds[pi].unk;
             let off = &self.ids.preds[pi].off;
             let s = &self.ids.preds[pi].s;
@@ -25,315 +26,361 @@ impl Gen<'_> {
                     }
                 }
             });
-            if p.block.is_some() {
+            let (s, i) = if p.block.is_some() {
                 let blk = &self.ids.preds[pi].blk;
-                let bt = &self.ids.preds[pi].bt;
                 max_block = quote! { #max_block.max(g.#blk.iter().map(|b| b.1 as usize).max().unwrap_or(0)) };
-                let lbase = &self.ids.preds[pi].lbase;
-                let bgen = &self.ids.preds[pi].bgen;
-                let agen = &self.ids.preds[pi].agen;
-                let pr = &self.ids.preds[pi].pr;
-                let pairs = &self.ids.preds[pi].pairs;
-                let pt = &self.ids.preds[pi].pt;
-                let lany = &self.ids.preds[pi].lany;
-                let lin = &self.ids.preds[pi].lin;
-                let lwe = &self.ids.preds[pi].lwe;
-                let pair_loops: TokenStream = self
-                    .lin_partners(pi)
-                    .into_iter()
-                    .enumerate()
-                    .map(|(qk, q)| {
-                        let btq = &self.ids.preds[q].bt;
-                        quote! {
-                            for p in &g.#pairs[#qk][g.#pr[#qk][b] as usize..g.#pr[#qk][b + 1] as usize] {
-                                let row = (st.#btq[p[0] as usize] - p[1]) as usize;
-                                let t = &g.#pt[p[2] as usize + row * l..][..l];
-                                for (x, y) in e.iter_mut().zip(t) { *x += *y; }
-                            }
-                        }
-                    })
-                    .collect();
-                let block_update = |greedy: bool| {
-                    let pick = if greedy {
-                        quote! {
-                            let mut best: Option<usize> = None;
-                            for j in 0..l {
-                                if e[j] > f64::NEG_INFINITY && best.is_none_or(|b| e[j] > e[b]) { best = Some(j); }
-                            }
-                            best
-                        }
-                    } else {
-                        quote! { __rt::draw_block_memo(rng, e, memo.get_mut(g.#off + s0..g.#off + s0 + l).unwrap_or_default()) }
-                    };
-                    quote! {
-                        for b in 0..g.#blk.len() {
-                            let (s0, l) = g.#blk[b];
-                            let (s0, l) = (s0 as usize, l as usize);
-                            let cur = st.#bt[b] as usize;
-                            st.#s[g.#unk[cur] as usize] = 0;
-                            // Energies: constants, one table column per neighbour block,
-                            // then the generic groundings of the atoms that have any.
-                            let e = &mut scratch[..l];
-                            e.copy_from_slice(&g.#lbase[s0..s0 + l]);
-                            #pair_loops
-                            if g.#lany[b] != 0 {
-                                for (j, x) in e.iter_mut().enumerate() {
-                                    *x += #lwe(g, st, &g.#lin[s0 + j]);
-                                }
-                            }
-                            if g.#bgen[b] != 0 {
-                                let mut need = 0usize;
-                                let mut needed = 0usize;
-                                for j in 0..l {
-                                    if g.#agen[s0 + j] == 0 { continue; }
-                                    let (d, h) = #delta(g, st, s0 + j);
-                                    e[j] = if h & 1 != 0 { f64::NEG_INFINITY } else { e[j] + d };
-                                    if h & 2 != 0 { needed += 1; need = j; }
-                                }
-                                if needed >= 1 {
-                                    for j in 0..l {
-                                        if needed > 1 || j != need { e[j] = f64::NEG_INFINITY; }
-                                    }
-                                }
-                            }
-                            let pick: Option<usize> = { #pick };
-                            let on = match pick { Some(j) => s0 + j, None => cur };
-                            st.#s[g.#unk[on] as usize] = 1;
-                            st.#bt[b] = on as u32;
-                        }
-                    }
-                };
-                let upd = block_update(false);
-                sweep.extend(upd);
-                let upd = block_update(true);
-                icm.extend(quote! {
-                    {
-                        let before = st.#bt.clone();
-                        #upd
-                        if st.#bt != before { changed = true; }
-                    }
-                });
+                self.block_updates(pi)
             } else {
-                let sing = &self.ids.preds[pi].sing;
-                let draw = &self.ids.preds[pi].draw;
-                let meta = &self.ids.preds[pi].meta;
-                let lin = &self.ids.preds[pi].lin;
-                let fast0 = &self.ids.preds[pi].fast0;
-                let fast1 = &self.ids.preds[pi].fast1;
-                let rest = &self.ids.preds[pi].rest;
-                let th = &self.ids.preds[pi].th;
-                let fast1_loops = self
-                    .lin_partners(pi)
-                    .into_iter()
-                    .enumerate()
-                    .map(|(qk, q)| {
-                        let sq = &self.ids.preds[q].s;
-                        quote! {
-                            for &[a, zero, u] in &g.#fast1[#qk] {
-                                let t = g.#th.table[(zero + st.#sq[u as usize] as u32) as usize];
-                                st.#s[a as usize] = __rt::draw_threshold32(rng, t) as u8;
+                self.single_updates(pi)
+            };
+            sweep.extend(s);
+            icm.extend(i);
+            from_marg.extend(self.map_start(pi));
+        }
+        let chain = self.chain_items(sweep, icm, from_marg, tally, &max_block, has_block);
+        let api = self.model_items(&max_block);
+        quote! {
+            #chain
+            #api
+        }
+    }
+
+    /// The update of every block of `!` predicate `pi`, drawn (for the sweep) and maximised
+    /// (for ICM).
+    fn block_updates(&self, pi: usize) -> (TokenStream, TokenStream) {
+        let delta = &self.ids.preds[pi].delta;
+        let unk = &self.ids.preds[pi].unk;
+        let off = &self.ids.preds[pi].off;
+        let s = &self.ids.preds[pi].s;
+        let blk = &self.ids.preds[pi].blk;
+        let bt = &self.ids.preds[pi].bt;
+        let lbase = &self.ids.preds[pi].lbase;
+        let bgen = &self.ids.preds[pi].bgen;
+        let agen = &self.ids.preds[pi].agen;
+        let pr = &self.ids.preds[pi].pr;
+        let pairs = &self.ids.preds[pi].pairs;
+        let pt = &self.ids.preds[pi].pt;
+        let lany = &self.ids.preds[pi].lany;
+        let lin = &self.ids.preds[pi].lin;
+        let lwe = &self.ids.preds[pi].lwe;
+        let pair_loops: TokenStream = self
+            .lin_partners(pi)
+            .into_iter()
+            .enumerate()
+            .map(|(qk, q)| {
+                let btq = &self.ids.preds[q].bt;
+                quote! {
+                    for p in &g.#pairs[#qk][g.#pr[#qk][b] as usize..g.#pr[#qk][b + 1] as usize] {
+                        let row = (st.#btq[p[0] as usize] - p[1]) as usize;
+                        let t = &g.#pt[p[2] as usize + row * l..][..l];
+                        for (x, y) in e.iter_mut().zip(t) { *x += *y; }
+                    }
+                }
+            })
+            .collect();
+        let block_update = |greedy: bool| {
+            let pick = if greedy {
+                quote! {
+                    let mut best: Option<usize> = None;
+                    for j in 0..l {
+                        if e[j] > f64::NEG_INFINITY && best.is_none_or(|b| e[j] > e[b]) { best = Some(j); }
+                    }
+                    best
+                }
+            } else {
+                quote! { __rt::draw_block_memo(rng, e, memo.get_mut(g.#off + s0..g.#off + s0 + l).unwrap_or_default()) }
+            };
+            quote! {
+                for b in 0..g.#blk.len() {
+                    let (s0, l) = g.#blk[b];
+                    let (s0, l) = (s0 as usize, l as usize);
+                    let cur = st.#bt[b] as usize;
+                    st.#s[g.#unk[cur] as usize] = 0;
+                    // Energies: constants, one table column per neighbour block,
+                    // then the generic groundings of the atoms that have any.
+                    let e = &mut scratch[..l];
+                    e.copy_from_slice(&g.#lbase[s0..s0 + l]);
+                    #pair_loops
+                    if g.#lany[b] != 0 {
+                        for (j, x) in e.iter_mut().enumerate() {
+                            *x += #lwe(g, st, &g.#lin[s0 + j]);
+                        }
+                    }
+                    if g.#bgen[b] != 0 {
+                        let mut need = 0usize;
+                        let mut needed = 0usize;
+                        for j in 0..l {
+                            if g.#agen[s0 + j] == 0 { continue; }
+                            let (d, h) = #delta(g, st, s0 + j);
+                            e[j] = if h & 1 != 0 { f64::NEG_INFINITY } else { e[j] + d };
+                            if h & 2 != 0 { needed += 1; need = j; }
+                        }
+                        if needed >= 1 {
+                            for j in 0..l {
+                                if needed > 1 || j != need { e[j] = f64::NEG_INFINITY; }
                             }
                         }
-                    });
-                sweep.extend(quote! {
-                    // The free atoms not in a hard cluster, class by class (see `__prepare`).
-                    for &(a, t) in &g.#fast0 {
+                    }
+                    let pick: Option<usize> = { #pick };
+                    let on = match pick { Some(j) => s0 + j, None => cur };
+                    st.#s[g.#unk[on] as usize] = 1;
+                    st.#bt[b] = on as u32;
+                }
+            }
+        };
+        let sweep = block_update(false);
+        let upd = block_update(true);
+        let icm = quote! {
+            {
+                let before = st.#bt.clone();
+                #upd
+                if st.#bt != before { changed = true; }
+            }
+        };
+        (sweep, icm)
+    }
+
+    /// The update of the single atoms of query predicate `pi` outside hard clusters, drawn
+    /// class by class (for the sweep) and maximised (for ICM).
+    fn single_updates(&self, pi: usize) -> (TokenStream, TokenStream) {
+        let delta = &self.ids.preds[pi].delta;
+        let unk = &self.ids.preds[pi].unk;
+        let s = &self.ids.preds[pi].s;
+        let sing = &self.ids.preds[pi].sing;
+        let draw = &self.ids.preds[pi].draw;
+        let meta = &self.ids.preds[pi].meta;
+        let lin = &self.ids.preds[pi].lin;
+        let fast0 = &self.ids.preds[pi].fast0;
+        let fast1 = &self.ids.preds[pi].fast1;
+        let rest = &self.ids.preds[pi].rest;
+        let th = &self.ids.preds[pi].th;
+        let fast1_loops = self
+            .lin_partners(pi)
+            .into_iter()
+            .enumerate()
+            .map(|(qk, q)| {
+                let sq = &self.ids.preds[q].s;
+                quote! {
+                    for &[a, zero, u] in &g.#fast1[#qk] {
+                        let t = g.#th.table[(zero + st.#sq[u as usize] as u32) as usize];
                         st.#s[a as usize] = __rt::draw_threshold32(rng, t) as u8;
                     }
-                    #(#fast1_loops)*
-                    for &mi in &g.#rest {
-                        let mi = mi as usize;
-                        let a = g.#lin[mi].idx as usize;
-                        let new = #draw(g, st, mi, st.#s[a] != 0, rng);
-                        st.#s[a] = new as u8;
+                }
+            });
+        let sweep = quote! {
+            // The free atoms not in a hard cluster, class by class (see `__prepare`).
+            for &(a, t) in &g.#fast0 {
+                st.#s[a as usize] = __rt::draw_threshold32(rng, t) as u8;
+            }
+            #(#fast1_loops)*
+            for &mi in &g.#rest {
+                let mi = mi as usize;
+                let a = g.#lin[mi].idx as usize;
+                let new = #draw(g, st, mi, st.#s[a] != 0, rng);
+                st.#s[a] = new as u8;
+            }
+        };
+        let icm = quote! {
+            for &mi in &g.#sing {
+                let i = g.#meta[mi as usize].i as usize;
+                let (d, h) = #delta(g, st, i);
+                let a = g.#unk[i] as usize;
+                let cur = st.#s[a] != 0;
+                let new = match h { 0 => if d == 0.0 { cur } else { d > 0.0 }, 1 => false, 2 => true, _ => cur };
+                if new != cur { changed = true; }
+                st.#s[a] = new as u8;
+            }
+        };
+        (sweep, icm)
+    }
+
+    /// The MAP start of query predicate `pi` from marginals: each block's most probable atom,
+    /// each single atom rounded.
+    fn map_start(&self, pi: usize) -> TokenStream {
+        let unk = &self.ids.preds[pi].unk;
+        let off = &self.ids.preds[pi].off;
+        let s = &self.ids.preds[pi].s;
+        if self.preds[pi].block.is_some() {
+            let blk = &self.ids.preds[pi].blk;
+            let bt = &self.ids.preds[pi].bt;
+            quote! {
+                for b in 0..g.#blk.len() {
+                    let (s0, l) = g.#blk[b];
+                    let cur = st.#bt[b] as usize;
+                    st.#s[g.#unk[cur] as usize] = 0;
+                    let mut best = s0 as usize;
+                    for j in s0 as usize..(s0 + l) as usize {
+                        if probs[g.#off + j] > probs[g.#off + best] { best = j; }
                     }
-                });
-                icm.extend(quote! {
-                    for &mi in &g.#sing {
-                        let i = g.#meta[mi as usize].i as usize;
-                        let (d, h) = #delta(g, st, i);
-                        let a = g.#unk[i] as usize;
-                        let cur = st.#s[a] != 0;
-                        let new = match h { 0 => if d == 0.0 { cur } else { d > 0.0 }, 1 => false, 2 => true, _ => cur };
-                        if new != cur { changed = true; }
-                        st.#s[a] = new as u8;
-                    }
-                });
+                    st.#s[g.#unk[best] as usize] = 1;
+                    st.#bt[b] = best as u32;
+                }
+            }
+        } else {
+            quote! {
+                for i in 0..g.#unk.len() {
+                    st.#s[g.#unk[i] as usize] = (probs[g.#off + i] >= 0.5) as u8;
+                }
             }
         }
-        // Set the MAP start from marginals.
-        let mut from_marg = TokenStream::new();
-        for (pi, p) in self.preds.iter().enumerate() {
-            if !p.query {
-                continue;
-            }
-            let unk = &self.ids.preds[pi].unk;
-            let off = &self.ids.preds[pi].off;
-            let s = &self.ids.preds[pi].s;
-            if p.block.is_some() {
-                let blk = &self.ids.preds[pi].blk;
-                let bt = &self.ids.preds[pi].bt;
-                from_marg.extend(quote! {
-                    for b in 0..g.#blk.len() {
-                        let (s0, l) = g.#blk[b];
-                        let cur = st.#bt[b] as usize;
-                        st.#s[g.#unk[cur] as usize] = 0;
-                        let mut best = s0 as usize;
-                        for j in s0 as usize..(s0 + l) as usize {
-                            if probs[g.#off + j] > probs[g.#off + best] { best = j; }
-                        }
-                        st.#s[g.#unk[best] as usize] = 1;
-                        st.#bt[b] = best as u32;
-                    }
-                });
-            } else {
-                from_marg.extend(quote! {
-                    for i in 0..g.#unk.len() {
-                        st.#s[g.#unk[i] as usize] = (probs[g.#off + i] >= 0.5) as u8;
-                    }
-                });
-            }
-        }
+    }
+
+    /// The chain of the compiled model: `__Chain`, the sweep, ICM, the MAP start, and the
+    /// runtime's `Chain` trait.
+    fn chain_items(
+        &self,
+        sweep: TokenStream,
+        icm: TokenStream,
+        from_marg: TokenStream,
+        tally: TokenStream,
+        max_block: &TokenStream,
+        has_block: bool,
+    ) -> TokenStream {
         quote! {
-            /// One Gibbs chain of the compiled model.
-            struct __Chain<'g> {
-                g: &'g __Ground,
-                st: __State,
-                scratch: Vec<f64>,
-                // Per block atom: its last energy and that energy's `exp` (see `draw_block_memo`).
-                memo: Vec<[f64; 2]>,
+        /// One Gibbs chain of the compiled model.
+        struct __Chain<'g> {
+            g: &'g __Ground,
+            st: __State,
+            scratch: Vec<f64>,
+            // Per block atom: its last energy and that energy's `exp` (see `draw_block_memo`).
+            memo: Vec<[f64; 2]>,
+        }
+        impl<'g> __Chain<'g> {
+            fn new(g: &'g __Ground, rng: &mut ::mln_runtime::Rng) -> Self {
+                let scratch = vec![0.0; (#max_block).max(g.clusters.iter().map(|c| 1usize << c.len()).max().unwrap_or(0))];
+                let memo = if #has_block { vec![[0.0, 1.0]; g.total] } else { Vec::new() };
+                let mut c = __Chain { g, st: __State::random(g, rng), scratch, memo };
+                // A few sweeps that let the hard formulas settle before burn-in counts.
+                for _ in 0..3 { ::mln_runtime::Chain::step(&mut c, rng); }
+                c
             }
-            impl<'g> __Chain<'g> {
-                fn new(g: &'g __Ground, rng: &mut ::mln_runtime::Rng) -> Self {
-                    let scratch = vec![0.0; (#max_block).max(g.clusters.iter().map(|c| 1usize << c.len()).max().unwrap_or(0))];
-                    let memo = if #has_block { vec![[0.0, 1.0]; g.total] } else { Vec::new() };
-                    let mut c = __Chain { g, st: __State::random(g, rng), scratch, memo };
-                    // A few sweeps that let the hard formulas settle before burn-in counts.
-                    for _ in 0..3 { ::mln_runtime::Chain::step(&mut c, rng); }
-                    c
-                }
+        }
+        #[inline(always)]
+        fn __sweep(g: &__Ground, st: &mut __State, scratch: &mut [f64], memo: &mut [[f64; 2]], rng_out: &mut ::mln_runtime::Rng) {
+            let _ = &memo;
+            // A local copy keeps the generator's state in registers through the loops.
+            let mut rng_local = rng_out.clone();
+            let rng = &mut rng_local;
+            #sweep
+            if !g.clusters.is_empty() { __clusters(g, st, scratch, rng, false); }
+            *rng_out = rng_local;
+        }
+        /// Iterated conditional modes: each atom (block) to its most probable value given
+        /// the rest; true if something changed.
+        fn __icm(g: &__Ground, st: &mut __State, scratch: &mut [f64]) -> bool {
+            let mut changed = false;
+            #icm
+            if !g.clusters.is_empty() {
+                let mut rng = ::mln_runtime::Rng::new(0);
+                changed |= __clusters(g, st, scratch, &mut rng, true);
             }
-            #[inline(always)]
-            fn __sweep(g: &__Ground, st: &mut __State, scratch: &mut [f64], memo: &mut [[f64; 2]], rng_out: &mut ::mln_runtime::Rng) {
-                let _ = &memo;
-                // A local copy keeps the generator's state in registers through the loops.
-                let mut rng_local = rng_out.clone();
-                let rng = &mut rng_local;
-                #sweep
-                if !g.clusters.is_empty() { __clusters(g, st, scratch, rng, false); }
-                *rng_out = rng_local;
+            changed
+        }
+        fn __from_marginals(g: &__Ground, st: &mut __State, probs: &[f64]) {
+            #from_marg
+        }
+        impl ::mln_runtime::Chain for __Chain<'_> {
+            #[inline]
+            fn step(&mut self, rng: &mut ::mln_runtime::Rng) {
+                __sweep(self.g, &mut self.st, &mut self.scratch, &mut self.memo, rng);
             }
-            /// Iterated conditional modes: each atom (block) to its most probable value given
-            /// the rest; true if something changed.
-            fn __icm(g: &__Ground, st: &mut __State, scratch: &mut [f64]) -> bool {
-                let mut changed = false;
-                #icm
-                if !g.clusters.is_empty() {
-                    let mut rng = ::mln_runtime::Rng::new(0);
-                    changed |= __clusters(g, st, scratch, &mut rng, true);
-                }
-                changed
+            fn tally(&self, counts: &mut [u64]) {
+                let g = self.g;
+                #tally
             }
-            fn __from_marginals(g: &__Ground, st: &mut __State, probs: &[f64]) {
-                #from_marg
+        }
+        }
+    }
+
+    /// The public items of inference: `Sampler` and `Model`.
+    fn model_items(&self, max_block: &TokenStream) -> TokenStream {
+        quote! {
+        /// One Gibbs chain of the compiled model, driven sweep by sweep.
+        pub struct Sampler {
+            g: __Ground,
+            st: __State,
+            scratch: Vec<f64>,
+            memo: Vec<[f64; 2]>,
+            rng: ::mln_runtime::Rng,
+        }
+        impl Sampler {
+            /// One sweep: every unknown atom (block, hard cluster) resampled once.
+            #[inline]
+            pub fn sweep(&mut self) {
+                __sweep(&self.g, &mut self.st, &mut self.scratch, &mut self.memo, &mut self.rng);
             }
-            impl ::mln_runtime::Chain for __Chain<'_> {
-                #[inline]
-                fn step(&mut self, rng: &mut ::mln_runtime::Rng) {
-                    __sweep(self.g, &mut self.st, &mut self.scratch, &mut self.memo, rng);
-                }
-                fn tally(&self, counts: &mut [u64]) {
-                    let g = self.g;
-                    #tally
-                }
+            /// Unknown atoms, i.e. atom updates per sweep.
+            pub fn unknown_atoms(&self) -> usize {
+                self.g.total
+            }
+            /// Adds the current state of every unknown atom to `counts` (length
+            /// [`Sampler::unknown_atoms`]).
+            pub fn tally(&self, counts: &mut [u64]) {
+                let c = __Chain { g: &self.g, st: self.st.clone(), scratch: Vec::new(), memo: Vec::new() };
+                ::mln_runtime::Chain::tally(&c, counts);
+            }
+        }
+
+        /// The compiled model: weights are constants of the generated code.
+        #[derive(Clone, Copy, Debug, Default)]
+        pub struct Model;
+
+        impl Model {
+            /// The model (it has no run-time state).
+            pub fn new() -> Self { Model }
+
+            /// Gibbs marginals of every atom given `ev`, on the shared chain schedule
+            /// (`cfg.chains` chains, seeded by `cfg.seed`). Panics if the evidence leaves a
+            /// block with no possible value (see [`Model::try_gibbs`]).
+            pub fn gibbs(&self, ev: &Evidence, cfg: &GibbsConfig) -> Marginals {
+                self.try_gibbs(ev, cfg).unwrap_or_else(|e| panic!("{e}"))
             }
 
-            /// One Gibbs chain of the compiled model, driven sweep by sweep.
-            pub struct Sampler {
-                g: __Ground,
-                st: __State,
-                scratch: Vec<f64>,
-                memo: Vec<[f64; 2]>,
-                rng: ::mln_runtime::Rng,
-            }
-            impl Sampler {
-                /// One sweep: every unknown atom (block, hard cluster) resampled once.
-                #[inline]
-                pub fn sweep(&mut self) {
-                    __sweep(&self.g, &mut self.st, &mut self.scratch, &mut self.memo, &mut self.rng);
-                }
-                /// Unknown atoms, i.e. atom updates per sweep.
-                pub fn unknown_atoms(&self) -> usize {
-                    self.g.total
-                }
-                /// Adds the current state of every unknown atom to `counts` (length
-                /// [`Sampler::unknown_atoms`]).
-                pub fn tally(&self, counts: &mut [u64]) {
-                    let c = __Chain { g: &self.g, st: self.st.clone(), scratch: Vec::new(), memo: Vec::new() };
-                    ::mln_runtime::Chain::tally(&c, counts);
-                }
+            /// [`Model::gibbs`], returning evidence problems as errors.
+            pub fn try_gibbs(&self, ev: &Evidence, cfg: &GibbsConfig) -> Result<Marginals, __rt::PrepareError> {
+                let g = __prepare(ev)?;
+                let raw = Self::run(&g, cfg);
+                Ok(Marginals { g, raw, store: ev.store.clone() })
             }
 
-            /// The compiled model: weights are constants of the generated code.
-            #[derive(Clone, Copy, Debug, Default)]
-            pub struct Model;
-
-            impl Model {
-                /// The model (it has no run-time state).
-                pub fn new() -> Self { Model }
-
-                /// Gibbs marginals of every atom given `ev`, on the shared chain schedule
-                /// (`cfg.chains` chains, seeded by `cfg.seed`). Panics if the evidence leaves a
-                /// block with no possible value (see [`Model::try_gibbs`]).
-                pub fn gibbs(&self, ev: &Evidence, cfg: &GibbsConfig) -> Marginals {
-                    self.try_gibbs(ev, cfg).unwrap_or_else(|e| panic!("{e}"))
-                }
-
-                /// [`Model::gibbs`], returning evidence problems as errors.
-                pub fn try_gibbs(&self, ev: &Evidence, cfg: &GibbsConfig) -> Result<Marginals, __rt::PrepareError> {
-                    let g = __prepare(ev)?;
-                    let raw = Self::run(&g, cfg);
-                    Ok(Marginals { g, raw, store: ev.store.clone() })
-                }
-
-                fn run(g: &__Ground, cfg: &GibbsConfig) -> ::mln_runtime::Marginals {
-                    let r: Result<_, ::std::convert::Infallible> = ::mln_runtime::run_chains(
-                        cfg, g.total, |_, rng| Ok(__Chain::new(g, rng)), None);
-                    match r { Ok(m) => m, Err(e) => match e {} }
-                }
-
-                /// One chain on `ev` seeded with `seed`, to drive sweep by sweep (benchmarks,
-                /// custom schedules). Panics like [`Model::gibbs`].
-                pub fn sampler(&self, ev: &Evidence, seed: u64) -> Sampler {
-                    let g = __prepare(ev).unwrap_or_else(|e| panic!("{e}"));
-                    let mut rng = ::mln_runtime::Rng::new(seed);
-                    let (st, scratch, memo) = {
-                        let c = __Chain::new(&g, &mut rng);
-                        (c.st, c.scratch, c.memo)
-                    };
-                    Sampler { g, st, scratch, memo, rng }
-                }
-
-                /// A most probable world given `ev`: Gibbs marginals (a short run), rounded,
-                /// then iterated conditional modes to a local optimum.
-                pub fn map(&self, ev: &Evidence) -> World {
-                    self.map_with(ev, &GibbsConfig { samples: 500, burn_in: 100, chains: 1, ..GibbsConfig::default() })
-                }
-
-                /// [`Model::map`] with the schedule of the marginal run.
-                pub fn map_with(&self, ev: &Evidence, cfg: &GibbsConfig) -> World {
-                    let g = __prepare(ev).unwrap_or_else(|e| panic!("{e}"));
-                    let raw = Self::run(&g, cfg);
-                    let mut rng = ::mln_runtime::Rng::new(cfg.seed);
-                    let mut st = __State::random(&g, &mut rng);
-                    let mut scratch = vec![0.0; { let g = &g; (#max_block).max(g.clusters.iter().map(|c| 1usize << c.len()).max().unwrap_or(0)) }];
-                    __from_marginals(&g, &mut st, &raw.probs);
-                    for _ in 0..100 {
-                        if !__icm(&g, &mut st, &mut scratch) { break; }
-                    }
-                    World { g, st, store: ev.store.clone() }
-                }
+            fn run(g: &__Ground, cfg: &GibbsConfig) -> ::mln_runtime::Marginals {
+                let r: Result<_, ::std::convert::Infallible> = ::mln_runtime::run_chains(
+                    cfg, g.total, |_, rng| Ok(__Chain::new(g, rng)), None);
+                match r { Ok(m) => m, Err(e) => match e {} }
             }
+
+            /// One chain on `ev` seeded with `seed`, to drive sweep by sweep (benchmarks,
+            /// custom schedules). Panics like [`Model::gibbs`].
+            pub fn sampler(&self, ev: &Evidence, seed: u64) -> Sampler {
+                let g = __prepare(ev).unwrap_or_else(|e| panic!("{e}"));
+                let mut rng = ::mln_runtime::Rng::new(seed);
+                let (st, scratch, memo) = {
+                    let c = __Chain::new(&g, &mut rng);
+                    (c.st, c.scratch, c.memo)
+                };
+                Sampler { g, st, scratch, memo, rng }
+            }
+
+            /// A most probable world given `ev`: Gibbs marginals (a short run), rounded,
+            /// then iterated conditional modes to a local optimum.
+            pub fn map(&self, ev: &Evidence) -> World {
+                self.map_with(ev, &GibbsConfig { samples: 500, burn_in: 100, chains: 1, ..GibbsConfig::default() })
+            }
+
+            /// [`Model::map`] with the schedule of the marginal run.
+            pub fn map_with(&self, ev: &Evidence, cfg: &GibbsConfig) -> World {
+                let g = __prepare(ev).unwrap_or_else(|e| panic!("{e}"));
+                let raw = Self::run(&g, cfg);
+                let mut rng = ::mln_runtime::Rng::new(cfg.seed);
+                let mut st = __State::random(&g, &mut rng);
+                let mut scratch = vec![0.0; { let g = &g; (#max_block).max(g.clusters.iter().map(|c| 1usize << c.len()).max().unwrap_or(0)) }];
+                __from_marginals(&g, &mut st, &raw.probs);
+                for _ in 0..100 {
+                    if !__icm(&g, &mut st, &mut scratch) { break; }
+                }
+                World { g, st, store: ev.store.clone() }
+            }
+        }
         }
     }
 }
