@@ -4,20 +4,81 @@
 use super::*;
 
 impl Gen<'_> {
+    /// The six functions of plan `pl` (see the module header).
     pub(super) fn plan_fns(&self, pl: usize, plan: &Plan) -> TokenStream {
         let form = &self.forms[plan.f];
         let def = &form.def;
+        let a = form.occs[plan.k].args.len();
+        let join = &self.ids.plans[pl].join;
+        let dynf = &self.ids.plans[pl].dynf;
+        let eval = &self.ids.plans[pl].eval;
+        let links_fn = &self.ids.plans[pl].links;
+        let evaln = &self.ids.plans[pl].evaln;
+        let aliasf = &self.ids.plans[pl].alias;
+        let (check, binds, member_checks) = self.target_binds(plan);
+        let nest = self.loop_nest(plan, self.join_emit(plan), &member_checks);
+        let dyn_expr = self.dyn_expr(plan);
+        let item_binds = self.item_binds(plan);
+        let link_stmts = self.link_stmts(plan);
+        let alias_expr = self.alias_expr(plan);
+        let mut counter = 0;
+        let body = self.eval_expr(&def.formula, form, plan, &mut counter, false);
+        let mut counter = 0;
+        let body_plain = self.eval_expr(&def.formula, form, plan, &mut counter, true);
+        quote! {
+            #[inline(always)]
+            fn #join(g: &__Ground, a: &[u32; #a], sink: &mut impl FnMut(&[u32])) {
+                #check
+                #binds
+                #nest
+            }
+            #[inline(always)]
+            fn #dynf(g: &__Ground, a: &[u32; #a], item: &[u32]) -> bool {
+                #binds
+                #item_binds
+                #dyn_expr
+            }
+            fn #links_fn(g: &__Ground, a: &[u32; #a], item: &[u32], f: &mut impl FnMut(usize, usize)) {
+                #binds
+                #item_binds
+                #link_stmts
+            }
+            /// Whether another atom of the grounding is the resampled atom itself.
+            #[inline(always)]
+            fn #aliasf(g: &__Ground, a: &[u32; #a], item: &[u32]) -> bool {
+                #binds
+                #item_binds
+                #alias_expr
+            }
+            /// The formula with the resampled atom set to `v`, for a grounding that does not
+            /// hold the atom twice.
+            #[inline(always)]
+            fn #evaln(g: &__Ground, st: &__State, a: &[u32; #a], item: &[u32], v: bool) -> bool {
+                #binds
+                #item_binds
+                #body_plain
+            }
+            #[inline(always)]
+            fn #eval(g: &__Ground, st: &__State, a: &[u32; #a], item: &[u32], v: bool) -> bool {
+                #binds
+                #item_binds
+                #body
+            }
+        }
+    }
+
+    /// The checks on the target atom's arguments (constants, repeated variables) and the
+    /// bindings of its variables; the member checks of a family's constant slots.
+    fn target_binds(&self, plan: &Plan) -> (TokenStream, TokenStream, Vec<TokenStream>) {
+        let form = &self.forms[plan.f];
+        let def = &form.def;
         let target = &form.occs[plan.k];
-        let a = target.args.len();
         let pseudo: Vec<VarId> = form
             .members
             .as_ref()
             .map(|m| m.pseudo.clone())
             .unwrap_or_default();
         let mut member_checks = Vec::new();
-        let join = &self.ids.plans[pl].join;
-        let dynf = &self.ids.plans[pl].dynf;
-        let eval = &self.ids.plans[pl].eval;
         // Target checks: constants and repeated variables.
         let mut checks = Vec::new();
         let mut binds = TokenStream::new();
@@ -50,9 +111,16 @@ impl Gen<'_> {
         } else {
             quote! { if !(#(#checks)&&*) { return; } }
         };
-        // Earlier occurrences of the same predicate that may hold the atom: counted there.
+        (check, binds, member_checks)
+    }
+
+    /// The innermost statement of the join: hand the grounding's loop variables to `sink`,
+    /// unless an earlier occurrence of the same predicate holds the atom (counted there).
+    fn join_emit(&self, plan: &Plan) -> TokenStream {
+        let form = &self.forms[plan.f];
+        let def = &form.def;
         let mut dedup = Vec::new();
-        for (j, o) in form.occs.iter().enumerate().take(plan.k) {
+        for o in form.occs.iter().take(plan.k) {
             if o.pred != plan.pred {
                 continue;
             }
@@ -77,7 +145,6 @@ impl Gen<'_> {
                     }
                 }
             }
-            let _ = j;
             dedup.push(if conds.is_empty() {
                 quote! { true }
             } else {
@@ -85,12 +152,21 @@ impl Gen<'_> {
             });
         }
         let item_vars: Vec<Ident> = plan.loop_vars.iter().map(|v| var_ident(*v)).collect();
-        let emit = if dedup.is_empty() {
+        if dedup.is_empty() {
             quote! { sink(&[#(#item_vars),*]); }
         } else {
             quote! { if !(#(#dedup)||*) { sink(&[#(#item_vars),*]); } }
-        };
-        // Build the loop nest inside out.
+        }
+    }
+
+    /// The join's loop nest around `emit`, built inside out from the plan's steps.
+    fn loop_nest(
+        &self,
+        plan: &Plan,
+        emit: TokenStream,
+        member_checks: &[TokenStream],
+    ) -> TokenStream {
+        let form = &self.forms[plan.f];
         let mut nest = emit;
         for s in plan.steps.iter().rev() {
             nest = match s {
@@ -168,7 +244,12 @@ impl Gen<'_> {
                 }
             };
         }
-        // The dynamic test: another occurrence of a query predicate that is unknown.
+        nest
+    }
+
+    /// The dynamic test: another occurrence of a query predicate that is unknown.
+    fn dyn_expr(&self, plan: &Plan) -> TokenStream {
+        let form = &self.forms[plan.f];
         let mut dyn_terms = Vec::new();
         for (j, o) in form.occs.iter().enumerate() {
             if j == plan.k || plan.guards.contains(&j) || !self.preds[o.pred].query {
@@ -187,11 +268,16 @@ impl Gen<'_> {
                 dyn_terms.push(quote! { (g.#ev[#idx] == __rt::UNKNOWN) });
             }
         }
-        let dyn_expr = if dyn_terms.is_empty() {
+        if dyn_terms.is_empty() {
             quote! { false }
         } else {
             quote! { #(#dyn_terms)||* }
-        };
+        }
+    }
+
+    /// The bindings of a cached grounding's loop variables (and a family member's constants).
+    fn item_binds(&self, plan: &Plan) -> TokenStream {
+        let form = &self.forms[plan.f];
         let mut item_binds: TokenStream = plan
             .loop_vars
             .iter()
@@ -209,8 +295,12 @@ impl Gen<'_> {
                 item_binds.extend(quote! { let #pv: u32 = #kt[#mv as usize][#j]; });
             }
         }
-        // The other unknown atoms of a grounding (for hard clusters).
-        let links_fn = &self.ids.plans[pl].links;
+        item_binds
+    }
+
+    /// The other unknown atoms of a grounding (for hard clusters and linear neighbours).
+    fn link_stmts(&self, plan: &Plan) -> TokenStream {
+        let form = &self.forms[plan.f];
         let mut link_stmts = TokenStream::new();
         for (j, o) in form.occs.iter().enumerate() {
             if j == plan.k || plan.guards.contains(&j) || !self.preds[o.pred].query || o.quantified
@@ -230,12 +320,12 @@ impl Gen<'_> {
                 { let i = #idx; if #skip g.#ev[i] == __rt::UNKNOWN { f(#q, i); } }
             });
         }
-        let mut counter = 0;
-        let body = self.eval_expr(&def.formula, form, plan, &mut counter, false);
-        let mut counter = 0;
-        let body_plain = self.eval_expr(&def.formula, form, plan, &mut counter, true);
-        let evaln = &self.ids.plans[pl].evaln;
-        let aliasf = &self.ids.plans[pl].alias;
+        link_stmts
+    }
+
+    /// Whether another atom of a grounding (same predicate, outside quantifiers) is the atom.
+    fn alias_expr(&self, plan: &Plan) -> TokenStream {
+        let form = &self.forms[plan.f];
         let alias_terms: Vec<TokenStream> = form
             .occs
             .iter()
@@ -245,52 +335,10 @@ impl Gen<'_> {
             })
             .map(|(_, o)| same_as_target(&o.args))
             .collect();
-        let alias_expr = if alias_terms.is_empty() {
+        if alias_terms.is_empty() {
             quote! { false }
         } else {
             quote! { #(#alias_terms)||* }
-        };
-        let w = plan.loop_vars.len();
-        let _ = w;
-        quote! {
-            #[inline(always)]
-            fn #join(g: &__Ground, a: &[u32; #a], sink: &mut impl FnMut(&[u32])) {
-                #check
-                #binds
-                #nest
-            }
-            #[inline(always)]
-            fn #dynf(g: &__Ground, a: &[u32; #a], item: &[u32]) -> bool {
-                #binds
-                #item_binds
-                #dyn_expr
-            }
-            fn #links_fn(g: &__Ground, a: &[u32; #a], item: &[u32], f: &mut impl FnMut(usize, usize)) {
-                #binds
-                #item_binds
-                #link_stmts
-            }
-            /// Whether another atom of the grounding is the resampled atom itself.
-            #[inline(always)]
-            fn #aliasf(g: &__Ground, a: &[u32; #a], item: &[u32]) -> bool {
-                #binds
-                #item_binds
-                #alias_expr
-            }
-            /// The formula with the resampled atom set to `v`, for a grounding that does not
-            /// hold the atom twice.
-            #[inline(always)]
-            fn #evaln(g: &__Ground, st: &__State, a: &[u32; #a], item: &[u32], v: bool) -> bool {
-                #binds
-                #item_binds
-                #body_plain
-            }
-            #[inline(always)]
-            fn #eval(g: &__Ground, st: &__State, a: &[u32; #a], item: &[u32], v: bool) -> bool {
-                #binds
-                #item_binds
-                #body
-            }
         }
     }
 
