@@ -2,182 +2,44 @@
 //! evidence arrays, join indexes and per-atom grounding caches.
 
 use super::*;
+/// The pieces of `__prepare` and of the structs it fills, collected predicate by predicate.
+#[derive(Default)]
+struct Parts {
+    /// Fields of `__Ground`.
+    fields: TokenStream,
+    /// Fields of `__State`.
+    st_fields: TokenStream,
+    /// The body of `__State::random`: each query predicate's random start.
+    st_init: TokenStream,
+    /// The fields of `__State::evidence`: each from the evidence.
+    st_from_ev: TokenStream,
+    /// The statements of `__prepare` before `__Ground` exists.
+    prep: TokenStream,
+    /// The field initialisers of `__Ground`.
+    prep_fill: TokenStream,
+}
 
 impl Gen<'_> {
     pub(super) fn n_expr(&self, d: usize) -> TokenStream {
         quote! { g.n[#d] }
     }
 
-    /// Fields of the prepared grounding and the chain state.
+    /// `__Ground`, `__State` and `__prepare`.
     pub(super) fn ground(&self) -> TokenStream {
-        let mut fields = TokenStream::new();
-        let mut st_fields = TokenStream::new();
-        let mut st_init = TokenStream::new();
-        let mut st_from_ev = TokenStream::new();
-        let mut prep = TokenStream::new();
-        let mut prep_fill = TokenStream::new();
-        let mut total = quote! { 0usize };
+        let mut parts = Parts::default();
         for (pi, p) in self.preds.iter().enumerate() {
-            let a = p.args.len();
-            let dims = &self.ids.preds[pi].dims;
-            let ev = &self.ids.preds[pi].ev;
-            let name = &p.name;
-            let dim_exprs = p.args.iter().map(|&d| self.n_expr(d));
-            let open = p.query;
-            fields.extend(quote! { #dims: [usize; #a], #ev: Vec<u8>, });
-            prep.extend(quote! {
-                let #dims: [usize; #a] = [#(#dim_exprs),*];
-                let mut #ev = __rt::evidence_array(#name, &ev.store.facts[#pi], &#dims, #open)?;
-            });
-            if !p.query
-                && p.block.is_some()
-                && self
-                    .forms
-                    .iter()
-                    .any(|f| f.occs.iter().any(|o| o.pred == pi))
-            {
-                prep.extend(quote! { ev.store.check_closed_blocks(#pi)?; });
-            }
-            let fill_ev = quote! { #ev, #dims, };
-            prep_fill.extend(fill_ev);
+            self.evidence_parts(pi, &mut parts);
             if p.query {
-                let unk = &self.ids.preds[pi].unk;
-                let uarg = &self.ids.preds[pi].uarg;
-                let base = &self.ids.preds[pi].base;
-                let hc = &self.ids.preds[pi].hc;
-                let pos = &self.ids.preds[pi].pos;
-                let off = &self.ids.preds[pi].off;
-                let st = &self.ids.preds[pi].s;
-                fields.extend(quote! {
-                    #unk: Vec<u32>, #uarg: Vec<[u32; #a]>, #base: Vec<f64>, #hc: Vec<u8>,
-                    #pos: Vec<u32>, #off: usize,
-                });
-                st_fields.extend(quote! { #st: Vec<u8>, });
-                st_from_ev.extend(quote! { #st: g.#ev.clone(), });
-                if let Some(b) = p.block {
-                    let blk = &self.ids.preds[pi].blk;
-                    let bt = &self.ids.preds[pi].bt;
-                    fields.extend(quote! { #blk: Vec<(u32, u32)>, });
-                    st_fields.extend(quote! { #bt: Vec<u32>, });
-                    st_from_ev.extend(quote! { #bt: Vec::new(), });
-                    st_init.extend(quote! {
-                        let mut #bt = Vec::with_capacity(g.#blk.len());
-                        for &(s, l) in &g.#blk {
-                            for k in s..s + l {
-                                #st[g.#unk[k as usize] as usize] = 0;
-                            }
-                            let j = s + rng.below(l);
-                            #st[g.#unk[j as usize] as usize] = 1;
-                            #bt.push(j);
-                        }
-                    });
-                    prep.extend(quote! {
-                        let __runs = __rt::resolve_blocks(#name, &mut #ev, &#dims, #b)?;
-                        let mut #unk: Vec<u32> = Vec::new();
-                        let mut #blk: Vec<(u32, u32)> = Vec::new();
-                        for r in __runs {
-                            #blk.push((#unk.len() as u32, r.len() as u32));
-                            #unk.extend(r);
-                        }
-                    });
-                    let bof = &self.ids.preds[pi].bof;
-                    fields.extend(quote! { #bof: Vec<u32>, });
-                    prep.extend(quote! {
-                        // The block of each unknown atom.
-                        let #bof: Vec<u32> = #blk.iter().enumerate()
-                            .flat_map(|(b, &(_, l))| ::std::iter::repeat_n(b as u32, l as usize)).collect();
-                    });
-                    prep_fill.extend(quote! { #blk, #bof, });
-                } else {
-                    st_init.extend(quote! {
-                        for &a in &g.#unk {
-                            #st[a as usize] = (rng.next_u64() >> 63) as u8;
-                        }
-                    });
-                    prep.extend(quote! {
-                        let #unk: Vec<u32> = #ev.iter().enumerate()
-                            .filter(|(_, v)| **v == __rt::UNKNOWN).map(|(i, _)| i as u32).collect();
-                    });
-                }
-                prep.extend(quote! {
-                    let #uarg: Vec<[u32; #a]> = #unk.iter().map(|&i| __rt::decode(i as usize, &#dims)).collect();
-                    let mut #pos = vec![u32::MAX; #ev.len()];
-                    for (k, &i) in #unk.iter().enumerate() { #pos[i as usize] = k as u32; }
-                    let #off = __total;
-                    __total += #unk.len();
-                    let #base = vec![0.0f64; #unk.len()];
-                    let #hc = vec![0u8; #unk.len()];
-                });
-                prep_fill.extend(quote! { #unk, #uarg, #base, #hc, #pos, #off, });
-                let meta = &self.ids.preds[pi].meta;
-                let items = &self.ids.preds[pi].items;
-                let mty = &self.ids.preds[pi].mty;
-                let mpos = &self.ids.preds[pi].mpos;
-                fields.extend(quote! { #meta: Vec<#mty>, #items: Vec<u32>, #mpos: Vec<u32>, });
-                prep_fill
-                    .extend(quote! { #meta: Vec::new(), #items: Vec::new(), #mpos: Vec::new(), });
-                // Linear neighbours (see `__rt::LinearGroup`), filled when the records are
-                // packed.
-                let lbase = &self.ids.preds[pi].lbase;
-                fields.extend(quote! { #lbase: Vec<f64>, });
-                prep_fill.extend(quote! { #lbase: Vec::new(), });
-                if p.block.is_none() {
-                    let lin = &self.ids.preds[pi].lin;
-                    let lgrp = &self.ids.preds[pi].lgrp;
-                    let lent = &self.ids.preds[pi].lent;
-                    let lty = &self.ids.preds[pi].lty;
-                    fields.extend(
-                        quote! { #lin: Vec<#lty>, #lgrp: Vec<__rt::LinearGroup>, #lent: Vec<u32>, },
-                    );
-                    prep_fill
-                        .extend(quote! { #lin: Vec::new(), #lgrp: Vec::new(), #lent: Vec::new(), });
-                } else {
-                    let nb = self.lin_partners(pi).len();
-                    let lin = &self.ids.preds[pi].lin;
-                    let lgrp = &self.ids.preds[pi].lgrp;
-                    let lent = &self.ids.preds[pi].lent;
-                    let lany = &self.ids.preds[pi].lany;
-                    let lty = &self.ids.preds[pi].lty;
-                    fields.extend(quote! {
-                        #lin: Vec<#lty>, #lgrp: Vec<__rt::LinearGroup>, #lent: Vec<u32>, #lany: Vec<u8>,
-                    });
-                    prep_fill.extend(quote! {
-                        #lin: Vec::new(), #lgrp: Vec::new(), #lent: Vec::new(), #lany: Vec::new(),
-                    });
-                    let agen = &self.ids.preds[pi].agen;
-                    let bgen = &self.ids.preds[pi].bgen;
-                    let pr = &self.ids.preds[pi].pr;
-                    let pairs = &self.ids.preds[pi].pairs;
-                    let pt = &self.ids.preds[pi].pt;
-                    fields.extend(quote! {
-                        #agen: Vec<u8>, #bgen: Vec<u8>, #pr: [Vec<u32>; #nb],
-                        #pairs: [Vec<[u32; 3]>; #nb], #pt: Vec<f64>,
-                    });
-                    prep_fill.extend(quote! {
-                        #agen: Vec::new(), #bgen: Vec::new(), #pr: Default::default(),
-                        #pairs: Default::default(), #pt: Vec::new(),
-                    });
-                }
-                if p.block.is_none() {
-                    let sing = &self.ids.preds[pi].sing;
-                    let th = &self.ids.preds[pi].th;
-                    let k = self.soft_slots(pi).len();
-                    fields.extend(quote! { #sing: Vec<u32>, #th: __rt::Thresholds<#k>, });
-                    prep_fill.extend(quote! { #sing: Vec::new(), #th: Default::default(), });
-                    let nq = self.lin_partners(pi).len();
-                    let fast0 = &self.ids.preds[pi].fast0;
-                    let fast1 = &self.ids.preds[pi].fast1;
-                    let rest = &self.ids.preds[pi].rest;
-                    fields.extend(quote! {
-                        #fast0: Vec<(u32, u32)>, #fast1: [Vec<[u32; 3]>; #nq], #rest: Vec<u32>,
-                    });
-                    prep_fill.extend(quote! {
-                        #fast0: Vec::new(), #fast1: Default::default(), #rest: Vec::new(),
-                    });
-                }
-                total = quote! { #total + g.#unk.len() };
+                self.unknown_parts(pi, &mut parts);
+                self.record_parts(pi, &mut parts);
             }
         }
+        let Parts {
+            fields,
+            prep,
+            prep_fill,
+            ..
+        } = &mut parts;
         for (ip, (pred, bound)) in self.indexes.iter().enumerate() {
             let name = &self.ids.indexes[ip];
             let ev = &self.ids.preds[*pred].ev;
@@ -192,7 +54,206 @@ impl Gen<'_> {
             fields.extend(quote! { #c: __rt::Csr, #ca: __rt::Csr, });
             prep_fill.extend(quote! { #c: __rt::Csr::default(), #ca: __rt::Csr::default(), });
         }
-        // Caches and constant parts, plan by plan.
+        let caches = self.caches();
+        self.ground_impl(parts, caches)
+    }
+
+    /// The evidence array of predicate `pi` (and the closed-block check of a closed `!`
+    /// predicate that formulas read).
+    fn evidence_parts(&self, pi: usize, parts: &mut Parts) {
+        let Parts {
+            fields,
+            prep,
+            prep_fill,
+            ..
+        } = parts;
+        let p = &self.preds[pi];
+        let a = p.args.len();
+        let dims = &self.ids.preds[pi].dims;
+        let ev = &self.ids.preds[pi].ev;
+        let name = &p.name;
+        let dim_exprs = p.args.iter().map(|&d| self.n_expr(d));
+        let open = p.query;
+        fields.extend(quote! { #dims: [usize; #a], #ev: Vec<u8>, });
+        prep.extend(quote! {
+            let #dims: [usize; #a] = [#(#dim_exprs),*];
+            let mut #ev = __rt::evidence_array(#name, &ev.store.facts[#pi], &#dims, #open)?;
+        });
+        if !p.query
+            && p.block.is_some()
+            && self
+                .forms
+                .iter()
+                .any(|f| f.occs.iter().any(|o| o.pred == pi))
+        {
+            prep.extend(quote! { ev.store.check_closed_blocks(#pi)?; });
+        }
+        let fill_ev = quote! { #ev, #dims, };
+        prep_fill.extend(fill_ev);
+    }
+
+    /// The unknown atoms of query predicate `pi`: their indexes, arguments, constant parts,
+    /// blocks, and the state's field.
+    fn unknown_parts(&self, pi: usize, parts: &mut Parts) {
+        let Parts {
+            fields,
+            st_fields,
+            st_init,
+            st_from_ev,
+            prep,
+            prep_fill,
+        } = parts;
+        let p = &self.preds[pi];
+        let a = p.args.len();
+        let name = &p.name;
+        let dims = &self.ids.preds[pi].dims;
+        let ev = &self.ids.preds[pi].ev;
+        let unk = &self.ids.preds[pi].unk;
+        let uarg = &self.ids.preds[pi].uarg;
+        let base = &self.ids.preds[pi].base;
+        let hc = &self.ids.preds[pi].hc;
+        let pos = &self.ids.preds[pi].pos;
+        let off = &self.ids.preds[pi].off;
+        let st = &self.ids.preds[pi].s;
+        fields.extend(quote! {
+            #unk: Vec<u32>, #uarg: Vec<[u32; #a]>, #base: Vec<f64>, #hc: Vec<u8>,
+            #pos: Vec<u32>, #off: usize,
+        });
+        st_fields.extend(quote! { #st: Vec<u8>, });
+        st_from_ev.extend(quote! { #st: g.#ev.clone(), });
+        if let Some(b) = p.block {
+            let blk = &self.ids.preds[pi].blk;
+            let bt = &self.ids.preds[pi].bt;
+            fields.extend(quote! { #blk: Vec<(u32, u32)>, });
+            st_fields.extend(quote! { #bt: Vec<u32>, });
+            st_from_ev.extend(quote! { #bt: Vec::new(), });
+            st_init.extend(quote! {
+                let mut #bt = Vec::with_capacity(g.#blk.len());
+                for &(s, l) in &g.#blk {
+                    for k in s..s + l {
+                        #st[g.#unk[k as usize] as usize] = 0;
+                    }
+                    let j = s + rng.below(l);
+                    #st[g.#unk[j as usize] as usize] = 1;
+                    #bt.push(j);
+                }
+            });
+            prep.extend(quote! {
+                let __runs = __rt::resolve_blocks(#name, &mut #ev, &#dims, #b)?;
+                let mut #unk: Vec<u32> = Vec::new();
+                let mut #blk: Vec<(u32, u32)> = Vec::new();
+                for r in __runs {
+                    #blk.push((#unk.len() as u32, r.len() as u32));
+                    #unk.extend(r);
+                }
+            });
+            let bof = &self.ids.preds[pi].bof;
+            fields.extend(quote! { #bof: Vec<u32>, });
+            prep.extend(quote! {
+                // The block of each unknown atom.
+                let #bof: Vec<u32> = #blk.iter().enumerate()
+                    .flat_map(|(b, &(_, l))| ::std::iter::repeat_n(b as u32, l as usize)).collect();
+            });
+            prep_fill.extend(quote! { #blk, #bof, });
+        } else {
+            st_init.extend(quote! {
+                for &a in &g.#unk {
+                    #st[a as usize] = (rng.next_u64() >> 63) as u8;
+                }
+            });
+            prep.extend(quote! {
+                let #unk: Vec<u32> = #ev.iter().enumerate()
+                    .filter(|(_, v)| **v == __rt::UNKNOWN).map(|(i, _)| i as u32).collect();
+            });
+        }
+        prep.extend(quote! {
+            let #uarg: Vec<[u32; #a]> = #unk.iter().map(|&i| __rt::decode(i as usize, &#dims)).collect();
+            let mut #pos = vec![u32::MAX; #ev.len()];
+            for (k, &i) in #unk.iter().enumerate() { #pos[i as usize] = k as u32; }
+            let #off = __total;
+            __total += #unk.len();
+            let #base = vec![0.0f64; #unk.len()];
+            let #hc = vec![0u8; #unk.len()];
+        });
+        prep_fill.extend(quote! { #unk, #uarg, #base, #hc, #pos, #off, });
+    }
+
+    /// The record fields of query predicate `pi`, filled when the records are packed (see
+    /// [`Gen::tables`]).
+    fn record_parts(&self, pi: usize, parts: &mut Parts) {
+        let Parts {
+            fields, prep_fill, ..
+        } = parts;
+        let p = &self.preds[pi];
+        let meta = &self.ids.preds[pi].meta;
+        let items = &self.ids.preds[pi].items;
+        let mty = &self.ids.preds[pi].mty;
+        let mpos = &self.ids.preds[pi].mpos;
+        fields.extend(quote! { #meta: Vec<#mty>, #items: Vec<u32>, #mpos: Vec<u32>, });
+        prep_fill.extend(quote! { #meta: Vec::new(), #items: Vec::new(), #mpos: Vec::new(), });
+        // Linear neighbours (see `__rt::LinearGroup`), filled when the records are
+        // packed.
+        let lbase = &self.ids.preds[pi].lbase;
+        fields.extend(quote! { #lbase: Vec<f64>, });
+        prep_fill.extend(quote! { #lbase: Vec::new(), });
+        if p.block.is_none() {
+            let lin = &self.ids.preds[pi].lin;
+            let lgrp = &self.ids.preds[pi].lgrp;
+            let lent = &self.ids.preds[pi].lent;
+            let lty = &self.ids.preds[pi].lty;
+            fields.extend(
+                quote! { #lin: Vec<#lty>, #lgrp: Vec<__rt::LinearGroup>, #lent: Vec<u32>, },
+            );
+            prep_fill.extend(quote! { #lin: Vec::new(), #lgrp: Vec::new(), #lent: Vec::new(), });
+        } else {
+            let nb = self.lin_partners(pi).len();
+            let lin = &self.ids.preds[pi].lin;
+            let lgrp = &self.ids.preds[pi].lgrp;
+            let lent = &self.ids.preds[pi].lent;
+            let lany = &self.ids.preds[pi].lany;
+            let lty = &self.ids.preds[pi].lty;
+            fields.extend(quote! {
+                #lin: Vec<#lty>, #lgrp: Vec<__rt::LinearGroup>, #lent: Vec<u32>, #lany: Vec<u8>,
+            });
+            prep_fill.extend(quote! {
+                #lin: Vec::new(), #lgrp: Vec::new(), #lent: Vec::new(), #lany: Vec::new(),
+            });
+            let agen = &self.ids.preds[pi].agen;
+            let bgen = &self.ids.preds[pi].bgen;
+            let pr = &self.ids.preds[pi].pr;
+            let pairs = &self.ids.preds[pi].pairs;
+            let pt = &self.ids.preds[pi].pt;
+            fields.extend(quote! {
+                #agen: Vec<u8>, #bgen: Vec<u8>, #pr: [Vec<u32>; #nb],
+                #pairs: [Vec<[u32; 3]>; #nb], #pt: Vec<f64>,
+            });
+            prep_fill.extend(quote! {
+                #agen: Vec::new(), #bgen: Vec::new(), #pr: Default::default(),
+                #pairs: Default::default(), #pt: Vec::new(),
+            });
+        }
+        if p.block.is_none() {
+            let sing = &self.ids.preds[pi].sing;
+            let th = &self.ids.preds[pi].th;
+            let k = self.soft_slots(pi).len();
+            fields.extend(quote! { #sing: Vec<u32>, #th: __rt::Thresholds<#k>, });
+            prep_fill.extend(quote! { #sing: Vec::new(), #th: Default::default(), });
+            let nq = self.lin_partners(pi).len();
+            let fast0 = &self.ids.preds[pi].fast0;
+            let fast1 = &self.ids.preds[pi].fast1;
+            let rest = &self.ids.preds[pi].rest;
+            fields.extend(quote! {
+                #fast0: Vec<(u32, u32)>, #fast1: [Vec<[u32; 3]>; #nq], #rest: Vec<u32>,
+            });
+            prep_fill.extend(quote! {
+                #fast0: Vec::new(), #fast1: Default::default(), #rest: Vec::new(),
+            });
+        }
+    }
+
+    /// Caches and constant parts, plan by plan: every grounding of every unknown atom either
+    /// folded into the atom's constant log-odds and hard flags, or cached (plain or aliasing).
+    fn caches(&self) -> TokenStream {
         let mut caches = TokenStream::new();
         for (pl, plan) in self.plans.iter().enumerate() {
             let c = &self.ids.plans[pl].c;
@@ -238,24 +299,19 @@ impl Gen<'_> {
                 }
             });
         }
-        // (assembled below with explicit parts; see `ground_impl`)
-        self.ground_impl(
-            fields, st_fields, st_init, st_from_ev, prep, prep_fill, caches, total,
-        )
+        caches
     }
 
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn ground_impl(
-        &self,
-        fields: TokenStream,
-        st_fields: TokenStream,
-        st_init: TokenStream,
-        st_from_ev: TokenStream,
-        prep: TokenStream,
-        prep_fill: TokenStream,
-        caches: TokenStream,
-        total: TokenStream,
-    ) -> TokenStream {
+    /// The assembled items: `__Ground`, `__State`, `__prepare`.
+    fn ground_impl(&self, parts: Parts, caches: TokenStream) -> TokenStream {
+        let Parts {
+            fields,
+            st_fields,
+            st_init,
+            st_from_ev,
+            prep,
+            prep_fill,
+        } = parts;
         let nd = self.doms.len();
         let sizes = self.doms.iter().enumerate().map(|(i, d)| {
             if d.is_enum {
@@ -278,7 +334,6 @@ impl Gen<'_> {
                 v
             })
             .collect();
-        let _ = total;
         let (clusters, any_fns) = self.cluster_parts();
         let tables = self.tables();
         let meta_defs = self.meta_defs();
