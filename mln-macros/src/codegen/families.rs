@@ -231,3 +231,29 @@ pub(super) fn collect_occs(f: &Formula, quantified: bool, out: &mut Vec<Occ>) {
         Formula::Exists(_, b) | Formula::Forall(_, b) => collect_occs(b, true, out),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn formulas_differing_in_constants_and_weights_share_one_form() {
+        let text = "object = {Fork, Knife, Plate}\nobject(c, object!)\nlong(c)\n\
+                    1.5 long(c) ^ object(c, Fork)\n-1.2 long(c) ^ object(c, Knife)\n\
+                    0.3 object(c, Plate)\n2 long(c) ^ object(c, Plate)\nlong(c) => object(c, Fork).\n";
+        let model = mln_syntax::parse_model(text, "t.mln", &Default::default()).expect("parses");
+        let forms = forms(&model);
+        // The three soft conjunctions are one family; the unit clause and the hard one alone.
+        assert_eq!(forms.len(), 3);
+        let fam = &forms[0];
+        assert!(matches!(fam.kind, Kind::SoftTable));
+        let m = fam.members.as_ref().expect("a family");
+        assert_eq!(m.consts, vec![vec![0], vec![1], vec![2]]);
+        assert_eq!(m.weights, vec![1.5, -1.2, 2.0]);
+        // The constant became a variable after the formula's own; the member index follows.
+        assert_eq!((m.pseudo.clone(), m.member), (vec![VarId(1)], VarId(2)));
+        assert_eq!(fam.occs.len(), 2);
+        assert!(matches!(forms[1].kind, Kind::Soft(w) if w == 0.3) && forms[1].members.is_none());
+        assert!(matches!(forms[2].kind, Kind::HardTrue));
+    }
+}

@@ -7,8 +7,11 @@ use super::*;
 pub(super) enum Step {
     /// Loop over the true atoms of guard `occ` matching the bound arguments.
     Index {
+        /// The guard's occurrence in the formula.
         occ: usize,
+        /// Its predicate.
         pred: usize,
+        /// The argument positions already bound (the index key, in position order).
         bound: Vec<usize>,
         /// (argument position, variable) of the arguments the index yields.
         yields: Vec<(usize, VarId)>,
@@ -21,11 +24,18 @@ pub(super) enum Step {
     Member { var: VarId },
 }
 
+/// How to enumerate the groundings of formula `f` that hold a given atom of `pred` at
+/// occurrence `k`.
 pub(super) struct Plan {
+    /// The compiled formula.
     pub(super) f: usize,
+    /// The occurrence (pre-order) of the target atom.
     pub(super) k: usize,
+    /// The target's predicate (a query predicate).
     pub(super) pred: usize,
+    /// The binding steps, outermost first.
     pub(super) steps: Vec<Step>,
+    /// The occurrences used as guards (indexes or checks): true in every enumerated grounding.
     pub(super) guards: Vec<usize>,
     /// Variables bound by steps, in order: a cached grounding stores their values.
     pub(super) loop_vars: Vec<VarId>,
@@ -35,6 +45,7 @@ pub(super) struct Plan {
 }
 
 impl Gen<'_> {
+    /// Plans every (formula, query position) and registers the join indexes they use.
     pub(super) fn plan_all(&mut self) {
         for f in 0..self.forms.len() {
             for k in 0..self.forms[f].occs.len() {
@@ -53,6 +64,9 @@ impl Gen<'_> {
         }
     }
 
+    /// The plan of occurrence `k` of formula `f`: the target's variables bound first, then
+    /// guards (closed-world atoms whose falsity fixes the formula) as checks once bound, else
+    /// the guard with the most bound arguments as an index, else a domain loop.
     pub(super) fn plan(&self, f: usize, k: usize) -> Plan {
         let form = &self.forms[f];
         let def = &form.def;
@@ -234,5 +248,86 @@ pub(super) fn fixed_when_false(f: &Formula, j: usize, counter: &mut usize) -> Op
             }
         }
         Formula::Exists(_, b) | Formula::Forall(_, b) => fixed_when_false(b, j, counter),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn gen_of(text: &str, query: &[&str]) -> Gen<'static> {
+        let model = mln_syntax::parse_model(text, "t.mln", &Default::default()).expect("parses");
+        let model: &'static Model = Box::leak(Box::new(model));
+        let query: Vec<String> = query.iter().map(|s| s.to_string()).collect();
+        Gen::new(model, &query).unwrap_or_else(|e| panic!("{e:?}"))
+    }
+
+    #[test]
+    fn a_closed_world_guard_becomes_an_index_and_the_rest_is_dynamic() {
+        let g = gen_of(
+            "Friends(person, person)\nSmokes(person)\nCancer(person)\n\
+             0.6 Smokes(x) => Cancer(x)\n1.5 Friends(x, y) => (Smokes(x) <=> Smokes(y))\n",
+            &["Smokes", "Cancer"],
+        );
+        // Two plans for the first formula, two for the second (`Friends` is evidence).
+        assert_eq!(g.plans.len(), 4);
+        let p = &g.plans[2];
+        assert_eq!((p.f, p.k, p.pred), (1, 1, 1));
+        // `x` comes from the target, `y` from the index of true `Friends(x, _)`.
+        match &p.steps[..] {
+            [
+                Step::Index {
+                    occ,
+                    pred,
+                    bound,
+                    yields,
+                },
+            ] => {
+                assert_eq!((*occ, *pred, bound.as_slice()), (0, 0, &[0][..]));
+                assert_eq!(yields, &[(1, VarId(1))]);
+            }
+            _ => panic!("one index step expected"),
+        }
+        assert_eq!(p.guards, vec![0]);
+        assert_eq!(p.loop_vars, vec![VarId(1)]);
+        assert!(p.dynamic);
+        assert!(g.indexes.contains(&(0, vec![0])) && g.indexes.contains(&(0, vec![1])));
+        // `Smokes(x) => Cancer(x)` at `Cancer`: no loop; still dynamic through `Smokes(x)`.
+        assert!(g.plans[1].steps.is_empty() && g.plans[1].dynamic);
+    }
+
+    #[test]
+    fn a_plan_without_another_query_atom_is_static_and_loops_over_domains() {
+        let g = gen_of(
+            "Near(item, item)\nHot(item)\n0.5 Hot(x) ^ Near(y, z)\n1.0 Hot(x) v Near(x, y)\n",
+            &["Hot"],
+        );
+        assert_eq!(g.plans.len(), 2);
+        // `Near(y, z)` fixes a conjunction when false: a guard, indexed with nothing bound.
+        assert!(matches!(&g.plans[0].steps[..], [Step::Index { bound, .. }] if bound.is_empty()));
+        // In a disjunction a false `Near` fixes nothing: `y` is a domain loop.
+        assert!(matches!(
+            &g.plans[1].steps[..],
+            [Step::Domain {
+                var: VarId(1),
+                dom: 0
+            }]
+        ));
+        assert!(g.plans.iter().all(|p| !p.dynamic));
+        assert!(g.soft_slots(0).is_empty() && g.dyn_plans(0).is_empty());
+    }
+
+    #[test]
+    fn the_guard_test_follows_the_connectives() {
+        let g = gen_of(
+            "A(t)\nB(t)\nC(t)\n1 A(x) ^ (B(x) v C(x))\n1 A(x) => B(x)\n1 !A(x) v B(x) <=> C(x)\n",
+            &["C"],
+        );
+        let f = |i: usize| &g.forms[i].def.formula;
+        assert_eq!(fixed_when_false(f(0), 0, &mut 0), Some(false));
+        assert_eq!(fixed_when_false(f(0), 1, &mut 0), None);
+        assert_eq!(fixed_when_false(f(1), 0, &mut 0), Some(true));
+        assert_eq!(fixed_when_false(f(1), 1, &mut 0), None);
+        assert_eq!(fixed_when_false(f(2), 0, &mut 0), None);
     }
 }
