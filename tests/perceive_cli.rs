@@ -183,3 +183,24 @@ fn dashed_values_and_misspelt_flags_are_reported_as_typed() {
         "{r}"
     );
 }
+
+#[test]
+fn no_segments_says_why_and_what_to_try() {
+    let dir = TempDir::new("perceive-empty");
+    let db = dir.path("milk.db");
+    // The lone carton: the plane found is its face, with nothing above it.
+    let out = perceive(&[data("milk.pcd").as_os_str(), "-o".as_ref(), db.as_os_str()]);
+    assert!(out.ok(), "{out}");
+    common::assert_warning(
+        &out,
+        "milk.pcd: no segments: the support plane has 8027 inliers",
+    );
+    common::assert_warning(
+        &out,
+        "smaller than a table top, and no point lies 1.5 to 100 cm above it",
+    );
+    common::assert_warning(&out, "use a capture that shows more of the table");
+    // A capture with objects says nothing of the kind.
+    let out = perceive(&[data("table_scene_mug_stereo_textured.pcd").as_os_str()]);
+    assert!(out.ok() && !out.stderr.contains("warning"), "{out}");
+}

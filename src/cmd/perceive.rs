@@ -93,6 +93,56 @@ fn parse_intrinsics(s: &str) -> Result<Intrinsics, String> {
     }
 }
 
+/// Why a capture gave no segment, and what to try: the support plane's size, and whether
+/// anything lay above it.
+fn no_segments(
+    name: &str,
+    cloud: &PointCloud,
+    seg: &vision::segment::Segmentation,
+    params: &vision::segment::SegmentParams,
+) -> String {
+    let plane = &seg.plane;
+    // Shoelace formula over the inliers' convex outline (in metres, in the plane).
+    let h = &plane.hull;
+    let area = (0..h.len())
+        .map(|i| {
+            let (a, b) = (h[i], h[(i + 1) % h.len()]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum::<f64>()
+        .abs()
+        / 2.0;
+    let share = 100.0 * plane.inliers.len() as f64 / cloud.valid_count().max(1) as f64;
+    // A table top is larger than a tenth of a square metre; a box's face is not.
+    let small = if area < 0.1 {
+        ", smaller than a table top"
+    } else {
+        ""
+    };
+    let support = format!(
+        "the support plane has {} inliers ({share:.0}% of the valid points) over {area:.2} m^2{small}",
+        plane.inliers.len()
+    );
+    if seg.candidates == 0 {
+        format!(
+            "{name}: no segments: {support}, and no point lies {:.1} to {:.0} cm above it, inside \
+             its outline and nearer than {:.1} m; if that plane is an object's face or a wall \
+             rather than the table, use a capture that shows more of the table around the objects",
+            params.min_height * 100.0,
+            params.max_height * 100.0,
+            params.max_range
+        )
+    } else {
+        format!(
+            "{name}: no segments: {support}; the {} points above it formed no segment of at least \
+             {} points lower than {:.0} cm; try --method euclidean",
+            seg.candidates,
+            params.min_segment,
+            params.max_object_height * 100.0
+        )
+    }
+}
+
 /// Runs `mlnc perceive`.
 pub fn run(args: &PerceiveArgs) -> ExitCode {
     report::finish(run_inner(args))
@@ -130,6 +180,9 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
     let t_read = t0.elapsed().as_secs_f64();
     let name = args.capture.display().to_string();
     let p = perceive(&cloud, &params).map_err(|e| format!("{name}: {e}"))?;
+    if p.segmentation.segments.is_empty() {
+        report::warning(no_segments(&name, &cloud, &p.segmentation, &params.segment));
+    }
     let ev = p.evidence(args.scene.as_deref());
     let db = ev.to_db(&name);
     let t1 = Instant::now();
