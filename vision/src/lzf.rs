@@ -1,4 +1,4 @@
-//! LZF decompression (the codec of PCD's `binary_compressed` data).
+//! LZF compression and decompression (the codec of PCD's `binary_compressed` data).
 
 /// Why LZF data could not be decoded.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -89,8 +89,63 @@ pub fn decompress(input: &[u8], expected: usize) -> Result<Vec<u8>, LzfError> {
     Ok(out)
 }
 
+/// Compresses `input` as LZF (liblzf's format: literal runs of up to 32 bytes and back
+/// references of 3 to 264 bytes up to 8 KiB back), found with a hash of the next three bytes.
+/// Deterministic: the same input gives the same bytes.
+pub fn compress(input: &[u8]) -> Vec<u8> {
+    const HASH_BITS: u32 = 14;
+    const MAX_OFFSET: usize = 1 << 13;
+    const MAX_MATCH: usize = 264;
+    let n = input.len();
+    let hash = |i: usize| {
+        let v = u32::from_le_bytes([input[i], input[i + 1], input[i + 2], 0]);
+        (v.wrapping_mul(2_654_435_761) >> (32 - HASH_BITS)) as usize
+    };
+    let mut table = vec![usize::MAX; 1 << HASH_BITS];
+    let mut out = Vec::with_capacity(n / 2 + 16);
+    let (mut lit, mut i) = (0usize, 0usize);
+    while i + 2 < n {
+        let h = hash(i);
+        let cand = table[h];
+        table[h] = i;
+        if cand == usize::MAX || i - cand > MAX_OFFSET || input[cand..cand + 3] != input[i..i + 3] {
+            i += 1;
+            continue;
+        }
+        let max = (n - i).min(MAX_MATCH);
+        let mut len = 3;
+        while len < max && input[cand + len] == input[i + len] {
+            len += 1;
+        }
+        push_literals(&mut out, &input[lit..i]);
+        let (code, off) = (len - 2, i - cand - 1);
+        if code < 7 {
+            out.push((code << 5 | off >> 8) as u8);
+        } else {
+            out.push((7 << 5 | off >> 8) as u8);
+            out.push((code - 7) as u8);
+        }
+        out.push(off as u8);
+        // Positions inside the match become candidates too (better ratios on repeated runs).
+        for j in i + 1..(i + len).min(n.saturating_sub(2)) {
+            table[hash(j)] = j;
+        }
+        i += len;
+        lit = i;
+    }
+    push_literals(&mut out, &input[lit..]);
+    out
+}
+
+fn push_literals(out: &mut Vec<u8>, bytes: &[u8]) {
+    for chunk in bytes.chunks(32) {
+        out.push((chunk.len() - 1) as u8);
+        out.extend_from_slice(chunk);
+    }
+}
+
 /// Compresses with literal runs only: valid LZF that any decoder reads, used by tests to make
-/// `binary_compressed` files (the writer itself emits `binary` and `ascii`).
+/// `binary_compressed` files without back references.
 pub fn compress_literal(input: &[u8]) -> Vec<u8> {
     let mut out = Vec::with_capacity(input.len() + input.len() / 32 + 1);
     for chunk in input.chunks(32) {
@@ -109,6 +164,18 @@ mod tests {
         let data: Vec<u8> = (0..1000u32).map(|i| (i * 7 % 251) as u8).collect();
         let c = compress_literal(&data);
         assert_eq!(decompress(&c, data.len()).unwrap(), data);
+    }
+
+    #[test]
+    fn compress_round_trips_and_shrinks_repeats() {
+        let mut data: Vec<u8> = (0..5000u32).map(|i| (i * 7 % 251) as u8).collect();
+        data.extend(std::iter::repeat_n(0x7f, 3000));
+        data.extend((0..2000u32).map(|i| (i % 3) as u8));
+        for len in [0, 1, 2, 3, 4, 40, data.len()] {
+            let c = compress(&data[..len]);
+            assert_eq!(decompress(&c, len).unwrap(), &data[..len], "length {len}");
+        }
+        assert!(compress(&data).len() < data.len() / 2);
     }
 
     #[test]

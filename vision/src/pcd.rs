@@ -2,7 +2,7 @@
 //!
 //! Reads `ascii`, `binary` and `binary_compressed` (LZF) data; fields `x y z`, `rgb`/`rgba`
 //! (packed in a float or a u32, low 24 bits), `normal_x normal_y normal_z` and `label`; every other
-//! field is skipped. Writes `ascii` and `binary`. Every malformed input is an error naming the
+//! field is skipped. Writes all three. Every malformed input is an error naming the
 //! file and the header line or point index: the reader never panics (see the proptest fuzzing in
 //! `tests/pcd_fuzz.rs`).
 
@@ -68,7 +68,7 @@ pub enum PcdFormat {
     Ascii,
     /// Packed little-endian records, point after point.
     Binary,
-    /// LZF-compressed, field after field (read only).
+    /// LZF-compressed, field after field.
     BinaryCompressed,
 }
 
@@ -663,8 +663,8 @@ fn decode_ascii(
 }
 
 /// Writes a cloud as PCD: fields `x y z`, then `rgb` (U 4), `normal_x normal_y normal_z` and
-/// `label` (U 4) when the cloud has them. `BinaryCompressed` is not written (falls back to
-/// `Binary`).
+/// `label` (U 4) when the cloud has them. `BinaryCompressed` stores the binary records field
+/// after field and LZF-compresses them (as PCL does).
 pub fn write_pcd(
     path: impl AsRef<Path>,
     cloud: &PointCloud,
@@ -705,7 +705,8 @@ pub fn pcd_bytes(cloud: &PointCloud, format: PcdFormat) -> Vec<u8> {
     let mut out = Vec::with_capacity(256 + n * k * 4);
     let fmt_name = match format {
         PcdFormat::Ascii => "ascii",
-        _ => "binary",
+        PcdFormat::Binary => "binary",
+        PcdFormat::BinaryCompressed => "binary_compressed",
     };
     let _ = write!(
         out,
@@ -723,6 +724,7 @@ pub fn pcd_bytes(cloud: &PointCloud, format: PcdFormat) -> Vec<u8> {
         v[6]
     );
     let packed = |c: &[u8; 3]| ((c[0] as u32) << 16) | ((c[1] as u32) << 8) | c[2] as u32;
+    let header_len = out.len();
     for i in 0..n {
         let p = cloud.points[i];
         match format {
@@ -775,6 +777,20 @@ pub fn pcd_bytes(cloud: &PointCloud, format: PcdFormat) -> Vec<u8> {
             }
         }
     }
+    if format == PcdFormat::BinaryCompressed {
+        // Records to columns: field f of point i moves from (i * k + f) * 4 to (f * n + i) * 4.
+        let records = out.split_off(header_len);
+        let mut cols = vec![0u8; records.len()];
+        for (i, rec) in records.chunks_exact(4 * k).enumerate() {
+            for (f, b) in rec.chunks_exact(4).enumerate() {
+                cols[(f * n + i) * 4..(f * n + i) * 4 + 4].copy_from_slice(b);
+            }
+        }
+        let comp = lzf::compress(&cols);
+        out.extend_from_slice(&(comp.len() as u32).to_le_bytes());
+        out.extend_from_slice(&(cols.len() as u32).to_le_bytes());
+        out.extend_from_slice(&comp);
+    }
     out
 }
 
@@ -810,9 +826,13 @@ mod tests {
     }
 
     #[test]
-    fn round_trip_binary_and_ascii() {
+    fn round_trip_binary_ascii_and_compressed() {
         let c = sample();
-        for f in [PcdFormat::Binary, PcdFormat::Ascii] {
+        for f in [
+            PcdFormat::Binary,
+            PcdFormat::Ascii,
+            PcdFormat::BinaryCompressed,
+        ] {
             let b = pcd_bytes(&c, f);
             let r = parse_pcd(&b, "mem").unwrap();
             same(&c, &r);
