@@ -1,0 +1,264 @@
+//! Records the scene corpus: `cargo run --release -p models --example record -- --out
+//! models/data --seed 1 [--scenes 60] [--clouds 1] [--by-predicate] [--png]`.
+//!
+//! Writes `decls.mln`, `scenes/<context>_<nnn>.db` (`--scenes` per context), `index.tsv` (one
+//! line per scene), `summary.md` (what vision made of the scenes) and, for the first
+//! `--clouds` scenes of each context, `clouds/<context>_<nnn>.pcd` (binary_compressed, truth in
+//! the `label` field; with `--png` also vision's picture of it). The same arguments give the
+//! same bytes.
+
+use models::record::{Recording, declarations};
+use models::{Context, Encoding, Kind, generate, record};
+use std::collections::BTreeMap;
+use std::fmt::Write;
+use std::path::PathBuf;
+use vision::PerceiveParams;
+use vision::pcd::{PcdFormat, write_pcd};
+
+struct Args {
+    out: PathBuf,
+    seed: u64,
+    scenes: usize,
+    clouds: usize,
+    encoding: Encoding,
+    png: bool,
+    params: PerceiveParams,
+}
+
+fn parse_args() -> Result<Args, String> {
+    let mut a = Args {
+        out: PathBuf::from("models/data"),
+        seed: 1,
+        scenes: 60,
+        clouds: 1,
+        encoding: Encoding::Object,
+        png: false,
+        params: PerceiveParams::default(),
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(flag) = it.next() {
+        let mut value = |f: &str| it.next().ok_or(format!("{f} needs a value"));
+        let number = |v: String, f: &str| {
+            v.parse::<u64>()
+                .map_err(|_| format!("{f} takes a number, not `{v}`"))
+        };
+        match flag.as_str() {
+            "--out" => a.out = PathBuf::from(value("--out")?),
+            "--seed" => a.seed = number(value("--seed")?, "--seed")?,
+            "--scenes" => a.scenes = number(value("--scenes")?, "--scenes")? as usize,
+            "--clouds" => a.clouds = number(value("--clouds")?, "--clouds")? as usize,
+            "--by-predicate" => a.encoding = Encoding::ByPredicate,
+            "--png" => a.png = true,
+            // Experiments only: the corpus is recorded with vision's defaults.
+            "--min-height" => {
+                let v = value("--min-height")?;
+                a.params.segment.min_height = v
+                    .parse()
+                    .map_err(|_| format!("--min-height takes metres, not `{v}`"))?;
+            }
+            "--plane-threshold" => {
+                let v = value("--plane-threshold")?;
+                a.params.segment.plane.threshold = v
+                    .parse()
+                    .map_err(|_| format!("--plane-threshold takes metres, not `{v}`"))?;
+            }
+            "--min-segment" => {
+                a.params.segment.min_segment =
+                    number(value("--min-segment")?, "--min-segment")? as usize;
+            }
+            _ => return Err(format!("unknown argument `{flag}`")),
+        }
+    }
+    Ok(a)
+}
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("record: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run() -> Result<(), String> {
+    let a = parse_args()?;
+    let io = |p: &PathBuf, e: std::io::Error| format!("{}: {e}", p.display());
+    let scenes_dir = a.out.join("scenes");
+    let clouds_dir = a.out.join("clouds");
+    for d in [&scenes_dir, &clouds_dir] {
+        std::fs::create_dir_all(d).map_err(|e| io(d, e))?;
+    }
+    let decls = a.out.join("decls.mln");
+    std::fs::write(&decls, declarations(a.encoding)).map_err(|e| io(&decls, e))?;
+    let mut index =
+        String::from("scene\tcontext\tdistance_m\tpitch_deg\tobjects\tsegments\tsegment_truth\n");
+    let mut all: Vec<Recording> = Vec::new();
+    for (c, context) in Context::ALL.iter().enumerate() {
+        for i in 0..a.scenes {
+            let name = format!("{}_{i:03}", context.name().to_lowercase());
+            let seed = models::scene::scene_seed(a.seed, *context, i);
+            let scene = generate(*context, seed);
+            let rec = record(&scene, seed, &format!("{name}.pcd"), a.encoding, &a.params);
+            let db = scenes_dir.join(format!("{name}.db"));
+            std::fs::write(&db, &rec.db).map_err(|e| io(&db, e))?;
+            if i < a.clouds {
+                let pcd = clouds_dir.join(format!("{name}.pcd"));
+                write_pcd(&pcd, &rec.cloud, PcdFormat::BinaryCompressed)
+                    .map_err(|e| e.to_string())?;
+                if let (true, Ok(p)) = (a.png, &rec.perception) {
+                    p.render(&rec.cloud)
+                        .save_png(clouds_dir.join(format!("{name}.png")))?;
+                }
+            }
+            let kinds = |ks: Vec<Kind>| ks.iter().map(|k| k.name()).collect::<Vec<_>>().join(",");
+            let _ = writeln!(
+                index,
+                "{name}\t{}\t{:.3}\t{:.1}\t{}\t{}\t{}",
+                context.name(),
+                scene.view[0],
+                scene.view[1],
+                kinds(scene.objects.iter().map(|o| o.kind).collect()),
+                rec.segments.len(),
+                kinds(rec.segments.iter().map(|s| s.kind).collect()),
+            );
+            eprint!("\r{} {}/{}", context.name(), i + 1, a.scenes);
+            all.push(rec);
+        }
+        let _ = c;
+        eprintln!();
+    }
+    let idx = a.out.join("index.tsv");
+    std::fs::write(&idx, index).map_err(|e| io(&idx, e))?;
+    let sum = a.out.join("summary.md");
+    std::fs::write(&sum, summary(&all)).map_err(|e| io(&sum, e))?;
+    Ok(())
+}
+
+/// What vision made of the scenes: segments against objects, per-class detection and how often
+/// each shape predicate fires.
+fn summary(all: &[Recording]) -> String {
+    let mut s = String::new();
+    let preds = ["hasCylinder", "hasCircle", "hasSphere", "hasPlane"];
+    let _ = writeln!(
+        s,
+        "# What vision makes of the recorded scenes\n\nGenerated by the record example; {} scenes.\n",
+        all.len()
+    );
+    let _ = writeln!(
+        s,
+        "| context | scenes | objects | segmented objects | segments | Other segments | objects split in several segments |\n|---|---|---|---|---|---|---|"
+    );
+    for c in Context::ALL {
+        let rs: Vec<&Recording> = all.iter().filter(|r| r.scene.context == c).collect();
+        let objects: usize = rs.iter().map(|r| r.scene.objects.len()).sum();
+        let mut found = 0;
+        let mut split = 0;
+        for r in &rs {
+            for o in 0..r.scene.objects.len() {
+                let n = r.segments.iter().filter(|t| t.object == Some(o)).count();
+                found += usize::from(n > 0);
+                split += usize::from(n > 1);
+            }
+        }
+        let segs: usize = rs.iter().map(|r| r.segments.len()).sum();
+        let other: usize = rs
+            .iter()
+            .flat_map(|r| &r.segments)
+            .filter(|t| t.kind == Kind::Other)
+            .count();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {objects} | {found} | {segs} | {other} | {split} |",
+            c.name(),
+            rs.len()
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nPer class: objects placed, segmented (some segment has a majority of its points), and the share of its segments on which each shape predicate fires.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| class | objects | segmented | segments | {} | none |\n|---|---|---|---|---|---|---|---|---|",
+        preds.join(" | ")
+    );
+    let mut placed: BTreeMap<Kind, (usize, usize)> = BTreeMap::new();
+    let mut fired: BTreeMap<Kind, (usize, [usize; 5])> = BTreeMap::new();
+    for r in all {
+        for (o, obj) in r.scene.objects.iter().enumerate() {
+            let e = placed.entry(obj.kind).or_default();
+            e.0 += 1;
+            e.1 += usize::from(r.segments.iter().any(|t| t.object == Some(o)));
+        }
+        let Ok(p) = &r.perception else { continue };
+        for (t, sh) in r.segments.iter().zip(&p.shapes) {
+            let e = fired.entry(t.kind).or_default();
+            e.0 += 1;
+            for (k, name) in preds.iter().enumerate() {
+                e.1[k] += usize::from(sh.predicates.contains(name));
+            }
+            e.1[4] += usize::from(sh.predicates.is_empty());
+        }
+    }
+    for k in Kind::ALL {
+        let (n, seg) = placed.get(&k).copied().unwrap_or_default();
+        let (m, f) = fired.get(&k).copied().unwrap_or_default();
+        if n == 0 && m == 0 {
+            continue;
+        }
+        let pct = |x: usize| {
+            if m == 0 {
+                "-".to_string()
+            } else {
+                format!("{:.0}%", 100.0 * x as f64 / m as f64)
+            }
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {n} | {seg} | {m} | {} | {} | {} | {} | {} |",
+            k.name(),
+            pct(f[0]),
+            pct(f[1]),
+            pct(f[2]),
+            pct(f[3]),
+            pct(f[4])
+        );
+    }
+    relations_summary(all, &mut s);
+    s
+}
+
+/// How often the relations the conventions imply come out of vision.
+fn relations_summary(all: &[Recording], s: &mut String) {
+    let mut pairs: BTreeMap<(&str, &str, &str), usize> = BTreeMap::new();
+    for r in all {
+        for line in r.db.lines() {
+            for rel in ["isLeftTo", "isAbove"] {
+                let Some(args) = line
+                    .strip_prefix(rel)
+                    .and_then(|x| x.strip_prefix('('))
+                    .and_then(|x| x.strip_suffix(')'))
+                else {
+                    continue;
+                };
+                let idx: Vec<usize> = args
+                    .split(", ")
+                    .filter_map(|a| a.strip_prefix("item")?.parse::<usize>().ok())
+                    .collect();
+                if let [a, b] = idx[..] {
+                    let ka = r.segments[a - 1].kind.name();
+                    let kb = r.segments[b - 1].kind.name();
+                    *pairs.entry((rel, ka, kb)).or_default() += 1;
+                }
+            }
+        }
+    }
+    let mut v: Vec<_> = pairs.into_iter().collect();
+    v.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    let _ = writeln!(
+        s,
+        "\nThe most frequent relations between true classes (relation(a, b): count over all scenes):\n"
+    );
+    for ((rel, a, b), n) in v.iter().take(20) {
+        let _ = writeln!(s, "- {rel}({a}, {b}): {n}");
+    }
+}
