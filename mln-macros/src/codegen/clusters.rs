@@ -8,7 +8,7 @@ impl Gen<'_> {
     pub(super) fn cluster_parts(&self) -> (TokenStream, TokenStream) {
         let mut links = TokenStream::new();
         for (pl, plan) in self.plans.iter().enumerate() {
-            if matches!(self.forms[plan.f].kind, Kind::Soft(_) | Kind::SoftTable) {
+            if !plan.dynamic || matches!(self.forms[plan.f].kind, Kind::Soft(_) | Kind::SoftTable) {
                 continue;
             }
             let c = &self.ids.plans[pl].c;

@@ -4,27 +4,25 @@
 use super::*;
 
 impl Gen<'_> {
-    /// The six functions of plan `pl` (see the module header).
+    /// The functions of plan `pl` (see the module header): all six for a plan whose
+    /// groundings can touch another unknown atom, only `__join_P` and `__eval_P` (what
+    /// `__prepare` folds with) for the others.
     pub(super) fn plan_fns(&self, pl: usize, plan: &Plan) -> TokenStream {
         let form = &self.forms[plan.f];
         let def = &form.def;
         let a = form.occs[plan.k].args.len();
         let join = &self.ids.plans[pl].join;
-        let dynf = &self.ids.plans[pl].dynf;
         let eval = &self.ids.plans[pl].eval;
-        let links_fn = &self.ids.plans[pl].links;
-        let evaln = &self.ids.plans[pl].evaln;
-        let aliasf = &self.ids.plans[pl].alias;
         let (check, binds, member_checks) = self.target_binds(plan);
         let nest = self.loop_nest(plan, self.join_emit(plan), &member_checks);
-        let dyn_expr = self.dyn_expr(plan);
         let item_binds = self.item_binds(plan);
-        let link_stmts = self.link_stmts(plan);
-        let alias_expr = self.alias_expr(plan);
         let mut counter = 0;
         let body = self.eval_expr(&def.formula, form, plan, &mut counter, false);
-        let mut counter = 0;
-        let body_plain = self.eval_expr(&def.formula, form, plan, &mut counter, true);
+        let dynamic = if plan.dynamic {
+            self.dynamic_fns(pl, plan, &binds, &item_binds)
+        } else {
+            quote! {}
+        };
         quote! {
             #[inline(always)]
             fn #join(g: &__Ground, a: &[u32; #a], sink: &mut impl FnMut(&[u32])) {
@@ -32,6 +30,37 @@ impl Gen<'_> {
                 #binds
                 #nest
             }
+            #dynamic
+            #[inline(always)]
+            fn #eval(g: &__Ground, st: &__State, a: &[u32; #a], item: &[u32], v: bool) -> bool {
+                #binds
+                #item_binds
+                #body
+            }
+        }
+    }
+
+    /// The functions of a dynamic plan that the sampler and the packing use: the dynamic test,
+    /// the links, the alias test and the plain evaluation.
+    fn dynamic_fns(
+        &self,
+        pl: usize,
+        plan: &Plan,
+        binds: &TokenStream,
+        item_binds: &TokenStream,
+    ) -> TokenStream {
+        let form = &self.forms[plan.f];
+        let a = form.occs[plan.k].args.len();
+        let dynf = &self.ids.plans[pl].dynf;
+        let links_fn = &self.ids.plans[pl].links;
+        let evaln = &self.ids.plans[pl].evaln;
+        let aliasf = &self.ids.plans[pl].alias;
+        let dyn_expr = self.dyn_expr(plan);
+        let link_stmts = self.link_stmts(plan);
+        let alias_expr = self.alias_expr(plan);
+        let mut counter = 0;
+        let body_plain = self.eval_expr(&form.def.formula, form, plan, &mut counter, true);
+        quote! {
             #[inline(always)]
             fn #dynf(g: &__Ground, a: &[u32; #a], item: &[u32]) -> bool {
                 #binds
@@ -57,12 +86,6 @@ impl Gen<'_> {
                 #binds
                 #item_binds
                 #body_plain
-            }
-            #[inline(always)]
-            fn #eval(g: &__Ground, st: &__State, a: &[u32; #a], item: &[u32], v: bool) -> bool {
-                #binds
-                #item_binds
-                #body
             }
         }
     }

@@ -48,7 +48,8 @@ impl Gen<'_> {
             prep.extend(quote! { let #name = __rt::build_index(&#ev, &#dims, &[#(#bound),*]); });
             prep_fill.extend(quote! { #name, });
         }
-        for (pl, _) in self.plans.iter().enumerate() {
+        // Only plans whose groundings can touch another unknown atom cache any.
+        for (pl, _) in self.plans.iter().enumerate().filter(|(_, p)| p.dynamic) {
             let c = &self.ids.plans[pl].c;
             let ca = &self.ids.plans[pl].ca;
             fields.extend(quote! { #c: __rt::Csr, #ca: __rt::Csr, });
@@ -268,6 +269,30 @@ impl Gen<'_> {
             let eval = &self.ids.plans[pl].eval;
             let w = plan.loop_vars.len();
             let fold = self.fold_const(plan, quote! { __base[i] }, quote! { __hc[i] });
+            if !plan.dynamic {
+                // Every grounding folds: no cache, no dynamic test.
+                caches.extend(quote! {
+                    {
+                        let mut __base = ::std::mem::take(&mut g.#base);
+                        let mut __hc = ::std::mem::take(&mut g.#hc);
+                        {
+                            let g = &g;
+                            let st = &__st0;
+                            for i in 0..g.#unk.len() {
+                                let a = &g.#uarg[i];
+                                #join(g, a, &mut |item: &[u32]| {
+                                    let t = #eval(g, st, a, item, true);
+                                    let f = #eval(g, st, a, item, false);
+                                    #fold
+                                });
+                            }
+                        }
+                        g.#base = __base;
+                        g.#hc = __hc;
+                    }
+                });
+                continue;
+            }
             caches.extend(quote! {
                 {
                     let mut __b = __rt::CsrBuilder::new(#w);

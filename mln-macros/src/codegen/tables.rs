@@ -38,7 +38,7 @@ impl Gen<'_> {
         let fill = self.fill(pi);
         let mut free = TokenStream::new();
         for (pl, plan) in self.plans.iter().enumerate() {
-            if plan.pred == pi {
+            if plan.pred == pi && plan.dynamic {
                 let c = &self.ids.plans[pl].c;
                 let ca = &self.ids.plans[pl].ca;
                 free.extend(quote! { g.#c = __rt::Csr::default(); g.#ca = __rt::Csr::default(); });
