@@ -1,0 +1,146 @@
+//! The draws of a generated sampler: single atoms (logistic, precomputed thresholds) and
+//! blocks (with memoised exponentials).
+
+use crate::rng::Rng;
+
+/// Resamples a single atom whose log-odds are `d` (energy with the atom true minus with it
+/// false): the same draw as the interpreted [`crate::GibbsChain`].
+#[inline(always)]
+pub fn draw_logistic(rng: &mut Rng, d: f64) -> bool {
+    rng.next_f64() * (1.0 + (-d).exp()) < 1.0
+}
+
+/// `P(true)` as a 64-bit threshold for [`draw_threshold`]: the precomputed form of
+/// [`draw_logistic`] for log-odds known in advance.
+pub fn threshold(d: f64) -> u64 {
+    let p = 1.0 / (1.0 + (-d).exp());
+    if p >= 1.0 {
+        u64::MAX
+    } else if p <= 0.0 || p.is_nan() {
+        0
+    } else {
+        (p * 18_446_744_073_709_551_616.0) as u64
+    }
+}
+
+/// True with the probability that `t` encodes (see [`threshold`]).
+#[inline(always)]
+pub fn draw_threshold(rng: &mut Rng, t: u64) -> bool {
+    rng.next_u64() < t
+}
+
+/// `P(true)` as a 32-bit threshold for [`draw_threshold32`] (resolution 2^-32: half the table
+/// memory of [`threshold`], which keeps the tables of large models in cache).
+pub fn threshold32(d: f64) -> u32 {
+    let p = 1.0 / (1.0 + (-d).exp());
+    if p.is_nan() || p <= 0.0 {
+        0
+    } else {
+        // Round to the nearest representable probability; 1 - 2^-32 stands for certainty.
+        (p * 4_294_967_296.0).round().min(u32::MAX as f64) as u32
+    }
+}
+
+/// True with the probability that `t` encodes (see [`threshold32`]): one 64-bit draw, whose
+/// high half is compared.
+#[inline(always)]
+pub fn draw_threshold32(rng: &mut Rng, t: u32) -> bool {
+    ((rng.next_u64() >> 32) as u32) < t
+}
+
+/// Picks one value of a block from per-value log-weights `energy` (`-inf` = infeasible);
+/// returns `None` when no value is feasible. Same scheme as the interpreted block update.
+pub fn draw_block(rng: &mut Rng, energy: &mut [f64]) -> Option<usize> {
+    let max = energy.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if max == f64::NEG_INFINITY {
+        return None;
+    }
+    let mut z = 0.0;
+    for e in energy.iter_mut() {
+        *e = (*e - max).exp();
+        z += *e;
+    }
+    pick_weighted(rng, energy, z)
+}
+
+/// [`draw_block`] with memoised exponentials: `memo` holds, per value, the last energy seen
+/// (as bits) and its `exp`, so a value whose energy did not change since the block's last update
+/// takes no `exp`. Unnormalised `exp`s are used while the largest energy lies within
+/// `[-600, 600]`; outside that range (or if `memo` is too short) this is [`draw_block`].
+#[inline]
+pub fn draw_block_memo(rng: &mut Rng, energy: &mut [f64], memo: &mut [[f64; 2]]) -> Option<usize> {
+    let max = energy.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !(-600.0..=600.0).contains(&max) || memo.len() < energy.len() {
+        return draw_block(rng, energy);
+    }
+    let mut z = 0.0;
+    for (e, m) in energy.iter_mut().zip(memo.iter_mut()) {
+        if e.to_bits() != m[0].to_bits() {
+            m[0] = *e;
+            m[1] = e.exp();
+        }
+        *e = m[1];
+        z += *e;
+    }
+    pick_weighted(rng, energy, z)
+}
+
+/// Draws index `i` with probability `weights[i] / z` (`z` the sum of the weights); `None` if
+/// every weight is 0.
+#[inline]
+fn pick_weighted(rng: &mut Rng, weights: &[f64], z: f64) -> Option<usize> {
+    let mut u = rng.next_f64() * z;
+    let mut pick = None;
+    for (i, &p) in weights.iter().enumerate() {
+        if p > 0.0 {
+            pick = Some(i);
+            if u < p {
+                break;
+            }
+            u -= p;
+        }
+    }
+    pick
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn block_memo_draws_like_block() {
+        // Frequencies of the memoised draw (the memo reused across calls, values changing
+        // between them) match the block's probabilities; -inf values are never drawn.
+        let mut rng = Rng::new(5);
+        let mut memo = vec![[0.0, 1.0]; 3];
+        let mut hits = [[0u32; 3]; 2];
+        for k in 0..40_000 {
+            let e = if k % 2 == 0 {
+                [0.0, 1.0, f64::NEG_INFINITY]
+            } else {
+                [2.0, 0.0, 0.5]
+            };
+            let mut s = e;
+            let j = draw_block_memo(&mut rng, &mut s, &mut memo).unwrap();
+            hits[k % 2][j] += 1;
+        }
+        let p1 = 1.0 / (1.0 + 1f64.exp());
+        assert!((hits[0][0] as f64 / 20_000.0 - p1).abs() < 0.02);
+        assert_eq!(hits[0][2], 0);
+        let z = 2f64.exp() + 1.0 + 0.5f64.exp();
+        assert!((hits[1][0] as f64 / 20_000.0 - 2f64.exp() / z).abs() < 0.02);
+        // Out of the memo's range: the plain draw.
+        let mut s = [1000.0, f64::NEG_INFINITY];
+        assert_eq!(draw_block_memo(&mut rng, &mut s, &mut memo), Some(0));
+        let mut s = [f64::NEG_INFINITY; 2];
+        assert_eq!(draw_block_memo(&mut rng, &mut s, &mut memo), None);
+    }
+
+    #[test]
+    fn thresholds() {
+        assert_eq!(threshold(f64::INFINITY), u64::MAX);
+        assert_eq!(threshold(f64::NEG_INFINITY), 0);
+        let t = threshold(0.0);
+        assert!((t as f64 / 2f64.powi(64) - 0.5).abs() < 1e-12);
+    }
+}

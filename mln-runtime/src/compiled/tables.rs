@@ -1,0 +1,340 @@
+//! The precomputed tables of a generated sampler: threshold tables, linear neighbour groups
+//! and pairwise energy tables between blocks.
+
+use super::threshold32;
+use std::collections::HashMap;
+
+/// Most table entries one atom may have in a [`Thresholds`] table; atoms with more use
+/// [`draw_logistic`](super::draw_logistic).
+pub const MAX_THRESHOLDS_PER_ATOM: usize = 4096;
+
+/// Most table entries in all (4 bytes each).
+pub const MAX_THRESHOLDS: usize = 1 << 24;
+
+/// Precomputed draws: a compiled model knows every log-odds an atom can have.
+///
+/// A *full* table serves an atom with generic groundings: its log-odds are
+/// `base + sum_f w_f * n_f`, where `n_f`, the net count of formula `f`'s groundings made true by
+/// the atom, lies in `-cnt_f..=cnt_f` (`cnt_f` = its cached dynamic groundings of `f`), and the
+/// table holds [`threshold32`] of each combination. An atom whose groundings are all linear
+/// gets a *compact* table over its neighbour groups instead ([`LinearPacker::pack_table`]).
+/// Either way an update is one lookup against one random draw.
+#[derive(Clone, Debug, Default)]
+pub struct Thresholds<const K: usize> {
+    /// The thresholds of every atom, atom after atom.
+    pub table: Vec<u32>,
+}
+
+impl<const K: usize> Thresholds<K> {
+    /// The strides of a full table for dynamic grounding counts `cnt`, or all zero when the
+    /// table would exceed [`MAX_THRESHOLDS_PER_ATOM`].
+    pub fn strides(cnt: &[u32; K]) -> [u32; K] {
+        let mut stride = [0u32; K];
+        let mut size = 1usize;
+        for f in 0..K {
+            stride[f] = size as u32;
+            size = size.saturating_mul(2 * cnt[f] as usize + 1);
+            if size > MAX_THRESHOLDS_PER_ATOM {
+                return [0; K];
+            }
+        }
+        stride
+    }
+
+    /// Appends the full table of an atom with constant log-odds `base`, dynamic grounding
+    /// counts `cnt` and formula weights `w`; returns the entry of `n = 0`, or `u32::MAX` when
+    /// the table would be too large (the atom then draws with [`draw_logistic`](super::draw_logistic)).
+    pub fn push_full(&mut self, base: f64, cnt: &[u32; K], w: &[f64; K]) -> u32 {
+        let mut size = 1usize;
+        for c in cnt {
+            size = size.saturating_mul(2 * *c as usize + 1);
+        }
+        if size > MAX_THRESHOLDS_PER_ATOM || self.table.len() + size > MAX_THRESHOLDS {
+            return u32::MAX;
+        }
+        let stride = Self::strides(cnt);
+        let start = self.table.len();
+        let mut zero = start;
+        for f in 0..K {
+            zero += cnt[f] as usize * stride[f] as usize;
+        }
+        for e in 0..size {
+            let mut d = base;
+            let mut r = e;
+            for f in 0..K {
+                let m = 2 * cnt[f] as usize + 1;
+                let n = (r % m) as f64 - cnt[f] as f64;
+                r /= m;
+                d += w[f] * n;
+            }
+            self.table.push(threshold32(d));
+        }
+        zero as u32
+    }
+}
+
+/// A run of an atom's *linear* neighbours that move its conditional by the same amount.
+///
+/// A cached grounding whose only other unknown atom is `u` contributes `a + b * u` to the net
+/// count of its formula (`a`, `b` found by evaluating it with `u` false and true), so the
+/// atom's log-odds are a constant plus a sum of neighbour bits times effects. Neighbours with
+/// equal effects share a group: an update sums their bytes, then multiplies once.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LinearGroup {
+    /// End of the group's neighbours in the entry list (it starts where the previous ends).
+    pub end: u32,
+    /// Effect of one true neighbour on the threshold-table index.
+    pub ie: i32,
+    /// Effect of one true neighbour on the log-odds.
+    pub we: f64,
+}
+
+/// Collects one atom's linear terms while `__prepare` walks its groundings, then packs them
+/// into [`LinearGroup`]s: terms on the same neighbour merged, neighbours grouped by effect.
+#[derive(Clone, Debug, Default)]
+pub struct LinearPacker {
+    /// `(partner predicate slot, neighbour's dense index, index effect, log-odds effect)`.
+    terms: Vec<(u32, u32, i64, f64)>,
+}
+
+impl LinearPacker {
+    /// A term: neighbour `idx` of partner slot `qk` moves the table index by `ie` and the
+    /// log-odds by `we` when true.
+    #[inline]
+    pub fn push(&mut self, qk: usize, idx: usize, ie: i64, we: f64) {
+        self.terms.push((qk as u32, idx as u32, ie, we));
+    }
+
+    /// Appends the atom's groups and entries; returns, per partner slot, where its groups
+    /// start in `groups`, and where they end (`NQ1` = slots + 1). Index effects are bounded
+    /// by the atom's table size ([`MAX_THRESHOLDS_PER_ATOM`]), so they fit an `i32`.
+    pub fn pack<const NQ1: usize>(
+        &mut self,
+        groups: &mut Vec<LinearGroup>,
+        entries: &mut Vec<u32>,
+    ) -> [u32; NQ1] {
+        self.terms.sort_unstable_by_key(|t| (t.0, t.1));
+        let mut merged: Vec<(u32, u32, i64, f64)> = Vec::with_capacity(self.terms.len());
+        for &t in &self.terms {
+            match merged.last_mut() {
+                Some(m) if m.0 == t.0 && m.1 == t.1 => {
+                    m.2 += t.2;
+                    m.3 += t.3;
+                }
+                _ => merged.push(t),
+            }
+        }
+        self.terms.clear();
+        merged.retain(|t| t.2 != 0 || t.3 != 0.0);
+        // Equal effects next to each other, neighbours in memory order within a group.
+        merged.sort_unstable_by_key(|t| (t.0, t.2, t.3.to_bits(), t.1));
+        let mut lr = [0u32; NQ1];
+        let mut slot = 0usize;
+        lr[0] = groups.len() as u32;
+        for (k, t) in merged.iter().enumerate() {
+            while slot < t.0 as usize {
+                slot += 1;
+                lr[slot] = groups.len() as u32;
+            }
+            entries.push(t.1);
+            let last = merged.get(k + 1);
+            if last.is_none_or(|n| (n.0, n.2, n.3.to_bits()) != (t.0, t.2, t.3.to_bits())) {
+                groups.push(LinearGroup {
+                    end: entries.len() as u32,
+                    ie: i32::try_from(t.2).expect("threshold index effects fit in i32"),
+                    we: t.3,
+                });
+            }
+        }
+        while slot + 1 < NQ1 {
+            slot += 1;
+            lr[slot] = groups.len() as u32;
+        }
+        lr
+    }
+}
+
+impl LinearPacker {
+    /// Like [`LinearPacker::pack`] for an atom whose groundings are all linear, with
+    /// constant log-odds `base`: neighbours grouped by log-odds effect, and a compact table
+    /// appended to `table` with one entry per combination of true neighbours per group (the
+    /// groups' `ie` become its strides). Returns the group ranges and the table start, or
+    /// `u32::MAX` when the table would be too large (then the draw uses the `we` sums).
+    pub fn pack_table<const NQ1: usize>(
+        &mut self,
+        base: f64,
+        groups: &mut Vec<LinearGroup>,
+        entries: &mut Vec<u32>,
+        table: &mut Vec<u32>,
+    ) -> ([u32; NQ1], u32) {
+        for t in &mut self.terms {
+            t.2 = 0;
+        }
+        let first = groups.len();
+        let first_entry = entries.len() as u32;
+        let lr = self.pack::<NQ1>(groups, entries);
+        let mut size = 1usize;
+        let mut start = first_entry;
+        for g in &groups[first..] {
+            size = size.saturating_mul((g.end - start) as usize + 1);
+            start = g.end;
+        }
+        if size > MAX_THRESHOLDS_PER_ATOM || table.len() + size > MAX_THRESHOLDS {
+            return (lr, u32::MAX);
+        }
+        let mut stride = 1usize;
+        let mut radix = Vec::with_capacity(groups.len() - first);
+        let mut start = first_entry;
+        for g in &mut groups[first..] {
+            g.ie = stride as i32;
+            let m = (g.end - start) as usize + 1;
+            radix.push((m, g.we));
+            stride *= m;
+            start = g.end;
+        }
+        let zero = table.len() as u32;
+        for e in 0..size {
+            let mut d = base;
+            let mut r = e;
+            for &(m, we) in &radix {
+                d += we * (r % m) as f64;
+                r /= m;
+            }
+            table.push(threshold32(d));
+        }
+        (lr, zero)
+    }
+}
+
+/// Pairwise energy tables between `!` blocks, shared when equal.
+///
+/// For a block atom whose grounding's only other unknown atom lies in another block `d`, the
+/// contribution depends only on which value of `d` is true: a table `rows(d) x cols(own)` of
+/// log-odds, added column-wise in one pass per neighbour block. Blocks with the same evidence
+/// pattern get equal tables, stored once in `pool`.
+#[derive(Clone, Debug, Default)]
+pub struct PairTables {
+    /// The tables, row-major (`row` = the neighbour block's true value).
+    pub pool: Vec<f64>,
+    index: HashMap<Vec<u64>, u32>,
+    /// The current block's tables being filled: `(slot, neighbour block) -> (neighbour's
+    /// first unknown atom, rows, table)`.
+    pending: std::collections::BTreeMap<(u32, u32), (u32, u32, Vec<f64>)>,
+}
+
+impl PairTables {
+    /// Adds `w` at (`row`, `col`) of the current block's table with neighbour block `d` of
+    /// partner slot `qk` (`d` starts at unknown atom `s0`, has `rows` values; the current
+    /// block has `cols`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn add(
+        &mut self,
+        qk: usize,
+        d: u32,
+        s0: u32,
+        rows: u32,
+        cols: u32,
+        row: u32,
+        col: u32,
+        w: f64,
+    ) {
+        let e = self
+            .pending
+            .entry((qk as u32, d))
+            .or_insert_with(|| (s0, rows, vec![0.0; (rows * cols) as usize]));
+        e.2[(row * cols + col) as usize] += w;
+    }
+
+    /// Closes the current block: appends `(neighbour block, its first unknown atom, table
+    /// offset)` to `out[slot]`, in neighbour order.
+    pub fn flush(&mut self, cols: u32, out: &mut [Vec<[u32; 3]>]) {
+        for ((qk, d), (s0, rows, t)) in std::mem::take(&mut self.pending) {
+            if t.iter().all(|&x| x == 0.0) {
+                continue;
+            }
+            let mut key: Vec<u64> = vec![rows as u64, cols as u64];
+            key.extend(t.iter().map(|x| x.to_bits()));
+            let pool = &mut self.pool;
+            let tid = *self.index.entry(key).or_insert_with(|| {
+                let at = pool.len() as u32;
+                pool.extend_from_slice(&t);
+                at
+            });
+            out[qk as usize].push([d, s0, tid]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linear_terms_merge_and_group_by_effect() {
+        let mut p = LinearPacker::default();
+        // Slot 0: neighbour 7 twice (merged to effect 2), 3 and 9 with effect 1 (one group);
+        // a term cancelled to zero is dropped. Slot 1: neighbour 4.
+        p.push(0, 7, 1, 0.5);
+        p.push(0, 9, 1, 0.5);
+        p.push(0, 7, 1, 0.5);
+        p.push(0, 3, 1, 0.5);
+        p.push(1, 4, -2, -1.0);
+        p.push(0, 5, 1, 0.5);
+        p.push(0, 5, -1, -0.5);
+        let (mut groups, mut entries) = (Vec::new(), Vec::new());
+        let lr = p.pack::<3>(&mut groups, &mut entries);
+        assert_eq!(lr, [0, 2, 3]);
+        assert_eq!(entries, [3, 9, 7, 4]);
+        let g: Vec<(u32, i32, f64)> = groups.iter().map(|g| (g.end, g.ie, g.we)).collect();
+        assert_eq!(g, [(2, 1, 0.5), (3, 2, 1.0), (4, -2, -1.0)]);
+        // The packer is empty again for the next atom.
+        let lr = p.pack::<3>(&mut groups, &mut entries);
+        assert_eq!(lr, [3, 3, 3]);
+    }
+
+    #[test]
+    fn compact_table_holds_every_combination() {
+        let mut p = LinearPacker::default();
+        p.push(0, 1, 0, 0.7);
+        p.push(0, 2, 0, 0.7);
+        p.push(1, 0, 0, -1.3);
+        let (mut groups, mut entries, mut table) = (Vec::new(), Vec::new(), vec![9u32]);
+        let (lr, zero) = p.pack_table::<3>(0.25, &mut groups, &mut entries, &mut table);
+        assert_eq!((lr, zero), ([0, 1, 2], 1));
+        assert_eq!(table.len(), 1 + 3 * 2);
+        // Every state of the neighbours: the table entry the update computes is the
+        // threshold of the log-odds summed directly.
+        for bits in 0..8u32 {
+            let v = [0, bits & 1, (bits >> 1) & 1, bits >> 2];
+            let (n0, n1) = (v[1] + v[2], v[3]);
+            let idx = zero as i32 + groups[0].ie * n0 as i32 + groups[1].ie * n1 as i32;
+            let d = 0.25 + 0.7 * n0 as f64 - 1.3 * n1 as f64;
+            assert_eq!(table[idx as usize], threshold32(d));
+        }
+        // Too many combinations: no table, and the log-odds effects stay.
+        let mut p = LinearPacker::default();
+        for i in 1..14 {
+            p.push(0, i, 0, i as f64);
+        }
+        let (_, zero) = p.pack_table::<2>(0.0, &mut groups, &mut entries, &mut table);
+        assert_eq!(zero, u32::MAX);
+    }
+
+    #[test]
+    fn pair_tables_are_stored_once() {
+        let mut t = PairTables::default();
+        let mut out = vec![Vec::new(), Vec::new()];
+        for block in 0..2 {
+            t.add(0, 5 + block, 10, 2, 3, 1, 2, 0.5);
+            t.add(1, 1, 0, 2, 3, 0, 0, -1.0);
+            t.add(1, 2, 2, 2, 3, 0, 0, 0.0);
+            t.flush(3, &mut out);
+        }
+        // Equal tables share an offset; an all-zero table is left out.
+        assert_eq!(out[0], [[5, 10, 0], [6, 10, 0]]);
+        assert_eq!(out[1], [[1, 0, 6], [1, 0, 6]]);
+        assert_eq!(t.pool.len(), 12);
+        assert_eq!(t.pool[5], 0.5);
+        assert_eq!(t.pool[6], -1.0);
+    }
+}
