@@ -97,50 +97,30 @@ impl Gen<'_> {
                 #set_arms
                 unreachable!()
             }
-            /// Resamples (or with `greedy`, maximises) the atoms of each hard cluster jointly:
-            /// their `2^k` states in Gray-code order, infeasible states excluded.
-            fn __clusters(g: &__Ground, st: &mut __State, scratch: &mut [f64], rng: &mut ::mln_runtime::Rng, greedy: bool) -> bool {
-                let mut changed = false;
-                for atoms in &g.clusters {
-                    let k = atoms.len();
-                    let feasible = |st: &__State| atoms.iter().all(|&a| {
-                        let (_, h) = __delta_any(g, st, a as usize);
-                        h & (if __get_any(g, st, a as usize) { 1 } else { 2 }) == 0
-                    });
-                    let mut energy = 0.0;
-                    let mut mask = 0usize;
-                    scratch[0] = if feasible(st) { 0.0 } else { f64::NEG_INFINITY };
-                    for i in 1..1usize << k {
-                        let j = i.trailing_zeros() as usize;
-                        let a = atoms[j] as usize;
-                        let (d, _) = __delta_any(g, st, a);
-                        let cur = __get_any(g, st, a);
-                        energy += if cur { -d } else { d };
-                        __set_any(g, st, a, !cur);
-                        mask ^= 1 << j;
-                        scratch[mask] = if feasible(st) { energy } else { f64::NEG_INFINITY };
-                    }
-                    let e = &mut scratch[..1usize << k];
-                    let pick = if greedy {
-                        let mut best: Option<usize> = None;
-                        for m in 0..e.len() {
-                            if e[m] > f64::NEG_INFINITY && best.is_none_or(|b| e[m] > e[b]) { best = Some(m); }
-                        }
-                        best.unwrap_or(0)
-                    } else {
-                        __rt::draw_block(rng, e).unwrap_or(0)
-                    };
-                    if pick != 0 { changed = true; }
-                    let mut diff = mask ^ pick;
-                    while diff != 0 {
-                        let j = diff.trailing_zeros() as usize;
-                        let a = atoms[j] as usize;
-                        let cur = __get_any(g, st, a);
-                        __set_any(g, st, a, !cur);
-                        diff &= diff - 1;
-                    }
+            /// The chain state as the runtime's joint update of hard clusters sees it (atoms by
+            /// global id).
+            struct __Joint<'a> { g: &'a __Ground, st: &'a mut __State }
+            impl __rt::JointAtoms for __Joint<'_> {
+                #[inline]
+                fn log_odds(&mut self, a: u32) -> f64 { __delta_any(self.g, self.st, a as usize).0 }
+                #[inline]
+                fn value(&self, a: u32) -> bool { __get_any(self.g, self.st, a as usize) }
+                #[inline]
+                fn flip(&mut self, a: u32) {
+                    let cur = __get_any(self.g, self.st, a as usize);
+                    __set_any(self.g, self.st, a as usize, !cur);
                 }
-                changed
+                #[inline]
+                fn feasible(&self, atoms: &[u32]) -> bool {
+                    atoms.iter().all(|&a| {
+                        let (_, h) = __delta_any(self.g, self.st, a as usize);
+                        h & (if __get_any(self.g, self.st, a as usize) { 1 } else { 2 }) == 0
+                    })
+                }
+            }
+            /// Resamples (or with `greedy`, maximises) the atoms of each hard cluster jointly.
+            fn __clusters(g: &__Ground, st: &mut __State, scratch: &mut [f64], rng: &mut ::mln_runtime::Rng, greedy: bool) -> bool {
+                __rt::resample_clusters(&mut __Joint { g, st }, &g.clusters, scratch, rng, greedy)
             }
         };
         (clusters, any_fns)

@@ -80,13 +80,7 @@ impl Gen<'_> {
             .collect();
         let block_update = |greedy: bool| {
             let pick = if greedy {
-                quote! {
-                    let mut best: Option<usize> = None;
-                    for j in 0..l {
-                        if e[j] > f64::NEG_INFINITY && best.is_none_or(|b| e[j] > e[b]) { best = Some(j); }
-                    }
-                    best
-                }
+                quote! { __rt::argmax_feasible(e) }
             } else {
                 quote! { __rt::draw_block_memo(rng, e, memo.get_mut(g.#off + s0..g.#off + s0 + l).unwrap_or_default()) }
             };

@@ -63,6 +63,19 @@ pub fn draw_block(rng: &mut Rng, energy: &mut [f64]) -> Option<usize> {
     pick_weighted(rng, energy, z)
 }
 
+/// The first index of the largest value of `energy` that is not `-inf` (the most probable value of
+/// a block, state of a cluster); `None` when every value is `-inf` (infeasible).
+#[inline]
+pub fn argmax_feasible(energy: &[f64]) -> Option<usize> {
+    let mut best: Option<usize> = None;
+    for (j, &e) in energy.iter().enumerate() {
+        if e > f64::NEG_INFINITY && best.is_none_or(|b| e > energy[b]) {
+            best = Some(j);
+        }
+    }
+    best
+}
+
 /// [`draw_block`] with memoised exponentials: `memo` holds, per value, the last energy seen
 /// (as bits) and its `exp`, so a value whose energy did not change since the block's last update
 /// takes no `exp`. Unnormalised `exp`s are used while the largest energy lies within
