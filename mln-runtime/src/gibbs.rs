@@ -3,6 +3,7 @@
 //! factors (found by WalkSAT).
 
 use crate::chains::{Chain, GibbsConfig, Marginals, Progress, run_chains};
+use crate::compiled::{JointAtoms, resample_cluster};
 use crate::error::InferenceError;
 use crate::maxwalksat::hard_satisfying_state;
 use crate::network::{AtomId, GroundNetwork};
@@ -105,57 +106,16 @@ impl<'n> GibbsChain<'n> {
         }
     }
 
-    /// Resamples the atoms of cluster `c` jointly: visits its `2^k` states in Gray-code order,
-    /// keeping the soft log-weight and the number of violated hard factors incrementally, then
-    /// moves to a state drawn from the exact conditional.
+    /// Resamples the atoms of cluster `c` jointly (the one implementation generated samplers
+    /// use too, [`crate::compiled::resample_cluster`]): visits its `2^k` states in Gray-code
+    /// order, counting violated hard factors incrementally, then moves to a state drawn from
+    /// the exact conditional.
     pub fn update_cluster(&mut self, c: usize, rng: &mut Rng) {
-        let atoms = std::mem::take(&mut self.clusters[c]);
-        let k = atoms.len();
-        let w = &self.st.net.weight;
-        let mut energy = 0.0;
-        let mut hard = 0i32;
-        let mut max = 0.0f64;
-        // scratch[mask]: log-weight of the state that flips the atoms in `mask`.
-        self.scratch[0] = 0.0;
-        let mut mask = 0usize;
-        for i in 1..1usize << k {
-            let j = i.trailing_zeros() as usize;
-            let a = atoms[j];
-            let (d, _, _) = self.st.delta(a);
-            energy += if self.st.value[a as usize] { -d } else { d };
-            self.st.flip_with(a, |f, sat| {
-                if w[f as usize] == f64::INFINITY {
-                    hard += if sat { -1 } else { 1 };
-                }
-            });
-            mask ^= 1 << j;
-            let e = if hard == 0 { energy } else { f64::NEG_INFINITY };
-            self.scratch[mask] = e;
-            max = max.max(e);
-        }
-        let mut z = 0.0;
-        for e in &mut self.scratch[..1 << k] {
-            *e = (*e - max).exp();
-            z += *e;
-        }
-        let mut u = rng.next_f64() * z;
-        let mut pick = 0;
-        for (m, &p) in self.scratch[..1 << k].iter().enumerate() {
-            if p > 0.0 {
-                pick = m;
-                if u < p {
-                    break;
-                }
-                u -= p;
-            }
-        }
-        let mut diff = mask ^ pick;
-        while diff != 0 {
-            let j = diff.trailing_zeros() as usize;
-            self.st.flip(atoms[j]);
-            diff &= diff - 1;
-        }
-        self.clusters[c] = atoms;
+        let mut joint = Joint {
+            st: &mut self.st,
+            hard: 0,
+        };
+        resample_cluster(&mut joint, &self.clusters[c], &mut self.scratch, rng, false);
     }
 
     /// Resamples which atom of block `b` is true.
@@ -220,6 +180,34 @@ impl<'n> GibbsChain<'n> {
         };
         self.st.flip(on);
         self.st.block_true[b] = on;
+    }
+}
+
+/// A chain's state as [`crate::compiled::resample_cluster`] sees it: `hard` counts the hard
+/// factors broken since the (feasible) start of the cluster's update.
+struct Joint<'s, 'n> {
+    st: &'s mut State<'n>,
+    hard: i32,
+}
+
+impl JointAtoms for Joint<'_, '_> {
+    fn log_odds(&mut self, a: u32) -> f64 {
+        self.st.delta(a).0
+    }
+    fn value(&self, a: u32) -> bool {
+        self.st.value[a as usize]
+    }
+    fn flip(&mut self, a: u32) {
+        let w = &self.st.net.weight;
+        let hard = &mut self.hard;
+        self.st.flip_with(a, |f, sat| {
+            if w[f as usize] == f64::INFINITY {
+                *hard += if sat { -1 } else { 1 };
+            }
+        });
+    }
+    fn feasible(&self, _: &[u32]) -> bool {
+        self.hard == 0
     }
 }
 
