@@ -171,12 +171,17 @@ fn database(
         } else {
             items.join(" ")
         };
+        // Range from the camera to the footprint's centre at half height (vision segments
+        // nothing beyond 1.5 m).
+        let (c, _, _) = obj.footprint();
+        let mid = vision::geom::V3::new(c[0], c[1], obj.pos.z + 0.5 * obj.shape.top());
         let _ = writeln!(
             s,
-            "// object {o}: {} at ({:.2}, {:.2}), {} points measured: {seen}",
+            "// object {o}: {} at ({:.2}, {:.2}), {:.2} m from the camera, {} points measured: {seen}",
             obj.kind.name(),
             obj.pos.x,
             obj.pos.y,
+            (mid - scene.camera.position).norm(),
             visible[o]
         );
     }

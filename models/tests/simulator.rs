@@ -256,6 +256,9 @@ fn the_committed_corpus_is_reproduced() {
     let committed = std::fs::read_to_string(data.join("scenes/table_000.db")).unwrap();
     assert_eq!(rec.db, committed, "scenes/table_000.db is stale");
     let pcd = std::fs::read(data.join("clouds/table_000.pcd")).unwrap();
+    let back = vision::pcd::parse_pcd(&pcd, "table_000.pcd").expect("vision reads the cloud");
+    assert_eq!((back.width, back.height), (640, 480));
+    assert_eq!(back.labels, rec.cloud.labels);
     assert!(
         pcd == pcd_bytes(&rec.cloud, PcdFormat::BinaryCompressed),
         "clouds/table_000.pcd is stale"

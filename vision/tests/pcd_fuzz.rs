@@ -140,7 +140,7 @@ proptest! {
         if labels {
             c.labels = Some((0..n as u32).collect());
         }
-        for f in [PcdFormat::Binary, PcdFormat::Ascii] {
+        for f in [PcdFormat::Binary, PcdFormat::Ascii, PcdFormat::BinaryCompressed] {
             let back = parse_pcd(&pcd_bytes(&c, f), "rt.pcd").unwrap();
             prop_assert_eq!(back.len(), n);
             prop_assert_eq!(&back.colors, &c.colors);
