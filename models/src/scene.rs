@@ -125,7 +125,7 @@ pub struct Scene {
     pub context: Context,
     /// The table top.
     pub table: Table,
-    /// The objects (their index is their ground-truth id, see [`crate::render`]).
+    /// The objects (their index is their ground-truth id, see [`mod@crate::render`]).
     pub objects: Vec<Object>,
     /// The camera.
     pub camera: Camera,
