@@ -222,6 +222,9 @@ fn every_labelled_segment_is_mostly_its_object() {
     assert!(labelled >= 3, "only {labelled} labelled segments");
 }
 
+const REGENERATE: &str =
+    "run `cargo run --release -p models --example record -- --out models/data --seed 1`";
+
 /// The committed corpus is what the documented command writes (a scene re-recorded here must
 /// match byte for byte; after a change to vision or the simulator, rerun the command in
 /// models/README.md).
@@ -232,7 +235,7 @@ fn the_committed_corpus_is_reproduced() {
     assert_eq!(
         decls_text,
         declarations(Encoding::Object),
-        "decls.mln is stale"
+        "decls.mln is stale: {REGENERATE}"
     );
     let decls =
         mln_syntax::parse_model(&decls_text, "decls.mln", &Default::default()).expect("decls.mln");
@@ -254,13 +257,16 @@ fn the_committed_corpus_is_reproduced() {
         &PerceiveParams::default(),
     );
     let committed = std::fs::read_to_string(data.join("scenes/table_000.db")).unwrap();
-    assert_eq!(rec.db, committed, "scenes/table_000.db is stale");
+    assert_eq!(
+        rec.db, committed,
+        "scenes/table_000.db is stale: {REGENERATE}"
+    );
     let pcd = std::fs::read(data.join("clouds/table_000.pcd")).unwrap();
     let back = vision::pcd::parse_pcd(&pcd, "table_000.pcd").expect("vision reads the cloud");
     assert_eq!((back.width, back.height), (640, 480));
     assert_eq!(back.labels, rec.cloud.labels);
     assert!(
         pcd == pcd_bytes(&rec.cloud, PcdFormat::BinaryCompressed),
-        "clouds/table_000.pcd is stale"
+        "clouds/table_000.pcd is stale: {REGENERATE}"
     );
 }
