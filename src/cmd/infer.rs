@@ -326,7 +326,7 @@ fn run_inner(args: &InferArgs) -> report::Result<()> {
     }
     let dest = match &args.result {
         Some(path) => {
-            std::fs::write(path, out)
+            super::output::write_atomic(path, out.as_bytes())
                 .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
             path.display().to_string()
         }

@@ -207,7 +207,7 @@ fn learn(args: &LearnwtsArgs) -> report::Result<()> {
     }
     let learned = learner.model(args.drop_zero);
     let text = mln_syntax::print_model(&learned);
-    std::fs::write(&args.output, &text)
+    super::output::write_atomic(&args.output, text.as_bytes())
         .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
     let stats = learner.stats();
     report::line(format_args!(

@@ -11,7 +11,7 @@ use std::time::Instant;
 use super::report;
 use vision::depth::{Intrinsics, depth_to_cloud, read_png};
 use vision::evidence::{is_constant, item_name};
-use vision::pcd::{PcdFormat, read_pcd, write_pcd};
+use vision::pcd::{PcdFormat, read_pcd};
 use vision::{PerceiveParams, PointCloud, perceive};
 
 /// Arguments of `mlnc perceive`.
@@ -185,22 +185,34 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
     }
     let ev = p.evidence(args.scene.as_deref());
     let db = ev.to_db(&name);
+    // Every output is encoded before any is written, so that an encoding failure leaves the
+    // old files; each is then replaced whole (`write_outputs` says which were written if one
+    // fails).
     let t1 = Instant::now();
-    match &args.output {
-        Some(path) => std::fs::write(path, &db).map_err(|e| format!("{}: {e}", path.display()))?,
-        None => report::stdout(&db)?,
+    let mut files: Vec<(&str, &std::path::Path, Vec<u8>)> = Vec::new();
+    if let Some(path) = &args.output {
+        files.push(("-o", path, db.clone().into_bytes()));
     }
     let mut t_png = 0.0;
     if let Some(path) = &args.png {
         let t = Instant::now();
-        p.render(&cloud).save_png(path)?;
+        let bytes = p
+            .render(&cloud)
+            .png_bytes()
+            .map_err(|e| format!("--png {}: {e}", path.display()))?;
+        files.push(("--png", path, bytes));
         t_png = t.elapsed().as_secs_f64();
     }
     let mut t_labels = 0.0;
     if let Some(path) = &args.labels {
         let t = Instant::now();
-        write_pcd(path, &p.labelled_cloud(&cloud), PcdFormat::Binary).map_err(|e| e.to_string())?;
+        let bytes = vision::pcd::pcd_bytes(&p.labelled_cloud(&cloud), PcdFormat::Binary);
+        files.push(("--labels", path, bytes));
         t_labels = t.elapsed().as_secs_f64();
+    }
+    super::output::write_outputs(&files)?;
+    if args.output.is_none() {
+        report::stdout(&db)?;
     }
     let t_out = t1.elapsed().as_secs_f64();
     // The summary goes to stderr when the evidence itself goes to stdout.

@@ -164,24 +164,27 @@ impl Canvas {
         }
     }
 
-    /// Writes the canvas as an 8-bit RGB PNG.
+    /// Writes the canvas as an 8-bit RGB PNG (see [`Canvas::png_bytes`]).
     pub fn save_png(&self, path: impl AsRef<Path>) -> Result<(), String> {
         let path = path.as_ref();
-        let f = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut enc = png::Encoder::new(
-            std::io::BufWriter::new(f),
-            self.width as u32,
-            self.height as u32,
-        );
+        let bytes = self
+            .png_bytes()
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        std::fs::write(path, bytes).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// Encodes the canvas as an 8-bit RGB PNG in memory, so that a caller can write it the way
+    /// it writes its other outputs (all at once, or not at all).
+    pub fn png_bytes(&self) -> Result<Vec<u8>, String> {
+        let mut bytes = Vec::new();
+        let mut enc = png::Encoder::new(&mut bytes, self.width as u32, self.height as u32);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
         enc.set_compression(png::Compression::Fast);
-        let mut w = enc
-            .write_header()
-            .map_err(|e| format!("{}: {e}", path.display()))?;
-        w.write_image_data(&self.rgb)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
-        w.finish().map_err(|e| format!("{}: {e}", path.display()))
+        let mut w = enc.write_header().map_err(|e| e.to_string())?;
+        w.write_image_data(&self.rgb).map_err(|e| e.to_string())?;
+        w.finish().map_err(|e| e.to_string())?;
+        Ok(bytes)
     }
 }
 
