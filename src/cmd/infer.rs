@@ -18,6 +18,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use super::infer_report::{self, Summary};
+use super::numbers;
 use super::report;
 
 /// Alchemy's spellings (single dash, several letters) and the long options they stand for
@@ -98,7 +99,7 @@ pub struct InferArgs {
     pub exact: bool,
 
     /// Sampling steps per chain after burn-in [-maxSteps].
-    #[arg(long = "samples", default_value_t = 1000)]
+    #[arg(long = "samples", default_value_t = 1000, value_parser = numbers::at_least_one)]
     pub samples: usize,
     /// Burn-in steps per chain [-burnMinSteps].
     #[arg(long = "burn-in", default_value_t = 100)]
@@ -108,14 +109,14 @@ pub struct InferArgs {
     /// [-burnMaxSteps].
     #[arg(long = "burn-max", value_name = "STEPS")]
     pub burn_max: Option<usize>,
-    /// Chains, run in parallel [-numChains].
-    #[arg(long = "chains", default_value_t = 2)]
+    /// Chains, run in parallel, 1 to 1024 [-numChains].
+    #[arg(long = "chains", default_value_t = 2, value_parser = numbers::chains)]
     pub chains: usize,
     /// Seed: the same seed gives the same result file [-seed].
     #[arg(long = "seed", default_value_t = 1, allow_negative_numbers = true)]
     pub seed: i64,
     /// Stop sampling early once the Gelman-Rubin statistic of every atom is below this.
-    #[arg(long = "convergence", value_name = "RHAT")]
+    #[arg(long = "convergence", value_name = "RHAT", value_parser = numbers::rhat)]
     pub convergence: Option<f64>,
     /// A wall-clock limit on burn-in and sampling, per world, checked between batches of
     /// sweeps [-maxSeconds]. A run cut short by it depends on the machine's speed (a warning
@@ -127,26 +128,27 @@ pub struct InferArgs {
     pub test_convergence: bool,
 
     /// MaxWalkSAT flips per try [-mwsMaxSteps].
-    #[arg(long = "max-flips", default_value_t = 100_000)]
+    #[arg(long = "max-flips", default_value_t = 100_000, value_parser = numbers::at_least_one)]
     pub max_flips: usize,
     /// MaxWalkSAT tries [-tries].
-    #[arg(long = "tries", default_value_t = 1)]
+    #[arg(long = "tries", default_value_t = 1, value_parser = numbers::at_least_one)]
     pub tries: usize,
     /// MaxWalkSAT noise: probability of a random move.
-    #[arg(long = "noise", default_value_t = 0.5)]
+    #[arg(long = "noise", default_value_t = 0.5, value_parser = numbers::probability)]
     pub noise: f64,
     /// MaxWalkSAT stops at this violated weight [-targetWt].
     #[arg(
         long = "target-cost",
         default_value_t = 0.0,
-        allow_negative_numbers = true
+        allow_negative_numbers = true,
+        value_parser = numbers::finite
     )]
     pub target_cost: f64,
     /// SampleSAT: percentage of simulated-annealing moves [-saRatio].
-    #[arg(long = "sa-ratio")]
+    #[arg(long = "sa-ratio", value_parser = numbers::percent)]
     pub sa_ratio: Option<f64>,
     /// SampleSAT: annealing temperature [-saTemperature].
-    #[arg(long = "sa-temperature")]
+    #[arg(long = "sa-temperature", value_parser = numbers::positive)]
     pub sa_temperature: Option<f64>,
 
     /// How formula weights attach: per formula (pracmln, Richardson & Domingos) or split
@@ -178,7 +180,7 @@ impl InferArgs {
         let schedule = GibbsConfig {
             samples: self.samples,
             burn_in: self.burn_in,
-            chains: self.chains.max(1),
+            chains: self.chains,
             seed: self.seed as u64,
             convergence: self.convergence.or(self.test_convergence.then_some(1.05)),
             max_seconds: self.max_seconds,
@@ -247,6 +249,7 @@ fn run_inner(args: &InferArgs) -> report::Result<()> {
             }
         }
     }
+    infer_report::check_world_flags(&queries, &args.closed_world, &args.open_world)?;
     let opts = GroundOptions {
         queries,
         semantics: match args.semantics {
@@ -335,8 +338,7 @@ fn run_inner(args: &InferArgs) -> report::Result<()> {
             "standard output".to_string()
         }
     };
-    summary.print(&method, &dest, run_start.elapsed().as_secs_f64());
-    Ok(())
+    summary.print(&method, &dest, run_start.elapsed().as_secs_f64())
 }
 
 /// The worlds to infer: one per database when a file holds several (`---`), otherwise the

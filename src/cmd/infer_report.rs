@@ -61,9 +61,29 @@ fn query_predicates(queries: &[String]) -> Vec<&str> {
     out
 }
 
+/// Refuses a query predicate named in `--cw` (query atoms are what is inferred, so they are
+/// never closed world; refused rather than warned of, as Alchemy users expect a contradictory
+/// command line to stop, and a dropped query is easily missed) and a predicate in both `--cw`
+/// and `--ow`.
+pub fn check_world_flags(queries: &[String], cw: &[String], ow: &[String]) -> report::Result<()> {
+    if let Some(q) = query_predicates(queries)
+        .into_iter()
+        .find(|q| cw.iter().any(|c| c == q))
+    {
+        return Err(format!(
+            "--cw names the query predicate `{q}`: query atoms are always open world, and a \
+             closed-world query would be dropped from the result; remove `{q}` from --cw"
+        )
+        .into());
+    }
+    if let Some(p) = cw.iter().find(|p| ow.contains(p)) {
+        return Err(format!("`{p}` is in both --cw and --ow; name it in one of them").into());
+    }
+    Ok(())
+}
+
 /// Warns, for one world, about each query predicate with no atom left to infer: every atom
-/// the queries name is given by the evidence (or false by `--cw`), or there is none (an
-/// empty domain).
+/// the queries name is given by the evidence, or there is none (an empty domain).
 pub fn warn_unmatched(model: &Model, opts: &GroundOptions, g: &Grounding, world: Option<usize>) {
     let at = world.map(|w| format!("world {w}: ")).unwrap_or_default();
     for name in query_predicates(&opts.queries) {
@@ -83,10 +103,8 @@ pub fn warn_unmatched(model: &Model, opts: &GroundOptions, g: &Grounding, world:
             .iter()
             .filter(|(a, _)| a.predicate == p)
             .count();
-        let why = if opts.closed_world.iter().any(|c| c == name) {
-            "it is closed world (--cw), so every atom the evidence does not give is false"
-                .to_string()
-        } else if given > 0 {
+        // (A query predicate in --cw was refused before grounding: check_world_flags.)
+        let why = if given > 0 {
             format!("the evidence gives every one of its {given} queried atom(s)")
         } else {
             "no such atom exists (a domain without constants?)".to_string()
@@ -116,8 +134,9 @@ impl Summary {
         }
     }
 
-    /// Prints `wrote N query atoms (W worlds) to DEST in T s: METHOD` on standard error.
-    pub fn print(&self, method: &Method, dest: &str, seconds: f64) {
+    /// Prints `wrote N query atoms (W worlds) to DEST in T s: METHOD` on standard error; an
+    /// error if standard error cannot take it ([`report::summary`]).
+    pub fn print(&self, method: &Method, dest: &str, seconds: f64) -> report::Result<()> {
         let how = match method {
             Method::Exact { .. } => "exact enumeration".to_string(),
             Method::Map(c) => format!(
@@ -130,13 +149,13 @@ impl Summary {
             Method::McSat(c) => format!("MC-SAT, {}", self.samples(c.schedule.chains)),
         };
         let s = |n: usize| if n == 1 { "" } else { "s" };
-        report::line(format_args!(
+        report::summary(format_args!(
             "wrote {} query atom{} ({} world{}) to {dest} in {seconds:.2} s: {how}",
             self.lines,
             s(self.lines),
             self.worlds,
             s(self.worlds),
-        ));
+        ))
     }
 
     fn samples(&self, chains: usize) -> String {

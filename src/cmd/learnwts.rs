@@ -75,11 +75,16 @@ pub struct LearnwtsArgs {
     #[arg(long = "no-prior")]
     pub no_prior: bool,
     /// Mean of the Gaussian prior on every weight [-priorMean] (default 0).
-    #[arg(long = "prior-mean", value_name = "X", allow_negative_numbers = true)]
+    #[arg(
+        long = "prior-mean",
+        value_name = "X",
+        allow_negative_numbers = true,
+        value_parser = super::numbers::finite
+    )]
     pub prior_mean: Option<f64>,
     /// Standard deviation of the prior [-priorStdDev] (default 100 generative, 2
     /// discriminative, as Alchemy).
-    #[arg(long = "prior-stdev", value_name = "X")]
+    #[arg(long = "prior-stdev", value_name = "X", value_parser = super::numbers::positive)]
     pub prior_stdev: Option<f64>,
     /// Most L-BFGS iterations [-maxIter].
     #[arg(long = "max-iter", value_name = "N", default_value_t = 1000)]
@@ -210,7 +215,7 @@ fn learn(args: &LearnwtsArgs) -> report::Result<()> {
     super::output::write_atomic(&args.output, text.as_bytes())
         .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
     let stats = learner.stats();
-    report::line(format_args!(
+    report::summary(format_args!(
         "learned {} weights ({:?}) from {} world(s) in {:.3} s (counting {:.3} s, {} count differences); \
          {} iterations, {} evaluations, {objective_name} {:.6}, gradient norm {:.2e} ({:?}); wrote {}",
         learner.parameters().len(),
@@ -225,6 +230,5 @@ fn learn(args: &LearnwtsArgs) -> report::Result<()> {
         result.minimum.gradient_norm,
         result.minimum.stop,
         args.output.display()
-    ));
-    Ok(())
+    ))
 }

@@ -5,6 +5,7 @@ pub mod check;
 pub mod infer;
 pub mod infer_report;
 pub mod learnwts;
+pub mod numbers;
 pub mod output;
 pub mod perceive;
 pub mod report;

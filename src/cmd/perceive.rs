@@ -293,7 +293,7 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
     if args.output.is_some() {
         report::stdout(&s)?;
     } else {
-        report::line(s.trim_end());
+        report::summary(s.trim_end())?;
     }
     Ok(())
 }

@@ -55,6 +55,16 @@ pub fn line(text: impl fmt::Display) {
     let _ = writeln!(std::io::stderr().lock(), "{text}");
 }
 
+/// Prints a command's closing summary on standard error. Unlike [`line`], a summary that
+/// cannot be written is an error: the command then exits non-zero rather than 0 with its
+/// report lost (the output files are written by then, and the status says the rest failed).
+pub fn summary(text: impl fmt::Display) -> Result<()> {
+    let mut err = std::io::stderr().lock();
+    writeln!(err, "{text}")
+        .and_then(|()| err.flush())
+        .map_err(|e| Error::Plain(format!("cannot write the summary to standard error: {e}")))
+}
+
 /// Prints `warning: <message>`.
 pub fn warning(message: impl fmt::Display) {
     line(format_args!("warning: {message}"));
