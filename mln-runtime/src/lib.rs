@@ -33,6 +33,7 @@ pub mod learn;
 pub mod maxwalksat;
 pub mod mcsat;
 pub mod network;
+pub mod odometer;
 pub mod rng;
 mod search;
 pub mod state;

@@ -4,7 +4,6 @@
 use super::{Schema, dense_index};
 use mln_syntax::{ConstantId, Database, EvidenceError, GroundAtom, Model};
 use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
 
 /// Names of an open domain's constants, interned to dense indices in order of arrival.
 #[derive(Clone, Debug, Default)]
@@ -117,46 +116,24 @@ impl EvidenceStore {
         let Some(b) = ps.block else {
             return Ok(());
         };
-        let sizes: Vec<usize> = ps
-            .args
-            .iter()
-            .enumerate()
-            .map(|(i, &d)| if i == b { 1 } else { self.domain_size(d) })
-            .collect();
-        let total = sizes.iter().try_fold(1usize, |t, &n| t.checked_mul(n));
-        if total.is_none_or(|t| t == 0 || t > 10_000_000) {
-            return Ok(());
-        }
+        let sizes: Vec<usize> = ps.args.iter().map(|&d| self.domain_size(d)).collect();
         let mut key = vec![0u32; sizes.len()];
-        loop {
+        let missing = crate::odometer::closed_block_without_value(&sizes, b, |args| {
+            key.copy_from_slice(args);
             key[b] = u32::MAX;
-            if !self.blocks[pred].contains_key(&key) {
-                let shown: Vec<&str> = key
-                    .iter()
-                    .zip(ps.args)
-                    .enumerate()
-                    .map(|(i, (&c, &d))| if i == b { "?" } else { self.domains[d].name(c) })
-                    .collect();
-                return Err(PrepareError::ClosedBlockWithoutValue(
-                    format!("{}({})", ps.name, shown.join(", ")),
-                    ps.name,
-                ));
-            }
-            key[b] = 0;
-            // Next combination of the other arguments, last fastest.
-            let mut pos = key.len();
-            loop {
-                if pos == 0 {
-                    return Ok(());
-                }
-                pos -= 1;
-                key[pos] += 1;
-                if (key[pos] as usize) < sizes[pos] {
-                    break;
-                }
-                key[pos] = 0;
-            }
-        }
+            self.blocks[pred].contains_key(&key)
+        });
+        let Some(key) = missing else { return Ok(()) };
+        let shown: Vec<&str> = key
+            .iter()
+            .zip(ps.args)
+            .enumerate()
+            .map(|(i, (&c, &d))| if i == b { "?" } else { self.domains[d].name(c) })
+            .collect();
+        Err(PrepareError::ClosedBlockWithoutValue(
+            format!("{}({})", ps.name, shown.join(", ")),
+            ps.name,
+        ))
     }
 
     /// The evidence as a [`Database`] of `model` (the same `.mln` parsed at run time), for the
@@ -251,37 +228,8 @@ impl EvidenceStore {
     }
 }
 
-/// FxHash-style hasher for small integer keys (evidence lookups while preparing a chain).
-#[derive(Default, Clone, Copy, Debug)]
-pub struct FxHasher(u64);
-
-impl Hasher for FxHasher {
-    #[inline]
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(b as u64);
-        }
-    }
-    #[inline]
-    fn write_u32(&mut self, i: u32) {
-        self.write_u64(i as u64);
-    }
-    #[inline]
-    fn write_usize(&mut self, i: usize) {
-        self.write_u64(i as u64);
-    }
-    #[inline]
-    fn write_u64(&mut self, i: u64) {
-        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-    #[inline]
-    fn finish(&self) -> u64 {
-        self.0
-    }
-}
-
-/// The hasher builder of the evidence maps.
-pub type FastHash = BuildHasherDefault<FxHasher>;
+/// The evidence maps' hasher (the runtime's one [`FxHasher`]).
+pub use crate::hash::{FastHash, FxHasher};
 
 /// Marks "no evidence": the atom is unknown.
 pub const UNKNOWN: u8 = 2;

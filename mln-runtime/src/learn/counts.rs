@@ -213,9 +213,7 @@ pub(crate) fn count_formula(
 pub(super) struct Groundings {
     /// The free variables, in the order their values advance.
     pub free: Vec<VarId>,
-    sizes: Vec<usize>,
-    digits: Vec<usize>,
-    started: bool,
+    odometer: crate::odometer::Odometer,
 }
 
 impl Groundings {
@@ -227,39 +225,21 @@ impl Groundings {
             .map(|v| world.sizes[def.variables[v.index()].domain.index()])
             .collect();
         Groundings {
-            digits: vec![0; free.len()],
             free,
-            sizes,
-            started: false,
+            odometer: crate::odometer::Odometer::new(sizes),
         }
     }
 
     /// Writes the next grounding's constants into `binding` (indexed by variable); false once
     /// every grounding has been visited, or at once when a domain is empty.
     pub fn next(&mut self, binding: &mut [ConstantId]) -> bool {
-        if !self.started {
-            self.started = true;
-            if self.sizes.contains(&0) {
-                return false;
-            }
-        } else if !self.advance() {
+        let Some(digits) = self.odometer.next() else {
             return false;
-        }
-        for (&v, &d) in self.free.iter().zip(&self.digits) {
-            binding[v.index()] = ConstantId(d as u32);
+        };
+        for (&v, &d) in self.free.iter().zip(digits) {
+            binding[v.index()] = ConstantId(d);
         }
         true
-    }
-
-    fn advance(&mut self) -> bool {
-        for pos in (0..self.digits.len()).rev() {
-            self.digits[pos] += 1;
-            if self.digits[pos] < self.sizes[pos] {
-                return true;
-            }
-            self.digits[pos] = 0;
-        }
-        false
     }
 }
 
