@@ -19,9 +19,12 @@
 //!   [`GroundOptions::max_ground_clauses`] grounding stops with the estimate.
 
 use crate::network::{AtomId, GroundNetwork, Lit, NetworkBuilder, NetworkError};
+use crate::odometer::closed_block_without_value;
+use mln_syntax::eval::value_when_false;
+use mln_syntax::visit;
 use mln_syntax::{
     Atom, ConstantId, Database, Formula, FormulaDef, GroundAtom, Literal, Model, PredicateId,
-    Semantics, Term, VarId,
+    QueryArg, Semantics, Term, VarId,
 };
 use std::rc::Rc;
 
@@ -435,120 +438,43 @@ pub fn ground(
 /// A query pattern: per argument, a constant or a wildcard.
 type Pattern = Vec<Option<ConstantId>>;
 
+/// The query atoms, read by the language's own query parser (one `-q` string a line), with
+/// their constants looked up in the world's domains.
 fn parse_queries(
     model: &Model,
     db: &Database,
     queries: &[String],
 ) -> Result<Vec<(PredicateId, Pattern)>, GroundError> {
+    let text = queries.join("\n");
+    let parsed = mln_syntax::parse_queries(model, &text, "query").map_err(|e| {
+        let d = &e.diagnostics[0];
+        let line = text.lines().nth(d.line.saturating_sub(1) as usize);
+        let why = format!("column {}: {}", d.column, d.message);
+        GroundError::BadQuery(line.unwrap_or(&text).to_string(), why)
+    })?;
     let mut out = Vec::new();
-    for q in split_queries(queries) {
-        let bad = |why: &str| GroundError::BadQuery(q.clone(), why.to_string());
-        let (name, args) = match q.find('(') {
-            None => (q.trim(), None),
-            Some(i) => {
-                let inner = q[i + 1..]
-                    .trim_end()
-                    .strip_suffix(')')
-                    .ok_or_else(|| bad("missing `)`"))?;
-                (q[..i].trim(), Some(inner))
-            }
+    for q in parsed {
+        let pred = model.predicate(q.predicate);
+        let Some(args) = q.args else {
+            out.push((q.predicate, vec![None; pred.arity()]));
+            continue;
         };
-        let p = model
-            .predicate_id(name)
-            .ok_or_else(|| bad("no such predicate"))?;
-        let pred = model.predicate(p);
-        let pattern = match args {
-            None => vec![None; pred.arity()],
-            Some(inner) => {
-                let parts: Vec<&str> = inner.split(',').map(|s| s.trim()).collect();
-                if parts.len() != pred.arity() {
-                    return Err(bad(&format!("`{name}` takes {} arguments", pred.arity())));
-                }
-                let mut pat = Vec::new();
-                for (s, d) in parts.iter().zip(&pred.args) {
-                    let s = s.trim_matches('"');
-                    match db.domain(*d).constant_id(s) {
-                        Some(c) => pat.push(Some(c)),
-                        None if is_variable(s) => pat.push(None),
-                        None => {
-                            return Err(bad(&format!(
-                                "`{s}` is not a constant of domain `{}`",
-                                db.domain(*d).name()
-                            )));
-                        }
-                    }
-                }
-                pat
-            }
-        };
-        out.push((p, pattern));
+        let mut pattern = Vec::with_capacity(args.len());
+        for (arg, d) in args.iter().zip(&pred.args) {
+            pattern.push(match arg {
+                QueryArg::Var(_) => None,
+                QueryArg::Const(c) => Some(db.domain(*d).constant_id(c).ok_or_else(|| {
+                    let why = format!(
+                        "`{c}` is not a constant of domain `{}`",
+                        db.domain(*d).name()
+                    );
+                    GroundError::BadQuery(q.text.clone(), why)
+                })?),
+            });
+        }
+        out.push((q.predicate, pattern));
     }
     Ok(out)
-}
-
-/// Splits `Smokes,Cancer(Anna),Friends(A,B)` at the commas outside parentheses.
-fn split_queries(queries: &[String]) -> Vec<String> {
-    let mut out = Vec::new();
-    for q in queries {
-        let mut depth = 0;
-        let mut cur = String::new();
-        for ch in q.chars() {
-            match ch {
-                '(' => depth += 1,
-                ')' => depth -= 1,
-                ',' if depth == 0 => {
-                    if !cur.trim().is_empty() {
-                        out.push(cur.trim().to_string());
-                    }
-                    cur.clear();
-                    continue;
-                }
-                _ => {}
-            }
-            cur.push(ch);
-        }
-        if !cur.trim().is_empty() {
-            out.push(cur.trim().to_string());
-        }
-    }
-    out
-}
-
-fn is_variable(s: &str) -> bool {
-    s.starts_with('?') || s.chars().next().is_some_and(|c| c.is_lowercase())
-}
-
-/// Free variables of a formula that occur in it (quantified ones excluded), in id order.
-fn formula_vars(def: &FormulaDef, f: &Formula, out: &mut Vec<VarId>) {
-    let visit_atom = |a: &Atom, out: &mut Vec<VarId>| {
-        for t in &a.args {
-            if let Term::Var(v) = t {
-                if !def.variables[v.index()].quantified && !out.contains(v) {
-                    out.push(*v);
-                }
-            }
-        }
-    };
-    match f {
-        Formula::Atom(a) => visit_atom(a, out),
-        Formula::Equal(a, b) => {
-            for t in [a, b] {
-                if let Term::Var(v) = t {
-                    if !def.variables[v.index()].quantified && !out.contains(v) {
-                        out.push(*v);
-                    }
-                }
-            }
-        }
-        Formula::Not(x) | Formula::Exists(_, x) | Formula::Forall(_, x) => {
-            formula_vars(def, x, out)
-        }
-        Formula::And(xs) | Formula::Or(xs) => xs.iter().for_each(|x| formula_vars(def, x, out)),
-        Formula::Implies(a, b) | Formula::Equiv(a, b) => {
-            formula_vars(def, a, out);
-            formula_vars(def, b, out);
-        }
-    }
 }
 
 /// The literal as a formula (for uniform grounding).
@@ -575,65 +501,6 @@ fn literal_formula(l: &Literal) -> Formula {
             }
         }
         Literal::Exists { vars, body } => Formula::Exists(vars.clone(), Box::new(body.clone())),
-    }
-}
-
-/// Every atom occurrence of `f`.
-fn atoms_of<'f>(f: &'f Formula, out: &mut Vec<&'f Atom>) {
-    match f {
-        Formula::Atom(a) => out.push(a),
-        Formula::Equal(..) => {}
-        Formula::Not(x) | Formula::Exists(_, x) | Formula::Forall(_, x) => atoms_of(x, out),
-        Formula::And(xs) | Formula::Or(xs) => xs.iter().for_each(|x| atoms_of(x, out)),
-        Formula::Implies(a, b) | Formula::Equiv(a, b) => {
-            atoms_of(a, out);
-            atoms_of(b, out);
-        }
-    }
-}
-
-/// Kleene evaluation of `f` with atom `g` false and every other atom unknown (`None`).
-fn kleene(f: &Formula, g: &Atom) -> Option<bool> {
-    match f {
-        Formula::Atom(a) => (a == g).then_some(false),
-        Formula::Equal(..) => None,
-        Formula::Not(x) => kleene(x, g).map(|v| !v),
-        Formula::And(xs) => {
-            let mut all = Some(true);
-            for x in xs {
-                match kleene(x, g) {
-                    Some(false) => return Some(false),
-                    None => all = None,
-                    Some(true) => {}
-                }
-            }
-            all
-        }
-        Formula::Or(xs) => {
-            let mut any = Some(false);
-            for x in xs {
-                match kleene(x, g) {
-                    Some(true) => return Some(true),
-                    None => any = None,
-                    Some(false) => {}
-                }
-            }
-            any
-        }
-        Formula::Implies(a, b) => match (kleene(a, g), kleene(b, g)) {
-            (Some(false), _) | (_, Some(true)) => Some(true),
-            (Some(true), Some(false)) => Some(false),
-            _ => None,
-        },
-        Formula::Equiv(a, b) => match (kleene(a, g), kleene(b, g)) {
-            (Some(x), Some(y)) => Some(x == y),
-            _ => None,
-        },
-        Formula::Exists(_, x) | Formula::Forall(_, x) => {
-            // The guard holds only free variables, so its value does not vary with the
-            // bound ones: the quantifier has the body's value when that is fixed.
-            kleene(x, g)
-        }
     }
 }
 
@@ -742,8 +609,10 @@ impl<'a> Grounder<'a> {
                     continue;
                 }
                 let vars = clause_vars.unwrap_or_else(|| {
-                    let mut vars = Vec::new();
-                    formula_vars(def, &f, &mut vars);
+                    let mut vars: Vec<VarId> = visit::variables(&f, true)
+                        .into_iter()
+                        .filter(|v| !def.variables[v.index()].quantified)
+                        .collect();
                     vars.sort();
                     vars
                 });
@@ -751,8 +620,7 @@ impl<'a> Grounder<'a> {
                 for v in &vars {
                     free[v.index()] = true;
                 }
-                let mut occ = Vec::new();
-                atoms_of(&f, &mut occ);
+                let occ = visit::atoms(&f);
                 let mut guards: Vec<Atom> = Vec::new();
                 for a in &occ {
                     let only_free = a.args.iter().all(|t| match t {
@@ -763,7 +631,7 @@ impl<'a> Grounder<'a> {
                         && self.closed[a.predicate.index()]
                         && model.predicate(a.predicate).block.is_none()
                         && !guards.contains(a)
-                        && kleene(&f, a).is_some()
+                        && value_when_false(&f, a).is_some()
                     {
                         guards.push((*a).clone());
                     }
@@ -844,14 +712,11 @@ impl<'a> Grounder<'a> {
 
     /// Checks that every block of a closed-world `!` predicate that a formula uses has its one
     /// true value in the evidence: otherwise every value would be false, which `!` forbids.
-    /// (Predicates with more blocks than `MAX_CHECKED_BLOCKS` are not checked.)
+    /// (Predicates with more blocks than [`crate::odometer::MAX_CHECKED_BLOCKS`] are not checked.)
     fn check_closed_blocks(&self) -> Result<(), GroundError> {
-        const MAX_CHECKED_BLOCKS: usize = 10_000_000;
         let mut used = vec![false; self.model.predicates().len()];
         for t in &self.templates {
-            let mut atoms = Vec::new();
-            atoms_of(&t.body, &mut atoms);
-            for a in atoms {
+            for a in visit::atoms(&t.body) {
                 used[a.predicate.index()] = true;
             }
         }
@@ -860,53 +725,32 @@ impl<'a> Grounder<'a> {
             if !self.closed[pi] || !used[pi] {
                 continue;
             }
-            let sizes: Vec<usize> = pred
-                .args
-                .iter()
-                .enumerate()
-                .map(|(i, d)| if i == b { 1 } else { self.sizes[d.index()] })
-                .collect();
-            let total = sizes.iter().try_fold(1usize, |t, &n| t.checked_mul(n));
-            if total.is_none_or(|t| t == 0 || t > MAX_CHECKED_BLOCKS) {
-                continue;
-            }
+            let sizes: Vec<usize> = pred.args.iter().map(|d| self.sizes[d.index()]).collect();
             let p = PredicateId(pi as u32);
-            let mut digits = vec![0usize; sizes.len()];
-            loop {
-                let args: Vec<ConstantId> = digits.iter().map(|&c| ConstantId(c as u32)).collect();
-                if !self.block_true.contains_key(&self.block_key(p, &args, b)) {
-                    let shown: Vec<String> = args
-                        .iter()
-                        .zip(&pred.args)
-                        .enumerate()
-                        .map(|(i, (c, d))| {
-                            if i == b {
-                                "?".to_string()
-                            } else {
-                                self.db.domain(*d).constant_name(*c).to_string()
-                            }
-                        })
-                        .collect();
-                    return Err(GroundError::ClosedBlockWithoutValue(
-                        format!("{}({})", pred.name, shown.join(", ")),
-                        pred.name.clone(),
-                    ));
+            let mut args = vec![ConstantId(0); sizes.len()];
+            let missing = closed_block_without_value(&sizes, b, |digits| {
+                for (a, &d) in args.iter_mut().zip(digits) {
+                    *a = ConstantId(d);
                 }
-                let mut pos = digits.len();
-                loop {
-                    if pos == 0 {
-                        break;
-                    }
-                    pos -= 1;
-                    digits[pos] += 1;
-                    if digits[pos] < sizes[pos] {
-                        break;
-                    }
-                    digits[pos] = 0;
-                }
-                if digits.iter().all(|&d| d == 0) {
-                    break;
-                }
+                self.block_true.contains_key(&self.block_key(p, &args, b))
+            });
+            if let Some(digits) = missing {
+                let shown: Vec<String> = digits
+                    .iter()
+                    .zip(&pred.args)
+                    .enumerate()
+                    .map(|(i, (&c, d))| {
+                        if i == b {
+                            "?".to_string()
+                        } else {
+                            self.db.domain(*d).constant_name(ConstantId(c)).to_string()
+                        }
+                    })
+                    .collect();
+                return Err(GroundError::ClosedBlockWithoutValue(
+                    format!("{}({})", pred.name, shown.join(", ")),
+                    pred.name.clone(),
+                ));
             }
         }
         Ok(())

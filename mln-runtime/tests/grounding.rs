@@ -363,6 +363,36 @@ fn partial_queries_and_world_overrides() {
     let only = ground(&model, db, &opts(&["Cancer(Ivan)"])).unwrap();
     assert_eq!(only.network.n_atoms(), 1);
 
+    // Arguments read as the language reads them: a lower-case name is a variable, a quoted
+    // name a constant; a name that is no constant is a located error.
+    let row = ground(&model, db, &opts(&["Friends(Ivan, y)"])).unwrap();
+    let atoms: Vec<_> = row.query.iter().map(|&a| name(&row, a)).collect();
+    assert!(
+        atoms.iter().all(|a| a.starts_with("Friends(Ivan,")),
+        "{atoms:?}"
+    );
+    let quoted = ground(&model, db, &opts(&["Friends(\"Ivan\", y)"])).unwrap();
+    assert_eq!(quoted.query.len(), row.query.len());
+    let persons = db.domains.iter().map(|d| d.len()).max().unwrap();
+    assert!(!row.query.is_empty() && row.query.len() + row.query_evidence.len() == persons);
+    match ground(&model, db, &opts(&["Smokes", "Friends(Ivan, Zed)"])) {
+        Err(GroundError::BadQuery(q, why)) => {
+            assert_eq!(q, "Friends(Ivan, Zed)");
+            assert!(
+                why.contains("`Zed` is not a constant of domain `person`"),
+                "{why}"
+            );
+        }
+        other => panic!("expected BadQuery, got {other:?}"),
+    }
+    match ground(&model, db, &opts(&["Cancer(Ivan", "Smokes"])) {
+        Err(GroundError::BadQuery(q, why)) => {
+            assert_eq!(q, "Cancer(Ivan");
+            assert!(why.starts_with("column 12: expected"), "{why}");
+        }
+        other => panic!("expected BadQuery, got {other:?}"),
+    }
+
     // -cw Smokes: the Smokes atoms not given are false, nothing to infer for them.
     let cw = GroundOptions {
         closed_world: vec!["Smokes".into()],

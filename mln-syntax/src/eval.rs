@@ -126,3 +126,134 @@ pub fn clause(
 ) -> bool {
     literals.iter().any(|l| literal(ctx, l, binding, world))
 }
+
+/// The value `formula` takes when `atom` is false, whatever the truth of every other atom
+/// (`None` if it still depends on them): Kleene's three-valued evaluation with `atom` false
+/// and the other atoms unknown. This is the guard test of the grounder and of `mln!`: where
+/// it is `Some`, only the groundings in which `atom` is true need to be visited.
+///
+/// Every occurrence equal to `atom` is false (the same terms name the same ground atom under
+/// any binding). An equality is fixed when its sides are the same term (`x = x` holds) or two
+/// different constants of one domain (`A = B` fails: constants are distinct); otherwise it
+/// depends on the binding. A quantifier takes its body's value when that is fixed: `atom` is
+/// meant to hold only free variables, so its value does not vary with the bound ones.
+pub fn value_when_false(formula: &Formula, atom: &crate::model::Atom) -> Option<bool> {
+    let v = |f: &Formula| value_when_false(f, atom);
+    match formula {
+        Formula::Atom(a) => (a == atom).then_some(false),
+        Formula::Equal(l, r) => match (l, r) {
+            _ if l == r => Some(true),
+            (Term::Const { domain: a, .. }, Term::Const { domain: b, .. }) if a == b => Some(false),
+            _ => None,
+        },
+        Formula::Not(f) => v(f).map(|b| !b),
+        Formula::And(fs) => {
+            let mut all = Some(true);
+            for f in fs {
+                match v(f) {
+                    Some(false) => return Some(false),
+                    None => all = None,
+                    Some(true) => {}
+                }
+            }
+            all
+        }
+        Formula::Or(fs) => {
+            let mut any = Some(false);
+            for f in fs {
+                match v(f) {
+                    Some(true) => return Some(true),
+                    None => any = None,
+                    Some(false) => {}
+                }
+            }
+            any
+        }
+        Formula::Implies(a, b) => match (v(a), v(b)) {
+            (Some(false), _) | (_, Some(true)) => Some(true),
+            (Some(true), Some(false)) => Some(false),
+            _ => None,
+        },
+        Formula::Equiv(a, b) => match (v(a), v(b)) {
+            (Some(x), Some(y)) => Some(x == y),
+            _ => None,
+        },
+        Formula::Exists(_, f) | Formula::Forall(_, f) => v(f),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::value_when_false;
+    use crate::model::{Atom, ConstantId, DomainId, Formula, PredicateId, Term, VarId};
+    use crate::{ParseOptions, parse_model};
+
+    /// The value when the first atom of the model's first formula is false.
+    fn guard(formula: &str) -> Option<bool> {
+        let text = format!("t = {{A, B}}\nF(t, t)\nS(t)\nC(t)\n1 {formula}\n");
+        let m = parse_model(&text, "t.mln", &ParseOptions::default()).unwrap();
+        let f = &m.formulas[0].formula;
+        let first = crate::visit::atoms(f)[0].clone();
+        value_when_false(f, &first)
+    }
+
+    #[test]
+    fn connectives() {
+        assert_eq!(guard("F(x, y) => (S(x) <=> S(y))"), Some(true));
+        assert_eq!(guard("F(x, y) ^ S(x)"), Some(false));
+        assert_eq!(guard("F(x, y) v S(x)"), None);
+        assert_eq!(guard("!F(x, y) v S(x)"), Some(true));
+        assert_eq!(guard("F(x, y) <=> S(x)"), None);
+        assert_eq!(guard("S(x) => C(x)"), Some(true));
+        assert_eq!(guard("S(x) ^ EXIST y (F(x, y) v C(y))"), Some(false));
+        assert_eq!(guard("S(x) v EXIST y (F(x, y) v C(y))"), None);
+        assert_eq!(guard("F(x, x) ^ EXIST y (S(y))"), Some(false));
+    }
+
+    #[test]
+    fn every_occurrence_of_the_atom_is_false() {
+        // The second `S(x)` is the same ground atom as the first, whatever x is.
+        assert_eq!(guard("S(x) v (C(x) ^ S(x))"), Some(false));
+        assert_eq!(guard("S(x) v (C(x) ^ S(y))"), None);
+        assert_eq!(guard("(S(x) <=> S(x)) v C(x)"), Some(true));
+    }
+
+    #[test]
+    fn equalities() {
+        // `x = x` always holds: the generator's rule, which the grounder's lacked.
+        assert_eq!(guard("F(x, y) ^ x = x"), Some(false));
+        assert_eq!(guard("F(x, y) v x = x"), Some(true));
+        assert_eq!(guard("F(x, y) v !(y = y)"), Some(false));
+        // `x = y` depends on the binding.
+        assert_eq!(guard("F(x, y) v x = y"), None);
+        assert_eq!(guard("F(x, y) v x != y"), None);
+        assert_eq!(guard("F(x, y) => x != y"), Some(true));
+        assert_eq!(guard("F(x, y) v x = A"), None);
+
+        // Two constants (as `expand_per_constant` leaves them): equal iff the same constant.
+        let d = DomainId(0);
+        let (a, b) = (
+            Term::Const {
+                domain: d,
+                id: ConstantId(0),
+            },
+            Term::Const {
+                domain: d,
+                id: ConstantId(1),
+            },
+        );
+        let g = Atom {
+            predicate: PredicateId(0),
+            args: vec![Term::Var(VarId(0))],
+        };
+        let or = |e: Formula| Formula::Or(vec![Formula::Atom(g.clone()), e]);
+        assert_eq!(value_when_false(&or(Formula::Equal(a, b)), &g), Some(false));
+        assert_eq!(value_when_false(&or(Formula::Equal(a, a)), &g), Some(true));
+        // Constants of two domains are not compared.
+        let c = Term::Const {
+            domain: DomainId(1),
+            id: ConstantId(1),
+        };
+        assert_eq!(value_when_false(&or(Formula::Equal(a, c)), &g), None);
+    }
+}

@@ -11,8 +11,9 @@
 //! ```
 //!
 //! Entry points: [`load_model`] / [`parse_model`], [`load_databases`] / [`parse_databases`],
-//! [`clausal_form`], [`expand_per_constant`], [`print_model`], and [`eval`] for evaluating a
-//! formula grounding.
+//! [`parse_queries`], [`clausal_form`], [`expand_per_constant`], [`print_model`], [`eval`] for
+//! evaluating a formula grounding (and [`eval::value_when_false`], the guard test), and
+//! [`visit`] for walking a formula's atoms and terms.
 
 pub mod ast;
 pub mod clause;
@@ -21,6 +22,7 @@ pub mod error;
 pub mod eval;
 pub mod model;
 pub mod span;
+pub mod visit;
 
 pub mod expand;
 
@@ -31,6 +33,7 @@ mod lexer;
 mod load;
 mod parser;
 mod print;
+mod query;
 
 pub use clause::{ClausalForm, Clause, Literal, Semantics};
 pub use database::{Database, EvidenceError, GroundAtom};
@@ -39,6 +42,7 @@ pub use model::{
     Atom, ConstantId, Dialect, Domain, DomainId, Formula, FormulaDef, FormulaId, Model, ModelError,
     Predicate, PredicateId, Term, VarId, Variable, Weight,
 };
+pub use query::{QueryArg, QueryAtom};
 pub use span::{FileId, SourceFile, Span};
 
 use std::path::Path;
@@ -82,6 +86,17 @@ pub fn parse_ast(text: &str, path: &str, options: &ParseOptions) -> Result<ast::
     let file = SourceFile::new(path, text);
     let ast = parser::parse_mln(&file, FileId(0), options, &mut diags);
     diags.into_result(ast)
+}
+
+/// Parses query atoms (`Smokes`, `Cancer(Anna)`, `Friends(Anna, y)`; several per line,
+/// separated by commas) against `model`: predicates and arities are checked, and arguments
+/// read as variables or constants by the language's rule in the model's dialect. `path` names
+/// the text in messages.
+pub fn parse_queries(model: &Model, text: &str, path: &str) -> Result<Vec<QueryAtom>, Error> {
+    let mut diags = error::Diagnostics::default();
+    let file = SourceFile::new(path, text);
+    let queries = query::parse_queries(model, &file, &mut diags);
+    diags.into_result(queries)
 }
 
 /// Reads a `.db` file and checks each of its databases (separated by `---` lines) against

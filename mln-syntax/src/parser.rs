@@ -871,7 +871,8 @@ impl<'t> LineParser<'t> {
         })
     }
 
-    fn term(&mut self) -> PResult<Term> {
+    /// A term in the dialect's rule (also used by the query parser).
+    pub(crate) fn term(&mut self) -> PResult<Term> {
         let plus = self.eat(&Tok::Plus);
         let span = self.here();
         let ident = |name: &str| Ident {

@@ -26,6 +26,16 @@ pub(super) struct Occ {
     pub(super) quantified: bool,
 }
 
+impl Occ {
+    /// The occurrence as an atom (for the guard test).
+    pub(super) fn atom(&self) -> Atom {
+        Atom {
+            predicate: PredicateId(self.pred as u32),
+            args: self.args.clone(),
+        }
+    }
+}
+
 /// A compiled formula: one of the model's, or a family of them.
 pub(super) struct Form {
     /// The formula (for a family: its shape, constants replaced by the `pseudo` variables,
@@ -171,41 +181,21 @@ fn family(model: &Model, g: Group) -> (FormulaDef, Kind, Option<Members>) {
 /// `def` with each constant replaced by a fresh free variable (appended to its variables, in
 /// order of appearance), and the constants' ids: the shape shared by a formula family.
 pub(super) fn abstract_constants(def: &FormulaDef) -> (FormulaDef, Vec<u32>) {
-    pub(super) fn walk(
-        f: &mut Formula,
-        vars: &mut Vec<mln_syntax::Variable>,
-        consts: &mut Vec<u32>,
-    ) {
-        let mut term = |t: &mut Term, vars: &mut Vec<mln_syntax::Variable>| {
-            if let Term::Const { domain, id } = *t {
-                *t = Term::Var(VarId(vars.len() as u32));
-                vars.push(mln_syntax::Variable {
-                    name: format!("k{}", consts.len()),
-                    domain,
-                    per_constant: false,
-                    quantified: false,
-                });
-                consts.push(id.0);
-            }
-        };
-        match f {
-            Formula::Atom(a) => a.args.iter_mut().for_each(|t| term(t, vars)),
-            Formula::Equal(l, r) => {
-                term(l, vars);
-                term(r, vars);
-            }
-            Formula::Not(g) => walk(g, vars, consts),
-            Formula::And(gs) | Formula::Or(gs) => gs.iter_mut().for_each(|g| walk(g, vars, consts)),
-            Formula::Implies(a, b) | Formula::Equiv(a, b) => {
-                walk(a, vars, consts);
-                walk(b, vars, consts);
-            }
-            Formula::Exists(_, b) | Formula::Forall(_, b) => walk(b, vars, consts),
-        }
-    }
     let mut out = def.clone();
     let mut consts = Vec::new();
-    walk(&mut out.formula, &mut out.variables, &mut consts);
+    let vars = &mut out.variables;
+    visit::for_each_term_mut(&mut out.formula, &mut |t| {
+        if let Term::Const { domain, id } = *t {
+            *t = Term::Var(VarId(vars.len() as u32));
+            vars.push(mln_syntax::Variable {
+                name: format!("k{}", consts.len()),
+                domain,
+                per_constant: false,
+                quantified: false,
+            });
+            consts.push(id.0);
+        }
+    });
     out.weight = Weight::Unspecified;
     out.span = None;
     (out, consts)
@@ -213,23 +203,17 @@ pub(super) fn abstract_constants(def: &FormulaDef) -> (FormulaDef, Vec<u32>) {
 
 /// Appends the atom occurrences of `f` to `out`, in pre-order.
 pub(super) fn collect_occs(f: &Formula, quantified: bool, out: &mut Vec<Occ>) {
-    match f {
-        Formula::Atom(a) => out.push(Occ {
-            pred: a.predicate.index(),
-            args: a.args.clone(),
-            quantified,
-        }),
-        Formula::Equal(..) => {}
-        Formula::Not(g) => collect_occs(g, quantified, out),
-        Formula::And(gs) | Formula::Or(gs) => {
-            gs.iter().for_each(|g| collect_occs(g, quantified, out))
+    struct Occs<'o>(bool, &'o mut Vec<Occ>);
+    impl Visitor<'_> for Occs<'_> {
+        fn atom(&mut self, a: &Atom, bound: &[VarId]) {
+            self.1.push(Occ {
+                pred: a.predicate.index(),
+                args: a.args.clone(),
+                quantified: self.0 || !bound.is_empty(),
+            });
         }
-        Formula::Implies(a, b) | Formula::Equiv(a, b) => {
-            collect_occs(a, quantified, out);
-            collect_occs(b, quantified, out);
-        }
-        Formula::Exists(_, b) | Formula::Forall(_, b) => collect_occs(b, true, out),
     }
+    visit::walk(f, &mut Occs(quantified, out));
 }
 
 #[cfg(test)]

@@ -20,7 +20,9 @@
 //! `Model`) and [`results`] (`Marginals`, `World`).
 
 use crate::names::{self, Namespace};
-use mln_syntax::{Formula, FormulaDef, Model, Term, VarId, Weight};
+use mln_syntax::eval::value_when_false;
+use mln_syntax::visit::{self, Visitor};
+use mln_syntax::{Atom, Formula, FormulaDef, Model, PredicateId, Term, VarId, Weight};
 use proc_macro2::{Ident, Span, TokenStream};
 use quote::quote;
 use std::collections::BTreeSet;

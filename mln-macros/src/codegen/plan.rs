@@ -95,7 +95,7 @@ impl Gen<'_> {
                 let o = &form.occs[j];
                 !o.quantified
                     && !self.preds[o.pred].query
-                    && fixed_when_false(&def.formula, j, &mut 0).is_some()
+                    && value_when_false(&def.formula, &o.atom()).is_some()
             })
             .collect();
         let is_bound = |t: &Term, bound: &[VarId]| match t {
@@ -195,62 +195,6 @@ pub(super) fn target_const(o: &Occ, d: usize) -> Option<u32> {
     }
 }
 
-/// The constant value of `f` when atom occurrence `j` is false, whatever the other atoms are
-/// (`None` if it still depends on them). `counter` numbers occurrences in pre-order.
-pub(super) fn fixed_when_false(f: &Formula, j: usize, counter: &mut usize) -> Option<bool> {
-    match f {
-        Formula::Atom(_) => {
-            let me = *counter;
-            *counter += 1;
-            if me == j { Some(false) } else { None }
-        }
-        Formula::Equal(l, r) => (l == r).then_some(true),
-        Formula::Not(g) => fixed_when_false(g, j, counter).map(|b| !b),
-        Formula::And(gs) => {
-            let vals: Vec<_> = gs.iter().map(|g| fixed_when_false(g, j, counter)).collect();
-            if vals.contains(&Some(false)) {
-                Some(false)
-            } else if vals.iter().all(|v| *v == Some(true)) {
-                Some(true)
-            } else {
-                None
-            }
-        }
-        Formula::Or(gs) => {
-            let vals: Vec<_> = gs.iter().map(|g| fixed_when_false(g, j, counter)).collect();
-            if vals.contains(&Some(true)) {
-                Some(true)
-            } else if vals.iter().all(|v| *v == Some(false)) {
-                Some(false)
-            } else {
-                None
-            }
-        }
-        Formula::Implies(a, b) => {
-            let (x, y) = (
-                fixed_when_false(a, j, counter),
-                fixed_when_false(b, j, counter),
-            );
-            match (x, y) {
-                (Some(false), _) | (_, Some(true)) => Some(true),
-                (Some(true), Some(false)) => Some(false),
-                _ => None,
-            }
-        }
-        Formula::Equiv(a, b) => {
-            let (x, y) = (
-                fixed_when_false(a, j, counter),
-                fixed_when_false(b, j, counter),
-            );
-            match (x, y) {
-                (Some(x), Some(y)) => Some(x == y),
-                _ => None,
-            }
-        }
-        Formula::Exists(_, b) | Formula::Forall(_, b) => fixed_when_false(b, j, counter),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -323,11 +267,13 @@ mod tests {
             "A(t)\nB(t)\nC(t)\n1 A(x) ^ (B(x) v C(x))\n1 A(x) => B(x)\n1 !A(x) v B(x) <=> C(x)\n",
             &["C"],
         );
-        let f = |i: usize| &g.forms[i].def.formula;
-        assert_eq!(fixed_when_false(f(0), 0, &mut 0), Some(false));
-        assert_eq!(fixed_when_false(f(0), 1, &mut 0), None);
-        assert_eq!(fixed_when_false(f(1), 0, &mut 0), Some(true));
-        assert_eq!(fixed_when_false(f(1), 1, &mut 0), None);
-        assert_eq!(fixed_when_false(f(2), 0, &mut 0), None);
+        let guard = |i: usize, j: usize| {
+            value_when_false(&g.forms[i].def.formula, &g.forms[i].occs[j].atom())
+        };
+        assert_eq!(guard(0, 0), Some(false));
+        assert_eq!(guard(0, 1), None);
+        assert_eq!(guard(1, 0), Some(true));
+        assert_eq!(guard(1, 1), None);
+        assert_eq!(guard(2, 0), None);
     }
 }

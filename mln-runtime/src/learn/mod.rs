@@ -35,7 +35,7 @@ pub use lbfgs::{Iteration, LbfgsConfig, Minimum, Stop};
 pub use sampled::SampledConfig;
 
 use counts::{Entries, count_formula};
-use mln_syntax::{Database, Domain, Formula, FormulaDef, Model, Term, Weight};
+use mln_syntax::{Database, Domain, FormulaDef, Model, Term, Weight};
 use objective::{Role, WorldState};
 use rayon::prelude::*;
 use world::TrainingWorld;
@@ -820,26 +820,10 @@ impl Learner {
 /// predicates are of one predicate and agree on every argument but its `!` one, and none of
 /// those arguments is bound by a quantifier.
 fn query_independent(model: &Model, def: &FormulaDef, query: &[bool]) -> Result<(), String> {
-    fn walk<'f>(f: &'f Formula, query: &[bool], found: &mut Vec<&'f mln_syntax::Atom>) {
-        match f {
-            Formula::Atom(a) => {
-                if query[a.predicate.index()] {
-                    found.push(a);
-                }
-            }
-            Formula::Equal(..) => {}
-            Formula::Not(g) | Formula::Exists(_, g) | Formula::Forall(_, g) => {
-                walk(g, query, found)
-            }
-            Formula::And(gs) | Formula::Or(gs) => gs.iter().for_each(|g| walk(g, query, found)),
-            Formula::Implies(a, b) | Formula::Equiv(a, b) => {
-                walk(a, query, found);
-                walk(b, query, found);
-            }
-        }
-    }
-    let mut found = Vec::new();
-    walk(&def.formula, query, &mut found);
+    let found: Vec<_> = mln_syntax::visit::atoms(&def.formula)
+        .into_iter()
+        .filter(|a| query[a.predicate.index()])
+        .collect();
     let Some(first) = found.first() else {
         return Ok(());
     };

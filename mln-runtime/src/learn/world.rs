@@ -7,8 +7,9 @@
 
 use super::LearnError;
 use mln_syntax::eval::World;
+use mln_syntax::visit;
 use mln_syntax::{
-    Atom, ConstantId, Database, Domain, DomainId, Formula, FormulaDef, Model, PredicateId, Term,
+    ConstantId, Database, Domain, DomainId, Formula, FormulaDef, Model, PredicateId, Term,
 };
 
 /// Most ground atoms of one predicate in one world (1 GiB of bits): beyond this the
@@ -275,63 +276,20 @@ pub(crate) fn remap_constants(
             }
         }
     }
-    fn formula(f: &Formula, from: &[Domain], to: &[Domain]) -> Option<Formula> {
-        Some(match f {
-            Formula::Atom(a) => Formula::Atom(Atom {
-                predicate: a.predicate,
-                args: a
-                    .args
-                    .iter()
-                    .map(|&t| term(t, from, to))
-                    .collect::<Option<Vec<_>>>()?,
-            }),
-            Formula::Equal(a, b) => Formula::Equal(term(*a, from, to)?, term(*b, from, to)?),
-            Formula::Not(g) => Formula::Not(Box::new(formula(g, from, to)?)),
-            Formula::And(gs) => Formula::And(
-                gs.iter()
-                    .map(|g| formula(g, from, to))
-                    .collect::<Option<Vec<_>>>()?,
-            ),
-            Formula::Or(gs) => Formula::Or(
-                gs.iter()
-                    .map(|g| formula(g, from, to))
-                    .collect::<Option<Vec<_>>>()?,
-            ),
-            Formula::Implies(a, b) => Formula::Implies(
-                Box::new(formula(a, from, to)?),
-                Box::new(formula(b, from, to)?),
-            ),
-            Formula::Equiv(a, b) => Formula::Equiv(
-                Box::new(formula(a, from, to)?),
-                Box::new(formula(b, from, to)?),
-            ),
-            Formula::Exists(vs, g) => Formula::Exists(vs.clone(), Box::new(formula(g, from, to)?)),
-            Formula::Forall(vs, g) => Formula::Forall(vs.clone(), Box::new(formula(g, from, to)?)),
-        })
-    }
     let mut out = def.clone();
-    out.formula = formula(&def.formula, from, to)?;
-    Some(out)
+    let mut complete = true;
+    visit::for_each_term_mut(&mut out.formula, &mut |t| match term(*t, from, to) {
+        Some(moved) => *t = moved,
+        None => complete = false,
+    });
+    complete.then_some(out)
 }
 
 /// Calls `f` on every constant of `formula`, in order of appearance.
 pub(crate) fn for_each_constant(formula: &Formula, f: &mut impl FnMut(DomainId, ConstantId)) {
-    let term = |t: &Term, f: &mut dyn FnMut(DomainId, ConstantId)| {
-        if let Term::Const { domain, id } = *t {
+    for t in visit::terms(formula) {
+        if let Term::Const { domain, id } = t {
             f(domain, id);
-        }
-    };
-    match formula {
-        Formula::Atom(a) => a.args.iter().for_each(|t| term(t, f)),
-        Formula::Equal(a, b) => {
-            term(a, f);
-            term(b, f);
-        }
-        Formula::Not(g) | Formula::Exists(_, g) | Formula::Forall(_, g) => for_each_constant(g, f),
-        Formula::And(gs) | Formula::Or(gs) => gs.iter().for_each(|g| for_each_constant(g, f)),
-        Formula::Implies(a, b) | Formula::Equiv(a, b) => {
-            for_each_constant(a, f);
-            for_each_constant(b, f);
         }
     }
 }
