@@ -39,6 +39,11 @@ pub(crate) enum Tok<'a> {
     Dot,
     /// `...`
     Ellipsis,
+    /// One of pracmln's further constant characters with no other meaning: `$ ~ \ ; :`, and
+    /// `'` glued to the end of a name, a number or a constant character (`O'Brien`; a `'`
+    /// elsewhere opens a string).
+    /// Only an argument may contain it (see `LineParser::constant_piece`).
+    ConstChar(char),
     Plus,
     Minus,
     Star,
@@ -69,6 +74,7 @@ impl Tok<'_> {
             Tok::Equiv => "`<=>`".into(),
             Tok::Dot => "`.`".into(),
             Tok::Ellipsis => "`...`".into(),
+            Tok::ConstChar(c) => format!("`{c}`"),
             Tok::Plus => "`+`".into(),
             Tok::Minus => "`-`".into(),
             Tok::Star => "`*`".into(),
@@ -130,12 +136,44 @@ impl Lexer<'_> {
     }
 }
 
-fn is_ident_start(b: u8) -> bool {
-    b.is_ascii_alphabetic() || b == b'_'
+/// A name starts with a letter (any script: pracmln constants have umlauts) or `_`.
+pub(crate) fn is_name_start(c: char) -> bool {
+    c.is_ascii_alphabetic() || c == '_' || (!c.is_ascii() && c.is_alphabetic())
 }
 
-fn is_ident_char(b: u8) -> bool {
-    b.is_ascii_alphanumeric() || b == b'_'
+/// A name continues with letters (any script), ASCII digits and `_`.
+pub(crate) fn is_name_char(c: char) -> bool {
+    c.is_ascii_alphanumeric() || c == '_' || (!c.is_ascii() && c.is_alphabetic())
+}
+
+impl Lexer<'_> {
+    /// The character at byte `at` (`'\0'` past the end).
+    fn char_at(&self, at: usize) -> char {
+        self.text
+            .get(at..)
+            .and_then(|t| t.chars().next())
+            .unwrap_or('\0')
+    }
+
+    /// Moves past the name characters at the current position.
+    fn skip_name_chars(&mut self) {
+        while self.pos < self.bytes.len() {
+            let c = self.char_at(self.pos);
+            if !is_name_char(c) {
+                break;
+            }
+            self.pos += c.len_utf8();
+        }
+    }
+
+    /// True if the character before `at` may end a constant (a name, a number or one of
+    /// pracmln's constant characters): a `'` at `at` then continues the constant.
+    fn glued_to_word(&self, at: usize) -> bool {
+        self.text[..at]
+            .chars()
+            .next_back()
+            .is_some_and(|c| is_name_char(c) || "'-.!/$~\\;:".contains(c))
+    }
 }
 
 /// Splits `file`'s text into tokens. Problems (a stray character, an unterminated string or
@@ -236,6 +274,8 @@ pub(crate) fn tokenize<'a>(
             b'.' if lx.peek(1).is_ascii_digit() => lex_number(&mut lx, start, line, column),
             b'.' => simple(&mut lx, 1, Tok::Dot),
             b'0'..=b'9' => lex_number(&mut lx, start, line, column),
+            b'\'' if lx.glued_to_word(start) => simple(&mut lx, 1, Tok::ConstChar('\'')),
+            b'$' | b'~' | b'\\' | b';' | b':' => simple(&mut lx, 1, Tok::ConstChar(b as char)),
             b'"' | b'\'' => {
                 let quote = b;
                 lx.pos += 1;
@@ -271,12 +311,10 @@ pub(crate) fn tokenize<'a>(
                     span: lx.span_from(start, line, column),
                 }
             }
-            b'?' if is_ident_start(lx.peek(1)) => {
+            b'?' if is_name_start(lx.char_at(start + 1)) => {
                 lx.pos += 1;
                 let name_start = lx.pos;
-                while lx.pos < lx.bytes.len() && is_ident_char(lx.bytes[lx.pos]) {
-                    lx.pos += 1;
-                }
+                lx.skip_name_chars();
                 Token {
                     tok: Tok::QVar(&text[name_start..lx.pos]),
                     span: lx.span_from(start, line, column),
@@ -285,18 +323,14 @@ pub(crate) fn tokenize<'a>(
             b'#' => {
                 lx.pos += 1;
                 let name_start = lx.pos;
-                while lx.pos < lx.bytes.len() && is_ident_char(lx.bytes[lx.pos]) {
-                    lx.pos += 1;
-                }
+                lx.skip_name_chars();
                 Token {
                     tok: Tok::Directive(&text[name_start..lx.pos]),
                     span: lx.span_from(start, line, column),
                 }
             }
-            b if is_ident_start(b) => {
-                while lx.pos < lx.bytes.len() && is_ident_char(lx.bytes[lx.pos]) {
-                    lx.pos += 1;
-                }
+            _ if is_name_start(lx.char_at(start)) => {
+                lx.skip_name_chars();
                 Token {
                     tok: Tok::Ident(&text[start..lx.pos]),
                     span: lx.span_from(start, line, column),
@@ -336,9 +370,7 @@ fn lex_number<'a>(lx: &mut Lexer<'a>, start: usize, line: u32, column: u32) -> T
         }
     }
     // Names such as `1st` or `2a`: an identifier glued to digits is one constant.
-    while lx.pos < lx.bytes.len() && is_ident_char(lx.bytes[lx.pos]) {
-        lx.pos += 1;
-    }
+    lx.skip_name_chars();
     Token {
         tok: Tok::Number(&lx.text[start..lx.pos]),
         span: lx.span_from(start, line, column),

@@ -437,27 +437,79 @@ impl<'t> LineParser<'t> {
         }
     }
 
-    /// A constant in a domain declaration or a `.db` atom: any name, integer or quoted string.
+    /// A constant in a domain declaration or a `.db` atom: any name, number or quoted string,
+    /// in pracmln's wider character set (see [`LineParser::glue_constant`]).
     pub(crate) fn constant_name(&mut self, what: &str) -> PResult<Ident> {
-        let negative =
-            self.peek() == Some(&Tok::Minus) && matches!(self.peek_at(1), Some(Tok::Number(_)));
-        if negative {
-            self.bump();
-        }
-        let name = match self.peek() {
-            Some(Tok::Ident(s)) if !negative => s.to_string(),
-            Some(Tok::Str(s)) if !negative => s.clone(),
-            Some(Tok::Number(s)) => {
-                if negative {
-                    format!("-{s}")
-                } else {
-                    s.to_string()
+        let start = self.here();
+        let mut name = match self.peek() {
+            Some(Tok::Str(s)) => {
+                let name = s.clone();
+                let span = self.bump().span;
+                return Ok(Ident { name, span });
+            }
+            Some(Tok::Ident(s) | Tok::Number(s)) => s.to_string(),
+            Some(Tok::ConstChar(c)) => c.to_string(),
+            // `-3`, also written `- 3` (a negative integer in a `.db` file).
+            Some(Tok::Minus) => match self.peek_at(1) {
+                Some(Tok::Number(n)) if self.glued_at(self.pos + 1).is_none() => {
+                    self.bump();
+                    format!("-{n}")
                 }
+                _ if self.glued_at(self.pos + 1).is_some() => "-".to_string(),
+                _ => return self.expected(what),
+            },
+            // Characters with a meaning of their own elsewhere may start a longer constant.
+            Some(tok @ (Tok::Bang | Tok::Slash | Tok::Dot))
+                if self.glued_at(self.pos + 1).is_some() =>
+            {
+                match tok {
+                    Tok::Bang => "!",
+                    Tok::Slash => "/",
+                    _ => ".",
+                }
+                .to_string()
             }
             _ => return self.expected(what),
         };
-        let span = self.bump().span;
+        let mut span = join(start, self.bump().span);
+        self.glue_constant(&mut name, &mut span);
         Ok(Ident { name, span })
+    }
+
+    /// The text of token `at` if it continues a constant written without spaces up to it:
+    /// pracmln's constants are made of letters, digits and `_ - ' . : ; $ ~ \ ! /`, so
+    /// `COR_500.000_` lexes as a name glued to a number, and `Voll-_Milch_` as a name, a `-` and
+    /// a name. A `.` that ends the line is the hard-formula marker, never part of a constant.
+    fn glued_at(&self, at: usize) -> Option<&'t str> {
+        let (prev, t) = (self.toks.get(at.checked_sub(1)?)?, self.toks.get(at)?);
+        if t.span.start != prev.span.end {
+            return None;
+        }
+        Some(match &t.tok {
+            Tok::Ident(s) | Tok::Number(s) => s,
+            Tok::Minus => "-",
+            Tok::Bang => "!",
+            Tok::Slash => "/",
+            Tok::Dot if at + 1 < self.toks.len() => ".",
+            Tok::ConstChar(c) => match c {
+                '$' => "$",
+                '~' => "~",
+                '\\' => "\\",
+                ';' => ";",
+                ':' => ":",
+                _ => "'",
+            },
+            _ => return None,
+        })
+    }
+
+    /// Appends to the constant `name` (spanning `span`, ending at the previous token) every
+    /// token glued to it.
+    fn glue_constant(&mut self, name: &mut String, span: &mut Span) {
+        while let Some(piece) = self.glued_at(self.pos) {
+            name.push_str(piece);
+            *span = join(*span, self.bump().span);
+        }
     }
 
     /// `pred(type, type!)` on a line of its own; `None` (and no tokens consumed) if the line
@@ -850,7 +902,14 @@ impl<'t> LineParser<'t> {
         }
         let starts_term = matches!(
             self.peek(),
-            Some(Tok::Plus | Tok::QVar(_) | Tok::Ident(_) | Tok::Str(_) | Tok::Number(_))
+            Some(
+                Tok::Plus
+                    | Tok::QVar(_)
+                    | Tok::Ident(_)
+                    | Tok::Str(_)
+                    | Tok::Number(_)
+                    | Tok::ConstChar(_)
+            )
         );
         if !starts_term {
             return self.expected("a formula (an atom, `!`, `(`, `EXIST` or `FORALL`)");
@@ -893,16 +952,15 @@ impl<'t> LineParser<'t> {
                     ),
                 });
             }
-            (Some(Tok::Ident(name)), Dialect::Alchemy) if is_alchemy_variable(name) => Term::Var {
-                name: ident(name),
-                plus,
-            },
-            (Some(tok @ (Tok::Ident(_) | Tok::Str(_) | Tok::Number(_))), _) => {
-                let name: &str = match tok {
-                    Tok::Ident(n) | Tok::Number(n) => n,
-                    Tok::Str(n) => n,
-                    _ => unreachable!("matched above"),
-                };
+            (Some(Tok::Ident(name)), Dialect::Alchemy)
+                if is_alchemy_variable(name) && self.glued_at(self.pos + 1).is_none() =>
+            {
+                Term::Var {
+                    name: ident(name),
+                    plus,
+                }
+            }
+            (Some(Tok::Str(name)), _) => {
                 if plus {
                     return Err(PError {
                         span,
@@ -910,6 +968,30 @@ impl<'t> LineParser<'t> {
                     });
                 }
                 Term::Const(ident(name))
+            }
+            (
+                Some(
+                    Tok::Ident(_)
+                    | Tok::Number(_)
+                    | Tok::ConstChar(_)
+                    | Tok::Minus
+                    | Tok::Bang
+                    | Tok::Slash
+                    | Tok::Dot,
+                ),
+                _,
+            ) => {
+                let name = self.constant_name("a variable or a constant")?;
+                if plus {
+                    return Err(PError {
+                        span,
+                        message: format!(
+                            "`+` must precede a variable, not the constant `{}`",
+                            name.name
+                        ),
+                    });
+                }
+                return Ok(Term::Const(name));
             }
             _ => return self.expected("a variable or a constant"),
         };

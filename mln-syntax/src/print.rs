@@ -95,11 +95,10 @@ fn integer_name(name: &str) -> Option<i64> {
 
 /// A constant as it must be written: bare if the lexer reads it back as one name, else quoted.
 fn constant_text(name: &str, dialect: Dialect, in_declaration: bool) -> String {
-    let ident_shaped = name
-        .chars()
-        .next()
-        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
-        && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+    // Other constants (`COR_500.000_`, `Voll-_Milch_`, `O'Brien`) would read back bare as
+    // well, but only where a constant is expected: quoting them is correct everywhere.
+    let ident_shaped = name.chars().next().is_some_and(crate::lexer::is_name_start)
+        && name.chars().all(crate::lexer::is_name_char);
     let bare = if integer_name(name).is_some() && !name.starts_with('-') {
         true
     } else if !ident_shaped || name == "v" {

@@ -173,6 +173,14 @@ mod tests {
             args(&m, "object(?c, fork)"),
             [Some(vec![Var("c".into()), Const("fork".into())])]
         );
+        // pracmln's constant characters, as in evidence.
+        assert_eq!(
+            args(&m, "object(C1, Big-Cup.1), object(?c, coffee.n.01)"),
+            [
+                Some(vec![Const("C1".into()), Const("Big-Cup.1".into())]),
+                Some(vec![Var("c".into()), Const("coffee.n.01".into())])
+            ]
+        );
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! Fuzzing the `.mln` and `.db` parsers with hostile text (cargo fuzz needs a nightly
-//! toolchain; this is the stable substitute): token soup, arbitrary Unicode, deep nesting, and
-//! random mutations of the real example files.
+//! toolchain; this is the stable substitute): token soup (pracmln's constant characters
+//! included), arbitrary Unicode, deep nesting, and random mutations of the real example files.
 //!
 //! Oracle: no panic, every case finishes in well under a second, every error is located inside
 //! the text and renders, and every accepted input round-trips through the printer.
@@ -104,6 +104,18 @@ const FRAGMENTS: &[&str] = &[
     "EXIST x (",
     "\u{feff}",
     "𝔐",
+    // pracmln's constant characters.
+    "COR_500.000_",
+    "Voll-_Milch_",
+    "O'Brien",
+    "'s",
+    "Müller",
+    "R(A-b.c)",
+    "$",
+    "~",
+    "\\",
+    ";",
+    ":",
 ];
 
 /// Declarations in front of the soup, so that the checker has something to resolve against.
@@ -391,6 +403,20 @@ fn fuzz_db_token_soup_and_unicode() {
                 "Nobody(A)",
                 " ",
                 "-",
+                "at(I-1.5, K:1)",
+                "at(Voll-_Milch_, COR_500.000_)",
+                "at(O'Brien, Müller)",
+                "item = {a.b, $c}",
+                "Müller",
+                "$",
+                "~",
+                ";",
+                ":",
+                "\\",
+                "'",
+                ".",
+                "/",
+                "_",
             ][..],
         ),
         0..200,

@@ -697,3 +697,90 @@ fn printer_leaves_open_domains_implicit_when_the_text_reproduces_them() {
     assert!(!text.contains("#open"), "printed:\n{text}");
     round_trip(&model);
 }
+
+/// The constants of one `.db` text against a pracmln text-evidence model, in world order.
+fn text_constants(db: &str) -> Result<Vec<String>, mln_syntax::Error> {
+    let m = mln_syntax::parse_model(
+        "goggles_Text(cluster, text)\nplace(cluster, spot!)\n",
+        "t.mln",
+        &ParseOptions::default(),
+    )
+    .unwrap();
+    let worlds = mln_syntax::parse_databases(&m, db, "t.db")?;
+    let text = m.domain_id("text").unwrap();
+    Ok(worlds[0].domain(text).constants().to_vec())
+}
+
+#[test]
+fn pracmln_constants_in_evidence() {
+    // OCR text evidence: pracmln's constant characters, glued without spaces.
+    let got = text_constants(
+        "goggles_Text(c0, COR_500.000_)\ngoggles_Text(c1, Voll-_Milch_)\n\
+         goggles_Text(c2, O'Brien's)\ngoggles_Text(c3, Müller)\n\
+         goggles_Text(c4, a:b;c$d~e\\f!g/h)\ngoggles_Text(c5, \"two words, quoted\")\n\
+         goggles_Text(c6, 3.5-4)\ngoggles_Text(c7, -2)\ngoggles_Text(c8, $5)\n\
+         goggles_Text(c9, 'single')\ngoggles_Text(c10, 1.0.)\n\
+         goggles_Text(c11, coffee.n.01)\n",
+    )
+    .unwrap();
+    assert_eq!(
+        got,
+        [
+            "COR_500.000_",
+            "Voll-_Milch_",
+            "O'Brien's",
+            "Müller",
+            "a:b;c$d~e\\f!g/h",
+            "two words, quoted",
+            "3.5-4",
+            "-2",
+            "$5",
+            "single",
+            "1.0.",
+            "coffee.n.01",
+        ]
+    );
+    // A space ends a constant; the `!` of a negated atom is not part of one.
+    let got = text_constants("!goggles_Text(c0, A)\ngoggles_Text(c1,B.C)\n").unwrap();
+    assert_eq!(got, ["A", "B.C"]);
+}
+
+#[test]
+fn pracmln_constants_errors_are_located() {
+    let err = text_constants("goggles_Text(c0, COR 500)\n").unwrap_err();
+    let d = &err.diagnostics[0];
+    assert_eq!((d.line, d.column), (1, 22), "{err}");
+    assert!(d.message.contains("expected `,` or `)`"), "{err}");
+    let err = text_constants("goggles_Text(c0, A)\ngoggles_Text(c1, @x)\n").unwrap_err();
+    let d = &err.diagnostics[0];
+    assert_eq!((d.line, d.column), (2, 18), "{err}");
+    assert!(d.message.contains("unexpected character '@'"), "{err}");
+    let err = text_constants("goggles_Text(c0, $)\nplace$(c0, A)\n").unwrap_err();
+    let d = &err.diagnostics[0];
+    assert_eq!((d.line, d.column), (2, 6), "{err}");
+    assert!(d.message.contains("expected `(`, found `$`"), "{err}");
+}
+
+#[test]
+fn pracmln_constants_in_formulas_and_domains() {
+    let m = parse(
+        "text = {COR_500.000_, Voll-_Milch_, Müller}\nseen(text)\n\
+         1 seen(COR_500.000_) ^ seen(Voll-_Milch_)\nseen(x) => x = Müller.\n",
+    );
+    let text = m.domain(m.domain_id("text").unwrap());
+    assert_eq!(text.constants(), ["COR_500.000_", "Voll-_Milch_", "Müller"]);
+    // The final `.` is the hard marker, not part of `Müller`.
+    assert_eq!(m.formulas[1].weight, Weight::Hard);
+    assert_eq!(m.formulas.len(), 2);
+    round_trip(&m);
+    let printed = mln_syntax::print_model(&m);
+    assert!(printed.contains("\"COR_500.000_\""), "{printed}");
+    // In Alchemy a lower-case name glued to more characters is a constant, not a variable.
+    let m = parse("seen(text)\n1 seen(voll-milch) v seen(x)\n");
+    assert_eq!(m.formulas[0].variables.len(), 1);
+    round_trip(&m);
+    // Predicate declarations keep their `!`.
+    let m = parse("object(cluster, kind!)\n1 object(?c, Big-Cup)\n");
+    assert_eq!(m.predicates()[0].block, Some(1));
+    assert_eq!(m.domains()[1].constants(), ["Big-Cup"]);
+}

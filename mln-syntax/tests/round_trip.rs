@@ -38,7 +38,26 @@ const CONSTANTS: &[&str] = &[
     "quote\"d",
     "_u",
     "Z",
+    // pracmln's constants (letters of any script, digits, `_ - ' . : ; $ ~ \ ! /`), written
+    // bare in the generated text (see `pracmln_bare`).
+    "COR_500.000_",
+    "Voll-_Milch_",
+    "O'Brien's",
+    "Müller",
+    "ärger",
+    "a:b;c$d~e\\f!g/h",
+    "3.5-4",
+    "$5",
 ];
+
+/// A constant that the generated text writes bare although the printer quotes it: the
+/// parser reads it whole wherever a constant is expected.
+fn pracmln_bare(name: &str) -> bool {
+    let special = name
+        .chars()
+        .any(|c| !c.is_ascii() || "-.'!/$~\\;:".contains(c));
+    special && !name.ends_with('.') && !name.contains(' ')
+}
 
 struct Sig {
     /// Domain of each predicate argument.
@@ -95,6 +114,9 @@ impl Render<'_> {
             Some(_) => return String::new(),
             None => CONSTANTS[k],
         };
+        if pracmln_bare(name) {
+            return name.to_string();
+        }
         let bare_ok = name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
             && name != "v"
             && match self.dialect {
@@ -271,7 +293,10 @@ fn render(g: &GenModel) -> String {
         if let Some(list) = d {
             let names: Vec<String> = list
                 .iter()
-                .map(|&k| format!("\"{}\"", CONSTANTS[k].replace('"', "\\\"")))
+                .map(|&k| match CONSTANTS[k] {
+                    c if pracmln_bare(c) => c.to_string(),
+                    c => format!("\"{}\"", c.replace('"', "\\\"")),
+                })
                 .collect();
             text.push_str(&format!("d{i} = {{{}}}\n", names.join(", ")));
         }
@@ -353,5 +378,65 @@ proptest! {
             model.dialect = dialect;
             assert_round_trip(&model)?;
         }
+    }
+}
+
+/// A constant in pracmln's character set that reads bare: letters (umlauts included), digits
+/// and `_ - ' . : ; $ ~ \ ! /`, not starting with `'` (a string) nor made of a lone
+/// character that means something else, and without `//`, `/*` (comments) or `...`.
+fn pracmln_constant() -> impl Strategy<Value = String> {
+    let first = prop::sample::select("AZaz_09äÖßé$~\\;:-!/.".chars().collect::<Vec<_>>());
+    let rest = prop::collection::vec(
+        prop::sample::select("Aaz_09üÉ-'.:;$~\\!/".chars().collect::<Vec<_>>()),
+        0..8,
+    );
+    (first, rest)
+        .prop_map(|(c, rest)| std::iter::once(c).chain(rest).collect::<String>())
+        .prop_filter("reads as one constant", |s| {
+            let lone = s.len() == 1 && "-!/.".contains(s.as_str());
+            !lone && !s.contains("//") && !s.contains("/*") && !s.contains("...")
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(), ..ProptestConfig::default() })]
+
+    #[test]
+    fn bare_pracmln_constants_read_as_written_and_print_back(
+        names in prop::collection::vec(pracmln_constant(), 1..6),
+        quoted in prop::collection::vec(any::<String>(), 0..3),
+    ) {
+        let model = mln_syntax::parse_model(
+            "goggles_Text(cluster, text)\nshape(cluster, kind!)\n",
+            "m.mln",
+            &ParseOptions::default(),
+        )
+        .unwrap();
+        let mut db = String::new();
+        for (i, n) in names.iter().enumerate() {
+            db.push_str(&format!("goggles_Text(C{i}, {n})\nshape(C{i},{n})\n"));
+        }
+        let quoted: Vec<String> = quoted.into_iter().filter(|q| !q.contains(['\n', '\r'])).collect();
+        for (i, q) in quoted.iter().enumerate() {
+            let escaped = q.replace('\\', "\\\\").replace('"', "\\\"");
+            db.push_str(&format!("goggles_Text(Q{i}, \"{escaped}\")\n"));
+        }
+        let worlds = mln_syntax::parse_databases(&model, &db, "t.db")
+            .map_err(|e| TestCaseError::fail(format!("{e}\n{db}")))?;
+        let text = model.domain_id("text").unwrap();
+        let kind = model.domain_id("kind").unwrap();
+        let mut want: Vec<&str> = Vec::new();
+        for n in names.iter().map(String::as_str).chain(quoted.iter().map(String::as_str)) {
+            if !want.contains(&n) {
+                want.push(n);
+            }
+        }
+        prop_assert_eq!(worlds[0].domain(text).constants(), &want[..]);
+        prop_assert!(worlds[0].domain(kind).len() <= names.len());
+        let printed = mln_syntax::print_databases(&model, &worlds);
+        let again = mln_syntax::parse_databases(&model, &printed, "printed.db")
+            .map_err(|e| TestCaseError::fail(format!("{e}\n{printed}")))?;
+        let strip = |w: &[mln_syntax::Database]| w.iter().map(|d| d.without_span()).collect::<Vec<_>>();
+        prop_assert_eq!(strip(&worlds), strip(&again), "{}", printed);
     }
 }
