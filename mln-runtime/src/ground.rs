@@ -439,14 +439,14 @@ pub fn ground(
 type Pattern = Vec<Option<ConstantId>>;
 
 /// The query atoms, read by the language's own query parser (one `-q` string a line), with
-/// their constants looked up in the world's domains.
+/// their predicates and constants looked up in the model and the world.
 fn parse_queries(
     model: &Model,
     db: &Database,
     queries: &[String],
 ) -> Result<Vec<(PredicateId, Pattern)>, GroundError> {
     let text = queries.join("\n");
-    let parsed = mln_syntax::parse_queries(model, &text, "query").map_err(|e| {
+    let parsed = mln_syntax::parse_queries(&text, "query", model.dialect).map_err(|e| {
         let d = &e.diagnostics[0];
         let line = text.lines().nth(d.line.saturating_sub(1) as usize);
         let why = format!("column {}: {}", d.column, d.message);
@@ -454,25 +454,36 @@ fn parse_queries(
     })?;
     let mut out = Vec::new();
     for q in parsed {
-        let pred = model.predicate(q.predicate);
-        let Some(args) = q.args else {
-            out.push((q.predicate, vec![None; pred.arity()]));
+        let bad = |why: String| GroundError::BadQuery(q.text.clone(), why);
+        let p = model
+            .predicate_id(&q.predicate)
+            .ok_or_else(|| bad("no such predicate".into()))?;
+        let pred = model.predicate(p);
+        let Some(args) = q.args.as_ref() else {
+            out.push((p, vec![None; pred.arity()]));
             continue;
         };
+        if args.len() != pred.arity() {
+            return Err(bad(format!(
+                "`{}` takes {} arguments",
+                q.predicate,
+                pred.arity()
+            )));
+        }
         let mut pattern = Vec::with_capacity(args.len());
         for (arg, d) in args.iter().zip(&pred.args) {
+            let domain = db.domain(*d);
             pattern.push(match arg {
                 QueryArg::Var(_) => None,
-                QueryArg::Const(c) => Some(db.domain(*d).constant_id(c).ok_or_else(|| {
-                    let why = format!(
+                QueryArg::Const(c) => Some(domain.constant_id(c).ok_or_else(|| {
+                    bad(format!(
                         "`{c}` is not a constant of domain `{}`",
-                        db.domain(*d).name()
-                    );
-                    GroundError::BadQuery(q.text.clone(), why)
+                        domain.name()
+                    ))
                 })?),
             });
         }
-        out.push((q.predicate, pattern));
+        out.push((p, pattern));
     }
     Ok(out)
 }

@@ -385,6 +385,12 @@ fn partial_queries_and_world_overrides() {
         }
         other => panic!("expected BadQuery, got {other:?}"),
     }
+    match ground(&model, db, &opts(&["Smokes", "Cancr(Ivan)"])) {
+        Err(GroundError::BadQuery(q, why)) => {
+            assert_eq!((&*q, &*why), ("Cancr(Ivan)", "no such predicate"))
+        }
+        other => panic!("expected BadQuery, got {other:?}"),
+    }
     match ground(&model, db, &opts(&["Cancer(Ivan", "Smokes"])) {
         Err(GroundError::BadQuery(q, why)) => {
             assert_eq!(q, "Cancer(Ivan");

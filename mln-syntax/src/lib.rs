@@ -89,13 +89,13 @@ pub fn parse_ast(text: &str, path: &str, options: &ParseOptions) -> Result<ast::
 }
 
 /// Parses query atoms (`Smokes`, `Cancer(Anna)`, `Friends(Anna, y)`; several per line,
-/// separated by commas) against `model`: predicates and arities are checked, and arguments
-/// read as variables or constants by the language's rule in the model's dialect. `path` names
-/// the text in messages.
-pub fn parse_queries(model: &Model, text: &str, path: &str) -> Result<Vec<QueryAtom>, Error> {
+/// separated by commas), reading arguments as variables or constants by the language's rule
+/// in `dialect` (the model's). Names are not resolved: predicates and constants are the
+/// caller's to look up. `path` names the text in messages.
+pub fn parse_queries(text: &str, path: &str, dialect: Dialect) -> Result<Vec<QueryAtom>, Error> {
     let mut diags = error::Diagnostics::default();
     let file = SourceFile::new(path, text);
-    let queries = query::parse_queries(model, &file, &mut diags);
+    let queries = query::parse_queries(&file, dialect, &mut diags);
     diags.into_result(queries)
 }
 
