@@ -26,6 +26,7 @@
 
 mod counts;
 pub mod lbfgs;
+mod linked;
 mod objective;
 pub mod sampled;
 pub mod synthetic;
@@ -60,8 +61,25 @@ pub enum Method {
     Bpll,
     /// Discriminative: the conditional log-likelihood of the query predicates given all
     /// others. Exact when no formula links two query variables (then it factorises into the
-    /// query variables' conditionals given the evidence).
+    /// query variables' conditionals given the evidence); when formulas link them, exact by
+    /// enumerating each connected component of linked query variables if every component has
+    /// at most [`LearnConfig::max_component_states`] joint states, and otherwise from MC-SAT
+    /// expected counts.
     Cll,
+    /// Discriminative pseudo-log-likelihood (pracmln's DPLL): each query atom given the
+    /// evidence and the training values of every other query atom.
+    Dpll,
+    /// Discriminative block pseudo-log-likelihood (pracmln's DBPLL): each query `!` block (or
+    /// query atom outside blocks) given the evidence and the training values of the other
+    /// query atoms. Convex, deterministic and fast whether or not formulas link query atoms.
+    Dbpll,
+}
+
+impl Method {
+    /// Whether the objective is conditional on the evidence (needs query predicates).
+    pub fn is_discriminative(self) -> bool {
+        matches!(self, Method::Cll | Method::Dpll | Method::Dbpll)
+    }
 }
 
 /// A Gaussian prior on every learned weight.
@@ -97,9 +115,17 @@ pub struct LearnConfig {
     pub prior: Option<Prior>,
     /// The optimiser.
     pub lbfgs: LbfgsConfig,
-    /// MC-SAT learning, used for [`Method::Cll`] when formulas link query atoms.
+    /// MC-SAT learning, used for [`Method::Cll`] when formulas link query atoms into a
+    /// component too large to enumerate.
     pub sampled: SampledConfig,
+    /// Most joint states of one component of linked query variables for which
+    /// [`Method::Cll`] enumerates the exact conditional likelihood.
+    pub max_component_states: u64,
 }
+
+/// Default of [`LearnConfig::max_component_states`]: two 20-value blocks (400 states) and
+/// a dozen linked binary atoms enumerate; three 20-value blocks (8,000) too.
+pub const MAX_COMPONENT_STATES: u64 = 1 << 13;
 
 impl Default for LearnConfig {
     fn default() -> Self {
@@ -109,6 +135,7 @@ impl Default for LearnConfig {
             prior: Some(Prior::GENERATIVE),
             lbfgs: LbfgsConfig::default(),
             sampled: SampledConfig::default(),
+            max_component_states: MAX_COMPONENT_STATES,
         }
     }
 }
@@ -174,6 +201,87 @@ pub struct LearnResult {
     pub objective: f64,
     /// The optimiser's report (it minimises the negated objective).
     pub minimum: Minimum,
+    /// Which objective ran.
+    pub kind: ObjectiveKind,
+}
+
+impl LearnResult {
+    /// Whether the optimiser reached an optimum: L-BFGS stopped on a small gradient or on no
+    /// further progress, or its line search failed at the limit of floating point with a
+    /// small gradient; sampled learning stopped because its averaged gradient was within
+    /// sampling noise of zero.
+    pub fn converged(&self) -> bool {
+        match self.minimum.stop {
+            Stop::Gradient | Stop::NoProgress => true,
+            Stop::LineSearch => self.minimum.gradient_norm <= 1e-4 * self.minimum.f.abs().max(1.0),
+            Stop::MaxIterations => false,
+        }
+    }
+}
+
+/// Which objective a [`Learner`] optimises (what `mlnc learnwts` reports).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObjectiveKind {
+    /// A generative pseudo-likelihood ([`Method::Pll`], [`Method::Bpll`], [`Method::Wpll`]).
+    PseudoLikelihood(Method),
+    /// A discriminative pseudo-likelihood ([`Method::Dpll`], [`Method::Dbpll`]).
+    DiscriminativePseudoLikelihood(Method),
+    /// The exact conditional likelihood, query variables independent given the evidence.
+    CllIndependent,
+    /// The exact conditional likelihood, enumerated per component of linked query
+    /// variables.
+    CllEnumerated {
+        /// Components, all worlds.
+        components: usize,
+        /// Joint states of the largest.
+        largest: u64,
+    },
+    /// The conditional likelihood's gradient from MC-SAT samples: some component is too
+    /// large to enumerate.
+    CllSampled {
+        /// Joint states of the largest component (saturated at `u64::MAX`).
+        largest: u64,
+        /// The enumeration limit.
+        limit: u64,
+    },
+}
+
+impl std::fmt::Display for ObjectiveKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            ObjectiveKind::PseudoLikelihood(m) => write!(f, "{m:?} (pseudo-log-likelihood)"),
+            ObjectiveKind::DiscriminativePseudoLikelihood(m) => write!(
+                f,
+                "{m:?} (discriminative pseudo-log-likelihood: each query {} given the evidence \
+                 and the training values of the other query atoms)",
+                if m == Method::Dbpll { "block" } else { "atom" }
+            ),
+            ObjectiveKind::CllIndependent => write!(
+                f,
+                "CLL (exact conditional log-likelihood; query variables independent given the evidence)"
+            ),
+            ObjectiveKind::CllEnumerated {
+                components,
+                largest,
+            } => write!(
+                f,
+                "CLL (exact conditional log-likelihood, enumerated over {components} component(s) \
+                 of linked query variables, the largest with {largest} joint states)"
+            ),
+            ObjectiveKind::CllSampled { largest, limit } => {
+                let size = match largest {
+                    u64::MAX => "too many".to_string(),
+                    n => n.to_string(),
+                };
+                write!(
+                    f,
+                    "CLL from MC-SAT expected counts (a component of linked query variables has \
+                     {size} joint states, above the enumeration limit {limit}); the objective \
+                     reported is the query atoms' block pseudo-log-likelihood"
+                )
+            }
+        }
+    }
 }
 
 /// Figures about the learner's cached counts.
@@ -210,8 +318,12 @@ pub struct Learner {
     warnings: Vec<String>,
     /// The training worlds (kept for sampled learning's evidence).
     dbs: Vec<Database>,
-    /// Formulas that link query atoms: the conditional likelihood is sampled.
+    /// Formulas that link query atoms: the conditional likelihood is enumerated per
+    /// component, or sampled.
     linked: usize,
+    /// Per world, the enumerated conditional likelihood (made on demand when formulas link
+    /// query atoms), or the size of a component too large for it.
+    exact: Option<Result<Vec<linked::Layout>, u64>>,
 }
 
 impl Learner {
@@ -228,7 +340,7 @@ impl Learner {
             .map_err(|e| LearnError::Syntax(e.to_string()))?;
         let np = model.predicates().len();
         let scored = match cfg.method {
-            Method::Cll => {
+            Method::Cll | Method::Dpll | Method::Dbpll => {
                 if cfg.query.is_empty() {
                     return Err(LearnError::NoQuery);
                 }
@@ -243,7 +355,7 @@ impl Learner {
             }
             _ => vec![true; np],
         };
-        let use_blocks = cfg.method != Method::Pll;
+        let use_blocks = !matches!(cfg.method, Method::Pll | Method::Dpll);
         let built: Result<Vec<TrainingWorld>, LearnError> = dbs
             .par_iter()
             .map(|db| TrainingWorld::new(&expanded, db, &union, &shared, use_blocks))
@@ -303,6 +415,7 @@ impl Learner {
                 Vec::new()
             },
             linked: 0,
+            exact: None,
         };
         for def in expanded.formulas {
             learner.add_formula(def)?;
@@ -323,8 +436,9 @@ impl Learner {
         if self.cfg.method == Method::Cll {
             if let Err(why) = query_independent(&self.model, &def, &self.scored) {
                 let msg = format!(
-                    "{}: {why}, so the conditional likelihood does not factorise; weights are \
-                     learned from MC-SAT expected counts",
+                    "{}: {why}, so the conditional likelihood does not factorise; it is \
+                     enumerated per component of linked query atoms where they are small, and \
+                     sampled (MC-SAT) otherwise",
                     self.describe(&def, index)
                 );
                 self.warnings.push(msg);
@@ -415,6 +529,7 @@ impl Learner {
         for ws in &mut self.worlds {
             ws.compiled = None;
         }
+        self.exact = None;
     }
 
     /// The formulas present, in order of addition.
@@ -445,7 +560,11 @@ impl Learner {
             if !matches!(s.kind, Kind::Hard(_)) {
                 s.weight = w;
                 if s.kind == Kind::Fixed {
-                    self.invalidate();
+                    // Fixed weights are folded into the compiled layouts (not the enumerated
+                    // ones, which keep formula slots).
+                    for ws in &mut self.worlds {
+                        ws.compiled = None;
+                    }
                 }
             }
         }
@@ -499,13 +618,9 @@ impl Learner {
         }
     }
 
-    /// The objective (to be maximised) at `weights` (one per [`Learner::parameters`]); writes
-    /// its gradient into `grad`.
-    pub fn objective(&mut self, weights: &[f64], grad: &mut [f64]) -> f64 {
-        let params = self.parameters();
-        assert_eq!(weights.len(), params.len(), "one weight per parameter");
-        assert_eq!(grad.len(), params.len(), "one gradient entry per parameter");
-        let mut roles: Vec<(Role, usize)> = Vec::with_capacity(self.slots.len());
+    /// Each live formula's role in an evaluation, in slot order.
+    fn roles(&self) -> Vec<(Role, usize)> {
+        let mut roles = Vec::with_capacity(self.slots.len());
         let mut next = 0;
         for (i, s) in self.slots.iter().enumerate() {
             let Some(s) = s else { continue };
@@ -519,31 +634,65 @@ impl Learner {
             };
             roles.push((role, i));
         }
-        let slots = &self.slots;
+        roles
+    }
+
+    /// The objective (to be maximised) at `weights` (one per [`Learner::parameters`]); writes
+    /// its gradient into `grad`. For [`Method::Cll`] with linked query atoms in components too
+    /// large to enumerate ([`ObjectiveKind::CllSampled`]) this is the query variables' block
+    /// pseudo-log-likelihood.
+    pub fn objective(&mut self, weights: &[f64], grad: &mut [f64]) -> f64 {
+        let params = self.parameters();
+        assert_eq!(weights.len(), params.len(), "one weight per parameter");
+        assert_eq!(grad.len(), params.len(), "one gradient entry per parameter");
+        let roles = self.roles();
         let np = params.len();
-        // Worlds are evaluated in parallel in fixed chunks and the partial sums added in chunk
-        // order: a rayon fold/reduce would add them in an order that depends on work stealing,
-        // and the same seed and data must give the same weights bit for bit.
-        let partials: Vec<(f64, Vec<f64>)> = self
-            .worlds
-            .par_chunks_mut(WORLDS_PER_TASK)
-            .enumerate()
-            .map(|(c, chunk)| {
-                let mut g = vec![0.0; np];
-                let mut o = 0.0;
-                for (k, ws) in chunk.iter_mut().enumerate() {
-                    let j = c * WORLDS_PER_TASK + k;
-                    if ws.compiled.is_none() {
-                        ws.compile(roles.iter().map(|&(role, i)| {
-                            let s = slots[i].as_ref().expect("live slot");
-                            (role, &s.counts[j])
-                        }));
+        let partials = if self.enumerates() {
+            let mut by_slot = vec![None; self.slots.len()];
+            for &(role, i) in &roles {
+                by_slot[i] = Some(role);
+            }
+            let layouts = match self.exact.as_mut() {
+                Some(Ok(l)) => l,
+                _ => unreachable!("enumerates() made the layouts"),
+            };
+            // Fixed chunks, added in order: bit-for-bit the same for any thread count.
+            layouts
+                .par_chunks_mut(WORLDS_PER_TASK)
+                .map(|chunk| {
+                    let mut g = vec![0.0; np];
+                    let o = chunk
+                        .iter_mut()
+                        .map(|l| l.evaluate(&by_slot, weights, &mut g))
+                        .sum::<f64>();
+                    (o, g)
+                })
+                .collect::<Vec<_>>()
+        } else {
+            let slots = &self.slots;
+            // Worlds are evaluated in parallel in fixed chunks and the partial sums added in
+            // chunk order: a rayon fold/reduce would add them in an order that depends on work
+            // stealing, and the same seed and data must give the same weights bit for bit.
+            self.worlds
+                .par_chunks_mut(WORLDS_PER_TASK)
+                .enumerate()
+                .map(|(c, chunk)| {
+                    let mut g = vec![0.0; np];
+                    let mut o = 0.0;
+                    for (k, ws) in chunk.iter_mut().enumerate() {
+                        let j = c * WORLDS_PER_TASK + k;
+                        if ws.compiled.is_none() {
+                            ws.compile(roles.iter().map(|&(role, i)| {
+                                let s = slots[i].as_ref().expect("live slot");
+                                (role, &s.counts[j])
+                            }));
+                        }
+                        o += ws.evaluate(weights, &mut g);
                     }
-                    o += ws.evaluate(weights, &mut g);
-                }
-                (o, g)
-            })
-            .collect();
+                    (o, g)
+                })
+                .collect::<Vec<_>>()
+        };
         let mut obj = 0.0;
         let mut g = vec![0.0; np];
         for (o, gp) in &partials {
@@ -563,6 +712,61 @@ impl Learner {
         obj
     }
 
+    /// Whether the objective is the conditional likelihood enumerated per component (making
+    /// the layouts on first use after the formulas changed).
+    fn enumerates(&mut self) -> bool {
+        if self.linked == 0 || self.cfg.method != Method::Cll {
+            return false;
+        }
+        if self.exact.is_none() {
+            let union = self.model.domains();
+            let slots = &self.slots;
+            let scored = &self.scored;
+            let limit = self.cfg.max_component_states;
+            let built: Result<Vec<linked::Layout>, linked::TooLarge> = self
+                .worlds
+                .par_iter()
+                .map(|ws| {
+                    let formulas: Vec<(u32, FormulaDef)> = slots
+                        .iter()
+                        .enumerate()
+                        .filter_map(|(i, s)| {
+                            let s = s.as_ref()?;
+                            let local = world::remap_constants(&s.def, union, &ws.world.domains)?;
+                            Some((i as u32, local))
+                        })
+                        .collect();
+                    linked::build(&ws.world, &formulas, scored, limit)
+                })
+                .collect();
+            self.exact = Some(built.map_err(|e| e.0));
+        }
+        matches!(self.exact, Some(Ok(_)))
+    }
+
+    /// Which objective [`Learner::optimise`] runs with the current formulas (for
+    /// [`Method::Cll`] with linked query atoms this finds the components).
+    pub fn objective_kind(&mut self) -> ObjectiveKind {
+        match self.cfg.method {
+            m @ (Method::Pll | Method::Bpll | Method::Wpll) => ObjectiveKind::PseudoLikelihood(m),
+            m @ (Method::Dpll | Method::Dbpll) => ObjectiveKind::DiscriminativePseudoLikelihood(m),
+            Method::Cll if self.linked == 0 => ObjectiveKind::CllIndependent,
+            Method::Cll => {
+                self.enumerates();
+                match self.exact.as_ref().expect("made by enumerates") {
+                    Ok(layouts) => ObjectiveKind::CllEnumerated {
+                        components: layouts.iter().map(|l| l.components()).sum(),
+                        largest: layouts.iter().map(|l| l.largest).max().unwrap_or(0),
+                    },
+                    Err(largest) => ObjectiveKind::CllSampled {
+                        largest: *largest,
+                        limit: self.cfg.max_component_states,
+                    },
+                }
+            }
+        }
+    }
+
     /// Current weights of the parameters.
     pub fn parameter_weights(&self) -> Vec<f64> {
         self.parameters()
@@ -579,8 +783,9 @@ impl Learner {
     /// [`Learner::optimise`], calling `observe` after every iteration (the value reported is
     /// the minimised negated objective).
     pub fn optimise_with(&mut self, mut observe: impl FnMut(&Iteration)) -> LearnResult {
-        if self.linked > 0 {
-            return self.optimise_sampled(&mut observe);
+        let kind = self.objective_kind();
+        if let ObjectiveKind::CllSampled { .. } = kind {
+            return self.optimise_sampled(&mut observe, kind);
         }
         let params = self.parameters();
         let x0 = self.parameter_weights();
@@ -603,13 +808,20 @@ impl Learner {
         LearnResult {
             objective: -min.f,
             minimum: min,
+            kind,
         }
     }
 
-    /// Whether some formula links query atoms, so that [`Learner::optimise`] samples (MC-SAT
-    /// expected counts) instead of evaluating the exact conditional likelihood. Then
-    /// [`Learner::objective`] is the pseudo-likelihood of the query variables.
-    pub fn is_sampled(&self) -> bool {
+    /// Whether [`Learner::optimise`] samples (MC-SAT expected counts) instead of evaluating
+    /// the exact conditional likelihood: [`Method::Cll`] with a component of linked query
+    /// atoms too large to enumerate. Then [`Learner::objective`] is the pseudo-likelihood of
+    /// the query variables.
+    pub fn is_sampled(&mut self) -> bool {
+        matches!(self.objective_kind(), ObjectiveKind::CllSampled { .. })
+    }
+
+    /// Whether some formula links query atoms ([`Method::Cll`] only).
+    pub fn is_linked(&self) -> bool {
         self.linked > 0
     }
 
@@ -721,7 +933,11 @@ impl Learner {
     /// The conditional likelihood itself would need the partition function, so the objective
     /// reported (per iteration and in the result) is [`Learner::objective`]'s: the query
     /// variables' pseudo-log-likelihood plus the log-prior, at the current weights.
-    fn optimise_sampled(&mut self, observe: &mut dyn FnMut(&Iteration)) -> LearnResult {
+    fn optimise_sampled(
+        &mut self,
+        observe: &mut dyn FnMut(&Iteration),
+        kind: ObjectiveKind,
+    ) -> LearnResult {
         let params = self.parameters();
         let mut w = self.parameter_weights();
         let mut scratch = vec![0.0; w.len()];
@@ -773,6 +989,7 @@ impl Learner {
                 evaluations: done,
                 stop: Stop::MaxIterations,
             },
+            kind,
         }
     }
 

@@ -252,13 +252,15 @@ fn weights(n: usize, seed: u64) -> Vec<f64> {
     (0..n).map(|_| 2.0 * r.next_f64() - 1.0).collect()
 }
 
-fn check_against_brute(method: Method, blocks: bool, weighted: bool) {
+fn check_against_brute(method: Method, blocks: bool, weighted: bool, query: Option<&str>) {
     let (m, dbs) = text(SCENE_MODEL, SCENE_DBS);
     let cfg = LearnConfig {
         method,
         prior: None,
+        query: query.iter().map(|q| q.to_string()).collect(),
         ..LearnConfig::default()
     };
+    let only: Option<Vec<u32>> = query.map(|q| vec![m.predicate_id(q).unwrap().0]);
     let mut l = Learner::new(&m, &dbs, &cfg).unwrap();
     let expanded = l.model(false);
     let np = l.parameters().len();
@@ -279,7 +281,7 @@ fn check_against_brute(method: Method, blocks: bool, weighted: bool) {
                 &full_w,
                 blocks,
                 weighted,
-                None,
+                only.as_deref(),
             );
             bf += o;
             for (a, b) in bg.iter_mut().zip(&gr) {
@@ -323,17 +325,25 @@ fn full_weights(m: &Model, w: &[f64]) -> Vec<f64> {
 
 #[test]
 fn bpll_equals_brute_force() {
-    check_against_brute(Method::Bpll, true, false);
+    check_against_brute(Method::Bpll, true, false, None);
 }
 
 #[test]
 fn wpll_equals_brute_force() {
-    check_against_brute(Method::Wpll, true, true);
+    check_against_brute(Method::Wpll, true, true, None);
 }
 
 #[test]
 fn pll_equals_brute_force() {
-    check_against_brute(Method::Pll, false, false);
+    check_against_brute(Method::Pll, false, false, None);
+}
+
+#[test]
+fn discriminative_pseudo_likelihoods_equal_brute_force() {
+    // SCENE_MODEL links query atoms: each query variable is scored given the evidence and
+    // the other query atoms' training values.
+    check_against_brute(Method::Dbpll, true, false, Some("object"));
+    check_against_brute(Method::Dpll, false, false, Some("object"));
 }
 
 /// Central finite differences of the objective against its gradient.
@@ -501,8 +511,17 @@ fn cll_with_linked_query_atoms_samples_the_exact_gradient() {
     };
     cfg.sampled.samples = 4000;
     cfg.sampled.burn_in = 100;
+    // Components of 9 and 27 joint states: refuse to enumerate them, so that it samples.
+    cfg.max_component_states = 8;
     let mut l = Learner::new(&m, &dbs, &cfg).unwrap();
     assert!(l.is_sampled());
+    assert_eq!(
+        l.objective_kind(),
+        ObjectiveKind::CllSampled {
+            largest: 27,
+            limit: 8
+        }
+    );
     assert!(
         l.warnings()
             .iter()
@@ -757,4 +776,229 @@ fn learned_weights_do_not_depend_on_the_thread_count() {
     let one = learn_with(1);
     assert_eq!(one, learn_with(2));
     assert_eq!(one, learn_with(5));
+}
+
+#[test]
+fn cll_with_linked_query_atoms_enumerates_components() {
+    let (m, dbs) = text(SCENE_MODEL, SCENE_DBS);
+    let cfg = LearnConfig {
+        method: Method::Cll,
+        query: vec!["object".into()],
+        prior: None,
+        ..LearnConfig::default()
+    };
+    let mut l = Learner::new(&m, &dbs, &cfg).unwrap();
+    assert!(l.is_linked());
+    assert!(!l.is_sampled());
+    // World 1: C1, C2, C3 linked through `near` (27 states); world 2: D1 and D2 (9).
+    assert_eq!(
+        l.objective_kind(),
+        ObjectiveKind::CllEnumerated {
+            components: 2,
+            largest: 27
+        }
+    );
+    let expanded = l.model(false);
+    let q = m.predicate_id("object").unwrap().0;
+    let np = l.parameters().len();
+    for seed in 0..3 {
+        let w = weights(np, seed + 20);
+        let mut g = vec![0.0; np];
+        let f = l.objective(&w, &mut g);
+        let (mut bf, mut bg) = (0.0, vec![0.0; np]);
+        for db in &dbs {
+            let pm = remap_model(&expanded, db);
+            let (o, gr) = brute_cll(&pm, std::slice::from_ref(db), &full_weights(&pm, &w), q);
+            bf += o;
+            for (a, b) in bg.iter_mut().zip(&gr) {
+                *a += b;
+            }
+        }
+        assert!((f - bf).abs() < 1e-9 * bf.abs().max(1.0), "{f} vs {bf}");
+        for (a, b) in g.iter().zip(&bg) {
+            assert!((a - b).abs() < 1e-9, "{g:?} vs {bg:?}");
+        }
+    }
+    finite_difference_check(&mut l, 6);
+    let r = l.optimise();
+    assert!(r.converged(), "{:?}", r.minimum);
+    assert!(matches!(r.kind, ObjectiveKind::CllEnumerated { .. }));
+}
+
+#[test]
+fn enumerated_cll_equals_the_factorised_one_without_links() {
+    // No formula links query atoms: the per-component enumeration (forced here by a linking
+    // formula of weight 0 that is fixed) gives the factorised objective.
+    let (m, dbs) = text(CLL_MODEL, SCENE_DBS);
+    let cfg = LearnConfig {
+        method: Method::Cll,
+        query: vec!["object".into()],
+        prior: None,
+        ..LearnConfig::default()
+    };
+    let mut plain = Learner::new(&m, &dbs, &cfg).unwrap();
+    let linked_model = format!("{CLL_MODEL}\n#fixweight\n0 near(c, d) ^ object(c, Cup) ^ object(d, Cup)\n");
+    let (lm, _) = text(&linked_model, SCENE_DBS);
+    let mut linked = Learner::new(&lm, &dbs, &cfg).unwrap();
+    assert!(matches!(
+        linked.objective_kind(),
+        ObjectiveKind::CllEnumerated { .. }
+    ));
+    let np = plain.parameters().len();
+    assert_eq!(np, linked.parameters().len());
+    let w = weights(np, 2);
+    let (mut g1, mut g2) = (vec![0.0; np], vec![0.0; np]);
+    let f1 = plain.objective(&w, &mut g1);
+    let f2 = linked.objective(&w, &mut g2);
+    assert!((f1 - f2).abs() < 1e-9, "{f1} vs {f2}");
+    for (a, b) in g1.iter().zip(&g2) {
+        assert!((a - b).abs() < 1e-9, "{g1:?} vs {g2:?}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Weight recovery from worlds sampled exactly from a known model whose formulas link blocks.
+
+const LINKED: &str = "
+k = {A, B, C}
+obj(cl, k!)
+feat(cl)
+near(cl, cl)
+
+1.0 feat(c) ^ obj(c, A)
+-0.7 obj(c, C)
+1.5 near(c, d) ^ obj(c, A) ^ obj(d, B)
+-1.0 near(c, d) ^ obj(c, B) ^ obj(d, B)
+";
+
+/// Clusters per group in [`sample_linked_worlds`], and groups per world.
+const GROUP: u32 = 4;
+const GROUPS: u32 = 16;
+
+/// `worlds` worlds of 16 independent groups of 4 clusters with random evidence (`feat` with
+/// probability 0.5, `near` between distinct clusters of a group with 0.6), each group's `obj`
+/// blocks drawn exactly from the model's conditional distribution given the evidence (all 81
+/// joint states of the group enumerated in a world of its own, then renamed into the world).
+fn sample_linked_worlds(m: &Model, worlds: usize, seed: u64) -> Vec<Database> {
+    let (cl, feat, near, obj) = (
+        m.domain_id("cl").unwrap(),
+        m.predicate_id("feat").unwrap(),
+        m.predicate_id("near").unwrap(),
+        m.predicate_id("obj").unwrap(),
+    );
+    let w: Vec<f64> = m.formulas.iter().map(|f| f.weight.value()).collect();
+    let mut rng = crate::Rng::new(seed);
+    let atom = |p: mln_syntax::PredicateId, args: Vec<u32>| mln_syntax::GroundAtom {
+        predicate: p,
+        args: args.into_iter().map(mln_syntax::ConstantId).collect(),
+    };
+    // One group: its true atoms over clusters 0..GROUP.
+    let mut group = |rng: &mut crate::Rng| {
+        let mut t = Truth::new();
+        for i in 0..GROUP {
+            if rng.chance(0.5) {
+                t.insert((feat.0, vec![i]));
+            }
+            for j in 0..GROUP {
+                if i != j && rng.chance(0.6) {
+                    t.insert((near.0, vec![i, j]));
+                }
+            }
+        }
+        let mut sizes: Vec<usize> = m.domains().iter().map(|d| d.len()).collect();
+        sizes[cl.index()] = GROUP as usize;
+        let states = 3u32.pow(GROUP);
+        let value = |code: u32, c: u32| code / 3u32.pow(c) % 3;
+        let scores: Vec<f64> = (0..states)
+            .map(|code| {
+                let mut s = t.clone();
+                for c in 0..GROUP {
+                    s.insert((obj.0, vec![c, value(code, c)]));
+                }
+                let n = brute_counts(m, &sizes, &s);
+                n.iter().zip(&w).map(|(n, w)| n * w).sum()
+            })
+            .collect();
+        let max = scores.iter().cloned().fold(f64::MIN, f64::max);
+        let total: f64 = scores.iter().map(|s| (s - max).exp()).sum();
+        let mut u = rng.next_f64() * total;
+        let mut code = states - 1;
+        for (i, s) in scores.iter().enumerate() {
+            u -= (s - max).exp();
+            if u <= 0.0 {
+                code = i as u32;
+                break;
+            }
+        }
+        for c in 0..GROUP {
+            t.insert((obj.0, vec![c, value(code, c)]));
+        }
+        t
+    };
+    (0..worlds)
+        .map(|_| {
+            let mut db = Database::new(m);
+            for i in 0..GROUP * GROUPS {
+                db.domains[cl.index()].intern(format!("X{i}"));
+            }
+            for g in 0..GROUPS {
+                let mut atoms: Vec<(u32, Vec<u32>)> = group(&mut rng).into_iter().collect();
+                atoms.sort();
+                for (p, mut args) in atoms {
+                    // Cluster arguments move to the group's clusters; `obj`'s value stays.
+                    let n = if p == obj.0 { 1 } else { args.len() };
+                    for a in &mut args[..n] {
+                        *a += g * GROUP;
+                    }
+                    db.add(m, atom(mln_syntax::PredicateId(p), args), true)
+                        .unwrap();
+                }
+            }
+            db
+        })
+        .collect()
+}
+
+#[test]
+fn recovers_weights_of_worlds_sampled_from_a_linked_model() {
+    let m = parse_model(LINKED, "linked.mln", &ParseOptions::default()).unwrap();
+    let truth: Vec<f64> = m.formulas.iter().map(|f| f.weight.value()).collect();
+    for method in [Method::Cll, Method::Dbpll] {
+        let mut errors = Vec::new();
+        for (worlds, seed) in [(10, 1), (40, 2), (160, 3)] {
+            let dbs = sample_linked_worlds(&m, worlds, seed);
+            let cfg = LearnConfig {
+                method,
+                query: vec!["obj".into()],
+                prior: None,
+                ..LearnConfig::default()
+            };
+            let mut l = Learner::new(&m, &dbs, &cfg).unwrap();
+            for h in l.parameters() {
+                l.set_weight(h, 0.0);
+            }
+            let r = l.optimise();
+            assert!(r.converged(), "{method:?}: {:?}", r.minimum);
+            if method == Method::Cll {
+                assert!(matches!(r.kind, ObjectiveKind::CllEnumerated { .. }));
+            }
+            let w = l.parameter_weights();
+            let err = w
+                .iter()
+                .zip(&truth)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            eprintln!(
+                "{method:?}, {worlds} worlds: {w:?} error {err}, {} iterations",
+                r.minimum.iterations
+            );
+            let tol = 2.0 / (worlds as f64).sqrt();
+            assert!(
+                err < tol,
+                "{method:?}, {worlds} worlds: {w:?} vs {truth:?}, error {err} > {tol}"
+            );
+            errors.push(err);
+        }
+        assert!(errors[2] < errors[0], "{method:?}: {errors:?}");
+    }
 }
