@@ -126,11 +126,12 @@ pub const CONTEXTS: usize = 4;
 const SLOTS: usize = OBJECTS / CONTEXTS;
 const FLAGS: [&str; 3] = ["handle", "flat", "tall"];
 
-/// The model for [`context_scenes`]: unit templates of every evidence predicate with the
-/// `object!` block (shape, colour, size, three flags: 20 weights each). `cooccurrence` adds
+/// The model for [`context_scenes`] (pracmln's syntax): a prior weight per class and unit
+/// templates of every evidence predicate with the `object!` block (shape, colour, size, three
+/// flags: 20 weights each). `cooccurrence` adds
 /// pracmln's scene co-occurrence idiom, a weight per ordered pair of distinct classes seen on
 /// two distinct clusters of one scene (380 weights), which links every query block of a scene
-/// to every other. `noise` adds `noise(c) ^ object(c, +o)`, whose evidence is independent of
+/// to every other. `noise` adds `noise(?c) ^ object(?c, +?o)`, whose evidence is independent of
 /// the class: a formula without information.
 pub fn context_model(cooccurrence: bool, noise: bool) -> String {
     let mut m = String::new();
@@ -150,19 +151,20 @@ flat(cluster)
 tall(cluster)
 noise(cluster)
 
-0 shape(c, +s) ^ object(c, +o)
-0 colour(c, +k) ^ object(c, +o)
-0 size(c, +z) ^ object(c, +o)
-0 handle(c) ^ object(c, +o)
-0 flat(c) ^ object(c, +o)
-0 tall(c) ^ object(c, +o)
+0 object(?c, +?o)
+0 shape(?c, +?s) ^ object(?c, +?o)
+0 colour(?c, +?k) ^ object(?c, +?o)
+0 size(?c, +?z) ^ object(?c, +?o)
+0 handle(?c) ^ object(?c, +?o)
+0 flat(?c) ^ object(?c, +?o)
+0 tall(?c) ^ object(?c, +?o)
 ",
     );
     if cooccurrence {
-        m.push_str("#unique{+t1, +t2}\n0 object(c1, +t1) ^ object(c2, +t2) ^ c1 =/= c2\n");
+        m.push_str("#unique{+?t1, +?t2}\n0 object(?c1, +?t1) ^ object(?c2, +?t2) ^ ?c1 =/= ?c2\n");
     }
     if noise {
-        m.push_str("0 noise(c) ^ object(c, +o)\n");
+        m.push_str("0 noise(?c) ^ object(?c, +?o)\n");
     }
     m
 }
@@ -187,7 +189,7 @@ pub fn context_scenes(scenes: usize, seed: u64) -> String {
             out.push_str("---\n");
         }
         let context = rng.below(CONTEXTS as u32) as usize;
-        let n = 3 + rng.below(4) as usize;
+        let n = 4 + rng.below(5) as usize;
         for i in 0..n {
             let o = if rng.chance(0.85) {
                 context * SLOTS + rng.below(SLOTS as u32) as usize
@@ -202,9 +204,9 @@ pub fn context_scenes(scenes: usize, seed: u64) -> String {
                     rng.below(k as u32) as usize
                 }
             };
-            let sh = noisy(slot % SHAPES.len(), SHAPES.len(), 0.8);
-            let co = noisy((slot + ctx) % COLOURS.len(), COLOURS.len(), 0.4);
-            let si = noisy(slot % SIZES.len(), SIZES.len(), 0.8);
+            let sh = noisy(slot % SHAPES.len(), SHAPES.len(), 0.85);
+            let si = noisy((slot + ctx) % SIZES.len(), SIZES.len(), 0.7);
+            let co = noisy((slot + 2 * ctx) % COLOURS.len(), COLOURS.len(), 0.6);
             let _ = writeln!(out, "object(C{i}, O{o})");
             let _ = writeln!(out, "shape(C{i}, {})", SHAPES[sh]);
             let _ = writeln!(out, "colour(C{i}, {})", COLOURS[co]);

@@ -893,7 +893,7 @@ fn sample_linked_worlds(m: &Model, worlds: usize, seed: u64) -> Vec<Database> {
         args: args.into_iter().map(mln_syntax::ConstantId).collect(),
     };
     // One group: its true atoms over clusters 0..GROUP.
-    let mut group = |rng: &mut crate::Rng| {
+    let group = |rng: &mut crate::Rng| {
         let mut t = Truth::new();
         for i in 0..GROUP {
             if rng.chance(0.5) {
@@ -1001,4 +1001,150 @@ fn recovers_weights_of_worlds_sampled_from_a_linked_model() {
         }
         assert!(errors[2] < errors[0], "{method:?}: {errors:?}");
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The 20-class context scenes: co-occurrence must not hurt held-out classification.
+
+/// Share of the held-out clusters in `text` whose most probable class (argmax of the `object`
+/// block's marginals, by Gibbs sampling given the other predicates) is the true one.
+fn held_out_accuracy(m: &Model, text: &str, seed: u64) -> f64 {
+    let dbs = parse_databases(m, text, "held-out.db").unwrap();
+    let object = m.predicate_id("object").unwrap();
+    let (mut right, mut total) = (0usize, 0usize);
+    for (i, db) in dbs.iter().enumerate() {
+        let mut ev = Database::new(m);
+        ev.domains = db.domains.clone();
+        let mut truth = std::collections::HashMap::new();
+        for a in &db.true_atoms {
+            if a.predicate == object {
+                truth.insert(a.args[0], a.args[1]);
+            } else {
+                ev.add(m, a.clone(), true).unwrap();
+            }
+        }
+        let opts = crate::GroundOptions {
+            queries: vec!["object".into()],
+            ..Default::default()
+        };
+        let g = crate::ground(m, &ev, &opts).unwrap();
+        let cfg = crate::GibbsConfig {
+            samples: 400,
+            burn_in: 50,
+            seed: seed + i as u64,
+            ..Default::default()
+        };
+        let marg = crate::gibbs(&g.network, &cfg).unwrap();
+        let mut best: std::collections::HashMap<_, (f64, _)> = std::collections::HashMap::new();
+        for (a, atom) in g.atoms.iter().enumerate() {
+            if atom.predicate == object {
+                let p = marg.probs[a];
+                let e = best.entry(atom.args[0]).or_insert((-1.0, atom.args[1]));
+                if p > e.0 {
+                    *e = (p, atom.args[1]);
+                }
+            }
+        }
+        for (c, o) in &truth {
+            total += 1;
+            right += (best[c].1 == *o) as usize;
+        }
+    }
+    right as f64 / total as f64
+}
+
+/// Learns `model` from `train` with `method` and the discriminative prior; returns the
+/// learned model, the result and the wall time of counting plus optimising.
+fn learn_scenes(model: &str, train: &str, method: Method) -> (Model, LearnResult, f64) {
+    let (m, dbs) = text(model, train);
+    let cfg = LearnConfig {
+        method,
+        query: vec!["object".into()],
+        prior: Some(Prior::DISCRIMINATIVE),
+        ..LearnConfig::default()
+    };
+    let start = std::time::Instant::now();
+    let mut l = Learner::new(&m, &dbs, &cfg).unwrap();
+    let r = l.optimise();
+    let secs = start.elapsed().as_secs_f64();
+    (l.model(false), r, secs)
+}
+
+#[test]
+fn cooccurrence_does_not_hurt_held_out_scenes() {
+    // 50 scenes is what the learning time is about (and what BENCHMARKS.md records: there
+    // the held-out difference goes either way with the seed, the 380 pair weights being
+    // barely determined); with 200 the co-occurrence weights are, and must pay.
+    let small = synthetic::context_scenes(50, 1);
+    let train = synthetic::context_scenes(200, 1);
+    let test = synthetic::context_scenes(50, 2);
+    let plain = synthetic::context_model(false, false);
+    let cooc = synthetic::context_model(true, false);
+    let (_, r50, t50) = learn_scenes(&cooc, &small, Method::Dbpll);
+    assert!(r50.converged(), "{r50:?}");
+    let (m0, r0, t0) = learn_scenes(&plain, &train, Method::Cll);
+    let (m1, r1, t1) = learn_scenes(&cooc, &train, Method::Dbpll);
+    assert_eq!(r0.kind, ObjectiveKind::CllIndependent);
+    assert_eq!(
+        r1.kind,
+        ObjectiveKind::DiscriminativePseudoLikelihood(Method::Dbpll)
+    );
+    assert!(r0.converged() && r1.converged(), "{r0:?}\n{r1:?}");
+    let (a0, a1) = (
+        held_out_accuracy(&m0, &test, 3),
+        held_out_accuracy(&m1, &test, 3),
+    );
+    eprintln!(
+        "50 scenes with co-occurrence (DBPLL): {} iterations, {t50:.3} s; 200 scenes: without \
+         co-occurrence (CLL) {a0:.3} held out ({} iterations, {t0:.3} s), with (DBPLL) {a1:.3} \
+         ({} iterations, {t1:.3} s)",
+        r50.minimum.iterations, r0.minimum.iterations, r1.minimum.iterations
+    );
+    assert!(a1 >= a0, "with co-occurrence {a1} < without {a0}");
+}
+
+/// Mean and largest magnitude of the weights of `m`'s conjunctions that mention `pred`.
+fn weights_mentioning(m: &Model, pred: &str) -> (f64, f64, usize) {
+    let p = m.predicate_id(pred).unwrap();
+    let (mut largest, mut sum, mut n): (f64, f64, usize) = (0.0, 0.0, 0);
+    for f in &m.formulas {
+        let Formula::And(gs) = &f.formula else {
+            continue;
+        };
+        if gs
+            .iter()
+            .any(|g| matches!(g, Formula::Atom(a) if a.predicate == p))
+        {
+            largest = largest.max(f.weight.value().abs());
+            sum += f.weight.value().abs();
+            n += 1;
+        }
+    }
+    (sum / n as f64, largest, n)
+}
+
+#[test]
+fn a_formula_without_information_stays_near_zero() {
+    let train = synthetic::context_scenes(200, 1);
+    let test = synthetic::context_scenes(50, 2);
+    let (m0, _, _) = learn_scenes(&synthetic::context_model(false, false), &train, Method::Cll);
+    let (m1, r1, _) = learn_scenes(&synthetic::context_model(false, true), &train, Method::Cll);
+    assert!(r1.converged());
+    let (mean, largest, n) = weights_mentioning(&m1, "noise");
+    let (shape_mean, _, _) = weights_mentioning(&m1, "shape");
+    let (a0, a1) = (
+        held_out_accuracy(&m0, &test, 5),
+        held_out_accuracy(&m1, &test, 5),
+    );
+    eprintln!(
+        "{n} noise weights: mean magnitude {mean:.3} (shape weights {shape_mean:.3}), largest \
+         {largest:.3}; accuracy {a0:.3} without, {a1:.3} with"
+    );
+    assert_eq!(n, 20);
+    // Near zero: within sampling noise (a class has about 60 clusters here, half of them with
+    // `noise`), well below what the informative shape templates get.
+    assert!(mean < 0.5 && mean < shape_mean / 2.5, "{mean} vs {shape_mean}");
+    // Not worse beyond the sampling noise of 20 such weights: at most 1.5 points (4 or 5 of
+    // the 300 held-out clusters).
+    assert!(a1 >= a0 - 0.015, "{a1} < {a0}");
 }
