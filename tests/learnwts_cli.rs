@@ -326,3 +326,116 @@ fn misspelt_alchemy_flags_are_reported_as_typed() {
     ]);
     common::assert_error(&r, "invalid value 'x' for '-maxIter (--max-iter <N>)'");
 }
+
+/// A model whose formulas link query blocks: `near` pairs and pracmln's co-occurrence idiom.
+const LINKED: &str = "
+kind = {Cup, Plate, Fork}
+object(cluster, kind!)
+round(cluster)
+near(cluster, cluster)
+
+0 round(?c) ^ object(?c, +?k)
+0 near(?a, ?b) ^ object(?a, Fork) ^ object(?b, Plate)
+#unique{+?t1, +?t2}
+0 object(?c1, +?t1) ^ object(?c2, +?t2) ^ ?c1 =/= ?c2
+";
+
+const LINKED_DB: &str = "
+round(A1)
+round(A2)
+object(A1, Cup)
+object(A2, Plate)
+object(A3, Fork)
+near(A3, A2)
+---
+round(B1)
+object(B1, Plate)
+object(B2, Fork)
+near(B2, B1)
+---
+round(C1)
+object(C1, Cup)
+object(C2, Cup)
+";
+
+/// `mlnc learnwts -d -ne object` on [`LINKED`] with `extra` flags: the run and the output.
+fn learn_linked(dir: &TempDir, extra: &[&str]) -> (common::Run, std::path::PathBuf) {
+    let model = dir.write("linked.mln", LINKED);
+    let db = dir.write("linked.db", LINKED_DB);
+    let out = dir.path(&format!("linked-out{}.mln", extra.join("")));
+    let mut args = vec![
+        "learnwts",
+        "-i",
+        model.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "-t",
+        db.to_str().unwrap(),
+        "-d",
+        "-ne",
+        "object",
+    ];
+    args.extend_from_slice(extra);
+    (mlnc(&args), out)
+}
+
+#[test]
+fn discriminative_learning_on_linked_blocks_converges_and_says_so() {
+    let dir = TempDir::new("learnwts-linked");
+    // -d alone: formulas link query atoms, so the discriminative block pseudo-likelihood.
+    let (r, out) = learn_linked(&dir, &[]);
+    assert!(r.ok(), "{r}");
+    assert!(r.stderr.contains("objective: Dbpll"), "{r}");
+    assert!(r.stderr.contains(", converged ("), "{r}");
+    assert_eq!(weights(&out).len(), 3 + 1 + 6);
+    // --method cll: the worlds' linked components (at most 27 joint states) are enumerated.
+    let (r, out) = learn_linked(&dir, &["--method", "cll"]);
+    assert!(r.ok(), "{r}");
+    assert!(
+        r.stderr
+            .contains("objective: CLL (exact conditional log-likelihood, enumerated over"),
+        "{r}"
+    );
+    assert!(r.stderr.contains("the largest with 27 joint states"), "{r}");
+    assert!(r.stderr.contains(", converged ("), "{r}");
+    assert_eq!(weights(&out).len(), 3 + 1 + 6);
+    // --method pll with -d: DPLL.
+    let (r, _) = learn_linked(&dir, &["--method", "pll"]);
+    assert!(r.ok() && r.stderr.contains("objective: Dpll"), "{r}");
+    // wpll is generative.
+    let (r, _) = learn_linked(&dir, &["--method", "wpll"]);
+    common::assert_error(&r, "-d (discriminative) takes --method cll, pll or bpll");
+}
+
+#[test]
+fn discriminative_learning_on_linked_scenes_converges() {
+    // The 20-class context scenes with scene co-occurrence: every query block of a scene is
+    // linked to every other (up to 20^8 joint states), so -d runs DBPLL.
+    let dir = TempDir::new("learnwts-context");
+    let model = dir.write(
+        "ctx.mln",
+        mln_runtime::learn::synthetic::context_model(true, false),
+    );
+    let db = dir.write(
+        "ctx.db",
+        mln_runtime::learn::synthetic::context_scenes(50, 1),
+    );
+    let out = dir.path("ctx-out.mln");
+    let r = mlnc([
+        "learnwts",
+        "-i",
+        model.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "-t",
+        db.to_str().unwrap(),
+        "-d",
+        "-ne",
+        "object",
+    ]);
+    assert!(r.ok(), "{r}");
+    assert!(r.stderr.contains("objective: Dbpll"), "{r}");
+    assert!(r.stderr.contains(", converged ("), "{r}");
+    // Class priors, shape, colour, size and three flags per class, and the pairs.
+    assert_eq!(weights(&out).len(), 20 * (1 + 5 + 6 + 3 + 3) + 380);
+}

@@ -30,14 +30,22 @@ pub const ALCHEMY_FLAGS: super::alchemy_args::Spellings = &[
 /// The `--method` values.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MethodArg {
-    /// Pseudo-log-likelihood, every ground atom its own variable.
+    /// Pseudo-log-likelihood, every ground atom its own variable; with -d, of the query
+    /// atoms given the evidence and the other query atoms' training values (DPLL).
     Pll,
     /// Weighted pseudo-log-likelihood (Alchemy), the default for generative learning.
     Wpll,
-    /// Block pseudo-log-likelihood (pracmln's BPLL): `!` blocks as variables.
+    /// Block pseudo-log-likelihood (pracmln's BPLL): `!` blocks as variables; with -d, of
+    /// the query blocks given the evidence and the other query atoms (DBPLL).
     Bpll,
-    /// Conditional log-likelihood of the `-ne` predicates (discriminative).
+    /// Conditional log-likelihood of the `-ne` predicates (discriminative): exact when the
+    /// query atoms are independent given the evidence or their linked components are small
+    /// enough to enumerate, from MC-SAT samples otherwise.
     Cll,
+    /// Discriminative pseudo-log-likelihood (pracmln's DPLL; `-d --method pll`).
+    Dpll,
+    /// Discriminative block pseudo-log-likelihood (pracmln's DBPLL; `-d --method bpll`).
+    Dbpll,
 }
 
 /// Arguments of `mlnc learnwts` (Alchemy's spellings in brackets).
@@ -68,7 +76,8 @@ pub struct LearnwtsArgs {
     /// Query (non-evidence) predicates for discriminative learning, comma-separated [-ne].
     #[arg(long = "ne", value_name = "PREDS", value_delimiter = ',')]
     pub non_evidence: Vec<String>,
-    /// The objective: wpll by default, cll with -d.
+    /// The objective: wpll by default; with -d, cll when no formula links two query atoms
+    /// and dbpll when one does.
     #[arg(long = "method", value_enum)]
     pub method: Option<MethodArg>,
     /// No prior on the weights [-noPrior].
@@ -105,23 +114,32 @@ pub fn run(args: &LearnwtsArgs) -> ExitCode {
     report::finish(learn(args))
 }
 
-fn config(args: &LearnwtsArgs) -> report::Result<LearnConfig> {
-    let method = match (args.method, args.discriminative) {
-        (Some(MethodArg::Cll), _) | (None, true) => Method::Cll,
-        (Some(m), true) => {
-            return Err(format!(
-                "-d (discriminative) learns the conditional likelihood; --method {m:?} is generative"
-            )
-            .into());
+/// The objective from `--method` and `-d`; `linked`: whether some formula links query atoms
+/// (decides `-d` without `--method`).
+fn choose_method(args: &LearnwtsArgs, linked: bool) -> report::Result<Method> {
+    Ok(match (args.method, args.discriminative) {
+        (Some(MethodArg::Cll), _) => Method::Cll,
+        (None, true) if linked => Method::Dbpll,
+        (None, true) => Method::Cll,
+        (Some(MethodArg::Dpll), _) | (Some(MethodArg::Pll), true) => Method::Dpll,
+        (Some(MethodArg::Dbpll), _) | (Some(MethodArg::Bpll), true) => Method::Dbpll,
+        (Some(MethodArg::Wpll), true) => {
+            return Err(
+                "-d (discriminative) takes --method cll, pll or bpll; wpll is generative".into(),
+            );
         }
         (Some(MethodArg::Pll), false) => Method::Pll,
         (Some(MethodArg::Bpll), false) => Method::Bpll,
         (Some(MethodArg::Wpll), false) | (None, false) => Method::Wpll,
-    };
-    if method == Method::Cll && args.non_evidence.is_empty() {
+    })
+}
+
+fn config(args: &LearnwtsArgs, linked: bool) -> report::Result<LearnConfig> {
+    let method = choose_method(args, linked)?;
+    if method.is_discriminative() && args.non_evidence.is_empty() {
         return Err("discriminative learning needs the query predicates: -ne PRED,...".into());
     }
-    let default = if method == Method::Cll {
+    let default = if method.is_discriminative() {
         Prior::DISCRIMINATIVE
     } else {
         Prior::GENERATIVE
@@ -164,9 +182,15 @@ fn learn(args: &LearnwtsArgs) -> report::Result<()> {
             .map(|t| ("training database", t.as_path())),
     );
     super::output::check_outputs(&inputs, &[("-o", &args.output)])?;
-    let cfg = config(args)?;
+    // Flags are checked before anything is read (the query names once the model is).
+    config(args, false)?;
     let start = Instant::now();
     let model = mln_syntax::load_model(&args.input, &ParseOptions::default())?;
+    let linked = args.discriminative
+        && !mln_runtime::learn::linking_formulas(&model, &args.non_evidence)
+            .map_err(|e| e.to_string())?
+            .is_empty();
+    let cfg = config(args, linked)?;
     let worlds = load_worlds(&model, &args.train)?;
     let mut learner = Learner::new(&model, &worlds, &cfg).map_err(|e| e.to_string())?;
     for w in learner.warnings() {
@@ -181,13 +205,8 @@ fn learn(args: &LearnwtsArgs) -> report::Result<()> {
         b
     });
     let verbose = args.verbose;
-    // Sampled (MC-SAT) learning cannot evaluate the conditional likelihood; it reports the
-    // query variables' pseudo-log-likelihood.
-    let objective_name = if learner.is_sampled() {
-        "objective (pseudo-log-likelihood of the query atoms; MC-SAT steps)"
-    } else {
-        "objective"
-    };
+    let kind = learner.objective_kind();
+    report::line(format_args!("objective: {kind}"));
     let result = learner.optimise_with(|it| {
         if verbose {
             let line = format!(
@@ -215,9 +234,14 @@ fn learn(args: &LearnwtsArgs) -> report::Result<()> {
     super::output::write_atomic(&args.output, text.as_bytes())
         .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
     let stats = learner.stats();
+    let status = if result.converged() {
+        format!("converged ({:?})", result.minimum.stop)
+    } else {
+        format!("did not converge ({:?})", result.minimum.stop)
+    };
     report::summary(format_args!(
         "learned {} weights ({:?}) from {} world(s) in {:.3} s (counting {:.3} s, {} count differences); \
-         {} iterations, {} evaluations, {objective_name} {:.6}, gradient norm {:.2e} ({:?}); wrote {}",
+         {} iterations, {} evaluations, objective {:.6}, gradient norm {:.2e}, {status}; wrote {}",
         learner.parameters().len(),
         cfg.method,
         stats.worlds,
@@ -228,7 +252,6 @@ fn learn(args: &LearnwtsArgs) -> report::Result<()> {
         result.minimum.evaluations,
         result.objective,
         result.minimum.gradient_norm,
-        result.minimum.stop,
         args.output.display()
     ))
 }

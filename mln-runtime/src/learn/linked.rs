@@ -102,7 +102,12 @@ impl Walk<'_> {
         r
     }
 
-    fn inner(&mut self, ctx: &Context<'_>, f: &Formula, binding: &mut [ConstantId]) -> Option<bool> {
+    fn inner(
+        &mut self,
+        ctx: &Context<'_>,
+        f: &Formula,
+        binding: &mut [ConstantId],
+    ) -> Option<bool> {
         let resolve = |t: &Term, b: &[ConstantId]| match *t {
             Term::Var(v) => b[v.index()],
             Term::Const { id, .. } => id,
@@ -396,13 +401,8 @@ fn enumerate(members: &[u32], deps: &[Dep], vars: &Vars, n_slots: usize) -> Comp
         .iter()
         .map(|d| d.vars.iter().map(|v| local[v]).collect())
         .collect();
-    let dep_index = |d: usize, vals: &[u32]| {
-        index_of(
-            dep_local[d]
-                .iter()
-                .map(|&i| (vals[i], ks[i])),
-        )
-    };
+    let dep_index =
+        |d: usize, vals: &[u32]| index_of(dep_local[d].iter().map(|&i| (vals[i], ks[i])));
     let data_vals: Vec<u32> = members.iter().map(|&v| vars.actual[v as usize]).collect();
     let data_truth: Vec<bool> = (0..deps.len())
         .map(|d| deps[d].table[dep_index(d, &data_vals)])

@@ -1066,6 +1066,26 @@ fn query_independent(model: &Model, def: &FormulaDef, query: &[bool]) -> Result<
     Ok(())
 }
 
+/// The formulas of `model` (indices into `model.formulas`) that link query atoms of the
+/// predicates `query`: what makes [`Method::Cll`] enumerate or sample instead of factorise,
+/// and `mlnc learnwts -d` choose [`Method::Dbpll`].
+pub fn linking_formulas(model: &Model, query: &[String]) -> Result<Vec<usize>, LearnError> {
+    let mut scored = vec![false; model.predicates().len()];
+    for name in query {
+        let p = model
+            .predicate_id(name)
+            .ok_or_else(|| LearnError::UnknownPredicate(name.clone()))?;
+        scored[p.index()] = true;
+    }
+    Ok(model
+        .formulas
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| query_independent(model, f, &scored).is_err())
+        .map(|(i, _)| i)
+        .collect())
+}
+
 /// Learns the weights of `model` from `dbs` in one call: [`Learner::new`] then
 /// [`Learner::optimise`]; returns the model with learned weights and the learner's warnings.
 pub fn learn_weights(

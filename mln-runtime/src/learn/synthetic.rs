@@ -127,8 +127,8 @@ const SLOTS: usize = OBJECTS / CONTEXTS;
 const FLAGS: [&str; 3] = ["handle", "flat", "tall"];
 
 /// The model for [`context_scenes`] (pracmln's syntax): a prior weight per class and unit
-/// templates of every evidence predicate with the `object!` block (shape, colour, size, three
-/// flags: 20 weights each). `cooccurrence` adds
+/// templates of every evidence predicate with the `object!` block (a weight per class and
+/// shape, colour or size value, and per class and flag: 360 weights). `cooccurrence` adds
 /// pracmln's scene co-occurrence idiom, a weight per ordered pair of distinct classes seen on
 /// two distinct clusters of one scene (380 weights), which links every query block of a scene
 /// to every other. `noise` adds `noise(?c) ^ object(?c, +?o)`, whose evidence is independent of

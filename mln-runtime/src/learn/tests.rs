@@ -837,7 +837,8 @@ fn enumerated_cll_equals_the_factorised_one_without_links() {
         ..LearnConfig::default()
     };
     let mut plain = Learner::new(&m, &dbs, &cfg).unwrap();
-    let linked_model = format!("{CLL_MODEL}\n#fixweight\n0 near(c, d) ^ object(c, Cup) ^ object(d, Cup)\n");
+    let linked_model =
+        format!("{CLL_MODEL}\n#fixweight\n0 near(c, d) ^ object(c, Cup) ^ object(d, Cup)\n");
     let (lm, _) = text(&linked_model, SCENE_DBS);
     let mut linked = Learner::new(&lm, &dbs, &cfg).unwrap();
     assert!(matches!(
@@ -1143,7 +1144,10 @@ fn a_formula_without_information_stays_near_zero() {
     assert_eq!(n, 20);
     // Near zero: within sampling noise (a class has about 60 clusters here, half of them with
     // `noise`), well below what the informative shape templates get.
-    assert!(mean < 0.5 && mean < shape_mean / 2.5, "{mean} vs {shape_mean}");
+    assert!(
+        mean < 0.5 && mean < shape_mean / 2.5,
+        "{mean} vs {shape_mean}"
+    );
     // Not worse beyond the sampling noise of 20 such weights: at most 1.5 points (4 or 5 of
     // the 300 held-out clusters).
     assert!(a1 >= a0 - 0.015, "{a1} < {a0}");
