@@ -457,7 +457,7 @@ impl Layout {
         let score = &mut self.scratch;
         for c in &self.components {
             let mut max = f64::NEG_INFINITY;
-            for s in 0..c.n_states {
+            for (s, out) in score[..c.n_states].iter_mut().enumerate() {
                 let (a, b) = (c.offsets[s] as usize, c.offsets[s + 1] as usize);
                 let mut z = 0.0;
                 for e in a..b {
@@ -473,14 +473,14 @@ impl Layout {
                         _ => {}
                     }
                 }
-                score[s] = z;
+                *out = z;
                 max = max.max(z);
             }
             let sum: f64 = score[..c.n_states].iter().map(|z| (z - max).exp()).sum();
             let lz = max + sum.ln();
             obj -= lz;
-            for s in 0..c.n_states {
-                let p = (score[s] - lz).exp();
+            for (s, z) in score[..c.n_states].iter().enumerate() {
+                let p = (z - lz).exp();
                 if p == 0.0 {
                     continue;
                 }
