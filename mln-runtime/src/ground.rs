@@ -633,6 +633,13 @@ impl<'a> Grounder<'a> {
                 }
                 let occ = visit::atoms(&f);
                 let mut guards: Vec<Atom> = Vec::new();
+                // A hard formula's groundings with the guard false are skipped only if they
+                // satisfy it: a guard that makes it false (`F(x, y) ^ S(x).`) must not hide
+                // contradictions from `check_hard`.
+                let fixes = |value: Option<bool>| match value {
+                    Some(v) if weight.is_infinite() => v == (weight > 0.0),
+                    v => v.is_some(),
+                };
                 for a in &occ {
                     let only_free = a.args.iter().all(|t| match t {
                         Term::Var(v) => free[v.index()],
@@ -642,7 +649,7 @@ impl<'a> Grounder<'a> {
                         && self.closed[a.predicate.index()]
                         && model.predicate(a.predicate).block.is_none()
                         && !guards.contains(a)
-                        && value_when_false(&f, a).is_some()
+                        && fixes(value_when_false(&f, a))
                     {
                         guards.push((*a).clone());
                     }

@@ -313,6 +313,41 @@ fn contradicting_evidence_is_reported() {
 }
 
 #[test]
+fn a_guard_that_makes_a_hard_formula_false_hides_no_contradiction() {
+    // `Friends` is closed world and never true: every grounding of the hard conjunction is
+    // false. A guard skipping the groundings with `Friends` false used to hide that.
+    let model = mln_syntax::parse_model(
+        "person = {A, B}\nFriends(person, person)\nSmokes(person)\nFriends(x, y) ^ Smokes(x).\n",
+        "h.mln",
+        &Default::default(),
+    )
+    .unwrap();
+    let dbs = mln_syntax::parse_databases(&model, "Smokes(A)\n", "h.db").unwrap();
+    match ground(&model, &dbs[0], &opts(&["Smokes"])) {
+        Err(GroundError::Contradiction { formula, atoms, .. }) => {
+            assert_eq!(formula, 0);
+            assert!(
+                atoms.iter().any(|a| a.starts_with("!Friends(")),
+                "{atoms:?}"
+            );
+        }
+        other => panic!("expected a contradiction, got {other:?}"),
+    }
+    // With every pair friends the same formula holds where Smokes is given and constrains the
+    // rest: no error, and `Smokes(B)` is forced true.
+    let dbs = mln_syntax::parse_databases(
+        &model,
+        "Smokes(A)\nFriends(A, A)\nFriends(A, B)\nFriends(B, A)\nFriends(B, B)\n",
+        "h.db",
+    )
+    .unwrap();
+    let g = ground(&model, &dbs[0], &opts(&["Smokes"])).unwrap();
+    let p = exact(&g.network, 1 << 20).unwrap().marginals.probs;
+    assert_eq!(p.len(), 1);
+    assert!(p[0] > 1.0 - 1e-9, "{p:?}");
+}
+
+#[test]
 fn size_limit_reports_the_estimate() {
     let (model, dbs) = load(
         "smokers/mlns/learnt.bpll.smoking-train-smoking.mln",
