@@ -2,7 +2,7 @@
 //! conditional likelihoods, finite differences.
 
 use super::*;
-use mln_syntax::{ParseOptions, parse_databases, parse_model};
+use mln_syntax::{Formula, ParseOptions, parse_databases, parse_model};
 
 const EXAMPLES: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
