@@ -90,10 +90,9 @@ pub fn knn_normals(points: &[[f32; 3]], indices: &[u32], k: usize) -> Vec<Normal
         .par_iter()
         .map(|&i| {
             let p = &points[i as usize];
-            let nb = tree.nearest_n::<SquaredEuclidean>(p, k);
             let mut m = Moments::default();
-            for nn in nb {
-                let q = &points[nn.item as usize];
+            for j in tree.nearest_n(p, k) {
+                let q = &points[j as usize];
                 m.add([
                     (q[0] - p[0]) as f64,
                     (q[1] - p[1]) as f64,
@@ -105,11 +104,65 @@ pub fn knn_normals(points: &[[f32; 3]], indices: &[u32], k: usize) -> Vec<Normal
         .collect()
 }
 
-/// A kd-tree over the given points, items being the point indices.
-pub fn build_tree(points: &[[f32; 3]], indices: &[u32]) -> KdTree<f32, 3> {
-    let mut tree: KdTree<f32, 3> = KdTree::with_capacity(indices.len().max(1));
-    for &i in indices {
-        tree.add(&points[i as usize], i as u64);
+/// A kd-tree over some points of a cloud that tolerates any number of identical points
+/// (kiddo's fixed-size buckets panic at more than 32 items at exactly one position): the tree
+/// holds each distinct position once, and queries expand it to every point there. Points that
+/// are not finite are left out (they are nobody's neighbour).
+pub struct PointTree {
+    tree: KdTree<f32, 3>,
+    /// The point indices at each distinct position (the tree's items index this).
+    groups: Vec<Vec<u32>>,
+}
+
+impl PointTree {
+    /// The tree over `points[i]` for each `i` in `indices`.
+    pub fn new(points: &[[f32; 3]], indices: &[u32]) -> Self {
+        let mut at: std::collections::HashMap<[u32; 3], usize> =
+            std::collections::HashMap::with_capacity(indices.len());
+        let mut groups: Vec<Vec<u32>> = Vec::with_capacity(indices.len());
+        let mut tree: KdTree<f32, 3> = KdTree::with_capacity(indices.len().max(1));
+        for &i in indices {
+            let p = points[i as usize];
+            if !crate::cloud::is_finite(&p) {
+                continue;
+            }
+            // `+ 0.0` makes -0.0 and 0.0 one key, as they are one position to the tree.
+            let key = p.map(|c| (c + 0.0).to_bits());
+            let g = *at.entry(key).or_insert_with(|| {
+                tree.add(&p, groups.len() as u64);
+                groups.push(Vec::new());
+                groups.len() - 1
+            });
+            groups[g].push(i);
+        }
+        PointTree { tree, groups }
     }
-    tree
+
+    /// The `k` points nearest to `p`, nearest first (ties at one position in index order).
+    pub fn nearest_n(&self, p: &[f32; 3], k: usize) -> Vec<u32> {
+        let mut out = Vec::with_capacity(k);
+        // k distinct positions hold at least k points.
+        for nn in self.tree.nearest_n::<SquaredEuclidean>(p, k) {
+            for &i in &self.groups[nn.item as usize] {
+                if out.len() == k {
+                    return out;
+                }
+                out.push(i);
+            }
+        }
+        out
+    }
+
+    /// Every point within squared distance `r2` of `p`, in no particular order.
+    pub fn within(&self, p: &[f32; 3], r2: f32) -> impl Iterator<Item = u32> + '_ {
+        self.tree
+            .within_unsorted::<SquaredEuclidean>(p, r2)
+            .into_iter()
+            .flat_map(|nn| self.groups[nn.item as usize].iter().copied())
+    }
+}
+
+/// A kd-tree over the given points (see [`PointTree`]).
+pub fn build_tree(points: &[[f32; 3]], indices: &[u32]) -> PointTree {
+    PointTree::new(points, indices)
 }

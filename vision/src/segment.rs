@@ -17,7 +17,6 @@ use crate::geom::{V3, convex_hull, in_convex, plane_frame, v3};
 use crate::grid::{EMPTY, Grid};
 use crate::normals::{NormalCurv, build_tree, grid_normals, has_normal};
 use crate::ransac::{Plane, RansacParams, fit_plane};
-use kiddo::SquaredEuclidean;
 use rayon::prelude::*;
 use std::collections::HashMap;
 
@@ -497,8 +496,7 @@ pub fn euclidean_clusters(
         while k < queue.len() {
             let p = points[queue[k] as usize];
             k += 1;
-            for nb in tree.within_unsorted::<SquaredEuclidean>(&p, r2) {
-                let j = nb.item as u32;
+            for j in tree.within(&p, r2) {
                 if seen.insert(j, ()).is_none() {
                     queue.push(j);
                 }
