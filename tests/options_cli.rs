@@ -144,3 +144,23 @@ fn a_summary_lost_to_a_full_stderr_is_not_success() {
     let infer = ["infer", "-i", &m, "-q", "Q", "-r", &result];
     assert_eq!(status_with_full_stderr(&infer), Some(1));
 }
+
+#[test]
+fn exact_on_a_large_network_says_how_large() {
+    let dir = TempDir::new("options-exact");
+    let model = |n: usize| {
+        let consts: Vec<String> = (0..n).map(|k| format!("C{k}")).collect();
+        let text = format!("t = {{{}}}\nP(t)\n1.0 P(x)\n", consts.join(", "));
+        dir.write(&format!("m{n}.mln"), text).display().to_string()
+    };
+    let m = model(2000);
+    let r = mlnc(["infer", "-i", &m, "-q", "P", "--exact"]);
+    assert_error(
+        &r,
+        "exact inference needs about 2^2000 (more than 2^64) states for 2000 unknown atoms",
+    );
+    assert!(!r.stderr.contains("18446744073709551615"), "{r}");
+    let m = model(30);
+    let r = mlnc(["infer", "-i", &m, "-q", "P", "--exact"]);
+    assert_error(&r, "exact inference needs 1073741824 states for 30 unknown atoms");
+}

@@ -37,7 +37,15 @@ pub struct ExactResult {
 pub fn exact(net: &GroundNetwork, limit: u64) -> Result<ExactResult, InferenceError> {
     let states = state_count(net);
     if states > limit {
-        return Err(InferenceError::TooLargeForExact { states, limit });
+        let blocks = (0..net.n_blocks()).map(|b| net.block(b).len());
+        let log2_states = net.free_atoms().len() as f64
+            + blocks.clone().map(|n| (n.max(1) as f64).log2()).sum::<f64>();
+        return Err(InferenceError::TooLargeForExact {
+            states,
+            log2_states,
+            atoms: net.free_atoms().len() + blocks.sum::<usize>(),
+            limit,
+        });
     }
     // Mixed-radix counter: digit i is a free atom (radix 2) or a block (radix = its size).
     let free = net.free_atoms();
