@@ -162,5 +162,8 @@ fn exact_on_a_large_network_says_how_large() {
     assert!(!r.stderr.contains("18446744073709551615"), "{r}");
     let m = model(30);
     let r = mlnc(["infer", "-i", &m, "-q", "P", "--exact"]);
-    assert_error(&r, "exact inference needs 1073741824 states for 30 unknown atoms");
+    assert_error(
+        &r,
+        "exact inference needs 1073741824 states for 30 unknown atoms",
+    );
 }

@@ -39,7 +39,10 @@ pub fn exact(net: &GroundNetwork, limit: u64) -> Result<ExactResult, InferenceEr
     if states > limit {
         let blocks = (0..net.n_blocks()).map(|b| net.block(b).len());
         let log2_states = net.free_atoms().len() as f64
-            + blocks.clone().map(|n| (n.max(1) as f64).log2()).sum::<f64>();
+            + blocks
+                .clone()
+                .map(|n| (n.max(1) as f64).log2())
+                .sum::<f64>();
         return Err(InferenceError::TooLargeForExact {
             states,
             log2_states,

@@ -69,7 +69,16 @@ pub struct Image {
     pub bits: u8,
 }
 
-/// Reads a PNG (grey, grey+alpha, RGB or RGBA; 8 or 16 bits).
+/// The largest side of an image [`read_png`] accepts: no depth or colour camera a robot
+/// carries comes near it, and a header that claims more would only make the reader allocate.
+pub const MAX_IMAGE_SIDE: usize = 8192;
+
+/// The most pixels [`read_png`] accepts (4 times a 4K frame): 256 MiB as 16-bit RGBA.
+pub const MAX_IMAGE_PIXELS: usize = 1 << 25;
+
+/// Reads a PNG (grey, grey+alpha, RGB or RGBA; 8 or 16 bits). An image larger than
+/// [`MAX_IMAGE_SIDE`] on a side or [`MAX_IMAGE_PIXELS`] in all is refused from its header,
+/// before its pixels are allocated.
 pub fn read_png(path: impl AsRef<Path>) -> Result<Image, DepthError> {
     let path = path.as_ref();
     let name = path.display().to_string();
@@ -84,6 +93,13 @@ pub fn read_png(path: impl AsRef<Path>) -> Result<Image, DepthError> {
     let mut dec = png::Decoder::new(std::io::BufReader::new(file));
     dec.set_transformations(png::Transformations::EXPAND);
     let mut reader = dec.read_info().map_err(|e| fmt(e.to_string()))?;
+    let (w, h) = (reader.info().width as usize, reader.info().height as usize);
+    if w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE || w * h > MAX_IMAGE_PIXELS {
+        return Err(fmt(format!(
+            "the image is {w}x{h} pixels, larger than any depth or colour camera gives (at most \
+             {MAX_IMAGE_SIDE} per side and {MAX_IMAGE_PIXELS} pixels)"
+        )));
+    }
     let mut buf = vec![
         0;
         reader
@@ -128,6 +144,14 @@ pub fn depth_to_cloud(
     intr: &Intrinsics,
     depth_scale: f64,
 ) -> Result<PointCloud, String> {
+    if depth.bits != 16 {
+        // 8 bits of millimetres would reach 25.5 cm: such an image is a picture, not depth.
+        return Err(format!(
+            "the depth image is {}-bit; depth PNGs are 16-bit millimetres (8 bits would end at \
+             255 mm), so this looks like a colour or preview image",
+            depth.bits
+        ));
+    }
     if depth.channels != 1 {
         return Err(format!(
             "depth image has {} channels, expected 1",

@@ -96,6 +96,9 @@ struct Header {
     points: usize,
     viewpoint: [f64; 7],
     format: PcdFormat,
+    /// Header lines of FIELDS and TYPE, for the layout's errors.
+    fields_line: usize,
+    type_line: usize,
 }
 
 /// Reads a PCD file.
@@ -310,6 +313,8 @@ fn parse_header(bytes: &[u8]) -> Result<(Header, usize), PcdErrorKind> {
                         points,
                         viewpoint,
                         format,
+                        fields_line,
+                        type_line: tl,
                     },
                     pos,
                 ));
@@ -343,10 +348,13 @@ fn layout(h: &Header) -> Result<Layout, PcdErrorKind> {
     let find = |name: &str| h.fields.iter().position(|f| f.name == name);
     let mut xyz = [0; 3];
     for (k, n) in ["x", "y", "z"].iter().enumerate() {
-        xyz[k] = find(n).ok_or_else(|| header_err(0, format!("no `{n}` field")))?;
+        xyz[k] = find(n).ok_or_else(|| header_err(h.fields_line, format!("no `{n}` field")))?;
         let f = &h.fields[xyz[k]];
         if f.kind != Kind::F {
-            return Err(header_err(0, format!("field `{n}` must have TYPE F")));
+            return Err(header_err(
+                h.type_line,
+                format!("field `{n}` must have TYPE F"),
+            ));
         }
     }
     let rgb = find("rgb")
@@ -433,6 +441,9 @@ fn decode(h: &Header, data: &[u8]) -> Result<PointCloud, PcdErrorKind> {
                         data.len()
                     ),
                 });
+            }
+            if data.len() - need >= rec.max(1) {
+                return Err(past_points(n, (data.len() - need) / rec.max(1)));
             }
             let base: Vec<usize> = offsets.clone();
             let stride = vec![rec; h.fields.len()];
@@ -571,6 +582,17 @@ fn fill_binary(
     }
 }
 
+/// Data that goes on past the header's POINTS: refused rather than cut off without a word.
+fn past_points(n: usize, more: usize) -> PcdErrorKind {
+    PcdErrorKind::Point {
+        index: n,
+        message: format!(
+            "the data goes on for {more} more point(s) past POINTS {n}; the header undercounts \
+             (fix WIDTH, HEIGHT and POINTS)"
+        ),
+    }
+}
+
 fn decode_ascii(
     h: &Header,
     lay: &Layout,
@@ -654,6 +676,10 @@ fn decode_ascii(
         if let (Some(f), Some(v)) = (lay.label, labels.as_mut()) {
             v.push(num(f)? as u32);
         }
+    }
+    let more = lines.count();
+    if more > 0 {
+        return Err(past_points(n, more));
     }
     cloud.points = points;
     cloud.colors = colors;

@@ -81,3 +81,147 @@ fn the_point_tree_finds_every_duplicate() {
         "the NaN point is nobody's neighbour"
     );
 }
+
+/// CRC-32 of PNG chunks (ISO 3309), bit by bit: the test needs a few dozen bytes of it.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut c = 0xFFFF_FFFFu32;
+    for &b in bytes {
+        c ^= b as u32;
+        for _ in 0..8 {
+            c = if c & 1 != 0 {
+                0xEDB8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
+        }
+    }
+    !c
+}
+
+fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
+    out.extend_from_slice(&(data.len() as u32).to_be_bytes());
+    let mut body = kind.to_vec();
+    body.extend_from_slice(data);
+    out.extend_from_slice(&body);
+    out.extend_from_slice(&crc32(&body).to_be_bytes());
+}
+
+/// A PNG whose header claims `w x h` 16-bit grey pixels, followed by a few bytes of data.
+fn png_claiming(w: u32, h: u32) -> Vec<u8> {
+    let mut b = b"\x89PNG\r\n\x1a\n".to_vec();
+    let mut ihdr = w.to_be_bytes().to_vec();
+    ihdr.extend_from_slice(&h.to_be_bytes());
+    ihdr.extend_from_slice(&[16, 0, 0, 0, 0]);
+    chunk(&mut b, b"IHDR", &ihdr);
+    chunk(&mut b, b"IDAT", &[0x78, 0x9c, 0x63, 0, 0, 0, 1, 0, 1]);
+    chunk(&mut b, b"IEND", &[]);
+    b
+}
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("vision-hostile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn an_image_larger_than_any_camera_is_refused_from_its_header() {
+    use vision::depth::read_png;
+    for (w, h) in [(30000, 30000), (12000, 12000), (8193, 10), (8000, 8000)] {
+        let p = scratch(&format!("big-{w}x{h}.png"));
+        std::fs::write(&p, png_claiming(w, h)).unwrap();
+        let e = read_png(&p).err().expect("refused").to_string();
+        assert!(e.contains(&format!("the image is {w}x{h} pixels")), "{e}");
+        assert!(e.contains("at most 8192 per side"), "{e}");
+    }
+}
+
+#[test]
+fn an_8_bit_image_is_not_taken_for_depth() {
+    use vision::depth::{Intrinsics, depth_to_cloud, read_png};
+    let p = scratch("grey8.png");
+    let f = std::fs::File::create(&p).unwrap();
+    let mut enc = png::Encoder::new(f, 4, 4);
+    enc.set_color(png::ColorType::Grayscale);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut w = enc.write_header().unwrap();
+    w.write_image_data(&[150u8; 16]).unwrap();
+    w.finish().unwrap();
+    let img = read_png(&p).unwrap();
+    assert_eq!(img.bits, 8);
+    let e = depth_to_cloud(&img, None, &Intrinsics::default(), 1000.0).unwrap_err();
+    assert!(
+        e.contains("8-bit") && e.contains("16-bit millimetres"),
+        "{e}"
+    );
+}
+
+#[test]
+fn pcd_layout_errors_name_their_header_line() {
+    use vision::pcd::parse_pcd;
+    let e = parse_pcd(
+        b"# a comment\nFIELDS x y w\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\nDATA ascii\n1 2 3\n",
+        "l.pcd",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("l.pcd:2: bad PCD header: no `z` field"),
+        "{e}"
+    );
+    let e = parse_pcd(
+        b"FIELDS x y z\nSIZE 4 4 4\nTYPE F U F\nWIDTH 1\nDATA ascii\n1 2 3\n",
+        "l.pcd",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("l.pcd:3: bad PCD header: field `y` must have TYPE F"),
+        "{e}"
+    );
+}
+
+#[test]
+fn data_past_points_is_refused() {
+    use vision::pcd::parse_pcd;
+    let head = "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nPOINTS 2\n";
+    let e = parse_pcd(
+        format!("{head}DATA ascii\n1 2 3\n4 5 6\n7 8 9\n").as_bytes(),
+        "p.pcd",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("point 2: the data goes on for 1 more point(s) past POINTS 2"),
+        "{e}"
+    );
+    // Exactly POINTS, trailing blank lines: fine.
+    let ok = parse_pcd(
+        format!("{head}DATA ascii\n1 2 3\n4 5 6\n\n").as_bytes(),
+        "p.pcd",
+    );
+    assert_eq!(ok.unwrap().len(), 2);
+    let mut b = format!("{head}DATA binary\n").into_bytes();
+    b.extend_from_slice(&[0u8; 12 * 5]);
+    let e = parse_pcd(&b, "p.pcd").unwrap_err().to_string();
+    assert!(e.contains("3 more point(s) past POINTS 2"), "{e}");
+    // Less than a record of padding is tolerated.
+    let mut b = format!("{head}DATA binary\n").into_bytes();
+    b.extend_from_slice(&[0u8; 12 * 2 + 1]);
+    assert_eq!(parse_pcd(&b, "p.pcd").unwrap().len(), 2);
+}
+
+#[test]
+fn every_shared_capture_still_reads() {
+    let dir =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/pointclouds");
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        return;
+    };
+    for e in entries {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "pcd") {
+            vision::read_pcd(&p).unwrap_or_else(|e| panic!("{e}"));
+        }
+    }
+}
