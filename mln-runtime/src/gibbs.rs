@@ -12,12 +12,14 @@ use crate::state::State;
 
 /// One Gibbs chain: a state and a scratch buffer for block updates.
 pub struct GibbsChain<'n> {
-    st: State<'n>,
+    pub(crate) st: State<'n>,
     scratch: Vec<f64>,
     /// Free atoms updated one at a time.
     singles: Vec<AtomId>,
     /// Small sets of free atoms tied by hard factors, updated jointly.
     clusters: Vec<Vec<AtomId>>,
+    /// Sets of blocks linked by factors, updated jointly (see [`block_groups`]).
+    groups: Vec<Vec<u32>>,
 }
 
 /// Largest set of atoms tied together by hard factors that is resampled jointly.
@@ -74,11 +76,18 @@ impl<'n> GibbsChain<'n> {
             .map(|c| 1usize << c.len())
             .max()
             .unwrap_or(0);
+        let groups = block_groups(net);
+        let max_group = groups
+            .iter()
+            .map(|g| group_states(net, g))
+            .max()
+            .unwrap_or(0);
         GibbsChain {
             st: State::new(net, values),
-            scratch: vec![0.0; max_block.max(max_cluster)],
+            scratch: vec![0.0; max_block.max(max_cluster).max(max_group)],
             singles,
             clusters,
+            groups,
         }
     }
 
@@ -225,11 +234,231 @@ impl Chain for GibbsChain<'_> {
         for b in 0..net.n_blocks() {
             self.update_block(b, rng);
         }
+        // After the single-block updates, so that a network without linked blocks draws the
+        // same numbers as before groups existed.
+        for g in &self.groups {
+            update_block_group(&mut self.st, g, &mut self.scratch, rng);
+        }
     }
 
     fn tally(&self, counts: &mut [u64]) {
         for (c, &v) in counts.iter_mut().zip(&self.st.value) {
             *c += v as u64;
+        }
+    }
+}
+
+/// Most joint states of a group of blocks resampled together (see [`block_groups`]).
+pub const MAX_GROUP_STATES: usize = 64;
+
+/// The joint state count of the blocks `g`.
+pub(crate) fn group_states(net: &GroundNetwork, g: &[u32]) -> usize {
+    g.iter()
+        .map(|&u| radix(net, u))
+        .fold(1usize, |p, k| p.saturating_mul(k))
+}
+
+/// The values of a group's unit: unit `u < n_blocks` is block `u`, unit `n_blocks + a` is
+/// free atom `a`.
+fn radix(net: &GroundNetwork, u: u32) -> usize {
+    if (u as usize) < net.n_blocks() {
+        net.block(u as usize).len()
+    } else {
+        2
+    }
+}
+
+/// Sets of blocks that Gibbs resamples jointly, by enumerating their joint states.
+///
+/// Single-block updates stall when two blocks are strongly coupled: with `object(?c1, A) ^
+/// object(?c2, B)` heavily weighted and hard `!(object(?c1, A) ^ object(?c2, A))`, moving
+/// from (A, B) to (B, A) passes through a state of tiny probability. Blocks are linked when a
+/// factor has atoms of both; each connected component of at most [`MAX_GROUP_STATES`] joint
+/// states is one group; a larger component contributes each linked pair of at most that many
+/// states instead (pairs may overlap: each update is a valid Gibbs step on its own).
+pub fn block_groups(net: &GroundNetwork) -> Vec<Vec<u32>> {
+    let nb = net.n_blocks();
+    let nu = nb + net.n_atoms();
+    let mut parent: Vec<usize> = (0..nu).collect();
+    fn find(p: &mut [usize], mut x: usize) -> usize {
+        while p[x] != x {
+            p[x] = p[p[x]];
+            x = p[x];
+        }
+        x
+    }
+    let mut pairs = std::collections::BTreeSet::new();
+    let mut seen: Vec<u32> = Vec::new();
+    for f in 0..net.n_factors() {
+        seen.clear();
+        for c in net.factor_clauses(f) {
+            for l in net.clause(c) {
+                seen.push(net.block_of(l.atom()).unwrap_or(nb + l.atom() as usize) as u32);
+            }
+        }
+        seen.sort_unstable();
+        seen.dedup();
+        for i in 0..seen.len() {
+            for j in i + 1..seen.len() {
+                pairs.insert((seen[i], seen[j]));
+                let (x, y) = (
+                    find(&mut parent, seen[i] as usize),
+                    find(&mut parent, seen[j] as usize),
+                );
+                if x != y {
+                    parent[x] = y;
+                }
+            }
+        }
+    }
+    let mut comps: std::collections::BTreeMap<usize, Vec<u32>> = Default::default();
+    for u in 0..nu {
+        let r = find(&mut parent, u);
+        comps.entry(r).or_default().push(u as u32);
+    }
+    let mut out = Vec::new();
+    for (_, comp) in comps {
+        // Components without a block are left to single-site updates (and hard clusters).
+        if comp.len() < 2 || comp[0] as usize >= nb {
+            continue;
+        }
+        if group_states(net, &comp) <= MAX_GROUP_STATES {
+            out.push(comp);
+        } else {
+            for &(x, y) in pairs.range((comp[0], 0)..) {
+                if comp.binary_search(&x).is_ok() && group_states(net, &[x, y]) <= MAX_GROUP_STATES
+                {
+                    out.push(vec![x, y]);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Flips `a`, adding the soft log-weight change to `energy` and the change in violated hard
+/// factors to `hard`.
+#[inline]
+fn tracked_flip(st: &mut State, a: AtomId, energy: &mut f64, hard: &mut i32) {
+    let (d, _, _) = st.delta(a);
+    *energy += if st.value[a as usize] { -d } else { d };
+    let w = &st.net.weight;
+    st.flip_with(a, |f, sat| {
+        if w[f as usize] == f64::INFINITY {
+            *hard += if sat { -1 } else { 1 };
+        }
+    });
+}
+
+/// The walk over a group's joint states: digit `i` is the value of unit `g[i]`, counted from
+/// its value at the start; each step adds one to the number the digits spell.
+struct Odometer<'a> {
+    g: &'a [u32],
+    nb: usize,
+    start: &'a [usize],
+    digit: &'a mut [usize],
+    /// Soft log-weight change since the start.
+    energy: f64,
+    /// Change in violated hard factors since the start.
+    hard: i32,
+}
+
+impl Odometer<'_> {
+    fn advance(&mut self, st: &mut State) {
+        let net = st.net;
+        for i in 0..self.g.len() {
+            let u = self.g[i] as usize;
+            if u < self.nb {
+                let atoms = net.block(u);
+                let off = atoms[self.digit[i]];
+                self.digit[i] = (self.digit[i] + 1) % atoms.len();
+                let on = atoms[self.digit[i]];
+                tracked_flip(st, off, &mut self.energy, &mut self.hard);
+                tracked_flip(st, on, &mut self.energy, &mut self.hard);
+                st.block_true[u] = on;
+            } else {
+                self.digit[i] ^= 1;
+                tracked_flip(
+                    st,
+                    (u - self.nb) as AtomId,
+                    &mut self.energy,
+                    &mut self.hard,
+                );
+            }
+            if self.digit[i] != self.start[i] {
+                break;
+            }
+        }
+    }
+}
+
+/// Resamples the blocks `g` jointly from their exact conditional: visits every joint state
+/// (an odometer over the blocks, each step one block move), keeping the soft log-weight and
+/// the violated hard factors incrementally, then moves to a state drawn in proportion to its
+/// weight among those violating no more hard factors than the current one.
+pub(crate) fn update_block_group(st: &mut State, g: &[u32], scratch: &mut [f64], rng: &mut Rng) {
+    let net = st.net;
+    let n = group_states(net, g);
+    // Positions of the true atoms now: state t is these plus t's mixed-radix digits.
+    let nb = net.n_blocks();
+    let start: Vec<usize> = g
+        .iter()
+        .map(|&u| match u as usize {
+            b if b < nb => {
+                let t = st.block_true[b];
+                net.block(b).iter().position(|&a| a == t).unwrap()
+            }
+            a => st.value[a - nb] as usize,
+        })
+        .collect();
+    let mut digit = start.clone();
+    let mut max = 0.0f64;
+    scratch[0] = 0.0;
+    let mut odo = Odometer {
+        g,
+        nb,
+        start: &start,
+        digit: &mut digit,
+        energy: 0.0,
+        hard: 0,
+    };
+    for e in &mut scratch[1..n] {
+        odo.advance(st);
+        *e = if odo.hard <= 0 {
+            odo.energy
+        } else {
+            f64::NEG_INFINITY
+        };
+        max = max.max(*e);
+    }
+    // The last step wraps every digit.
+    odo.advance(st);
+    // Back at the current state (t = n wrapped every digit). Draw a state.
+    let mut z = 0.0;
+    for e in &mut scratch[..n] {
+        *e = (*e - max).exp();
+        z += *e;
+    }
+    let mut u = rng.next_f64() * z;
+    let mut pick = 0;
+    for (t, &p) in scratch[..n].iter().enumerate() {
+        if p > 0.0 {
+            pick = t;
+            if u < p {
+                break;
+            }
+            u -= p;
+        }
+    }
+    for (i, &u) in g.iter().enumerate() {
+        let u = u as usize;
+        let k = radix(net, u as u32);
+        let d = (start[i] + pick % k) % k;
+        pick /= k;
+        if u < nb {
+            st.set_block(u, net.block(u)[d]);
+        } else if st.value[u - nb] != (d == 1) {
+            st.flip((u - nb) as AtomId);
         }
     }
 }
