@@ -324,4 +324,73 @@ impl<'n> Search<'n> {
             self.apply(m);
         }
     }
+
+    /// A random state that keeps the frozen atoms: free atoms fair coins, each block a
+    /// uniform atom among those not frozen (unchanged if its true atom is frozen).
+    pub fn randomise(&mut self, rng: &mut Rng) {
+        let net = self.st.net;
+        for &a in net.free_atoms() {
+            if !self.frozen[a as usize] && (rng.next_u64() >> 63 == 1) != self.st.value[a as usize]
+            {
+                self.flip(a);
+            }
+        }
+        for b in 0..net.n_blocks() {
+            let t = self.st.block_true[b];
+            if self.frozen[t as usize] {
+                continue;
+            }
+            let atoms = net.block(b);
+            let free = atoms.iter().filter(|&&j| !self.frozen[j as usize]).count();
+            let k = rng.below(free as u32) as usize;
+            let on = *atoms
+                .iter()
+                .filter(|&&j| !self.frozen[j as usize])
+                .nth(k)
+                .unwrap();
+            if on != t {
+                self.apply(Move::Swap { off: t, on });
+            }
+        }
+    }
+
+    /// One sweep of Gibbs sampling from the uniform distribution over the states that satisfy
+    /// every item with a cost (MC-SAT's slice): each free atom, then each block, takes a value
+    /// drawn uniformly from those that keep the cost at zero. Leaves that distribution
+    /// invariant, so it removes what bias SampleSAT left within the slice. Does nothing
+    /// unless the current state satisfies every item.
+    pub fn slice_sweep(&mut self, rng: &mut Rng) {
+        if !self.violated.is_empty() {
+            return;
+        }
+        let net = self.st.net;
+        for &a in net.free_atoms() {
+            if !self.frozen[a as usize] && self.flip_delta(a) <= 0.0 && rng.next_u64() >> 63 == 1 {
+                self.flip(a);
+            }
+        }
+        for b in 0..net.n_blocks() {
+            let t = self.st.block_true[b];
+            if self.frozen[t as usize] {
+                continue;
+            }
+            // Reservoir sampling over the allowed atoms (the true one always is).
+            let mut pick = t;
+            let mut seen = 1u32;
+            for &j in net.block(b) {
+                if j == t || self.frozen[j as usize] {
+                    continue;
+                }
+                if self.move_delta(Move::Swap { off: t, on: j }) <= 0.0 {
+                    seen += 1;
+                    if rng.below(seen) == 0 {
+                        pick = j;
+                    }
+                }
+            }
+            if pick != t {
+                self.apply(Move::Swap { off: t, on: pick });
+            }
+        }
+    }
 }

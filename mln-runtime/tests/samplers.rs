@@ -232,6 +232,9 @@ fn mcsat_stays_put_when_samplesat_gives_up() {
     let cfg = mln_runtime::SampleSatConfig {
         max_flips: 0,
         min_flips_per_atom: 1.0,
+        // The sweeps after SampleSAT would move the chain on their own.
+        slice_sweeps: 0,
+        gibbs_sweeps: 0,
         ..Default::default()
     };
     let mut m = mln_runtime::mcsat::McSatChain::new(&net, init.values.clone(), cfg);
