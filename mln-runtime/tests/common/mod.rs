@@ -1,5 +1,6 @@
 //! Helpers shared by the integration tests that compare the generated sampler with the
 //! interpreted engine.
+#![allow(dead_code)] // each test crate uses a different part
 
 /// `pred(a, b)` (a ground atom as the grounding names it) to its predicate and arguments, the
 /// form `Marginals::by_name` of a generated model takes.
@@ -14,3 +15,5 @@ pub fn split_atom(name: &str) -> (&str, Vec<&str>) {
         .collect();
     (pred, args)
 }
+
+pub mod random_mln;
