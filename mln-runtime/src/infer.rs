@@ -65,7 +65,13 @@ pub struct WorldResult {
     /// Tallied sweeps (or MC-SAT steps) per chain, for the sampling methods: fewer than
     /// planned when a convergence test or a time limit stopped the run.
     pub samples: Option<usize>,
+    /// The largest Gelman-Rubin statistic over the atoms at the end, for the sampling
+    /// methods run with two or more chains.
+    pub rhat: Option<f64>,
 }
+
+/// An R-hat above this at the end of sampling means the chains still disagree.
+pub const RHAT_WARNING: f64 = 1.1;
 
 /// Grounds `model` on `db` and runs `method`.
 pub fn infer_world(
@@ -78,16 +84,19 @@ pub fn infer_world(
     let grounding = ground(model, db, opts)?;
     let net = &grounding.network;
     let mut samples = None;
+    let mut rhat = None;
     let probs: Vec<f64> = match method {
         Method::Exact { limit } => exact(net, *limit)?.marginals.probs,
         Method::Gibbs(cfg) => {
             let m = gibbs_with_progress(net, cfg, progress)?;
             samples = Some(m.samples);
+            rhat = m.rhat;
             m.probs
         }
         Method::McSat(cfg) => {
             let m = mc_sat_with_progress(net, cfg, progress)?;
             samples = Some(m.samples);
+            rhat = m.rhat;
             m.probs
         }
         Method::Map(cfg) => {
@@ -112,6 +121,7 @@ pub fn infer_world(
         atoms,
         grounding,
         samples,
+        rhat,
     })
 }
 
