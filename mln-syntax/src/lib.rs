@@ -38,6 +38,7 @@ mod query;
 pub use clause::{ClausalForm, Clause, Literal, Semantics};
 pub use database::{Database, EvidenceError, GroundAtom};
 pub use error::{Diagnostic, Error};
+pub use load::{DEFAULT_MAX_INPUT_BYTES, MAX_INPUT_ENV, max_input_bytes, read_input};
 pub use model::{
     Atom, ConstantId, Dialect, Domain, DomainId, Formula, FormulaDef, FormulaId, Model, ModelError,
     Predicate, PredicateId, Term, VarId, Variable, Weight,
@@ -104,7 +105,7 @@ pub fn parse_queries(text: &str, path: &str, dialect: Dialect) -> Result<Vec<Que
 pub fn load_databases(model: &Model, path: impl AsRef<Path>) -> Result<Vec<Database>, Error> {
     let path = path.as_ref();
     let shown = path.display().to_string();
-    let text = std::fs::read_to_string(path)
+    let text = load::read_input(path)
         .map_err(|e| Error::single(Diagnostic::in_file(&shown, format!("cannot read: {e}"))))?;
     parse_databases(model, &text, &shown)
 }

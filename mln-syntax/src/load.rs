@@ -9,6 +9,57 @@ use crate::parser::parse_mln;
 use crate::span::{FileId, SourceFile, Span};
 use std::path::{Path, PathBuf};
 
+/// The most bytes one model, `#include`d or evidence file may hold unless [`MAX_INPUT_ENV`]
+/// says otherwise: far past any real model, and small enough that `/dev/zero` given as a model
+/// is refused instead of growing to the machine's memory.
+pub const DEFAULT_MAX_INPUT_BYTES: u64 = 256 << 20;
+
+/// The environment variable that raises (or lowers) [`DEFAULT_MAX_INPUT_BYTES`], in bytes.
+pub const MAX_INPUT_ENV: &str = "MLNC_MAX_INPUT_BYTES";
+
+/// The input limit in force: [`MAX_INPUT_ENV`] if it holds a number, else the default.
+pub fn max_input_bytes() -> u64 {
+    std::env::var(MAX_INPUT_ENV)
+        .ok()
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or(DEFAULT_MAX_INPUT_BYTES)
+}
+
+/// Reads a text file of at most [`max_input_bytes`]: a regular file is measured before it is
+/// read, anything else (a pipe, `/dev/zero`) is read no further than the limit. The error
+/// (without the path, which the caller puts first) names the limit and how to raise it, or
+/// the first byte that is not UTF-8 with its line.
+pub fn read_input(path: &Path) -> Result<String, String> {
+    use std::io::Read;
+    let limit = max_input_bytes();
+    let too_big = || {
+        format!(
+            "larger than the input limit of {limit} bytes ({:.1} MiB); raise it with \
+             {MAX_INPUT_ENV}=<bytes>",
+            limit as f64 / 1048576.0
+        )
+    };
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    if file
+        .metadata()
+        .is_ok_and(|m| m.is_file() && m.len() > limit)
+    {
+        return Err(too_big());
+    }
+    let mut bytes = Vec::new();
+    file.take(limit.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > limit {
+        return Err(too_big());
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let line = 1 + e.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count();
+        format!("not UTF-8 text: byte {at} (line {line}) is not valid UTF-8")
+    })
+}
+
 /// `#include` chains deeper than this are refused (a cycle is caught earlier, by path).
 const MAX_INCLUDE_DEPTH: usize = 32;
 
@@ -66,7 +117,7 @@ pub(crate) fn load_from_text(
 /// Reads the file at `path`, then as [`load_from_text`].
 pub(crate) fn load_from_path(path: &Path, options: &ParseOptions) -> Result<Model, Error> {
     let shown = path.display().to_string();
-    let text = std::fs::read_to_string(path)
+    let text = read_input(path)
         .map_err(|e| Error::single(Diagnostic::in_file(&shown, format!("cannot read: {e}"))))?;
     load_from_text(&text, &shown, options)
 }
@@ -123,7 +174,7 @@ impl Loader<'_> {
             // Included already (or a cycle back to an including file): each file counts once.
             return;
         }
-        let text = match std::fs::read_to_string(&target) {
+        let text = match read_input(&target) {
             Ok(t) => t,
             Err(e) => return report(self, format!("cannot read `{}`: {e}", target.display())),
         };
@@ -132,5 +183,23 @@ impl Loader<'_> {
             SourceFile::new(target.display().to_string(), text),
             depth + 1,
         );
+    }
+}
+
+#[cfg(test)]
+mod input_tests {
+    use super::*;
+
+    #[test]
+    fn read_input_names_the_first_bad_byte_and_the_limit() {
+        let dir = std::env::temp_dir().join(format!("mln-read-input-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("bad.mln");
+        std::fs::write(&p, b"P(x)\n// caf\xe9\n").unwrap();
+        let e = read_input(&p).unwrap_err();
+        assert_eq!(e, "not UTF-8 text: byte 11 (line 2) is not valid UTF-8");
+        std::fs::write(&p, "P(x)\n").unwrap();
+        assert_eq!(read_input(&p).unwrap(), "P(x)\n");
+        std::fs::remove_dir_all(&dir).ok();
     }
 }

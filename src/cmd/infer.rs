@@ -246,7 +246,7 @@ fn run_inner(args: &InferArgs) -> report::Result<()> {
     let mut queries = args.query.clone();
     if let Some(f) = &args.query_file {
         let text =
-            std::fs::read_to_string(f).map_err(|e| format!("cannot read {}: {e}", f.display()))?;
+            mln_syntax::read_input(f).map_err(|e| format!("cannot read {}: {e}", f.display()))?;
         for line in text.lines() {
             let line = line.split("//").next().unwrap_or("").trim();
             if !line.is_empty() {
@@ -371,7 +371,7 @@ fn load_worlds(model: &Model, files: &[PathBuf]) -> report::Result<Vec<Database>
     let mut text = String::new();
     for f in files {
         let t =
-            std::fs::read_to_string(f).map_err(|e| format!("cannot read {}: {e}", f.display()))?;
+            mln_syntax::read_input(f).map_err(|e| format!("cannot read {}: {e}", f.display()))?;
         text.push_str(&t);
         text.push('\n');
     }

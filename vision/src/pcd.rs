@@ -101,14 +101,51 @@ struct Header {
     type_line: usize,
 }
 
-/// Reads a PCD file.
+/// The most bytes [`read_pcd`] reads unless `MLNC_MAX_INPUT_BYTES` says otherwise: four times
+/// a 4096x3072 capture with colour, normals and labels.
+pub const DEFAULT_MAX_CAPTURE_BYTES: u64 = 1 << 30;
+
+/// The capture limit in force: `MLNC_MAX_INPUT_BYTES` if it holds a number, else
+/// [`DEFAULT_MAX_CAPTURE_BYTES`].
+pub fn max_capture_bytes() -> u64 {
+    std::env::var("MLNC_MAX_INPUT_BYTES")
+        .ok()
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or(DEFAULT_MAX_CAPTURE_BYTES)
+}
+
+/// Reads a PCD file of at most [`max_capture_bytes`] (a regular file is measured first; a
+/// pipe or `/dev/zero` is read no further than the limit).
 pub fn read_pcd(path: impl AsRef<Path>) -> Result<PointCloud, PcdError> {
+    use std::io::Read;
     let path = path.as_ref();
     let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| PcdError {
+    let io = |m: String| PcdError {
         path: name.clone(),
-        kind: PcdErrorKind::Io(e.to_string()),
-    })?;
+        kind: PcdErrorKind::Io(m),
+    };
+    let limit = max_capture_bytes();
+    let too_big = || {
+        io(format!(
+            "larger than the capture limit of {limit} bytes ({:.1} MiB); raise it with \
+             MLNC_MAX_INPUT_BYTES=<bytes>",
+            limit as f64 / 1048576.0
+        ))
+    };
+    let file = std::fs::File::open(path).map_err(|e| io(e.to_string()))?;
+    if file
+        .metadata()
+        .is_ok_and(|m| m.is_file() && m.len() > limit)
+    {
+        return Err(too_big());
+    }
+    let mut bytes = Vec::new();
+    file.take(limit.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|e| io(e.to_string()))?;
+    if bytes.len() as u64 > limit {
+        return Err(too_big());
+    }
     parse_pcd(&bytes, &name)
 }
 

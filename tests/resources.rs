@@ -1,0 +1,195 @@
+//! The bounded paths run to their limits: input size (model, `#include`, evidence, capture),
+//! image size and chain counts each stop with a message that names the limit, and the child's
+//! peak memory (its maximum resident set, from `wait4`) stays far below what the unbounded
+//! path took (the machine's memory for `/dev/zero`, 10.8 GB for a 30000x30000 PNG).
+
+mod common;
+
+use common::TempDir;
+use std::process::{Command, Stdio};
+
+/// What one run of `mlnc` did: exit code, standard error, peak resident memory in MiB.
+struct Measured {
+    code: i32,
+    stderr: String,
+    peak_mib: u64,
+}
+
+/// Runs `mlnc ARGS` with `env` set and measures its peak memory from its own rusage.
+// The child is reaped by `wait4`, which clippy does not see.
+#[allow(clippy::zombie_processes)]
+fn measure(args: &[&str], env: &[(&str, &str)]) -> Measured {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mlnc"))
+        .args(args)
+        .envs(env.iter().copied())
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
+    let mut status = 0;
+    // SAFETY: a zeroed rusage is a valid value, and `wait4` reaps our own child by its pid.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let pid = child.id() as libc::pid_t;
+    let got = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
+    assert_eq!(got, pid, "wait4");
+    Measured {
+        code: if libc::WIFEXITED(status) {
+            libc::WEXITSTATUS(status)
+        } else {
+            -1
+        },
+        stderr,
+        // ru_maxrss is in KiB on Linux.
+        peak_mib: usage.ru_maxrss as u64 / 1024,
+    }
+}
+
+fn refused(m: &Measured, text: &str, max_mib: u64, what: &str) {
+    assert!(m.code == 1 || m.code == 2, "{what}: {}", m.stderr);
+    assert!(
+        m.stderr.contains(text),
+        "{what}: expected `{text}` in\n{}",
+        m.stderr
+    );
+    eprintln!("{what}: peak {} MiB", m.peak_mib);
+    assert!(
+        m.peak_mib < max_mib,
+        "{what}: peak {} MiB, bound {max_mib} MiB",
+        m.peak_mib
+    );
+}
+
+#[test]
+fn bounded_paths_stop_at_their_limits_in_little_memory() {
+    let dir = TempDir::new("resources");
+    let model = dir.write("m.mln", "t = {A, B}\nP(t)\n1.0 P(x)\n");
+    let model = model.to_str().unwrap();
+    let include = dir.write("inc.mln", "#include \"/dev/zero\"\n");
+    let include = include.to_str().unwrap();
+    let limit = [("MLNC_MAX_INPUT_BYTES", "16777216")];
+    let at_16 = "larger than the input limit of 16777216 bytes (16.0 MiB); raise it with MLNC_MAX_INPUT_BYTES=";
+
+    // Text inputs that never end, at a lowered limit: a few times the limit at most.
+    let m = measure(&["check", "/dev/zero"], &limit);
+    refused(&m, &format!("/dev/zero: cannot read: {at_16}"), 80, "model");
+    let m = measure(&["check", include], &limit);
+    refused(
+        &m,
+        &format!("cannot read `/dev/zero`: {at_16}"),
+        80,
+        "#include",
+    );
+    let m = measure(
+        &["infer", "-i", model, "-e", "/dev/zero", "-q", "P"],
+        &limit,
+    );
+    refused(&m, at_16, 80, "evidence");
+    let m = measure(&["perceive", "/dev/zero"], &limit);
+    refused(
+        &m,
+        "larger than the capture limit of 16777216 bytes",
+        80,
+        "capture",
+    );
+
+    // At the default limit (256 MiB): refused well under a GiB, not at the machine's memory.
+    let m = measure(&["check", "/dev/zero"], &[]);
+    refused(
+        &m,
+        "input limit of 268435456 bytes (256.0 MiB)",
+        1024,
+        "default limit",
+    );
+
+    // A regular file over the limit is refused from its size, before any of it is read.
+    let sparse = dir.path("huge.db");
+    std::fs::File::create(&sparse)
+        .unwrap()
+        .set_len(64 << 30)
+        .unwrap();
+    let m = measure(
+        &[
+            "infer",
+            "-i",
+            model,
+            "-e",
+            sparse.to_str().unwrap(),
+            "-q",
+            "P",
+        ],
+        &[],
+    );
+    refused(&m, "larger than the input limit", 40, "sparse 64 GiB file");
+
+    // A PNG that claims 30000x30000 16-bit pixels (10.8 GB to decode): refused from its header.
+    let png = dir.write("big.png", big_png_header(30000, 30000));
+    let m = measure(&["perceive", png.to_str().unwrap()], &[]);
+    refused(&m, "the image is 30000x30000 pixels", 40, "image size");
+
+    // Chains: a million refused at once; the bound itself runs in bounded memory.
+    let m = measure(
+        &["infer", "-i", model, "-q", "P", "-numChains", "1000000"],
+        &[],
+    );
+    refused(
+        &m,
+        "1000000 chains is more than 1024",
+        40,
+        "a million chains",
+    );
+    let m = measure(
+        &[
+            "infer",
+            "-i",
+            model,
+            "-q",
+            "P",
+            "-numChains",
+            "1024",
+            "-maxSteps",
+            "5",
+            "-burnMinSteps",
+            "0",
+        ],
+        &[],
+    );
+    assert_eq!(m.code, 0, "{}", m.stderr);
+    eprintln!("1024 chains: peak {} MiB", m.peak_mib);
+    assert!(m.peak_mib < 256, "1024 chains: peak {} MiB", m.peak_mib);
+}
+
+/// A PNG whose IHDR claims `w x h` 16-bit grey pixels, with a token IDAT.
+fn big_png_header(w: u32, h: u32) -> Vec<u8> {
+    fn crc32(bytes: &[u8]) -> u32 {
+        let mut c = 0xFFFF_FFFFu32;
+        for &b in bytes {
+            c ^= b as u32;
+            for _ in 0..8 {
+                c = if c & 1 != 0 {
+                    0xEDB8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+            }
+        }
+        !c
+    }
+    let mut out = b"\x89PNG\r\n\x1a\n".to_vec();
+    let mut chunk = |kind: &[u8; 4], data: &[u8]| {
+        out.extend_from_slice(&(data.len() as u32).to_be_bytes());
+        let mut body = kind.to_vec();
+        body.extend_from_slice(data);
+        out.extend_from_slice(&body);
+        out.extend_from_slice(&crc32(&body).to_be_bytes());
+    };
+    let mut ihdr = w.to_be_bytes().to_vec();
+    ihdr.extend_from_slice(&h.to_be_bytes());
+    ihdr.extend_from_slice(&[16, 0, 0, 0, 0]);
+    chunk(b"IHDR", &ihdr);
+    chunk(b"IDAT", &[0x78, 0x9c, 0x63, 0, 0, 0, 1, 0, 1]);
+    chunk(b"IEND", &[]);
+    out
+}
