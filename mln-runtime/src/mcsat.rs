@@ -14,7 +14,7 @@
 //! So each step ends with two kernels that leave the right distribution invariant: a sweep
 //! that resamples every free atom and block uniformly among the values keeping the selected
 //! constraints (the slice's own uniform distribution, given the selection), and one Gibbs
-//! sweep ([`crate::gibbs`], linked blocks jointly), which mixes where the slice is slow (atoms
+//! sweep ([`mod@crate::gibbs`], linked blocks jointly), which mixes where the slice is slow (atoms
 //! held by several strong opposing factors). Measured in BENCHMARKS.md ("MC-SAT correctness").
 
 use crate::chains::{Chain, GibbsConfig, Marginals, Progress, run_chains};
@@ -46,7 +46,7 @@ pub struct SampleSatConfig {
     /// values keeping every selected constraint satisfied.
     pub slice_sweeps: usize,
     /// Gibbs sweeps after each step (each atom, block and group of linked blocks resampled
-    /// from its conditional, as [`crate::gibbs`] does). They leave the distribution invariant
+    /// from its conditional, as [`mod@crate::gibbs`] does). They leave the distribution invariant
     /// and mix where the slice is slow: atoms held by several strong factors that oppose
     /// each other, which a slice step can only release when none of them is selected.
     pub gibbs_sweeps: usize,

@@ -55,7 +55,7 @@ pub fn line(text: impl fmt::Display) {
     let _ = writeln!(std::io::stderr().lock(), "{text}");
 }
 
-/// Prints a command's closing summary on standard error. Unlike [`line`], a summary that
+/// Prints a command's closing summary on standard error. Unlike [`line()`], a summary that
 /// cannot be written is an error: the command then exits non-zero rather than 0 with its
 /// report lost (the output files are written by then, and the status says the rest failed).
 pub fn summary(text: impl fmt::Display) -> Result<()> {
