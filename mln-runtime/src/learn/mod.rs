@@ -929,7 +929,9 @@ impl Learner {
         Ok((g, v))
     }
 
-    /// Sampled learning: diagonal Newton steps on MC-SAT gradients (Alchemy's approach).
+    /// Sampled learning: diagonal Newton steps on MC-SAT gradients averaged over iterations
+    /// (Alchemy's approach, with the average), the weights of the second half averaged
+    /// unless the averaged gradient fell within sampling noise of zero first.
     /// The conditional likelihood itself would need the partition function, so the objective
     /// reported (per iteration and in the result) is [`Learner::objective`]'s: the query
     /// variables' pseudo-log-likelihood plus the log-prior, at the current weights.
@@ -941,10 +943,13 @@ impl Learner {
         let params = self.parameters();
         let mut w = self.parameter_weights();
         let mut scratch = vec![0.0; w.len()];
-        let mut f = self.objective(&w, &mut scratch);
         let sc = self.cfg.sampled.clone();
-        let mut gnorm = f64::NAN;
-        let mut done = 0;
+        let (mut gnorm, mut done, mut quiet) = (f64::NAN, 0, 0);
+        let mut stop = Stop::MaxIterations;
+        // The gradient averaged over iterations, and the iterates of the second half summed
+        // (Polyak averaging): each sampled gradient is noisy, their average much less so.
+        let mut avg = vec![0.0; w.len()];
+        let (mut sum_w, mut n_sum) = (vec![0.0; w.len()], 0usize);
         for it in 0..sc.iterations {
             let (mut g, var) = match self.sampled_gradient(&w, it as u64) {
                 Ok(x) => x,
@@ -962,20 +967,46 @@ impl Learner {
                     *gi -= (wi - p.mean) / (p.stdev * p.stdev);
                 }
             }
-            for ((wi, gi), vi) in w.iter_mut().zip(&g).zip(&var) {
-                let step = gi / (vi + curvature_floor);
+            // Half the new gradient, half the running average: the noise falls by about
+            // sqrt(3) for a lag of about one update.
+            for (a, gi) in avg.iter_mut().zip(&g) {
+                *a = if it == 0 { *gi } else { 0.5 * *a + 0.5 * gi };
+            }
+            for ((wi, ai), vi) in w.iter_mut().zip(&avg).zip(&var) {
+                let step = ai / (vi + curvature_floor);
                 *wi += step.clamp(-sc.max_step, sc.max_step);
             }
-            gnorm = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if it >= sc.iterations / 2 {
+                for (s, wi) in sum_w.iter_mut().zip(&w) {
+                    *s += wi;
+                }
+                n_sum += 1;
+            }
+            gnorm = avg.iter().map(|x| x * x).sum::<f64>().sqrt();
             done = it + 1;
-            f = self.objective(&w, &mut scratch);
             observe(&Iteration {
                 iteration: done,
-                f: -f,
+                f: -self.objective(&w, &mut scratch),
                 gradient_norm: gnorm,
                 evaluations: done,
             });
+            // Converged when, five updates running, every averaged component is within two
+            // standard errors of the sampled counts (or 1e-3) of zero.
+            let samples = sc.samples.max(1) as f64;
+            let within = avg
+                .iter()
+                .zip(&var)
+                .all(|(a, v)| a.abs() <= (2.0 * (v / samples).sqrt()).max(1e-3));
+            quiet = if within { quiet + 1 } else { 0 };
+            if quiet >= 5 {
+                stop = Stop::Gradient;
+                break;
+            }
         }
+        if stop == Stop::MaxIterations && n_sum > 0 {
+            w = sum_w.iter().map(|s| s / n_sum as f64).collect();
+        }
+        let f = self.objective(&w, &mut scratch);
         for (h, &wi) in params.iter().zip(&w) {
             self.slots[h.0].as_mut().expect("live").weight = wi;
         }
@@ -987,7 +1018,7 @@ impl Learner {
                 gradient_norm: gnorm,
                 iterations: done,
                 evaluations: done,
-                stop: Stop::MaxIterations,
+                stop,
             },
             kind,
         }

@@ -564,14 +564,15 @@ fn cll_with_linked_query_atoms_samples_the_exact_gradient() {
     let r = l.optimise_with(|it| reported.push(it.f));
     assert!(l.parameter_weights().iter().all(|w| w.is_finite()));
     // The reported objective is the pseudo-likelihood at the learned weights, every
-    // iteration's value finite.
-    assert_eq!(reported.len(), 20);
+    // iteration's value finite; it stops early only on an averaged gradient within noise.
+    assert_eq!(reported.len(), r.minimum.iterations);
+    assert!(reported.len() == 20 || r.minimum.stop == Stop::Gradient);
     assert!(reported.iter().all(|f| f.is_finite()), "{reported:?}");
     let mut g = vec![0.0; np];
     let w = l.parameter_weights();
     assert_eq!(r.objective, l.objective(&w, &mut g));
     assert_eq!(r.minimum.f, -r.objective);
-    assert_eq!(*reported.last().unwrap(), r.minimum.f);
+    assert_eq!(r.converged(), r.minimum.stop == Stop::Gradient);
 }
 
 // ---------------------------------------------------------------------------------------------
