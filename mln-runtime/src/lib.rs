@@ -30,6 +30,7 @@ pub mod ground;
 mod hash;
 pub mod infer;
 pub mod learn;
+pub mod structure;
 pub mod maxwalksat;
 pub mod mcsat;
 pub mod network;
