@@ -19,6 +19,8 @@ enum Command {
     Check(cmd::check::CheckArgs),
     /// Learn formula weights from training databases (Alchemy's `learnwts` flags are accepted).
     Learnwts(cmd::learnwts::LearnwtsArgs),
+    /// Learn clauses and their weights from training databases, focused on the `-ne` query.
+    Learnstruct(Box<cmd::learnstruct::LearnstructArgs>),
     /// Segment an RGB-D capture and write shape and spatial-relation evidence.
     Perceive(cmd::perceive::PerceiveArgs),
     /// Infer query probabilities or the MAP state (Alchemy's `infer` flags are accepted).
@@ -34,6 +36,7 @@ enum Command {
 const ALCHEMY_SPELLINGS: &[(&str, cmd::alchemy_args::Spellings)] = &[
     ("infer", cmd::infer::ALCHEMY_FLAGS),
     ("learnwts", cmd::learnwts::ALCHEMY_FLAGS),
+    ("learnstruct", cmd::learnstruct::ALCHEMY_FLAGS),
 ];
 
 fn main() -> ExitCode {
@@ -48,6 +51,7 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Check(args) => cmd::check::run(&args),
         Command::Learnwts(args) => cmd::learnwts::run(&args),
+        Command::Learnstruct(args) => cmd::learnstruct::run(&args),
         Command::Perceive(args) => cmd::perceive::run(&args),
         Command::Infer(args) => cmd::infer::run(&args),
         Command::Help { command: name } => help(&mut command, name.as_deref()),

@@ -4,6 +4,7 @@ pub mod alchemy_args;
 pub mod check;
 pub mod infer;
 pub mod infer_report;
+pub mod learnstruct;
 pub mod learnwts;
 pub mod numbers;
 pub mod output;

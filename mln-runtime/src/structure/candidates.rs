@@ -197,7 +197,7 @@ impl Space {
             }
         }
         out.retain(|r| {
-            r != c && r.is_meaningful() && (!self.focused || r.mentions(&self.query))
+            r != c && r.is_meaningful(&self.query) && (!self.focused || r.mentions(&self.query))
         });
         dedup(out)
     }
@@ -295,8 +295,11 @@ fn joins_both(c: &Clause, query: &[bool]) -> bool {
         return false;
     };
     q.len() == 2
-        && q.iter()
-            .all(|l| l.args.iter().any(|a| !c.vars[*a].plus && e.args.contains(a)))
+        && q.iter().all(|l| {
+            l.args
+                .iter()
+                .any(|a| !c.vars[*a].plus && e.args.contains(a))
+        })
 }
 
 /// Keeps the first of equal clauses, in order.

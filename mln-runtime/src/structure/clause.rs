@@ -90,9 +90,9 @@ impl Clause {
     }
 
     /// Whether the clause says something: no atom both true and negated, no literal twice,
-    /// and every variable of a negated literal also in a positive one (`!above(c, d)` with
+    /// connected (see `is_connected`; `query` flags the query predicates), and every variable of a negated literal also in a positive one (`!above(c, d)` with
     /// `d` nowhere else only says that some cluster is not above `c`).
-    pub fn is_meaningful(&self) -> bool {
+    pub fn is_meaningful(&self, query: &[bool]) -> bool {
         for (i, a) in self.lits.iter().enumerate() {
             if self.lits[i + 1..]
                 .iter()
@@ -101,22 +101,21 @@ impl Clause {
                 return false;
             }
         }
-        if !self.is_connected() {
+        if !self.is_connected(query) {
             return false;
         }
         self.lits.iter().filter(|l| !l.positive).all(|l| {
-            l.args.iter().all(|v| {
-                self.lits
-                    .iter()
-                    .any(|p| p.positive && p.args.contains(v))
-            })
+            l.args
+                .iter()
+                .all(|v| self.lits.iter().any(|p| p.positive && p.args.contains(v)))
         })
     }
 
     /// Whether the literals are linked through shared variables other than `+` ones (a
-    /// literal of `+` variables only, `scene(+s)`, links to any): a clause of two unrelated
-    /// parts counts pairs of unrelated things.
-    fn is_connected(&self) -> bool {
+    /// literal of `+` variables only, `scene(+s)`, links to any, and the query literals are
+    /// linked to each other, as atoms of one world): a clause of two unrelated parts counts
+    /// pairs of unrelated things.
+    fn is_connected(&self, query: &[bool]) -> bool {
         let free = |l: &Lit| -> Vec<usize> {
             l.args
                 .iter()
@@ -125,11 +124,25 @@ impl Clause {
                 .collect()
         };
         let mut reached = vec![false; self.lits.len()];
-        let Some(first) = self.lits.iter().position(|l| !free(l).is_empty()) else {
+        let has_free = |l: &Lit| !free(l).is_empty();
+        let first = self
+            .lits
+            .iter()
+            .position(|l| query[l.pred.index()] && has_free(l))
+            .or_else(|| self.lits.iter().position(has_free));
+        let Some(first) = first else {
             return true;
         };
         reached[first] = true;
         let mut vars: Vec<usize> = free(&self.lits[first]);
+        if query[self.lits[first].pred.index()] {
+            for (i, l) in self.lits.iter().enumerate() {
+                if query[l.pred.index()] {
+                    reached[i] = true;
+                    vars.extend(free(l));
+                }
+            }
+        }
         let mut grew = true;
         while grew {
             grew = false;
@@ -172,11 +185,7 @@ impl Clause {
     /// Whether two literals are of query predicates and differ in an argument other than the
     /// `!` one: the clause links two query atoms.
     pub fn links_query_atoms(&self, model: &Model, query: &[bool]) -> bool {
-        let q: Vec<&Lit> = self
-            .lits
-            .iter()
-            .filter(|l| query[l.pred.index()])
-            .collect();
+        let q: Vec<&Lit> = self.lits.iter().filter(|l| query[l.pred.index()]).collect();
         q.iter().enumerate().any(|(i, a)| {
             q[i + 1..].iter().any(|b| {
                 if a.pred != b.pred {
@@ -212,11 +221,7 @@ impl Clause {
             })
             .collect();
         let mut distinct: Vec<(usize, usize)> = Vec::new();
-        let q: Vec<&Lit> = self
-            .lits
-            .iter()
-            .filter(|l| query[l.pred.index()])
-            .collect();
+        let q: Vec<&Lit> = self.lits.iter().filter(|l| query[l.pred.index()]).collect();
         for (i, a) in q.iter().enumerate() {
             for b in &q[i + 1..] {
                 if a.pred != b.pred {
@@ -306,7 +311,9 @@ fn var_name(model: &Model, domain: DomainId, i: usize) -> String {
 /// false after the last one.
 fn next_within_groups(perm: &mut [usize], groups: &[(usize, usize)]) -> bool {
     // Odometer: the first group that can step does; the ones before it wrapped around.
-    groups.iter().any(|&(a, b)| next_permutation(&mut perm[a..b]))
+    groups
+        .iter()
+        .any(|&(a, b)| next_permutation(&mut perm[a..b]))
 }
 
 /// Lexicographic next permutation; on the last one, resets to the first and returns false.

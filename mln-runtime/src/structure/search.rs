@@ -74,9 +74,12 @@ pub(super) fn run(
         // hand out the same formula handles).
         let mut decls_all = base.clone();
         decls_all.formulas = decls.formulas.clone();
-        let (train, held): (Vec<_>, Vec<_>) =
-            dbs.iter().enumerate().partition(|(i, _)| i % HOLD_OUT != HOLD_OUT - 1);
-        let strip = |v: Vec<(usize, &Database)>| v.into_iter().map(|(_, d)| d.clone()).collect::<Vec<_>>();
+        let (train, held): (Vec<_>, Vec<_>) = dbs
+            .iter()
+            .enumerate()
+            .partition(|(i, _)| i % HOLD_OUT != HOLD_OUT - 1);
+        let strip =
+            |v: Vec<(usize, &Database)>| v.into_iter().map(|(_, d)| d.clone()).collect::<Vec<_>>();
         let vcfg = LearnConfig {
             prior: None,
             ..lcfg.clone()
@@ -247,7 +250,10 @@ impl Search<'_> {
         let prior_mean = self.cfg.prior.map_or(0.0, |p| p.mean);
         l.parameters()
             .iter()
-            .filter(|h| l.weight(**h).is_some_and(|w| (w - prior_mean).abs() >= floor))
+            .filter(|h| {
+                l.weight(**h)
+                    .is_some_and(|w| (w - prior_mean).abs() >= floor)
+            })
             .map(|h| if st.linked[h.0] { 2.0 } else { 1.0 })
             .sum::<f64>()
             * self.cfg.penalty
@@ -429,13 +435,17 @@ impl Search<'_> {
             }
             let score = self.optimise(&mut trial, self.cfg.candidate_iterations * 4);
             if score >= state.score {
-                trial.score = self.optimise(&mut trial, self.cfg.max_iterations).max(score);
+                trial.score = self
+                    .optimise(&mut trial, self.cfg.max_iterations)
+                    .max(score);
                 let text = c.display(&self.base).to_string();
                 (self.observe)(&Progress::Pruned {
                     clause: text.clone(),
                     score: trial.score,
                 });
-                notes.push(format!("pruned `{text}`: the model scores as well without it"));
+                notes.push(format!(
+                    "pruned `{text}`: the model scores as well without it"
+                ));
                 *state = trial;
             } else {
                 i += 1;

@@ -2,8 +2,8 @@
 //! scenes (held-out accuracy against naive Bayes and a hand-written per-constant structure).
 
 use super::*;
-use crate::rng::Rng;
 use crate::infer::{Method as InferMethod, infer_world};
+use crate::rng::Rng;
 use crate::{GibbsConfig, GroundOptions};
 use mln_syntax::{Model, ParseOptions};
 use std::fmt::Write;
@@ -84,10 +84,8 @@ fn known_scenes(n: usize, seed: u64) -> String {
             if tall[c] {
                 let _ = writeln!(out, "tall(C{c})");
             }
-            for d in 0..k {
-                if near[c][d] {
-                    let _ = writeln!(out, "near(C{c}, C{d})");
-                }
+            for (d, _) in near[c].iter().enumerate().filter(|x| *x.1) {
+                let _ = writeln!(out, "near(C{c}, C{d})");
             }
         }
     }
@@ -141,7 +139,11 @@ fn recovers_the_clauses_of_a_known_mln() {
     let r = learn_known(11);
     let m = parse(KNOWN_DECLS);
     let truth = [
-        canonical(&m, &[("shape", &[0, 1], true), ("object", &[0, 2], true)], &[1, 2]),
+        canonical(
+            &m,
+            &[("shape", &[0, 1], true), ("object", &[0, 2], true)],
+            &[1, 2],
+        ),
         canonical(&m, &[("flat", &[0], true), ("object", &[0, 1], true)], &[1]),
         canonical(
             &m,
@@ -155,7 +157,12 @@ fn recovers_the_clauses_of_a_known_mln() {
     ];
     // `!flat(c) ^ object(c, +o)` is `flat(c) ^ object(c, +o)` with the weights negated and
     // moved to the unit clause `object(c, +o)`: the same model.
-    let learned: Vec<String> = r.clauses.iter().skip(1).map(|c| c.replace("!flat", "flat")).collect();
+    let learned: Vec<String> = r
+        .clauses
+        .iter()
+        .skip(1)
+        .map(|c| c.replace("!flat", "flat"))
+        .collect();
     let learned: Vec<&String> = learned.iter().collect();
     let hits = truth.iter().filter(|t| learned.contains(t)).count();
     let precision = hits as f64 / learned.len().max(1) as f64;
@@ -180,7 +187,10 @@ fn same_seed_and_data_give_the_same_model() {
     };
     let a = learn_structure(&m, &dbs, &cfg, &quiet).unwrap();
     // On one thread: the reduction order, not the schedule, decides.
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
     let b = pool.install(|| learn_structure(&m, &dbs, &cfg, &quiet).unwrap());
     assert_eq!(
         mln_syntax::print_model(&a.model),
@@ -216,7 +226,11 @@ fn a_zero_time_limit_returns_the_starting_model_and_says_so() {
     };
     let r = learn_structure(&m, &dbs, &cfg, &quiet).unwrap();
     assert!(r.timed_out);
-    assert!(r.notes.iter().any(|n| n.contains("time limit")), "{:?}", r.notes);
+    assert!(
+        r.notes.iter().any(|n| n.contains("time limit")),
+        "{:?}",
+        r.notes
+    );
     assert_eq!(r.clauses.len(), 1, "{:?}", r.clauses);
 }
 
@@ -310,7 +324,8 @@ fn accuracy(model: &Model, ev: &str, truth: &[Vec<usize>]) -> f64 {
         ..GroundOptions::default()
     };
     let method = InferMethod::Gibbs(GibbsConfig {
-        samples: 400,
+        samples: 2000,
+        burn_in: 200,
         seed: 3,
         ..GibbsConfig::default()
     });
@@ -351,7 +366,7 @@ fn naive_bayes(train: &str, test: &str, truth: &[Vec<usize>]) -> f64 {
         }
         per.into_values().collect()
     };
-    let mut prior = vec![1.0f64; CLASSES];
+    let mut prior = [1.0f64; CLASSES];
     let mut count: std::collections::HashMap<(usize, String), f64> = Default::default();
     for world in train.split("---\n") {
         for (o, fs) in features(world) {
@@ -369,7 +384,10 @@ fn naive_bayes(train: &str, test: &str, truth: &[Vec<usize>]) -> f64 {
             let score = |k: usize| {
                 prior[k].ln()
                     + fs.iter()
-                        .map(|f| ((count.get(&(k, f.clone())).unwrap_or(&0.0) + 1.0) / (prior[k] + 2.0)).ln())
+                        .map(|f| {
+                            ((count.get(&(k, f.clone())).unwrap_or(&0.0) + 1.0) / (prior[k] + 2.0))
+                                .ln()
+                        })
                         .sum::<f64>()
             };
             let best = (0..CLASSES)
@@ -393,7 +411,7 @@ fn learned_scene_structure_beats_naive_bayes_and_the_hand_written_one() {
         query: vec!["object".into()],
         beam: 3,
         max_len: 3,
-        max_clauses: 6,
+        max_clauses: 4,
         ..StructConfig::default()
     };
     let t = std::time::Instant::now();
@@ -418,5 +436,8 @@ fn learned_scene_structure_beats_naive_bayes_and_the_hand_written_one() {
         r.clauses
     );
     assert!(learned > nb, "learned {learned} vs naive Bayes {nb}");
-    assert!(learned >= hand_acc, "learned {learned} vs hand-written {hand_acc}");
+    assert!(
+        learned >= hand_acc,
+        "learned {learned} vs hand-written {hand_acc}"
+    );
 }
