@@ -30,7 +30,6 @@ pub mod ground;
 mod hash;
 pub mod infer;
 pub mod learn;
-pub mod structure;
 pub mod maxwalksat;
 pub mod mcsat;
 pub mod network;
@@ -38,6 +37,7 @@ pub mod odometer;
 pub mod rng;
 mod search;
 pub mod state;
+pub mod structure;
 
 pub use chains::{Chain, GibbsConfig, Marginals, Progress, run_chains};
 pub use error::InferenceError;
