@@ -34,6 +34,7 @@ pub mod maxwalksat;
 pub mod mcsat;
 pub mod network;
 pub mod odometer;
+pub mod relearn;
 pub mod rng;
 mod search;
 pub mod state;

@@ -188,6 +188,3 @@ pub fn learn_structure(
 ) -> Result<StructResult, StructError> {
     search::run(decls, dbs, cfg, observe)
 }
-
-#[cfg(test)]
-mod tests;

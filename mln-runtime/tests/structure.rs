@@ -1,10 +1,9 @@
 //! Oracles: data sampled from a known MLN (its clauses must come back), and seeded synthetic
 //! scenes (held-out accuracy against naive Bayes and a hand-written per-constant structure).
 
-use super::*;
-use crate::infer::{Method as InferMethod, infer_world};
-use crate::rng::Rng;
-use crate::{GibbsConfig, GroundOptions};
+use mln_runtime::infer::{Method as InferMethod, infer_world};
+use mln_runtime::structure::*;
+use mln_runtime::{GibbsConfig, GroundOptions, Rng};
 use mln_syntax::{Model, ParseOptions};
 use std::fmt::Write;
 
@@ -422,13 +421,13 @@ fn learned_scene_structure_beats_naive_bayes_and_the_hand_written_one() {
         "{decls}\nobject(c, +o)\nshape(c, +s) ^ object(c, +o)\ncolour(c, +k) ^ object(c, +o)\n\
          size(c, +z) ^ object(c, +o)\nflat(c) ^ object(c, +o)\n"
     ));
-    let lcfg = crate::learn::LearnConfig {
-        method: crate::learn::Method::Cll,
+    let lcfg = mln_runtime::learn::LearnConfig {
+        method: mln_runtime::learn::Method::Cll,
         query: vec!["object".into()],
-        prior: Some(crate::learn::Prior::DISCRIMINATIVE),
+        prior: Some(mln_runtime::learn::Prior::DISCRIMINATIVE),
         ..Default::default()
     };
-    let (hand, _, _) = crate::learn::learn_weights(&hand, &dbs, &lcfg).unwrap();
+    let (hand, _, _) = mln_runtime::learn::learn_weights(&hand, &dbs, &lcfg).unwrap();
     let hand_acc = accuracy(&hand, &test_ev, &test_truth);
     let nb = naive_bayes(&train, &scenes(40, 2).0, &test_truth);
     eprintln!(
