@@ -271,7 +271,7 @@ fn learn(args: &LearnstructArgs) -> report::Result<()> {
         report::line(format_args!("note: {n}"));
     }
     let text = mln_syntax::print_model(&result.model);
-    std::fs::write(&args.output, &text)
+    super::output::write_atomic(&args.output, text.as_bytes())
         .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
     report::line(format_args!(
         "learned {} clause(s), {} weighted formula(s) from {} world(s) in {:.2} s \
