@@ -19,7 +19,7 @@
 //!   [`GroundOptions::max_ground_clauses`] grounding stops with the estimate.
 
 use crate::network::{AtomId, GroundNetwork, Lit, NetworkBuilder, NetworkError};
-use crate::odometer::closed_block_without_value;
+use crate::odometer::{Odometer, closed_block_without_value};
 use mln_syntax::eval::value_when_false;
 use mln_syntax::visit;
 use mln_syntax::{
@@ -977,7 +977,7 @@ impl<'a> Grounder<'a> {
         let vars = self.templates[t].vars.clone();
         let mut full = vec![ConstantId(0); binding.len()];
         match best {
-            None => self.product(t, &vars, 0, binding, &mut full, each),
+            None => self.product(t, &vars, binding, &mut full, each),
             Some((gi, via)) => {
                 let g = self.templates[t].guards[gi].clone();
                 let idx = &index[&g.predicate.0];
@@ -1004,7 +1004,7 @@ impl<'a> Grounder<'a> {
                         }
                     }
                     if ok {
-                        self.product(t, &vars, 0, &mut b2, &mut full, each)?;
+                        self.product(t, &vars, &b2, &mut full, each)?;
                     }
                 }
                 Ok(())
@@ -1012,32 +1012,35 @@ impl<'a> Grounder<'a> {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
+    /// Visits every completion of `binding` over `vars`: the bound variables keep their
+    /// constants, the open ones count through their domains (the shared [`Odometer`], last
+    /// variable fastest).
     fn product(
         &mut self,
         t: usize,
         vars: &[VarId],
-        i: usize,
-        binding: &mut [Option<ConstantId>],
-        full: &mut Vec<ConstantId>,
+        binding: &[Option<ConstantId>],
+        full: &mut [ConstantId],
         each: Visit<'_, 'a>,
     ) -> Result<(), GroundError> {
-        if i == vars.len() {
+        let mut open = Vec::new();
+        let mut sizes = Vec::new();
+        for &v in vars {
+            match binding[v.index()] {
+                Some(c) => full[v.index()] = c,
+                None => {
+                    open.push(v);
+                    sizes.push(self.sizes[self.def(t).variables[v.index()].domain.index()]);
+                }
+            }
+        }
+        let mut odometer = Odometer::new(sizes);
+        while let Some(digits) = odometer.next() {
+            for (&v, &c) in open.iter().zip(digits) {
+                full[v.index()] = ConstantId(c);
+            }
             self.stats.visited += 1;
-            return each(self, full);
-        }
-        let v = vars[i];
-        if let Some(c) = binding[v.index()] {
-            full[v.index()] = c;
-            return self.product(t, vars, i + 1, binding, full, each);
-        }
-        let d = self.def(t).variables[v.index()].domain;
-        for c in 0..self.sizes[d.index()] as u32 {
-            full[v.index()] = ConstantId(c);
-            binding[v.index()] = Some(ConstantId(c));
-            let r = self.product(t, vars, i + 1, binding, full, each);
-            binding[v.index()] = None;
-            r?;
+            each(self, full)?;
         }
         Ok(())
     }
