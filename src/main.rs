@@ -21,6 +21,8 @@ enum Command {
     Learnwts(cmd::learnwts::LearnwtsArgs),
     /// Learn clauses and their weights from training databases, focused on the `-ne` query.
     Learnstruct(Box<cmd::learnstruct::LearnstructArgs>),
+    /// Cross-validate a classifier MLN over scenes, against a Naive Bayes baseline.
+    Eval(Box<cmd::eval::EvalArgs>),
     /// Segment an RGB-D capture and write shape and spatial-relation evidence.
     Perceive(cmd::perceive::PerceiveArgs),
     /// Infer query probabilities or the MAP state (Alchemy's `infer` flags are accepted).
@@ -52,6 +54,7 @@ fn main() -> ExitCode {
         Command::Check(args) => cmd::check::run(&args),
         Command::Learnwts(args) => cmd::learnwts::run(&args),
         Command::Learnstruct(args) => cmd::learnstruct::run(&args),
+        Command::Eval(args) => cmd::eval::run(&args),
         Command::Perceive(args) => cmd::perceive::run(&args),
         Command::Infer(args) => cmd::infer::run(&args),
         Command::Help { command: name } => help(&mut command, name.as_deref()),

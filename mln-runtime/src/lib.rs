@@ -24,6 +24,7 @@ pub use mln_syntax as syntax;
 pub mod chains;
 pub mod compiled;
 pub mod error;
+pub mod eval;
 pub mod exact;
 pub mod gibbs;
 pub mod ground;

@@ -2,6 +2,8 @@
 
 pub mod alchemy_args;
 pub mod check;
+pub mod eval;
+pub mod eval_plot;
 pub mod infer;
 pub mod infer_report;
 pub mod learnstruct;

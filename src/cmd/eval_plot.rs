@@ -1,0 +1,119 @@
+//! The pictures of `mlnc eval --out`: a confusion matrix per system and the learning curve,
+//! as SVG (plotters). SVG only: it carries its labels as text, so no font library is needed
+//! (plotters' bitmap backend cannot letter without one, and fonts would weigh on the build).
+
+use mln_runtime::eval::{Confusion, Report, mean_std};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+type Res = Result<(), String>;
+
+fn err(e: impl std::fmt::Display) -> String {
+    format!("cannot draw: {e}")
+}
+
+/// Writes `<stem>.svg`, the summed confusion matrix.
+pub fn confusion(out: &Path, stem: &str, title: &str, c: &Confusion) -> Result<(), String> {
+    let used = c.used();
+    let cell = 44u32;
+    let (left, top) = (90u32, 70u32);
+    let side = cell * used.len() as u32;
+    let size = (left + side + 20, top + side + 20);
+    let svg = out.join(format!("{stem}.svg"));
+    draw_confusion(&SVGBackend::new(&svg, size).into_drawing_area(), title, c, &used, cell, (left, top))
+}
+
+fn draw_confusion<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    c: &Confusion,
+    used: &[usize],
+    cell: u32,
+    (left, top): (u32, u32),
+) -> Res {
+    root.fill(&WHITE).map_err(err)?;
+    let font = ("sans-serif", 14).into_font();
+    let small = ("sans-serif", 12).into_font();
+    let at = |i: usize| i as i32 * cell as i32;
+    let (l, t) = (left as i32, top as i32);
+    root.draw(&Text::new(format!("{title}: rows truth, columns predicted"), (10, 10), font.clone()))
+        .map_err(err)?;
+    for (r, &tr) in used.iter().enumerate() {
+        let row_total: u64 = c.counts[tr].iter().sum();
+        root.draw(&Text::new(c.classes[tr].clone(), (8, t + at(r) + cell as i32 / 2 - 6), small.clone()))
+            .map_err(err)?;
+        for (k, &pr) in used.iter().enumerate() {
+            let n = c.counts[tr][pr];
+            // Shade by the share of the true class's items.
+            let share = if row_total > 0 { n as f64 / row_total as f64 } else { 0.0 };
+            let v = (255.0 * (1.0 - 0.85 * share)) as u8;
+            let (x0, y0) = (l + at(k), t + at(r));
+            root.draw(&Rectangle::new([(x0, y0), (x0 + cell as i32, y0 + cell as i32)], RGBColor(v, v, 255).filled()))
+                .map_err(err)?;
+            root.draw(&Rectangle::new([(x0, y0), (x0 + cell as i32, y0 + cell as i32)], BLACK.stroke_width(1)))
+                .map_err(err)?;
+            root.draw(&Text::new(n.to_string(), (x0 + 8, y0 + cell as i32 / 2 - 6), small.clone()))
+                .map_err(err)?;
+        }
+    }
+    for (k, &pr) in used.iter().enumerate() {
+        let name: String = c.classes[pr].chars().take(6).collect();
+        root.draw(&Text::new(name, (l + at(k) + 2, t - 18), small.clone())).map_err(err)?;
+    }
+    root.present().map_err(err)
+}
+
+/// Writes `<stem>.svg`: mean accuracy (± one standard deviation as error
+/// bars) against the training fraction, one line per system.
+pub fn learning_curve(out: &Path, stem: &str, r: &Report) -> Res {
+    let svg = out.join(format!("{stem}.svg"));
+    draw_curve(&SVGBackend::new(&svg, (640, 420)).into_drawing_area(), r)
+}
+
+fn draw_curve<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &Report) -> Res {
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(root)
+        .caption(format!("Learning curve: accuracy of `{}`", r.query), ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0f64..1.05, 0.0f64..1.0)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("fraction of the training scenes")
+        .y_desc("accuracy")
+        .draw()
+        .map_err(err)?;
+    let colours = [BLUE, RED, GREEN, MAGENTA];
+    for (s, sys) in r.systems.iter().enumerate() {
+        let colour = colours[s % colours.len()];
+        let points: Vec<(f64, f64, f64)> = r
+            .curve
+            .iter()
+            .filter_map(|p| mean_std(p.accuracy[s].iter().copied()).map(|(m, sd)| (p.fraction, m, sd)))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(points.iter().map(|&(x, y, _)| (x, y)), colour.stroke_width(2)))
+            .map_err(err)?
+            .label(sys.name.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+        chart
+            .draw_series(points.iter().map(|&(x, y, _)| Circle::new((x, y), 3, colour.filled())))
+            .map_err(err)?;
+        chart
+            .draw_series(points.iter().map(|&(x, y, sd)| {
+                PathElement::new(vec![(x, (y - sd).max(0.0)), (x, (y + sd).min(1.0))], colour)
+            }))
+            .map_err(err)?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE)
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)
+}
