@@ -48,7 +48,13 @@ pub struct EvalArgs {
     pub input: PathBuf,
     /// Scenes: `.db` files (each `---`-separated world a scene) or directories of them,
     /// comma-separated.
-    #[arg(short = 't', long = "train", value_name = "DB", value_delimiter = ',', required = true)]
+    #[arg(
+        short = 't',
+        long = "train",
+        value_name = "DB",
+        value_delimiter = ',',
+        required = true
+    )]
     pub train: Vec<PathBuf>,
     /// The query predicate, with a `!` argument (the class).
     #[arg(short = 'q', long = "query", value_name = "PRED")]
@@ -60,7 +66,12 @@ pub struct EvalArgs {
     #[arg(long = "monte-carlo", value_name = "RUNS")]
     pub monte_carlo: Option<usize>,
     /// Training share of each Monte Carlo split.
-    #[arg(long = "train-fraction", value_name = "X", default_value_t = 0.8, requires = "monte_carlo")]
+    #[arg(
+        long = "train-fraction",
+        value_name = "X",
+        default_value_t = 0.8,
+        requires = "monte_carlo"
+    )]
     pub train_fraction: f64,
     /// What to learn per fold.
     #[arg(long = "learn", value_enum, default_value = "weights")]
@@ -75,7 +86,11 @@ pub struct EvalArgs {
     #[arg(long = "without", value_name = "PREDS", value_delimiter = ',')]
     pub without: Vec<String>,
     /// Learning curve at these fractions of each fold's training scenes, comma-separated.
-    #[arg(long = "learning-curve", value_name = "FRACTIONS", value_delimiter = ',')]
+    #[arg(
+        long = "learning-curve",
+        value_name = "FRACTIONS",
+        value_delimiter = ','
+    )]
     pub learning_curve: Vec<f64>,
     /// Seed of the split, the learning-curve subsets and Gibbs sampling.
     #[arg(long = "seed", default_value_t = 1)]
@@ -98,7 +113,8 @@ pub fn load_scenes(model: &Model, paths: &[PathBuf]) -> report::Result<Vec<Scene
     let mut files = Vec::new();
     for p in paths {
         if p.is_dir() {
-            let rd = std::fs::read_dir(p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
+            let rd =
+                std::fs::read_dir(p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
             let mut inside: Vec<PathBuf> = rd
                 .filter_map(|e| e.ok().map(|e| e.path()))
                 .filter(|f| f.extension().is_some_and(|x| x == "db"))
@@ -115,10 +131,17 @@ pub fn load_scenes(model: &Model, paths: &[PathBuf]) -> report::Result<Vec<Scene
     let mut scenes = Vec::new();
     for f in &files {
         let worlds = mln_syntax::load_databases(model, f)?;
-        let stem = f.file_stem().map_or_else(|| f.display().to_string(), |s| s.to_string_lossy().into_owned());
+        let stem = f.file_stem().map_or_else(
+            || f.display().to_string(),
+            |s| s.to_string_lossy().into_owned(),
+        );
         let many = worlds.len() > 1;
         for (k, db) in worlds.into_iter().enumerate() {
-            let name = if many { format!("{stem}#{}", k + 1) } else { stem.clone() };
+            let name = if many {
+                format!("{stem}#{}", k + 1)
+            } else {
+                stem.clone()
+            };
             scenes.push(Scene { name, db });
         }
     }
@@ -127,15 +150,24 @@ pub fn load_scenes(model: &Model, paths: &[PathBuf]) -> report::Result<Vec<Scene
 
 fn config(args: &EvalArgs) -> report::Result<EvalConfig> {
     if args.learn == LearnArg::Structure {
-        return Err("--learn structure is not available yet: the structure learner has not landed \
+        return Err(
+            "--learn structure is not available yet: the structure learner has not landed \
                     on main; use --learn weights with a hand-made structure"
-            .into());
+                .into(),
+        );
     }
-    if let Some(f) = args.learning_curve.iter().find(|f| !(**f > 0.0 && **f <= 1.0)) {
+    if let Some(f) = args
+        .learning_curve
+        .iter()
+        .find(|f| !(**f > 0.0 && **f <= 1.0))
+    {
         return Err(format!("--learning-curve: {f} is not a fraction in (0, 1]").into());
     }
     let split = match args.monte_carlo {
-        Some(runs) => Split::MonteCarlo { runs, train_fraction: args.train_fraction },
+        Some(runs) => Split::MonteCarlo {
+            runs,
+            train_fraction: args.train_fraction,
+        },
         None => Split::KFold(args.folds.unwrap_or(10)),
     };
     let mut cfg = EvalConfig {
@@ -160,13 +192,16 @@ fn evaluate(args: &EvalArgs) -> report::Result<()> {
             .chain(args.train.iter().map(|t| ("scene database", t.as_path())))
             .collect();
         super::output::check_outputs(&inputs, &[("--out", out.as_path())])?;
-        std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+        std::fs::create_dir_all(out)
+            .map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     }
     let model = mln_syntax::load_model(&args.input, &ParseOptions::default())?;
     let scenes = load_scenes(&model, &args.train)?;
     let bar = std::io::stderr().is_terminal().then(|| {
         let b = ProgressBar::new(0);
-        if let Ok(style) = ProgressStyle::with_template("{bar:30} {pos}/{len} folds {msg} [{elapsed}]") {
+        if let Ok(style) =
+            ProgressStyle::with_template("{bar:30} {pos}/{len} folds {msg} [{elapsed}]")
+        {
             b.set_style(style);
         }
         b
@@ -201,14 +236,21 @@ fn evaluate(args: &EvalArgs) -> report::Result<()> {
         report::warning(w);
     }
     if report.warnings.len() > 3 {
-        report::warning(format_args!("and {} more from the weight learner", report.warnings.len() - 3));
+        report::warning(format_args!(
+            "and {} more from the weight learner",
+            report.warnings.len() - 3
+        ));
     }
     report::line(format_args!(
         "evaluated {} scenes in {:.1} s",
         scenes.len(),
         start.elapsed().as_secs_f64()
     ));
-    let text = if args.json { eval::render::json(&report) } else { eval::render::markdown(&report) };
+    let text = if args.json {
+        eval::render::json(&report)
+    } else {
+        eval::render::markdown(&report)
+    };
     if let Some(out) = &args.out {
         write_outputs(out, &report)?;
     }
@@ -217,7 +259,8 @@ fn evaluate(args: &EvalArgs) -> report::Result<()> {
 
 fn write_outputs(out: &Path, r: &Report) -> report::Result<()> {
     let write = |name: &str, text: &str| {
-        std::fs::write(out.join(name), text).map_err(|e| format!("cannot write {}: {e}", out.join(name).display()))
+        std::fs::write(out.join(name), text)
+            .map_err(|e| format!("cannot write {}: {e}", out.join(name).display()))
     };
     write("report.md", &eval::render::markdown(r))?;
     write("report.json", &eval::render::json(r))?;

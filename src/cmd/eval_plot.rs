@@ -21,7 +21,14 @@ pub fn confusion(out: &Path, stem: &str, title: &str, c: &Confusion) -> Result<(
     let side = cell * used.len() as u32;
     let size = (left + side + 20, top + side + 20);
     let svg = out.join(format!("{stem}.svg"));
-    draw_confusion(&SVGBackend::new(&svg, size).into_drawing_area(), title, c, &used, cell, (left, top))
+    draw_confusion(
+        &SVGBackend::new(&svg, size).into_drawing_area(),
+        title,
+        c,
+        &used,
+        cell,
+        (left, top),
+    )
 }
 
 fn draw_confusion<DB: DrawingBackend>(
@@ -37,29 +44,52 @@ fn draw_confusion<DB: DrawingBackend>(
     let small = ("sans-serif", 12).into_font();
     let at = |i: usize| i as i32 * cell as i32;
     let (l, t) = (left as i32, top as i32);
-    root.draw(&Text::new(format!("{title}: rows truth, columns predicted"), (10, 10), font.clone()))
-        .map_err(err)?;
+    root.draw(&Text::new(
+        format!("{title}: rows truth, columns predicted"),
+        (10, 10),
+        font.clone(),
+    ))
+    .map_err(err)?;
     for (r, &tr) in used.iter().enumerate() {
         let row_total: u64 = c.counts[tr].iter().sum();
-        root.draw(&Text::new(c.classes[tr].clone(), (8, t + at(r) + cell as i32 / 2 - 6), small.clone()))
-            .map_err(err)?;
+        root.draw(&Text::new(
+            c.classes[tr].clone(),
+            (8, t + at(r) + cell as i32 / 2 - 6),
+            small.clone(),
+        ))
+        .map_err(err)?;
         for (k, &pr) in used.iter().enumerate() {
             let n = c.counts[tr][pr];
             // Shade by the share of the true class's items.
-            let share = if row_total > 0 { n as f64 / row_total as f64 } else { 0.0 };
+            let share = if row_total > 0 {
+                n as f64 / row_total as f64
+            } else {
+                0.0
+            };
             let v = (255.0 * (1.0 - 0.85 * share)) as u8;
             let (x0, y0) = (l + at(k), t + at(r));
-            root.draw(&Rectangle::new([(x0, y0), (x0 + cell as i32, y0 + cell as i32)], RGBColor(v, v, 255).filled()))
-                .map_err(err)?;
-            root.draw(&Rectangle::new([(x0, y0), (x0 + cell as i32, y0 + cell as i32)], BLACK.stroke_width(1)))
-                .map_err(err)?;
-            root.draw(&Text::new(n.to_string(), (x0 + 8, y0 + cell as i32 / 2 - 6), small.clone()))
-                .map_err(err)?;
+            root.draw(&Rectangle::new(
+                [(x0, y0), (x0 + cell as i32, y0 + cell as i32)],
+                RGBColor(v, v, 255).filled(),
+            ))
+            .map_err(err)?;
+            root.draw(&Rectangle::new(
+                [(x0, y0), (x0 + cell as i32, y0 + cell as i32)],
+                BLACK.stroke_width(1),
+            ))
+            .map_err(err)?;
+            root.draw(&Text::new(
+                n.to_string(),
+                (x0 + 8, y0 + cell as i32 / 2 - 6),
+                small.clone(),
+            ))
+            .map_err(err)?;
         }
     }
     for (k, &pr) in used.iter().enumerate() {
         let name: String = c.classes[pr].chars().take(6).collect();
-        root.draw(&Text::new(name, (l + at(k) + 2, t - 18), small.clone())).map_err(err)?;
+        root.draw(&Text::new(name, (l + at(k) + 2, t - 18), small.clone()))
+            .map_err(err)?;
     }
     root.present().map_err(err)
 }
@@ -74,7 +104,10 @@ pub fn learning_curve(out: &Path, stem: &str, r: &Report) -> Res {
 fn draw_curve<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &Report) -> Res {
     root.fill(&WHITE).map_err(err)?;
     let mut chart = ChartBuilder::on(root)
-        .caption(format!("Learning curve: accuracy of `{}`", r.query), ("sans-serif", 18))
+        .caption(
+            format!("Learning curve: accuracy of `{}`", r.query),
+            ("sans-serif", 18),
+        )
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(50)
@@ -92,15 +125,24 @@ fn draw_curve<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &Report) -> 
         let points: Vec<(f64, f64, f64)> = r
             .curve
             .iter()
-            .filter_map(|p| mean_std(p.accuracy[s].iter().copied()).map(|(m, sd)| (p.fraction, m, sd)))
+            .filter_map(|p| {
+                mean_std(p.accuracy[s].iter().copied()).map(|(m, sd)| (p.fraction, m, sd))
+            })
             .collect();
         chart
-            .draw_series(LineSeries::new(points.iter().map(|&(x, y, _)| (x, y)), colour.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                points.iter().map(|&(x, y, _)| (x, y)),
+                colour.stroke_width(2),
+            ))
             .map_err(err)?
             .label(sys.name.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
         chart
-            .draw_series(points.iter().map(|&(x, y, _)| Circle::new((x, y), 3, colour.filled())))
+            .draw_series(
+                points
+                    .iter()
+                    .map(|&(x, y, _)| Circle::new((x, y), 3, colour.filled())),
+            )
             .map_err(err)?;
         chart
             .draw_series(points.iter().map(|&(x, y, sd)| {

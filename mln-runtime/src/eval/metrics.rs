@@ -85,7 +85,9 @@ impl Confusion {
     /// Classes that occur as truth or as prediction.
     pub fn used(&self) -> Vec<usize> {
         (0..self.classes.len())
-            .filter(|&c| self.counts[c].iter().sum::<u64>() > 0 || self.counts.iter().any(|r| r[c] > 0))
+            .filter(|&c| {
+                self.counts[c].iter().sum::<u64>() > 0 || self.counts.iter().any(|r| r[c] > 0)
+            })
             .collect()
     }
 
@@ -97,8 +99,7 @@ impl Confusion {
             .filter(|s| s.support > 0)
             .collect();
         let avg = |f: &dyn Fn(&ClassScores) -> f64| {
-            (!present.is_empty())
-                .then(|| present.iter().map(f).sum::<f64>() / present.len() as f64)
+            (!present.is_empty()).then(|| present.iter().map(f).sum::<f64>() / present.len() as f64)
         };
         (
             avg(&|s| s.precision.unwrap_or(0.0)),
@@ -153,12 +154,18 @@ mod tests {
         assert_eq!(a.recall, Some(5.0 / 6.0));
         let f1 = 2.0 * (5.0 / 7.0) * (5.0 / 6.0) / (5.0 / 7.0 + 5.0 / 6.0);
         assert!((a.f1.unwrap() - f1).abs() < 1e-12);
-        assert!((f1 - 10.0 / 13.0).abs() < 1e-12, "F1 = 2TP / (2TP + FP + FN)");
+        assert!(
+            (f1 - 10.0 / 13.0).abs() < 1e-12,
+            "F1 = 2TP / (2TP + FP + FN)"
+        );
         let b = m.scores(1);
         assert_eq!((b.precision, b.recall), (Some(0.75), Some(0.5)));
         assert!((b.f1.unwrap() - 0.6).abs() < 1e-12);
         let c = m.scores(2);
-        assert_eq!((c.support, c.precision, c.recall, c.f1), (0, Some(0.0), None, Some(0.0)));
+        assert_eq!(
+            (c.support, c.precision, c.recall, c.f1),
+            (0, Some(0.0), None, Some(0.0))
+        );
         assert_eq!(m.used(), vec![0, 1, 2]);
         // Macro averages over A and B (C has no items).
         let (p, r, f) = m.macro_scores();

@@ -19,7 +19,9 @@ fn split_text(r: &Report) -> String {
         Split::MonteCarlo {
             runs,
             train_fraction,
-        } => format!("Monte Carlo cross validation, {runs} runs, training fraction {train_fraction}"),
+        } => {
+            format!("Monte Carlo cross validation, {runs} runs, training fraction {train_fraction}")
+        }
     }
 }
 
@@ -46,29 +48,48 @@ pub fn markdown(r: &Report) -> String {
         r.seed
     );
     if !r.without.is_empty() {
-        let _ = writeln!(o, "Without: {} (dropped from evidence and model).\n", r.without.join(", "));
+        let _ = writeln!(
+            o,
+            "Without: {} (dropped from evidence and model).\n",
+            r.without.join(", ")
+        );
     }
     let _ = writeln!(
         o,
         "Mean ± standard deviation over the folds; macro averages over the classes present in a fold.\n"
     );
-    let _ = writeln!(o, "| system | accuracy | precision | recall | F1 |\n|---|---|---|---|---|");
+    let _ = writeln!(
+        o,
+        "| system | accuracy | precision | recall | F1 |\n|---|---|---|---|---|"
+    );
     for s in &r.systems {
         let v = summary(s);
-        let _ = writeln!(o, "| {} | {} | {} | {} | {} |", s.name, pm(v[0]), pm(v[1]), pm(v[2]), pm(v[3]));
+        let _ = writeln!(
+            o,
+            "| {} | {} | {} | {} | {} |",
+            s.name,
+            pm(v[0]),
+            pm(v[1]),
+            pm(v[2]),
+            pm(v[3])
+        );
     }
     for s in &r.systems {
         per_class(&mut o, s);
         confusion(&mut o, s);
     }
     if !r.curve.is_empty() {
-        let _ = write!(o, "\n## Learning curve (accuracy)\n\n| training fraction | training scenes |");
+        let _ = write!(
+            o,
+            "\n## Learning curve (accuracy)\n\n| training fraction | training scenes |"
+        );
         for s in &r.systems {
             let _ = write!(o, " {} |", s.name);
         }
         let _ = write!(o, "\n|---|---|{}\n", "---|".repeat(r.systems.len()));
         for p in &r.curve {
-            let scenes = p.train_scenes.iter().sum::<usize>() as f64 / p.train_scenes.len().max(1) as f64;
+            let scenes =
+                p.train_scenes.iter().sum::<usize>() as f64 / p.train_scenes.len().max(1) as f64;
             let _ = write!(o, "| {:.2} | {scenes:.1} |", p.fraction);
             for acc in &p.accuracy {
                 let _ = write!(o, " {} |", pm(mean_std(acc.iter().copied())));
@@ -85,7 +106,14 @@ pub fn markdown(r: &Report) -> String {
     let _ = writeln!(o, "\n## Split (test scenes per fold)\n");
     for (k, f) in r.folds.iter().enumerate() {
         let names: Vec<&str> = f.test.iter().map(|&i| r.scenes[i].as_str()).collect();
-        let _ = writeln!(o, "- fold {}: {} train, {} test: {}", k + 1, f.train.len(), f.test.len(), names.join(" "));
+        let _ = writeln!(
+            o,
+            "- fold {}: {} train, {} test: {}",
+            k + 1,
+            f.train.len(),
+            f.test.len(),
+            names.join(" ")
+        );
     }
     o
 }
@@ -114,7 +142,11 @@ fn per_class(o: &mut String, s: &SystemResult) {
 fn confusion(o: &mut String, s: &SystemResult) {
     let t = s.total();
     let used = t.used();
-    let _ = write!(o, "\n## {}: confusion matrix (all folds; rows truth, columns predicted)\n\n| |", s.name);
+    let _ = write!(
+        o,
+        "\n## {}: confusion matrix (all folds; rows truth, columns predicted)\n\n| |",
+        s.name
+    );
     for &c in &used {
         let _ = write!(o, " {} |", t.classes[c]);
     }
@@ -163,13 +195,19 @@ pub fn json(r: &Report) -> String {
         Split::MonteCarlo {
             runs,
             train_fraction,
-        } => format!("{{\"kind\":\"monte-carlo\",\"runs\":{runs},\"train_fraction\":{train_fraction}}}"),
+        } => format!(
+            "{{\"kind\":\"monte-carlo\",\"runs\":{runs},\"train_fraction\":{train_fraction}}}"
+        ),
     };
     let systems = json_list(&r.systems, |s| {
         let t = s.total();
         let v = summary(s);
         let ms = |x: Option<(f64, f64)>| {
-            format!("{{\"mean\":{},\"std\":{}}}", json_num(x.map(|p| p.0)), json_num(x.map(|p| p.1)))
+            format!(
+                "{{\"mean\":{},\"std\":{}}}",
+                json_num(x.map(|p| p.0)),
+                json_num(x.map(|p| p.1))
+            )
         };
         let classes = json_list(t.used(), |c| {
             let sc: Vec<_> = s.folds.iter().map(|f| f.scores(c)).collect();
@@ -204,7 +242,10 @@ pub fn json(r: &Report) -> String {
         )
     });
     let folds = json_list(&r.folds, |f| {
-        format!("{{\"test\":{}}}", json_list(&f.test, |&i| json_str(&r.scenes[i])))
+        format!(
+            "{{\"test\":{}}}",
+            json_list(&f.test, |&i| json_str(&r.scenes[i]))
+        )
     });
     format!(
         "{{\"query\":{},\"seed\":{},\"split\":{split},\"without\":{},\"scenes\":{},\"folds\":{folds},\"systems\":{systems},\"curve\":{curve},\"sampled_scenes\":{}}}\n",

@@ -212,15 +212,25 @@ pub fn evaluate(
         let r = run(&mut ctx, fr)?;
         curve.push(CurvePoint {
             fraction: fr,
-            train_scenes: folds.iter().enumerate().map(|(k, f)| subset(&f.train, fr, cfg.seed ^ k as u64).len()).collect(),
-            accuracy: r.iter().map(|fs| fs.iter().map(Confusion::accuracy).collect()).collect(),
+            train_scenes: folds
+                .iter()
+                .enumerate()
+                .map(|(k, f)| subset(&f.train, fr, cfg.seed ^ k as u64).len())
+                .collect(),
+            accuracy: r
+                .iter()
+                .map(|fs| fs.iter().map(Confusion::accuracy).collect())
+                .collect(),
         });
     }
     if !cfg.curve.is_empty() {
         curve.push(CurvePoint {
             fraction: 1.0,
             train_scenes: folds.iter().map(|f| f.train.len()).collect(),
-            accuracy: main.iter().map(|fs| fs.iter().map(Confusion::accuracy).collect()).collect(),
+            accuracy: main
+                .iter()
+                .map(|fs| fs.iter().map(Confusion::accuracy).collect())
+                .collect(),
         });
     }
     progress(Step {
@@ -267,7 +277,8 @@ impl Ctx<'_> {
             .collect();
         let mut lc = self.cfg.learn.clone();
         lc.query = vec![self.query.name.clone()];
-        let mut learner = Learner::new(self.model, &train_dbs, &lc).map_err(|e| format!("learning: {e}"))?;
+        let mut learner =
+            Learner::new(self.model, &train_dbs, &lc).map_err(|e| format!("learning: {e}"))?;
         self.warnings.extend(learner.warnings().iter().cloned());
         learner.optimise();
         let learned = learner.model(false);
@@ -320,7 +331,9 @@ impl Ctx<'_> {
         let probs = if sampled {
             let mut gc = self.cfg.gibbs.clone();
             gc.seed = crate::rng::Rng::stream(self.cfg.seed, i as u64).next_u64();
-            gibbs(net, &gc).map_err(|e| format!("{}: {e}", scene.name))?.probs
+            gibbs(net, &gc)
+                .map_err(|e| format!("{}: {e}", scene.name))?
+                .probs
         } else {
             exact(net, self.cfg.exact_limit)
                 .map_err(|e| format!("{}: {e}", scene.name))?
@@ -334,8 +347,8 @@ impl Ctx<'_> {
             let atom = &g.atoms[a as usize];
             blocks
                 .entry(self.query.item(atom))
-                .or_insert_with(|| vec![f64::NEG_INFINITY; n_classes])[self.query.class(atom).index()] =
-                probs[a as usize];
+                .or_insert_with(|| vec![f64::NEG_INFINITY; n_classes])
+                [self.query.class(atom).index()] = probs[a as usize];
         }
         let pairs = self
             .query

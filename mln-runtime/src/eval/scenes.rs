@@ -45,7 +45,9 @@ impl Query {
             .predicate_id(name)
             .ok_or_else(|| QueryError::Unknown(name.to_string()))?;
         let p = model.predicate(predicate);
-        let block = p.block.ok_or_else(|| QueryError::NoBlock(name.to_string()))?;
+        let block = p
+            .block
+            .ok_or_else(|| QueryError::NoBlock(name.to_string()))?;
         Ok(Query {
             predicate,
             name: name.to_string(),
@@ -78,11 +80,7 @@ impl Query {
     /// A printable item name, e.g. `item3` (arguments joined by commas).
     pub fn item_name(&self, model: &Model, db: &Database, item: &[ConstantId]) -> String {
         let p = model.predicate(self.predicate);
-        let doms = p
-            .args
-            .iter()
-            .enumerate()
-            .filter(|&(i, _)| i != self.block);
+        let doms = p.args.iter().enumerate().filter(|&(i, _)| i != self.block);
         doms.zip(item)
             .map(|((_, d), c)| db.domain(*d).constant_name(*c).to_string())
             .collect::<Vec<_>>()
