@@ -256,6 +256,9 @@ pub fn evaluate(
     })
 }
 
+/// (truth, predicted) class per item of a scene, and whether it was sampled.
+type Classified = (Vec<(usize, usize)>, bool);
+
 /// What every fold shares.
 struct Ctx<'a> {
     model: &'a Model,
@@ -284,7 +287,7 @@ impl Ctx<'_> {
         let learned = learner.model(false);
         let mut drop_q = self.drop.to_vec();
         drop_q.push(self.query.predicate);
-        let results: Vec<Result<(Vec<(usize, usize)>, bool), String>> = test
+        let results: Vec<Result<Classified, String>> = test
             .par_iter()
             .map(|&i| self.classify_mln(&learned, i, &drop_q))
             .collect();
@@ -318,7 +321,7 @@ impl Ctx<'_> {
         learned: &Model,
         i: usize,
         drop_q: &[PredicateId],
-    ) -> Result<(Vec<(usize, usize)>, bool), String> {
+    ) -> Result<Classified, String> {
         let scene = &self.scenes[i];
         let ev = without(self.model, &scene.db, drop_q);
         let opts = GroundOptions {
