@@ -4,7 +4,7 @@
 //! (packed in a float or a u32, low 24 bits), `normal_x normal_y normal_z` and `label`; every other
 //! field is skipped. Writes all three. Every malformed input is an error naming the
 //! file and the header line or point index: the reader never panics (see the proptest fuzzing in
-//! `tests/pcd_fuzz.rs`).
+//! `tests/vision/pcd_fuzz.rs`).
 
 use crate::cloud::{IDENTITY_VIEWPOINT, PointCloud};
 use crate::lzf;

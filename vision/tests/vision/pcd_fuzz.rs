@@ -3,7 +3,7 @@
 //! after a valid header. The property: `parse_pcd` returns, never panics, never allocates
 //! what the data cannot back. Also: random clouds round-trip through binary and ascii.
 
-mod common;
+use crate::common;
 
 use proptest::prelude::*;
 use vision::cloud::PointCloud;

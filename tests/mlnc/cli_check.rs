@@ -1,6 +1,6 @@
 //! `mlnc check`: a summary on success, located errors and exit status 1 on failure.
 
-mod common;
+use crate::common;
 
 use common::{TempDir, example, mlnc};
 use std::ffi::OsStr;

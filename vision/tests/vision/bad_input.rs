@@ -1,6 +1,6 @@
 //! Bad input: clear errors naming the file and the line or point, never a panic.
 
-mod common;
+use crate::common;
 
 use common::capture;
 use vision::cloud::PointCloud;

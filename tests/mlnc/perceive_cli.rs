@@ -1,6 +1,6 @@
 //! `mlnc perceive` end to end on the shared captures.
 
-mod common;
+use crate::common;
 
 use common::{Run, TempDir, capture as data};
 use std::ffi::OsStr;

@@ -1,7 +1,7 @@
 //! Segmentation quality on the mOSD captures with ground truth: the share of ground-truth
 //! objects that some segment matches with IoU >= 0.5 (Open3D's plane + DBSCAN scores 0.50).
 
-mod common;
+use crate::common;
 
 use common::capture;
 use vision::eval::score;

@@ -6,7 +6,7 @@
 //! the text and renders, and every accepted input round-trips through the printer.
 //!
 //! By default each target runs a short budget (CI). For a long run, set `MLN_FUZZ_SECONDS`:
-//! `MLN_FUZZ_SECONDS=150 cargo test -p mln-syntax --test fuzz -- --nocapture --test-threads 1`
+//! `MLN_FUZZ_SECONDS=150 cargo test -p mln-syntax --test syntax fuzz:: -- --nocapture --test-threads 1`
 //! runs each of the four targets for that long and prints how many cases ran.
 
 use mln_syntax::{Model, ParseOptions};

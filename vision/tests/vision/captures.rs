@@ -1,7 +1,7 @@
 //! Every shared capture: reads with the README's layout, finds the support plane where there
 //! is one, finds the README's number of objects +-2, never panics.
 
-mod common;
+use crate::common;
 
 use common::{all_pcds, capture};
 use vision::{PerceiveParams, perceive, read_pcd};

@@ -1,7 +1,7 @@
 //! `mlnc infer` end to end: flags (Alchemy's and long), result format, reproducibility, MAP,
 //! several worlds, errors.
 
-mod common;
+use crate::common;
 
 use common::{TempDir, mlnc};
 

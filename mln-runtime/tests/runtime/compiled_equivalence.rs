@@ -1,7 +1,7 @@
 //! One set of models, two engines, one assertion: the sampler that `mln!` generates against
 //! the interpreted runtime (grounding + Gibbs) and exact enumeration, on the shared examples.
 
-mod common;
+use crate::common;
 
 use mln_runtime::ground::{GroundOptions, ground};
 use mln_runtime::syntax::{ParseOptions, load_databases, parse_model};

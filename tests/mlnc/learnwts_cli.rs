@@ -1,7 +1,7 @@
 //! `mlnc learnwts` end to end: pracmln's smokers weights, Alchemy's flag spellings, several
 //! worlds, discriminative learning, the output parsing back, refusing to overwrite the input.
 
-mod common;
+use crate::common;
 
 use common::{TempDir, mlnc};
 use mln_syntax::{ParseOptions, Weight};

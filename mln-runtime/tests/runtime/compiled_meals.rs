@@ -4,7 +4,7 @@
 //! chains of either engine do not mix on `usesAnyForIn`, so marginals there are 0, 1/2 or 1 by
 //! chain and are not compared.)
 
-mod common;
+use crate::common;
 
 use mln_runtime::ground::{GroundOptions, ground};
 use mln_runtime::syntax::{ParseOptions, load_databases, parse_model};

@@ -1,7 +1,7 @@
 //! The one way the CLI tests run `mlnc`: the built binary with arguments, its exit status and
 //! output captured, and each test's files in a temporary folder of its own.
 //!
-//! Each `tests/*.rs` that uses it is its own crate and uses only part of it.
+//! Each module of the test binary uses only part of it.
 #![allow(dead_code)]
 
 use std::ffi::OsStr;

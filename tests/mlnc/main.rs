@@ -1,0 +1,12 @@
+//! Integration tests of the `mlnc` package: the CLI end to end, the shared examples, ARCHITECTURE.md.
+//!
+//! One test binary per package (each `tests/*.rs` would be its own crate and its own link):
+//! one module per former file. Run one module with `cargo test --test mlnc MODULE::`.
+
+mod architecture;
+mod cli_check;
+mod common;
+mod infer_cli;
+mod learnwts_cli;
+mod mln_examples;
+mod perceive_cli;
