@@ -24,6 +24,7 @@ enum Command {
     /// Cross-validate a classifier MLN over scenes, against a Naive Bayes baseline.
     Eval(Box<cmd::eval::EvalArgs>),
     /// Segment an RGB-D capture and write shape and spatial-relation evidence.
+    #[command(after_help = cmd::perceive::AFTER_HELP)]
     Perceive(cmd::perceive::PerceiveArgs),
     /// Infer query probabilities or the MAP state (Alchemy's `infer` flags are accepted).
     Infer(Box<cmd::infer::InferArgs>),

@@ -4,7 +4,7 @@
 //! Also reads a 16-bit depth PNG (millimetres) with `--rgb colour.png` and `--intrinsics`.
 
 use std::fmt::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -14,11 +14,28 @@ use vision::evidence::{is_constant, item_name};
 use vision::pcd::{PcdFormat, read_pcd};
 use vision::{PerceiveParams, PointCloud, perceive};
 
+/// What `mlnc perceive --help` says after the options: what the predicates mean.
+pub const AFTER_HELP: &str = "\
+The evidence (`mlnc perceive --print-declarations` prints the declarations):
+  isLeftTo(a, b), isRightTo(b, a)  a lies left of b in the image, with only table or a
+                                   short background gap between them
+  isAbove(a, b)                    a lies farther back across the table than b (higher in
+                                   the image as the camera looks down at the table); it does
+                                   not mean a stands on b
+  hasCylinder, hasCircle, hasSphere, hasPlane (cyl, circ, sph, pln in the summary and the
+  picture): a fit's inlier share passes its threshold (the shape options below); the summary
+  prints the rule with the values in force.";
+
 /// Arguments of `mlnc perceive`.
 #[derive(clap::Args, Debug)]
 pub struct PerceiveArgs {
     /// The capture: a `.pcd` file, or a 16-bit depth `.png` in millimetres.
-    pub capture: PathBuf,
+    #[arg(required_unless_present = "print_declarations")]
+    pub capture: Option<PathBuf>,
+    /// Print the declarations of the predicates the evidence uses (`.mln` text for a model
+    /// to include) and exit.
+    #[arg(long, conflicts_with_all = ["capture", "output", "png", "labels"])]
+    pub print_declarations: bool,
     /// Add `scene(NAME)` to the evidence.
     #[arg(long, value_name = "NAME")]
     pub scene: Option<String>,
@@ -41,6 +58,67 @@ pub struct PerceiveArgs {
     /// Object segmentation method.
     #[arg(long, value_enum, default_value = "region-growing")]
     pub method: MethodArg,
+    /// Shape predicates: hasCylinder needs this share of a segment's points on the best
+    /// cylinder, and `--shape-margin` more than the plane's share [default: 0.50].
+    #[arg(long, value_name = "SHARE", value_parser = share, help_heading = SHAPES)]
+    pub cylinder_share: Option<f64>,
+    /// hasCircle needs this share of the top-view outline on the best circle [default: 0.70].
+    #[arg(long, value_name = "SHARE", value_parser = share, help_heading = SHAPES)]
+    pub circle_share: Option<f64>,
+    /// hasSphere needs this share on the best sphere, and `--shape-margin` more than the
+    /// plane's share [default: 0.60].
+    #[arg(long, value_name = "SHARE", value_parser = share, help_heading = SHAPES)]
+    pub sphere_share: Option<f64>,
+    /// hasPlane needs this share on the best plane [default: 0.65].
+    #[arg(long, value_name = "SHARE", value_parser = share, help_heading = SHAPES)]
+    pub plane_share: Option<f64>,
+    /// How much a cylinder's or sphere's share must beat the plane's (a flat face is also a
+    /// slice of a wide cylinder) [default: 0.10].
+    #[arg(long, value_name = "SHARE", value_parser = share, help_heading = SHAPES)]
+    pub shape_margin: Option<f64>,
+    /// Inlier distance of the shape fits, in metres (a point within it counts towards the
+    /// share) [default: 0.006].
+    #[arg(long, value_name = "METRES", value_parser = distance, help_heading = SHAPES)]
+    pub shape_threshold: Option<f64>,
+}
+
+/// The help heading of the shape-predicate options.
+const SHAPES: &str = "Shape predicates (the summary and the picture print the rule)";
+
+/// A share: a number from 0 to 1.
+fn share(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
+        _ => Err(format!("`{s}` is not a share (a number from 0 to 1)")),
+    }
+}
+
+/// An inlier distance in metres: above 0, at most 0.1 (10 cm).
+fn distance(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= 0.1 => Ok(v),
+        _ => Err(format!(
+            "`{s}` is not an inlier distance (metres, above 0 and at most 0.1)"
+        )),
+    }
+}
+
+/// The shape thresholds: the defaults, with each option given replacing its value.
+fn shape_params(args: &PerceiveArgs) -> vision::shapes::ShapeParams {
+    let mut p = vision::shapes::ShapeParams::default();
+    for (arg, field) in [
+        (args.cylinder_share, &mut p.cylinder_share),
+        (args.circle_share, &mut p.circle_share),
+        (args.sphere_share, &mut p.sphere_share),
+        (args.plane_share, &mut p.plane_share),
+        (args.shape_margin, &mut p.margin),
+        (args.shape_threshold, &mut p.threshold),
+    ] {
+        if let Some(v) = arg {
+            *field = v;
+        }
+    }
+    p
 }
 
 /// The `--method` values.
@@ -52,13 +130,12 @@ pub enum MethodArg {
     Euclidean,
 }
 
-fn load(args: &PerceiveArgs, intr: &Intrinsics) -> Result<PointCloud, String> {
-    let is_png = args
-        .capture
+fn load(args: &PerceiveArgs, capture: &Path, intr: &Intrinsics) -> Result<PointCloud, String> {
+    let is_png = capture
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("png"));
     if is_png {
-        let depth = read_png(&args.capture).map_err(|e| e.to_string())?;
+        let depth = read_png(capture).map_err(|e| e.to_string())?;
         let rgb = match &args.rgb {
             Some(p) => Some(read_png(p).map_err(|e| e.to_string())?),
             None => None,
@@ -67,9 +144,9 @@ fn load(args: &PerceiveArgs, intr: &Intrinsics) -> Result<PointCloud, String> {
         intr.width = depth.width;
         intr.height = depth.height;
         depth_to_cloud(&depth, rgb.as_ref(), &intr, 1000.0)
-            .map_err(|e| format!("{}: {e}", args.capture.display()))
+            .map_err(|e| format!("{}: {e}", capture.display()))
     } else {
-        read_pcd(&args.capture).map_err(|e| e.to_string())
+        read_pcd(capture).map_err(|e| e.to_string())
     }
 }
 
@@ -149,7 +226,11 @@ pub fn run(args: &PerceiveArgs) -> ExitCode {
 }
 
 fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
-    let mut inputs = vec![("capture", args.capture.as_path())];
+    let capture = match &args.capture {
+        Some(c) if !args.print_declarations => c.as_path(),
+        _ => return report::stdout(vision::evidence::DECLARATIONS),
+    };
+    let mut inputs = vec![("capture", capture)];
     inputs.extend(args.rgb.iter().map(|c| ("colour image", c.as_path())));
     let outputs: Vec<(&str, &std::path::Path)> = [
         ("-o", &args.output),
@@ -171,14 +252,15 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
     if let Some(s) = &args.intrinsics {
         params.intrinsics = parse_intrinsics(s)?;
     }
+    params.shapes = shape_params(args);
     params.segment.method = match args.method {
         MethodArg::RegionGrowing => vision::segment::Method::RegionGrowing,
         MethodArg::Euclidean => vision::segment::Method::Euclidean,
     };
     let t0 = Instant::now();
-    let cloud = load(args, &params.intrinsics)?;
+    let cloud = load(args, capture, &params.intrinsics)?;
     let t_read = t0.elapsed().as_secs_f64();
-    let name = args.capture.display().to_string();
+    let name = capture.display().to_string();
     let p = perceive(&cloud, &params).map_err(|e| format!("{name}: {e}"))?;
     if p.segmentation.segments.is_empty() {
         report::warning(no_segments(&name, &cloud, &p.segmentation, &params.segment));
@@ -262,11 +344,26 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
             }
         );
     }
+    if !seg.segments.is_empty() {
+        let rules: Vec<String> = params
+            .shapes
+            .rules()
+            .iter()
+            .map(|(_, pred, cond)| format!("{pred} if {cond}"))
+            .collect();
+        let _ = writeln!(
+            s,
+            "shape rules: {}; {}",
+            rules.join("; "),
+            params.shapes.share_meaning()
+        );
+    }
     match &p.relations {
         Ok(r) => {
             let _ = writeln!(
                 s,
-                "relations: {} isLeftTo (+ as many isRightTo), {} isAbove",
+                "relations: {} isLeftTo (+ as many isRightTo), {} isAbove (farther back across \
+                 the table, higher in the image; not stacking)",
                 r.left_of.len(),
                 r.above.len()
             );

@@ -204,3 +204,149 @@ fn no_segments_says_why_and_what_to_try() {
     let out = perceive(&[data("table_scene_mug_stereo_textured.pcd").as_os_str()]);
     assert!(out.ok() && !out.stderr.contains("warning"), "{out}");
 }
+
+/// `perceive ARGS` from strings.
+fn perceive_str(args: &[&str]) -> Run {
+    let args: Vec<&OsStr> = args.iter().map(OsStr::new).collect();
+    perceive(&args)
+}
+
+#[test]
+fn declarations_cover_what_perceive_writes() {
+    let decl = perceive_str(&["--print-declarations"]);
+    assert!(decl.ok(), "{decl}");
+    assert_eq!(decl.stdout, vision::evidence::DECLARATIONS);
+    for p in ["scene(scene)", "hasCylinder(item)", "isAbove(item, item)"] {
+        assert!(decl.stdout.lines().any(|l| l == p), "{p}: {decl}");
+    }
+    // A model that includes them checks against a perceived scene (shapes and relations).
+    let dir = TempDir::new("perceive-declarations");
+    let model = dir.write(
+        "perceived.mln",
+        format!("{}0.5 hasCircle(i) => hasCylinder(i)\n", decl.stdout),
+    );
+    let db = dir.path("s36.db");
+    let cap = data("osd_test36.pcd");
+    let run = perceive(&[
+        cap.as_os_str(),
+        "--scene".as_ref(),
+        "table".as_ref(),
+        "-o".as_ref(),
+        db.as_os_str(),
+    ]);
+    assert!(run.ok(), "{run}");
+    let text = std::fs::read_to_string(&db).unwrap();
+    assert!(
+        text.contains("isLeftTo(") && text.contains("scene(table)"),
+        "{text}"
+    );
+    let check = common::mlnc([OsStr::new("check"), model.as_os_str(), db.as_os_str()]);
+    assert!(check.ok(), "{check}");
+    assert!(
+        check.stderr.is_empty() || !check.stderr.contains("error"),
+        "{check}"
+    );
+    // It takes no capture and no output.
+    let r = perceive_str(&["--print-declarations", "-o", "x.db"]);
+    assert_eq!(r.code, Some(2), "{r}");
+}
+
+/// The shape atoms of an evidence text, other lines left out.
+fn shape_atoms(db: &str) -> Vec<&str> {
+    db.lines().filter(|l| l.starts_with("has")).collect()
+}
+
+#[test]
+fn shape_thresholds_are_options_whose_defaults_change_nothing() {
+    let cap = data("table_scene_mug_stereo_textured.pcd");
+    let cap = cap.to_str().unwrap();
+    let plain = perceive_str(&[cap]);
+    assert!(plain.ok(), "{plain}");
+    let explicit = perceive_str(&[
+        cap,
+        "--cylinder-share",
+        "0.5",
+        "--circle-share",
+        "0.7",
+        "--sphere-share",
+        "0.6",
+        "--plane-share",
+        "0.65",
+        "--shape-margin",
+        "0.1",
+        "--shape-threshold",
+        "0.006",
+    ]);
+    assert_eq!(
+        plain.stdout, explicit.stdout,
+        "the defaults are the options' values"
+    );
+    // The summary prints the rule in force, so that the shares it prints explain the atoms.
+    assert!(
+        plain.stderr.contains(
+            "shape rules: hasCylinder if cyl >= 0.50 and cyl >= pln + 0.10; hasCircle if circ \
+             >= 0.70; hasSphere if sph >= 0.60 and sph >= pln + 0.10; hasPlane if pln >= 0.65; \
+             share = fraction of points within 6 mm of the best fit"
+        ),
+        "{plain}"
+    );
+    assert!(
+        plain
+            .stderr
+            .contains("isAbove (farther back across the table"),
+        "{plain}"
+    );
+    // A margin of 1 over the plane's share no cylinder can reach: the mug loses hasCylinder,
+    // and keeps its other shapes.
+    assert!(plain.stdout.contains("hasCylinder(item1)"), "{plain}");
+    let strict = perceive_str(&[cap, "--cylinder-share", "0.9", "--shape-margin", "1"]);
+    assert!(strict.ok(), "{strict}");
+    assert!(!strict.stdout.contains("hasCylinder("), "{strict}");
+    let without: Vec<&str> = shape_atoms(&plain.stdout)
+        .into_iter()
+        .filter(|l| !l.starts_with("hasCylinder(") && !l.starts_with("hasSphere("))
+        .collect();
+    let strict_atoms: Vec<&str> = shape_atoms(&strict.stdout)
+        .into_iter()
+        .filter(|l| !l.starts_with("hasSphere("))
+        .collect();
+    assert_eq!(strict_atoms, without, "{strict}");
+    assert!(
+        strict
+            .stderr
+            .contains("hasCylinder if cyl >= 0.90 and cyl >= pln + 1.00"),
+        "{strict}"
+    );
+}
+
+#[test]
+fn bad_shape_thresholds_are_refused() {
+    let cap = data("table_scene_mug_stereo_textured.pcd");
+    let cap = cap.to_str().unwrap();
+    for (flag, value, says) in [
+        ("--plane-share", "1.5", "is not a share"),
+        ("--cylinder-share", "2", "is not a share"),
+        ("--shape-margin", "many", "is not a share"),
+        ("--shape-threshold", "0", "is not an inlier distance"),
+    ] {
+        let r = perceive_str(&[cap, flag, value]);
+        assert_eq!(r.code, Some(2), "{flag} {value}: {r}");
+        assert!(r.stderr.starts_with("error: "), "{r}");
+        assert!(r.stderr.contains(says), "{flag} {value}: {r}");
+    }
+}
+
+#[test]
+fn help_says_what_is_above_means() {
+    let r = perceive_str(&["--help"]);
+    assert!(r.ok(), "{r}");
+    for text in [
+        "farther back across the table",
+        "not mean a stands on b",
+        "--print-declarations",
+        "--shape-threshold",
+        "--cylinder-share",
+    ] {
+        assert!(r.stdout.contains(text), "{text}: {r}");
+    }
+}

@@ -6,6 +6,26 @@
 
 use std::fmt::Write;
 
+/// The declarations of every predicate the evidence uses, as `.mln` text a model can include:
+/// the items are the domain `item` (`item1`, `item2`, ... left to right), the scene the
+/// domain `scene`.
+pub const DECLARATIONS: &str = "\
+// The predicates `mlnc perceive` writes (`mlnc perceive --print-declarations`).
+// Items are item1, item2, ... left to right in the image.
+// The scene the capture shows (with --scene NAME).
+scene(scene)
+// Shape predicates: a RANSAC fit's inlier share passes its threshold.
+hasCylinder(item)
+hasCircle(item)
+hasSphere(item)
+hasPlane(item)
+// a lies left of b in the image (isRightTo(b, a) is written with each).
+isLeftTo(item, item)
+isRightTo(item, item)
+// a lies farther back across the table than b (higher in the image), not on top of it.
+isAbove(item, item)
+";
+
 /// What an evidence database says about one scene.
 #[derive(Debug, Clone, Default)]
 pub struct Evidence {

@@ -6,7 +6,7 @@ use crate::depth::Intrinsics;
 use crate::evidence::{Evidence, item_name};
 use crate::grid::{EMPTY, Grid};
 use crate::relations::{RelationParams, Relations, relations};
-use crate::render::{Canvas, SegmentMark, draw_scene};
+use crate::render::{Arrow, Canvas, Overlay, SegmentMark, draw_scene};
 use crate::segment::{SegmentError, SegmentParams, Segmentation, segment};
 use crate::shapes::{ShapeParams, Shapes, fit_shapes};
 use rayon::prelude::*;
@@ -58,6 +58,8 @@ pub struct Perception {
     pub relations: Result<Relations, String>,
     /// Stage timings.
     pub timings: Timings,
+    /// The thresholds the shape predicates were decided with (the picture's key shows them).
+    pub shape_params: ShapeParams,
 }
 
 /// Runs the pipeline on a cloud.
@@ -103,6 +105,7 @@ pub fn perceive(cloud: &PointCloud, params: &PerceiveParams) -> Result<Perceptio
         shapes,
         relations: rel,
         timings,
+        shape_params: params.shapes.clone(),
     })
 }
 
@@ -211,28 +214,35 @@ impl Perception {
                 }
             })
             .collect();
-        let mut arrows = Vec::new();
-        if let Ok(r) = &self.relations {
-            for &(a, b, _) in &r.left_of {
-                arrows.push((a as u32 + 2, b as u32 + 2, false));
-            }
-            for &(a, b, _) in &r.above {
-                arrows.push((a as u32 + 2, b as u32 + 2, true));
-            }
-        }
-        let mut notes = Vec::new();
+        let mut overlay = Overlay {
+            marks,
+            shape_rules: self
+                .shape_params
+                .rules()
+                .into_iter()
+                .map(|(a, p, c)| (a.to_string(), p.to_string(), c))
+                .collect(),
+            share_meaning: self.shape_params.share_meaning(),
+            ..Overlay::default()
+        };
         match &self.relations {
             Ok(r) => {
-                for &(a, b, _) in &r.left_of {
-                    notes.push(format!("{} isleftto {}", a + 1, b + 1));
-                }
-                for &(a, b, _) in &r.above {
-                    notes.push(format!("{} isabove {}", a + 1, b + 1));
+                for (list, name, above) in
+                    [(&r.left_of, "isleftto", false), (&r.above, "isabove", true)]
+                {
+                    for &(a, b, _) in list {
+                        overlay.arrows.push(Arrow {
+                            from: a as u32 + 2,
+                            to: b as u32 + 2,
+                            above,
+                        });
+                        overlay.relations.push((a + 1, name, b + 1));
+                    }
                 }
             }
-            Err(_) => notes.push("no relations: no image grid".into()),
+            Err(_) => overlay.notes.push("no relations: no image grid".into()),
         }
-        draw_scene(w, h, &base, &labels, &marks, &arrows, &notes)
+        draw_scene(w, h, &base, &labels, &overlay)
     }
 }
 

@@ -63,6 +63,38 @@ impl Default for ShapeParams {
     }
 }
 
+impl ShapeParams {
+    /// When each predicate holds, one `(abbreviation, predicate, condition)` per predicate in
+    /// the order of [`Shapes::predicates`]: the condition on the inlier shares under the
+    /// abbreviations the summary and the picture print (`cyl`, `circ`, `sph`, `pln`), e.g.
+    /// `("cyl", "hasCylinder", "cyl >= 0.50 and cyl >= pln + 0.10")`.
+    pub fn rules(&self) -> [(&'static str, &'static str, String); 4] {
+        let beats =
+            |k: &str, share: f64| format!("{k} >= {share:.2} and {k} >= pln + {:.2}", self.margin);
+        [
+            ("cyl", "hasCylinder", beats("cyl", self.cylinder_share)),
+            (
+                "circ",
+                "hasCircle",
+                format!("circ >= {:.2}", self.circle_share),
+            ),
+            ("sph", "hasSphere", beats("sph", self.sphere_share)),
+            ("pln", "hasPlane", format!("pln >= {:.2}", self.plane_share)),
+        ]
+    }
+
+    /// What a share is: the fraction of the segment's points (of its top-view outline for
+    /// `circ`) within the inlier distance of the best fit.
+    pub fn share_meaning(&self) -> String {
+        format!(
+            "share = fraction of points within {:.0} mm of the best fit (circ: of the top-view \
+             outline, within {:.0} mm)",
+            self.threshold * 1e3,
+            self.circle_threshold * 1e3
+        )
+    }
+}
+
 /// The fitted shapes of one segment: inlier share and the model, per kind.
 #[derive(Debug, Clone, Default)]
 pub struct Shapes {
