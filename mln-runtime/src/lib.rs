@@ -57,4 +57,11 @@ pub use rng::Rng;
 pub use state::State;
 
 /// Compiles a `.mln` model into a typed Rust module (see [`compiled`] for its run-time support).
+///
+#[doc = include_str!("mln_tutorial.md")]
 pub use mln_macros::mln;
+
+// The README's code blocks (the `mln!` example) compile and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../../README.md")]
+struct ReadmeDoctests;

@@ -1,4 +1,5 @@
-//! The tutorial of `mln!` (the crate documentation of `mln-macros`), run as a test.
+//! The tutorial of `mln!` (the documentation of `mln_runtime::mln`, also run there as a
+//! doctest), run as a test.
 
 mln_runtime::mln!(pub mod smoking {
     Friends(person, person)
