@@ -1,9 +1,9 @@
-//! ARCHITECTURE.md stays true to the workspace: the crates sit at the top level, as the design
-//! draws them, every member crate appears in the code map, and every file it names exists.
+//! ARCHITECTURE.md stays true to the workspace: the crates sit at the top level (no `crates/`
+//! folder), every member crate appears in the code map, and every file it names exists.
 
 use std::path::Path;
 
-/// The top level the design names, in its order: a reader's first listing is the architecture.
+/// The top level: a reader's first listing of the repository shows the architecture.
 const DESIGN_LAYOUT: [&str; 8] = [
     "Cargo.toml",
     "mln-syntax",

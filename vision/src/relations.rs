@@ -1,4 +1,5 @@
-//! Spatial relations by segment sequence listing (the design's Sections 3.1 and 3.2.1).
+//! Spatial relations by segment sequence listing: which segments follow which along the rows
+//! and the columns of the label image.
 //!
 //! Every row of the label image is read left to right, every column top to bottom, as the
 //! sequence of segments it crosses (runs collapsed, background ignored). A background gap
@@ -6,7 +7,7 @@
 //! are near each other relate. The list `L` counts how often each distinct sequence occurs.
 //! For every sequence `S` and every pair `(a, b)` adjacent in it, the counter `C(a, b)` grows by
 //! `L(S)`; when `a` occurs again after `b` (b lies between two pieces of a), `b` overlaps `a`
-//! instead and no order is counted. The normalised counter (Eq. 3.1) is
+//! instead and no order is counted. The normalised counter is
 //! `N(a, b) = C(a, b) / min(|a|, |b|)` with `|x|` the pixel count of segment `x`; a relation
 //! holds when `N(a, b) >= min_ratio` (and beats the opposite order). Rows give
 //! `isLeftTo(a, b)` and `isRightTo(b, a)`; columns give `isAbove(a, b)` (a higher in the image,
@@ -21,7 +22,7 @@ use std::collections::{BTreeMap, HashMap};
 pub struct RelationParams {
     /// Background gaps up to this many pixels are bridged (the distance threshold).
     pub max_gap: usize,
-    /// Minimum normalised counter `N(a, b)` (Eq. 3.1).
+    /// Minimum normalised counter `N(a, b) = C(a, b) / min(|a|, |b|)` (see the module doc).
     pub min_ratio: f64,
     /// Keep relations only towards segments with a shape predicate.
     pub shape_filter: bool,

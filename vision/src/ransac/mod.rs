@@ -1,4 +1,4 @@
-//! RANSAC with least-squares refits (the design's Section 3.3).
+//! RANSAC (Fischler & Bolles 1981) with least-squares refits of the winning model.
 //!
 //! One driver ([`ransac`]) for every model: hypotheses from minimal samples drawn by a seeded
 //! PCG generator (same seed, same result on every platform), scored by inlier count in

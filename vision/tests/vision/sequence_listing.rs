@@ -1,4 +1,5 @@
-//! Segment sequence listing on hand-made label images (the design's examples).
+//! Segment sequence listing on hand-made label images: small pictures whose relations can be
+//! read off by eye (side by side, one behind the other, one between two pieces of another).
 
 use vision::relations::{RelationParams, count_pairs, relations, sequence_list};
 
