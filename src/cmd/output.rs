@@ -63,7 +63,7 @@ pub fn check_outputs(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Res
 
 /// The environment variable of the fault-injection hook: when it holds a number of seconds,
 /// [`write_atomic`] stops for that long halfway through writing its temporary file, so that a
-/// test can kill the writer mid-write (tests/output_atomic.rs).
+/// test can kill the writer mid-write (tests/mlnc/output_atomic.rs).
 pub const STALL_ENV: &str = "MLNC_TEST_STALL_WRITE";
 
 /// Writes `bytes` to `path` so that `path` is never seen half-written: the bytes go to a

@@ -516,7 +516,7 @@ fn empty_evidence_and_queries_with_nothing_to_infer_warn() {
         "nothing to infer for `Smokes`: the evidence gives every one of its 1 queried atom(s)",
     );
     assert!(!r.stderr.contains("for `Cancer`"), "{r}");
-    // A query predicate also closed world: refused (tests/options_cli.rs).
+    // A query predicate also closed world: refused (tests/mlnc/options_cli.rs).
     let r = mlnc([
         "infer",
         "-i",

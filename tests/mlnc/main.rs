@@ -1,4 +1,5 @@
-//! Integration tests of the `mlnc` package: the CLI end to end, the shared examples, ARCHITECTURE.md.
+//! Integration tests of the `mlnc` package: the CLI end to end, the shared examples and
+//! ARCHITECTURE.md.
 //!
 //! One test binary per package (each `tests/*.rs` would be its own crate and its own link):
 //! one module per former file. Run one module with `cargo test --test mlnc MODULE::`.
@@ -9,4 +10,6 @@ mod common;
 mod infer_cli;
 mod learnwts_cli;
 mod mln_examples;
+mod options_cli;
+mod output_atomic;
 mod perceive_cli;

@@ -1,7 +1,7 @@
 //! Every file `mlnc` writes is replaced whole: a writer killed mid-write leaves the old file,
 //! two writers leave one complete result, and a failure after one output was written says so.
 
-mod common;
+use crate::common;
 
 use common::{TempDir, capture, mlnc};
 use std::path::Path;

@@ -2,7 +2,7 @@
 //! chains) are refused as typed; `--cw` on a query predicate is refused; a summary lost to a
 //! full standard error is not an exit 0.
 
-mod common;
+use crate::common;
 
 use common::{TempDir, assert_error, mlnc};
 use std::process::{Command, Stdio};
