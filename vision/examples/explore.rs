@@ -112,8 +112,11 @@ fn main() {
                             })
                         })
                         .collect();
-                    let cv =
-                        vision::render::draw_scene(g.width, g.height, &base, img, &marks, &[], &[]);
+                    let overlay = vision::render::Overlay {
+                        marks,
+                        ..Default::default()
+                    };
+                    let cv = vision::render::draw_scene(g.width, g.height, &base, img, &overlay);
                     cv.save_png(format!("/tmp/seg_{name}.png")).unwrap();
                     if let Some(gt) = &c.labels {
                         let mut gimg = vec![0u32; g.width * g.height];
@@ -134,9 +137,7 @@ fn main() {
                             g.height,
                             &base,
                             &gimg,
-                            &[],
-                            &[],
-                            &[],
+                            &vision::render::Overlay::default(),
                         );
                         cv.save_png(format!("/tmp/gt_{name}.png")).unwrap();
                     }

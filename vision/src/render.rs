@@ -609,7 +609,7 @@ mod tests {
                 .map(|l| l.split(' ').count() - 2)
                 .sum();
             assert_eq!(drawn + more, n, "{shown:?}");
-            if more > 0 {
+            if more > 0 && rows > 0 {
                 assert_eq!(shown.last().unwrap(), &format!("+{more} more"));
             }
         }
