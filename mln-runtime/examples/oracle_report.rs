@@ -1,11 +1,11 @@
 //! Measures MC-SAT and Gibbs against exact enumeration on the random models of the oracle
-//! test (`tests/common/random_mln.rs`): the figures of BENCHMARKS.md's "MC-SAT correctness".
+//! test (`tests/runtime/common/random_mln.rs`): the figures of BENCHMARKS.md's "MC-SAT correctness".
 //!
 //! `cargo run --release -p mln-runtime --example oracle_report -- METHOD SAMPLES MODELS [STDEV]`
 //! with METHOD `mcsat` or `gibbs`; prints the largest and mean per-model max error over the
 //! query atoms, and the time per step.
 
-#[path = "../tests/common/random_mln.rs"]
+#[path = "../tests/runtime/common/random_mln.rs"]
 mod random_mln;
 
 use mln_runtime::{GibbsConfig, McSatConfig, exact, gibbs, mc_sat};

@@ -7,9 +7,12 @@
 mod architecture;
 mod cli_check;
 mod common;
+mod eval_cli;
 mod infer_cli;
+mod learnstruct_cli;
 mod learnwts_cli;
 mod mln_examples;
 mod options_cli;
 mod output_atomic;
 mod perceive_cli;
+mod resources;

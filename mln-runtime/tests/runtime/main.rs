@@ -9,4 +9,7 @@ mod compiled_meals;
 mod grounding;
 mod macro_tutorial;
 mod macro_ui;
+mod relearn;
+mod sampler_oracle;
 mod samplers;
+mod structure;

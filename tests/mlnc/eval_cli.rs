@@ -1,7 +1,7 @@
 //! `mlnc eval` end to end on a few recorded scenes: the report's tables, the same seed giving
 //! the same bytes, the pictures, the ablation, and the errors users meet.
 
-mod common;
+use crate::common;
 
 use common::{TempDir, assert_error, mlnc};
 use std::path::PathBuf;

@@ -1,7 +1,7 @@
 //! `mlnc learnstruct`: a focused run writes a model that parses back, byte for byte the same
 //! on a second run; inputs are never overwritten; errors name the file.
 
-mod common;
+use crate::common;
 
 use common::{TempDir, assert_error, mlnc};
 

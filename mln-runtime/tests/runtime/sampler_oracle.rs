@@ -12,7 +12,7 @@
 //! strongly linked components (more than 64 joint states of strongly coupled blocks) they
 //! may still mix slowly.
 
-mod common;
+use crate::common;
 
 use common::random_mln::{RandomMln, random_mln};
 use mln_runtime::ground::{GroundOptions, Grounding, ground};

@@ -3,7 +3,7 @@
 //! peak memory (its maximum resident set, from `wait4`) stays far below what the unbounded
 //! path took (the machine's memory for `/dev/zero`, 10.8 GB for a 30000x30000 PNG).
 
-mod common;
+use crate::common;
 
 use common::TempDir;
 use std::process::{Command, Stdio};
