@@ -5,7 +5,7 @@
 //! Alchemy's spellings (`-ne`, `-beamSize`, `-maxNumPredicates`, `-maxVars`, `-minWt`,
 //! `-penalty`, `-priorMean`, `-priorStdDev`, `-noPrior`, `-looseMaxIter`, `-tightMaxIter`,
 //! `-bestGainUnchangedLimit`, `-multipleDatabases`) are accepted through
-//! [`rewrite_alchemy_flags`].
+//! [`super::alchemy_args::rewrite`].
 
 use super::report;
 use indicatif::{ProgressBar, ProgressStyle};

@@ -14,7 +14,7 @@
 //!                                    then expanded formulas with |w| < min_weight
 //! ```
 //!
-//! The score is [`Learner::objective`]: the exact conditional log-likelihood of the query
+//! The score is [`Learner::objective`](crate::learn::Learner::objective): the exact conditional log-likelihood of the query
 //! atoms given the evidence while no clause links two query atoms, and once one does, the
 //! query atoms' conditional pseudo-log-likelihood (each query variable given the evidence and
 //! the other query atoms), plus the weights' Gaussian log-prior; minus a penalty per weight
