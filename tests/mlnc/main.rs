@@ -15,4 +15,3 @@ mod mln_examples;
 mod options_cli;
 mod output_atomic;
 mod perceive_cli;
-mod resources;

@@ -3,7 +3,11 @@
 //! peak memory (its maximum resident set, from `wait4`) stays far below what the unbounded
 //! path took (the machine's memory for `/dev/zero`, 10.8 GB for a 30000x30000 PNG).
 
-use crate::common;
+// A test binary of its own, not a module of tests/mlnc: a child's peak RSS (`ru_maxrss`) counts
+// the memory of the process that spawned it (posix_spawn shares its address space until exec),
+// so the parent must stay small while it measures.
+#[path = "mlnc/common.rs"]
+mod common;
 
 use common::TempDir;
 use std::process::{Command, Stdio};
