@@ -723,7 +723,9 @@ impl Learner {
             let slots = &self.slots;
             let scored = &self.scored;
             let limit = self.cfg.max_component_states;
-            let built: Result<Vec<linked::Layout>, linked::TooLarge> = self
+            // Every world is built, then reduced in a fixed way: collecting straight into a
+            // `Result` would return whichever world's error a thread met first.
+            let built: Vec<Result<linked::Layout, linked::TooLarge>> = self
                 .worlds
                 .par_iter()
                 .map(|ws| {
@@ -739,7 +741,15 @@ impl Learner {
                     linked::build(&ws.world, &formulas, scored, limit)
                 })
                 .collect();
-            self.exact = Some(built.map_err(|e| e.0));
+            let largest_refused = built
+                .iter()
+                .filter_map(|b| b.as_ref().err())
+                .map(|e| e.0)
+                .max();
+            self.exact = Some(match largest_refused {
+                Some(largest) => Err(largest),
+                None => Ok(built.into_iter().flatten().collect()),
+            });
         }
         matches!(self.exact, Some(Ok(_)))
     }
