@@ -11,7 +11,7 @@ use super::report;
 use indicatif::{ProgressBar, ProgressStyle};
 use mln_runtime::learn::Prior;
 use mln_runtime::structure::{Progress, StructConfig, learn_structure};
-use mln_syntax::{Database, ParseOptions};
+use mln_syntax::ParseOptions;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -221,10 +221,7 @@ fn learn(args: &LearnstructArgs) -> report::Result<()> {
     let cfg = config(args)?;
     let start = Instant::now();
     let model = mln_syntax::load_model(&args.input, &ParseOptions::default())?;
-    let mut worlds: Vec<Database> = Vec::new();
-    for f in &args.train {
-        worlds.extend(mln_syntax::load_databases(&model, f)?);
-    }
+    let worlds = super::learnwts::load_worlds(&model, &args.train)?;
     let bar = std::io::stderr().is_terminal().then(|| {
         let b = ProgressBar::new_spinner();
         if let Ok(style) = ProgressStyle::with_template("{spinner} learning structure: {msg}") {

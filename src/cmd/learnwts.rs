@@ -166,7 +166,8 @@ fn config(args: &LearnwtsArgs, linked: bool) -> report::Result<LearnConfig> {
     Ok(cfg)
 }
 
-fn load_worlds(model: &Model, files: &[PathBuf]) -> report::Result<Vec<Database>> {
+/// Every world of every training file, in order (each `---`-separated world its own).
+pub(super) fn load_worlds(model: &Model, files: &[PathBuf]) -> report::Result<Vec<Database>> {
     let mut worlds = Vec::new();
     for f in files {
         worlds.extend(mln_syntax::load_databases(model, f)?);

@@ -18,12 +18,7 @@ const SIZES: [&str; 3] = ["Small", "Medium", "Large"];
 /// the query atoms of different clusters never in one formula, so that the conditional
 /// likelihood of `object` is exact.
 pub fn scene_model() -> String {
-    let mut m = String::new();
-    let objects: Vec<String> = (0..OBJECTS).map(|o| format!("O{o}")).collect();
-    let _ = writeln!(m, "object = {{{}}}", objects.join(", "));
-    let _ = writeln!(m, "shp = {{{}}}", SHAPES.join(", "));
-    let _ = writeln!(m, "col = {{{}}}", COLOURS.join(", "));
-    let _ = writeln!(m, "siz = {{{}}}", SIZES.join(", "));
+    let mut m = domain_lines();
     m.push_str(
         "
 object(cluster, object!)
@@ -134,12 +129,7 @@ const FLAGS: [&str; 3] = ["handle", "flat", "tall"];
 /// to every other. `noise` adds `noise(?c) ^ object(?c, +?o)`, whose evidence is independent of
 /// the class: a formula without information.
 pub fn context_model(cooccurrence: bool, noise: bool) -> String {
-    let mut m = String::new();
-    let objects: Vec<String> = (0..OBJECTS).map(|o| format!("O{o}")).collect();
-    let _ = writeln!(m, "object = {{{}}}", objects.join(", "));
-    let _ = writeln!(m, "shp = {{{}}}", SHAPES.join(", "));
-    let _ = writeln!(m, "col = {{{}}}", COLOURS.join(", "));
-    let _ = writeln!(m, "siz = {{{}}}", SIZES.join(", "));
+    let mut m = domain_lines();
     m.push_str(
         "
 object(cluster, object!)
@@ -222,4 +212,15 @@ pub fn context_scenes(scenes: usize, seed: u64) -> String {
         }
     }
     out
+}
+
+/// The closed domains both scene models declare: the classes and the feature values.
+fn domain_lines() -> String {
+    let mut m = String::new();
+    let objects: Vec<String> = (0..OBJECTS).map(|o| format!("O{o}")).collect();
+    let _ = writeln!(m, "object = {{{}}}", objects.join(", "));
+    let _ = writeln!(m, "shp = {{{}}}", SHAPES.join(", "));
+    let _ = writeln!(m, "col = {{{}}}", COLOURS.join(", "));
+    let _ = writeln!(m, "siz = {{{}}}", SIZES.join(", "));
+    m
 }
