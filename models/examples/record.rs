@@ -12,7 +12,6 @@ use models::{Context, Encoding, Kind, generate, record};
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::PathBuf;
-use vision::PerceiveParams;
 use vision::pcd::{PcdFormat, write_pcd};
 
 struct Args {
@@ -22,7 +21,7 @@ struct Args {
     clouds: usize,
     encoding: Encoding,
     png: bool,
-    params: PerceiveParams,
+    params: vision::PerceiveParams,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -33,7 +32,7 @@ fn parse_args() -> Result<Args, String> {
         clouds: 1,
         encoding: Encoding::Object,
         png: false,
-        params: PerceiveParams::default(),
+        params: models::record::perception(),
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -49,7 +48,7 @@ fn parse_args() -> Result<Args, String> {
             "--clouds" => a.clouds = number(value("--clouds")?, "--clouds")? as usize,
             "--by-predicate" => a.encoding = Encoding::ByPredicate,
             "--png" => a.png = true,
-            // Experiments only: the corpus is recorded with vision's defaults.
+            // Experiments only: the corpus is recorded with `models::record::perception()`.
             "--min-height" => {
                 let v = value("--min-height")?;
                 a.params.segment.min_height = v

@@ -7,6 +7,23 @@ use crate::scene::{Context, Scene};
 use std::fmt::Write;
 use vision::{PerceiveParams, Perception, PointCloud, perceive};
 
+/// The perception settings the corpus is recorded with, and that `mlnc perceive --model`
+/// and the main job use, so that a learned model meets the evidence it was learned from.
+///
+/// Vision's defaults with a thinner support-plane band (5 mm instead of 1 cm), object
+/// candidates from 7 mm above it (instead of 1.5 cm) and segments from 60 points (instead of
+/// 200): with the defaults cutlery and pens never reach the evidence (they lie within the
+/// plane's band), and the conventions that tell a fork from a knife (left or right of the
+/// plate) could not be learned. The price on real captures is small spurious segments where
+/// noisy surfaces meet the table (the base of a wall), which the defaults suppress.
+pub fn perception() -> PerceiveParams {
+    let mut p = PerceiveParams::default();
+    p.segment.plane.threshold = 0.005;
+    p.segment.min_height = 0.007;
+    p.segment.min_segment = 60;
+    p
+}
+
 /// How the truth is written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Encoding {

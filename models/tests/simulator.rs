@@ -174,7 +174,7 @@ fn every_labelled_segment_is_mostly_its_object() {
             seed,
             "t.pcd",
             Encoding::Object,
-            &PerceiveParams::default(),
+            &models::record::perception(),
         );
         let p = rec.perception.as_ref().expect("vision finds the table");
         let labels = rec.cloud.labels.as_ref().unwrap();
@@ -209,7 +209,7 @@ fn every_labelled_segment_is_mostly_its_object() {
             seed,
             "t.pcd",
             Encoding::ByPredicate,
-            &PerceiveParams::default(),
+            &models::record::perception(),
         );
         let d2 = mln_syntax::parse_model(
             &declarations(Encoding::ByPredicate),
@@ -254,7 +254,7 @@ fn the_committed_corpus_is_reproduced() {
         seed,
         "table_000.pcd",
         Encoding::Object,
-        &PerceiveParams::default(),
+        &models::record::perception(),
     );
     let committed = std::fs::read_to_string(data.join("scenes/table_000.db")).unwrap();
     assert_eq!(

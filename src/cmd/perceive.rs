@@ -80,7 +80,20 @@ pub struct PerceiveArgs {
     /// share) [default: 0.006].
     #[arg(long, value_name = "METRES", value_parser = distance, help_heading = SHAPES)]
     pub shape_threshold: Option<f64>,
+    /// Inlier distance of the support plane, in metres [default: 0.01].
+    #[arg(long, value_name = "METRES", value_parser = distance, help_heading = SEGMENTS)]
+    pub plane_threshold: Option<f64>,
+    /// Object candidates start this far above the support plane, in metres (thin objects such
+    /// as cutlery need less than the default) [default: 0.015].
+    #[arg(long, value_name = "METRES", value_parser = distance, help_heading = SEGMENTS)]
+    pub min_height: Option<f64>,
+    /// Segments with fewer points are dropped [default: 200].
+    #[arg(long, value_name = "POINTS", value_parser = clap::value_parser!(u32).range(1..), help_heading = SEGMENTS)]
+    pub min_segment: Option<u32>,
 }
+
+/// The help heading of the segmentation options.
+const SEGMENTS: &str = "Segmentation";
 
 /// The help heading of the shape-predicate options.
 const SHAPES: &str = "Shape predicates (the summary and the picture print the rule)";
@@ -253,6 +266,15 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
         params.intrinsics = parse_intrinsics(s)?;
     }
     params.shapes = shape_params(args);
+    if let Some(v) = args.plane_threshold {
+        params.segment.plane.threshold = v;
+    }
+    if let Some(v) = args.min_height {
+        params.segment.min_height = v;
+    }
+    if let Some(v) = args.min_segment {
+        params.segment.min_segment = v as usize;
+    }
     params.segment.method = match args.method {
         MethodArg::RegionGrowing => vision::segment::Method::RegionGrowing,
         MethodArg::Euclidean => vision::segment::Method::Euclidean,
