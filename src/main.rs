@@ -6,11 +6,15 @@ use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::process::ExitCode;
 
 /// Markov Logic Networks for robot perception.
+///
+/// With no subcommand: the main job. A recorded table scene bundled with mlnc goes through
+/// perception and the object model learned from the recorded scenes; each segment is printed
+/// with its most probable classes, and the picture is written to out/scene.png.
 #[derive(Parser)]
 #[command(name = "mlnc", version, about, disable_help_subcommand = true)]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand)]
@@ -51,7 +55,10 @@ fn main() -> ExitCode {
         .try_get_matches_from_mut(&rewritten.args)
         .and_then(|m| Cli::from_arg_matches(&m))
         .unwrap_or_else(|e| rewritten.as_typed(e).exit());
-    match cli.command {
+    let Some(command_given) = cli.command else {
+        return cmd::classify::main_job();
+    };
+    match command_given {
         Command::Check(args) => cmd::check::run(&args),
         Command::Learnwts(args) => cmd::learnwts::run(&args),
         Command::Learnstruct(args) => cmd::learnstruct::run(&args),

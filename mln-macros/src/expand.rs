@@ -12,14 +12,15 @@ pub fn expand(input: TokenStream, env: &Env) -> TokenStream {
         Ok(p) => p,
         Err(e) => return e.to_compile_error(),
     };
+    let attrs = &parsed.attrs;
     let vis = &parsed.vis;
     let name = &parsed.name;
     match body(&parsed, env) {
-        Ok(body) => quote! { #vis mod #name { #body } },
+        Ok(body) => quote! { #(#attrs)* #vis mod #name { #body } },
         // The module still exists, so that uses of it report only this error's consequences.
         Err(e) => {
             let e = e.to_compile_error();
-            quote! { #vis mod #name { #e } }
+            quote! { #(#attrs)* #vis mod #name { #e } }
         }
     }
 }

@@ -18,6 +18,8 @@ pub enum Source {
 
 /// The parsed macro call.
 pub struct MacroInput {
+    /// Outer attributes of the module (doc comments, `#[allow(..)]`), put on it as written.
+    pub attrs: Vec<syn::Attribute>,
     pub vis: Visibility,
     pub name: Ident,
     pub source: Source,
@@ -27,6 +29,7 @@ pub struct MacroInput {
 
 impl Parse for MacroInput {
     fn parse(input: ParseStream) -> syn::Result<Self> {
+        let attrs = input.call(syn::Attribute::parse_outer)?;
         let vis: Visibility = input.parse()?;
         input.parse::<Token![mod]>()?;
         let name: Ident = input.parse()?;
@@ -80,6 +83,7 @@ impl Parse for MacroInput {
             return Err(input.error("unexpected tokens after the macro's arguments"));
         }
         Ok(MacroInput {
+            attrs,
             vis,
             name,
             source,

@@ -8,8 +8,12 @@
 //! `cargo run --release -p models --example record -- --out models/data --seed 1` regenerates
 //! `models/data/` byte for byte (see models/README.md).
 //!
-//! No model is learned here yet.
+//! The build script relearns one object model per context and one over all contexts from
+//! those scenes (structure and weights, focused on `object`), and `mln!` compiles each into a
+//! typed module: [`table::Model`], [`kitchen::Model`], [`study::Model`] and [`all::Model`].
+//! Their learned text is [`table::SOURCE`] and so on.
 
+pub mod classify;
 pub mod objects;
 pub mod record;
 pub mod render;
@@ -17,7 +21,32 @@ pub mod rng;
 pub mod scene;
 pub mod sdf;
 
+/// A recorded table scene bundled with mlnc (`data/clouds/table_000.pcd`: a plate with a fork
+/// left of it, a spoon above it and a knife right of it), as `(name, PCD bytes)`: what
+/// `cargo run --release` classifies.
+pub const BUNDLED_CAPTURE: (&str, &[u8]) = (
+    "models/data/clouds/table_000.pcd",
+    include_bytes!("../data/clouds/table_000.pcd"),
+);
+
 pub use objects::{Kind, Material, Object, Shape};
 pub use record::{Encoding, Recording, record};
 pub use render::{Sensor, render};
 pub use scene::{Camera, Context, Scene, generate};
+
+mln_runtime::mln!(
+    /// The table model (plates, bowls, cups, glasses, cutlery), learned from the table scenes.
+    pub mod table = out_dir "table.mln", query = [object]
+);
+mln_runtime::mln!(
+    /// The kitchen model (pots, pans, spatulas, bowls), learned from the kitchen scenes.
+    pub mod kitchen = out_dir "kitchen.mln", query = [object]
+);
+mln_runtime::mln!(
+    /// The study model (books, pens, cups), learned from the study scenes.
+    pub mod study = out_dir "study.mln", query = [object]
+);
+mln_runtime::mln!(
+    /// One model over every context, with the context as `scene(Table|Kitchen|Study)` evidence.
+    pub mod all = out_dir "all.mln", query = [object]
+);

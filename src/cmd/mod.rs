@@ -2,6 +2,7 @@
 
 pub mod alchemy_args;
 pub mod check;
+pub mod classify;
 pub mod eval;
 pub mod eval_plot;
 pub mod infer;

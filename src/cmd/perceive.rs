@@ -90,7 +90,60 @@ pub struct PerceiveArgs {
     /// Segments with fewer points are dropped [default: 200].
     #[arg(long, value_name = "POINTS", value_parser = clap::value_parser!(u32).range(1..), help_heading = SEGMENTS)]
     pub min_segment: Option<u32>,
+    /// Classify the segments with a model learned from the recorded scenes (table, kitchen,
+    /// study, or all: every context, with `--scene` as its evidence). Prints each item's most
+    /// probable classes, captions the `--png` picture with them, and perceives with the
+    /// settings the scenes were recorded with (the segmentation options above still apply).
+    #[arg(long, value_name = "MODEL", value_parser = super::classify::parse_model, help_heading = MODELS)]
+    pub model: Option<models::classify::Which>,
+    /// With `--model`: print the classification as JSON.
+    #[arg(long, requires = "model", help_heading = MODELS)]
+    pub json: bool,
+    /// With `--model`: Gibbs samples per chain.
+    #[arg(long, value_name = "N", default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..=10_000_000), help_heading = MODELS)]
+    pub samples: u32,
+    /// With `--model`: the sampler's seed (the same seed gives the same output).
+    #[arg(long, value_name = "N", default_value_t = 1, help_heading = MODELS)]
+    pub seed: u64,
+    /// Perceive the recorded table scene bundled with mlnc instead of a file (the main job).
+    #[arg(skip)]
+    pub bundled: bool,
 }
+
+impl PerceiveArgs {
+    /// The main job's arguments: the bundled table scene, the table model, the picture in
+    /// `out/scene.png`.
+    pub fn main_job() -> Self {
+        PerceiveArgs {
+            capture: None,
+            print_declarations: false,
+            scene: None,
+            output: None,
+            png: Some(PathBuf::from(super::classify::MAIN_JOB_PNG)),
+            labels: None,
+            rgb: None,
+            intrinsics: None,
+            method: MethodArg::RegionGrowing,
+            cylinder_share: None,
+            circle_share: None,
+            sphere_share: None,
+            plane_share: None,
+            shape_margin: None,
+            shape_threshold: None,
+            plane_threshold: None,
+            min_height: None,
+            min_segment: None,
+            model: Some(models::classify::Which::Table),
+            json: false,
+            samples: 1000,
+            seed: 1,
+            bundled: true,
+        }
+    }
+}
+
+/// The help heading of the model options.
+const MODELS: &str = "Classification";
 
 /// The help heading of the segmentation options.
 const SEGMENTS: &str = "Segmentation";
@@ -240,6 +293,7 @@ pub fn run(args: &PerceiveArgs) -> ExitCode {
 
 fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
     let capture = match &args.capture {
+        _ if args.bundled => Path::new(models::BUNDLED_CAPTURE.0),
         Some(c) if !args.print_declarations => c.as_path(),
         _ => return report::stdout(vision::evidence::DECLARATIONS),
     };
@@ -261,7 +315,11 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
             );
         }
     }
-    let mut params = PerceiveParams::default();
+    // A model meets the evidence it was learned from: the recording's settings.
+    let mut params = match args.model {
+        Some(_) => models::record::perception(),
+        None => PerceiveParams::default(),
+    };
     if let Some(s) = &args.intrinsics {
         params.intrinsics = parse_intrinsics(s)?;
     }
@@ -280,15 +338,37 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
         MethodArg::Euclidean => vision::segment::Method::Euclidean,
     };
     let t0 = Instant::now();
-    let cloud = load(args, capture, &params.intrinsics)?;
+    let cloud = if args.bundled {
+        vision::pcd::parse_pcd(models::BUNDLED_CAPTURE.1, models::BUNDLED_CAPTURE.0)
+            .map_err(|e| e.to_string())?
+    } else {
+        load(args, capture, &params.intrinsics)?
+    };
     let t_read = t0.elapsed().as_secs_f64();
     let name = capture.display().to_string();
     let p = perceive(&cloud, &params).map_err(|e| format!("{name}: {e}"))?;
     if p.segmentation.segments.is_empty() {
         report::warning(no_segments(&name, &cloud, &p.segmentation, &params.segment));
     }
-    let ev = p.evidence(args.scene.as_deref());
+    let scene = args
+        .scene
+        .as_deref()
+        .or(args.model.and_then(|m| m.context()));
+    let ev = p.evidence(scene);
     let db = ev.to_db(&name);
+    let classified = match args.model {
+        Some(which) => {
+            let items: Vec<String> = (0..ev.items).map(item_name).collect();
+            let config = mln_runtime::GibbsConfig {
+                samples: args.samples as usize,
+                seed: args.seed,
+                ..Default::default()
+            };
+            let c = models::classify::classify(which, &db, &name, &items, &config)?;
+            Some((which, c))
+        }
+        None => None,
+    };
     // Every output is encoded before any is written, so that an encoding failure leaves the
     // old files; each is then replaced whole (`write_outputs` says which were written if one
     // fails).
@@ -300,8 +380,26 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
     let mut t_png = 0.0;
     if let Some(path) = &args.png {
         let t = Instant::now();
+        let captions = classified
+            .as_ref()
+            .map(|(_, c)| super::classify::captions(c));
+        let title = classified.as_ref().map(|(w, _)| format!("mlnc: {w} model"));
         let bytes = p
-            .render(&cloud)
+            .render_with(&cloud, |o| {
+                if let Some(t) = title {
+                    o.title = t;
+                }
+                let Some(captions) = &captions else { return };
+                for m in o.marks.iter_mut() {
+                    let k = m.label as usize - 2;
+                    if let Some(caption) = captions.get(k) {
+                        let name = item_name(k);
+                        let shapes = m.text.strip_prefix(&name).unwrap_or("").trim();
+                        m.text = format!("{name} {caption} {shapes}");
+                        m.caption = Some(caption.clone());
+                    }
+                }
+            })
             .png_bytes()
             .map_err(|e| format!("--png {}: {e}", path.display()))?;
         files.push(("--png", path, bytes));
@@ -314,8 +412,38 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
         files.push(("--labels", path, bytes));
         t_labels = t.elapsed().as_secs_f64();
     }
+    if args.bundled {
+        if let Some(dir) = args.png.as_deref().and_then(Path::parent) {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        }
+    }
     super::output::write_outputs(&files)?;
-    if args.output.is_none() {
+    if let Some((which, c)) = &classified {
+        let segments: Vec<(usize, [f64; 3])> = p
+            .segmentation
+            .segments
+            .iter()
+            .map(|s| {
+                (
+                    s.points.len(),
+                    [
+                        s.centroid.x as f64,
+                        s.centroid.y as f64,
+                        s.centroid.z as f64,
+                    ],
+                )
+            })
+            .collect();
+        let reports = super::classify::item_reports(&ev, c, &segments);
+        let (samples, seed) = (args.samples as usize, args.seed);
+        let text = if args.json {
+            super::classify::json(*which, &name, samples, seed, &reports)
+        } else {
+            super::classify::text(*which, &name, samples, seed, &reports)
+        };
+        report::stdout(&text)?;
+    } else if args.output.is_none() {
         report::stdout(&db)?;
     }
     let t_out = t1.elapsed().as_secs_f64();
@@ -409,7 +537,12 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
         t.total() * 1e3,
         (t_read + t.total() + t_out) * 1e3
     );
-    if args.output.is_some() {
+    for (flag, path) in [("--png", &args.png), ("-o", &args.output)] {
+        if let Some(path) = path {
+            let _ = writeln!(s, "wrote {} ({flag})", path.display());
+        }
+    }
+    if args.output.is_some() && classified.is_none() {
         report::stdout(&s)?;
     } else {
         report::summary(s.trim_end())?;

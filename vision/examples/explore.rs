@@ -109,6 +109,7 @@ fn main() {
                                 label: k as u32 + 2,
                                 text: format!("{}", k + 1),
                                 center: p,
+                                caption: None,
                             })
                         })
                         .collect();

@@ -135,6 +135,13 @@ impl Perception {
     /// The picture: the capture from the camera (or, without a grid, a top view along z),
     /// plane shaded, segments tinted and named, relations as arrows.
     pub fn render(&self, cloud: &PointCloud) -> Canvas {
+        self.render_with(cloud, |_| {})
+    }
+
+    /// [`Perception::render`], with `edit` changing the overlay before it is drawn (a
+    /// classifier captions each segment with its class: `overlay.marks[k]` is item `k + 1`'s
+    /// mark when every segment is visible, else look it up by `label == k + 2`).
+    pub fn render_with(&self, cloud: &PointCloud, edit: impl FnOnce(&mut Overlay)) -> Canvas {
         let seg = &self.segmentation;
         let (w, h, index, labels) = match (&seg.grid, &seg.label_image) {
             (Some(g), Some(img)) => (g.width, g.height, g.index.clone(), img.clone()),
@@ -211,6 +218,7 @@ impl Perception {
                     label: k as u32 + 2,
                     text,
                     center: [c[0] / c[2], c[1] / c[2]],
+                    caption: None,
                 }
             })
             .collect();
@@ -242,6 +250,7 @@ impl Perception {
             }
             Err(_) => overlay.notes.push("no relations: no image grid".into()),
         }
+        edit(&mut overlay);
         draw_scene(w, h, &base, &labels, &overlay)
     }
 }

@@ -202,6 +202,8 @@ pub struct SegmentMark {
     pub text: String,
     /// Centre pixel.
     pub center: [f64; 2],
+    /// Drawn under the number on the image (e.g. the class a model gave the segment).
+    pub caption: Option<String>,
 }
 
 /// One relation arrow: from one label to another (label values as in [`SegmentMark`]).
@@ -218,6 +220,8 @@ pub struct Arrow {
 /// What the picture shows over the capture, and the legend's text.
 #[derive(Debug, Clone, Default)]
 pub struct Overlay {
+    /// The legend's title (`mlnc perceive` when empty).
+    pub title: String,
     /// The segments, numbered on the image and listed in the legend.
     pub marks: Vec<SegmentMark>,
     /// The relation arrows.
@@ -487,9 +491,24 @@ pub fn draw_scene(
             scale,
             c,
         );
+        if let Some(caption) = &m.caption {
+            let cw = Canvas::text_width(caption, 1) as f64;
+            cv.label(
+                (m.center[0] - cw / 2.0) as isize,
+                (m.center[1] + 6.0 * scale as f64) as isize,
+                caption,
+                1,
+                c,
+            );
+        }
     }
     let x0 = width as isize + 8;
-    cv.text(x0, 8, "mlnc perceive", 2, [230, 230, 230]);
+    let title = if overlay.title.is_empty() {
+        "mlnc perceive"
+    } else {
+        &overlay.title
+    };
+    cv.text(x0, 8, title, 2, [230, 230, 230]);
     for l in legend_layout(overlay, x0, height) {
         match l.sample {
             Some(Sample::Swatch(c)) => cv.rect(x0, l.y, 10, 8, c),
@@ -622,6 +641,7 @@ mod tests {
                 label: k + 2,
                 text: format!("item{} cyl", k + 1),
                 center: [20.0 + 25.0 * k as f64, 40.0 + 10.0 * (k % 2) as f64],
+                caption: None,
             })
             .collect();
         let mut o = Overlay {

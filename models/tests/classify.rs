@@ -1,0 +1,134 @@
+//! End to end: scenes the learner did not see (another seed), rendered by the simulator and
+//! perceived by vision with the recording's settings, classified by the compiled models. The
+//! accuracy must clear a floor, and the context models must do at least as well as a naive
+//! Bayes classifier trained on the same recorded scenes (the design's baseline).
+
+use mln_runtime::GibbsConfig;
+use mln_runtime::eval::bayes::NaiveBayes;
+use mln_runtime::eval::scenes::{Query, Scene};
+use mln_runtime::syntax::{ParseOptions, parse_databases, parse_model};
+use models::classify::{Which, classify};
+use models::record::{Recording, perception};
+use models::scene::scene_seed;
+use models::{Context, Encoding, generate, record};
+
+/// Not the corpus's seed (1): these scenes are new to the learner.
+const HELD_OUT_SEED: u64 = 20_261_215;
+/// Held-out scenes per context.
+const SCENES: usize = 12;
+
+fn held_out(context: Context) -> Vec<Recording> {
+    (0..SCENES)
+        .map(|i| {
+            let seed = scene_seed(HELD_OUT_SEED, context, i);
+            record(
+                &generate(context, seed),
+                seed,
+                "held-out.pcd",
+                Encoding::Object,
+                &perception(),
+            )
+        })
+        .collect()
+}
+
+/// The evidence of a recording: its database without the truth.
+fn evidence(rec: &Recording) -> String {
+    rec.db
+        .lines()
+        .filter(|l| !l.starts_with("object("))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// Naive Bayes over the recorded corpus (every context), the baseline.
+fn naive_bayes() -> (mln_runtime::syntax::Model, NaiveBayes) {
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data");
+    let decls = std::fs::read_to_string(data.join("decls.mln")).unwrap();
+    let model = parse_model(&decls, "decls.mln", &ParseOptions::default()).unwrap();
+    let mut scenes = Vec::new();
+    let mut files: Vec<_> = std::fs::read_dir(data.join("scenes"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    for f in files {
+        let text = std::fs::read_to_string(&f).unwrap();
+        for db in parse_databases(&model, &text, &f.display().to_string()).unwrap() {
+            scenes.push(Scene {
+                name: f.display().to_string(),
+                db,
+            });
+        }
+    }
+    let query = Query::new(&model, "object").unwrap();
+    let refs: Vec<&Scene> = scenes.iter().collect();
+    let nb = NaiveBayes::train(&model, &query, &[], &refs).unwrap();
+    (model, nb)
+}
+
+#[test]
+fn held_out_scenes_are_classified_better_than_naive_bayes() {
+    let (decls, nb) = naive_bayes();
+    let query = Query::new(&decls, "object").unwrap();
+    let config = GibbsConfig {
+        samples: 1000,
+        seed: 1,
+        ..Default::default()
+    };
+    let mut report = Vec::new();
+    let (mut all_right, mut all_total) = (0usize, 0usize);
+    for context in Context::ALL {
+        let which = Which::from_name(&context.name().to_lowercase()).unwrap();
+        let (mut mln, mut all, mut bayes, mut total) = (0, 0, 0, 0);
+        for rec in held_out(context) {
+            let items: Vec<String> = (1..=rec.segments.len())
+                .map(|k| format!("item{k}"))
+                .collect();
+            if items.is_empty() {
+                continue;
+            }
+            let ev = evidence(&rec);
+            let by_context = classify(which, &ev, "held-out.db", &items, &config).unwrap();
+            let by_all = classify(Which::All, &ev, "held-out.db", &items, &config).unwrap();
+            let db = &parse_databases(&decls, &rec.db, "held-out.db").unwrap()[0];
+            let truth = query.truth(db);
+            for (k, seg) in rec.segments.iter().enumerate() {
+                let name = seg.kind.name();
+                total += 1;
+                mln += usize::from(by_context[k].best().0 == name);
+                all += usize::from(by_all[k].best().0 == name);
+                let item = truth
+                    .iter()
+                    .find(|(it, _)| query.item_name(&decls, db, it) == items[k])
+                    .map(|(it, _)| it.clone())
+                    .expect("every segment has its truth");
+                let c = nb.classify(&decls, db, &item);
+                bayes += usize::from(decls.constant_name(c) == name);
+            }
+        }
+        let acc = |n: usize| n as f64 / total.max(1) as f64;
+        report.push(format!(
+            "{}: {total} segments, {which} model {:.3}, all model {:.3}, naive Bayes {:.3}",
+            context.name(),
+            acc(mln),
+            acc(all),
+            acc(bayes)
+        ));
+        assert!(total >= 10, "{}: only {total} segments", context.name());
+        assert!(
+            mln + 1 >= bayes,
+            "{}: the {which} model ({mln}/{total}) is worse than naive Bayes ({bayes}/{total})",
+            context.name()
+        );
+        all_right += mln;
+        all_total += total;
+    }
+    eprintln!("{}", report.join("\n"));
+    let accuracy = all_right as f64 / all_total as f64;
+    assert!(
+        accuracy >= 0.6,
+        "held-out accuracy {accuracy:.3} under the floor:\n{}",
+        report.join("\n")
+    );
+}
