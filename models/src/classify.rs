@@ -6,7 +6,6 @@
 //! at run time and [`classify`] runs its generated sampler.
 
 use mln_runtime::GibbsConfig;
-use mln_runtime::compiled::EnumDomain as _;
 use mln_runtime::syntax::{ParseOptions, parse_databases, parse_model};
 use std::fmt;
 

@@ -12,6 +12,18 @@
 //! those scenes (structure and weights, focused on `object`), and `mln!` compiles each into a
 //! typed module: [`table::Model`], [`kitchen::Model`], [`study::Model`] and [`all::Model`].
 //! Their learned text is [`table::SOURCE`] and so on.
+//!
+//! A class is a variant of the model's `Kind` enum, so a query for a class the model does not
+//! know is a compile error:
+//!
+//! ```
+//! let fork = models::table::Kind::Fork;
+//! assert_eq!(fork.to_string(), "Fork");
+//! ```
+//!
+//! ```compile_fail,E0599
+//! let spork = models::table::Kind::Spork; // no such class: error[E0599]
+//! ```
 
 pub mod classify;
 pub mod objects;

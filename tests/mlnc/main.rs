@@ -5,6 +5,7 @@
 //! one module per former file. Run one module with `cargo test --test mlnc MODULE::`.
 
 mod architecture;
+mod classify_cli;
 mod cli_check;
 mod common;
 mod eval_cli;
