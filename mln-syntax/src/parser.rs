@@ -622,7 +622,10 @@ impl<'t> LineParser<'t> {
                         );
                         parsed || numeric
                     }
-                    "inf" | "Infinity" => next.is_some() && next != Some(&Tok::LParen),
+                    // `nan P(x)`: a weight, refused as one (not an atom missing its `(`).
+                    "inf" | "Infinity" | "nan" | "NaN" | "NAN" => {
+                        next.is_some() && next != Some(&Tok::LParen)
+                    }
                     _ => false,
                 }
             }
@@ -642,6 +645,23 @@ impl<'t> LineParser<'t> {
         Ok(WeightSyntax::Value(value))
     }
 
+    /// `value`, or an error at `span` when it is infinite although `operands` are finite: a
+    /// weight that overflows (`1e400`, `exp(1000)`, `1e300 * 1e300`) would silently make the
+    /// formula hard, which is written with a trailing `.` (or an explicit `inf`) instead.
+    fn finite(&self, value: f64, operands: &[f64], span: Span, what: &str) -> PResult<f64> {
+        if value.is_infinite() && operands.iter().all(|v| v.is_finite()) {
+            return Err(PError {
+                span,
+                message: format!(
+                    "the weight {what} overflows to infinity (the largest number is about \
+                     1.8e308); a hard formula is written without a weight and with a \
+                     trailing `.`"
+                ),
+            });
+        }
+        Ok(value)
+    }
+
     fn weight_expr(&mut self) -> PResult<f64> {
         self.enter()?;
         let mut value = self.weight_term()?;
@@ -657,10 +677,13 @@ impl<'t> LineParser<'t> {
             if !operand_follows {
                 break;
             }
+            let span = self.here();
             if self.eat(&Tok::Plus) {
-                value += self.weight_term()?;
+                let b = self.weight_term()?;
+                value = self.finite(value + b, &[value, b], span, "sum")?;
             } else if self.eat(&Tok::Minus) {
-                value -= self.weight_term()?;
+                let b = self.weight_term()?;
+                value = self.finite(value - b, &[value, b], span, "difference")?;
             } else {
                 break;
             }
@@ -672,8 +695,10 @@ impl<'t> LineParser<'t> {
     fn weight_term(&mut self) -> PResult<f64> {
         let mut value = self.weight_unary()?;
         loop {
-            if self.eat(&Tok::Star) {
-                value *= self.weight_unary()?;
+            if self.peek() == Some(&Tok::Star) {
+                let span = self.bump().span;
+                let b = self.weight_unary()?;
+                value = self.finite(value * b, &[value, b], span, "product")?;
             } else if self.peek() == Some(&Tok::Slash) {
                 let span = self.bump().span;
                 let divisor = self.weight_unary()?;
@@ -683,7 +708,7 @@ impl<'t> LineParser<'t> {
                         message: "division by zero in the weight".into(),
                     });
                 }
-                value /= divisor;
+                value = self.finite(value / divisor, &[value, divisor], span, "quotient")?;
             } else {
                 break;
             }
@@ -710,7 +735,7 @@ impl<'t> LineParser<'t> {
                 match text.parse::<f64>() {
                     Ok(v) => {
                         self.bump();
-                        Ok(v)
+                        self.finite(v, &[], span, &format!("`{text}`"))
                     }
                     Err(_) => Err(PError {
                         span,
@@ -731,6 +756,10 @@ impl<'t> LineParser<'t> {
                         self.bump();
                         Ok(f64::INFINITY)
                     }
+                    "nan" | "NaN" | "NAN" => Err(PError {
+                        span,
+                        message: format!("weight {name} is not a number"),
+                    }),
                     "float" => {
                         self.bump();
                         self.expect(&Tok::LParen, "`(` after `float`")?;
@@ -752,7 +781,7 @@ impl<'t> LineParser<'t> {
                         let arg = self.weight_expr()?;
                         self.expect(&Tok::RParen, "`)`")?;
                         match name {
-                            "exp" => Ok(arg.exp()),
+                            "exp" => self.finite(arg.exp(), &[arg], span, &format!("exp({arg})")),
                             _ if arg < 0.0 => Err(PError {
                                 span,
                                 message: format!("`{name}` of a negative number ({arg})"),

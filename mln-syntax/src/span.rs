@@ -34,11 +34,25 @@ pub struct SourceFile {
 }
 
 impl SourceFile {
-    /// A source file from a path (for messages) and its text.
+    /// A source file from a path (for messages) and its text. A carriage return that is not
+    /// followed by a line feed (classic Mac line ends) becomes a line feed, so every reader of
+    /// the text sees `\n`, `\r\n` and `\r` alike as line ends; byte offsets are unchanged.
     pub fn new(path: impl Into<String>, text: impl Into<Arc<str>>) -> Self {
+        let text: Arc<str> = text.into();
+        let bytes = text.as_bytes();
+        let lone_cr = |i: usize| bytes[i] == b'\r' && bytes.get(i + 1) != Some(&b'\n');
+        let text = if (0..bytes.len()).any(lone_cr) {
+            let fixed: String = text
+                .char_indices()
+                .map(|(i, c)| if c == '\r' && lone_cr(i) { '\n' } else { c })
+                .collect();
+            fixed.into()
+        } else {
+            text
+        };
         SourceFile {
             path: path.into(),
-            text: text.into(),
+            text,
         }
     }
 

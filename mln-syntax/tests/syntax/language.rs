@@ -109,7 +109,7 @@ fn weights_numbers_exponents_infinities_and_expressions() {
     let m = parse(
         "P(t)\n1e-3 P(x)\n-2.5E+2 P(x)\ninf P(x)\n-inf P(x)\nlog(0.9) P(x)\nlogx(0) P(x)\n\
          log(0.9/0.1) P(x)\n-float('inf') P(x)\n.5 P(x)\n2*3-1 P(x)\n+inf (P(x))\n\
-         2.1e3093 (P(x) ^ P(y)) => P(z)\n",
+         +inf (P(x) ^ P(y)) => P(z)\n",
     );
     let w: Vec<f64> = m.formulas.iter().map(|f| f.weight.value()).collect();
     assert_eq!(w[0], 1e-3);
@@ -123,9 +123,58 @@ fn weights_numbers_exponents_infinities_and_expressions() {
     assert_eq!(w[8], 0.5);
     assert_eq!(w[9], 5.0);
     assert_eq!(w[10], f64::INFINITY);
-    // Found by fuzzing: an overflowing weight prints as `+inf` before a parenthesis.
+    // Found by fuzzing: an infinite weight prints as `+inf` before a parenthesis.
     assert_eq!(w[11], f64::INFINITY);
     round_trip(&m);
+}
+
+#[test]
+fn error_weight_nan_or_overflowing() {
+    // `nan` is a weight that is not a number, not an atom missing its `(`.
+    assert_error("P(t)\nnan P(x)\n", 2, 1, "weight nan is not a number");
+    assert_error("P(t)\n-NaN P(x)\n", 2, 2, "weight NaN is not a number");
+    assert_error("P(t)\ninf - inf P(x)\n", 2, 1, "not a number (NaN)");
+    // A finite weight that overflows would silently make the formula hard.
+    for (text, column, what) in [
+        ("1e400 P(x)", 1, "`1e400`"),
+        ("2.1e3093 (P(x) ^ P(y)) => P(z)", 1, "`2.1e3093`"),
+        ("1e300 * 1e300 P(x)", 7, "product"),
+        ("1e308 + 1e308 P(x)", 7, "sum"),
+        ("1 / 1e-320 P(x)", 3, "quotient"),
+        ("exp(1000) P(x)", 1, "exp(1000)"),
+    ] {
+        let model = format!("P(t)\n{text}\n");
+        assert_error(&model, 2, column, &format!("the weight {what} overflows"));
+        assert!(error(&model).contains("trailing `.`"), "{}", error(&model));
+    }
+    // Explicit infinities stay what they say.
+    let m = parse("P(t)\ninf P(x)\n1e308 P(x)\nlogx(0) * 2 P(x)\n");
+    assert_eq!(m.formulas[0].weight.value(), f64::INFINITY);
+    assert_eq!(m.formulas[1].weight.value(), 1e308);
+    assert_eq!(m.formulas[2].weight.value(), f64::NEG_INFINITY);
+}
+
+#[test]
+fn carriage_returns_end_lines() {
+    // Classic Mac (`\r`), Windows (`\r\n`) and Unix line ends, mixed: three formulas.
+    let m = parse("t = {A, B}\rP(t)\r\nQ(t)\n1 P(x) => Q(x)\r2 Q(x)\r");
+    assert_eq!(m.formulas.len(), 2);
+    assert_eq!(m.formulas[1].weight.value(), 2.0);
+    // Errors count `\r` as a line end and quote the right line.
+    let e = mln_syntax::parse_model(
+        "t = {A}\rP(t)\r1 P(x) => Z(x)\r",
+        "test.mln",
+        &ParseOptions::default(),
+    )
+    .unwrap_err();
+    let d = &e.diagnostics[0];
+    assert_eq!(d.line, 3, "{e}");
+    assert!(e.to_string().contains("3 | 1 P(x) => Z(x)\n"), "{e}");
+    // The same in evidence.
+    let db = mln_syntax::parse_databases(&m, "P(A)\rQ(C)\r", "e.db").unwrap_err();
+    assert!(db.to_string().contains("e.db:2:3"), "{db}");
+    let worlds = mln_syntax::parse_databases(&m, "P(A)\r!Q(B)\r\nQ(A)\r", "e.db").unwrap();
+    assert_eq!(worlds[0].true_atoms.len() + worlds[0].false_atoms.len(), 3);
 }
 
 #[test]
