@@ -68,11 +68,17 @@ pub fn rewrite(
 }
 
 /// Whether `s` is a value rather than a flag although it starts with `-`: a negative number
-/// or a list starting with one (`-5`, `-0.5`, `-525,525,...`).
+/// or a list starting with one (`-5`, `-0.5`, `-525,525,...`), or a negative infinity or NaN
+/// as Rust spells them (`-inf`, `-infinity`, `-nan`: the option then says what is wrong).
 fn is_negative_value(s: &str) -> bool {
-    s.strip_prefix('-')
-        .and_then(|r| r.chars().next())
+    let Some(rest) = s.strip_prefix('-') else {
+        return false;
+    };
+    let word = rest.split(',').next().unwrap_or("").to_ascii_lowercase();
+    rest.chars()
+        .next()
         .is_some_and(|c| c.is_ascii_digit() || c == '.')
+        || matches!(word.as_str(), "inf" | "infinity" | "nan")
 }
 
 /// The long option `--name` of `cmd`, if it exists and takes a value.
@@ -241,6 +247,14 @@ mod tests {
             run(&["mlnc", "infer", "--samples", "-0.5,1"]).unwrap(),
             ["mlnc", "infer", "--samples=-0.5,1"]
         );
+        for v in ["-inf", "-Infinity", "-nan"] {
+            assert_eq!(
+                run(&["mlnc", "infer", "-maxSteps", v]).unwrap(),
+                ["mlnc", "infer", &format!("--samples={v}")]
+            );
+        }
+        // A flag that merely starts like one stays a flag.
+        assert!(run(&["mlnc", "infer", "-maxSteps", "-info"]).is_err());
         // A flag's own value is left alone; `--` ends the rewriting.
         assert_eq!(
             run(&["mlnc", "infer", "-q", "-5", "--", "-fooBar"]).unwrap(),

@@ -80,6 +80,10 @@ fn learnwts_refuses_a_prior_that_is_not_a_number() {
     for (flag, v) in [
         ("-priorMean", "nan"),
         ("-priorMean", "inf"),
+        // Negative infinities and NaNs after a single-dash flag are values, judged as such.
+        ("-priorMean", "-inf"),
+        ("-priorMean", "-NaN"),
+        ("-priorStdDev", "-infinity"),
         ("--prior-mean=-inf", ""),
         ("-priorStdDev", "nan"),
         ("-priorStdDev", "0"),
