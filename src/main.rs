@@ -50,11 +50,11 @@ fn main() -> ExitCode {
     let mut command = Cli::command();
     command.build();
     let rewritten = cmd::alchemy_args::rewrite(std::env::args_os(), &command, ALCHEMY_SPELLINGS)
-        .unwrap_or_else(|e| e.exit());
+        .unwrap_or_else(|e| cmd::report::exit_with_clap(e));
     let cli = command
         .try_get_matches_from_mut(&rewritten.args)
         .and_then(|m| Cli::from_arg_matches(&m))
-        .unwrap_or_else(|e| rewritten.as_typed(e).exit());
+        .unwrap_or_else(|e| cmd::report::exit_with_clap(rewritten.as_typed(e)));
     let Some(command_given) = cli.command else {
         return cmd::classify::main_job();
     };
@@ -91,8 +91,5 @@ fn help(command: &mut clap::Command, name: Option<&str>) -> ExitCode {
             }
         },
     };
-    match target.print_long_help() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => cmd::report::error(&format!("cannot write the help: {e}").into()),
-    }
+    cmd::report::finish(cmd::report::help(target.render_long_help()))
 }

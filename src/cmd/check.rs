@@ -74,7 +74,7 @@ pub fn run(args: &CheckArgs) -> ExitCode {
     if failed {
         ExitCode::FAILURE
     } else {
-        ExitCode::SUCCESS
+        report::success()
     }
 }
 

@@ -302,11 +302,11 @@ fn run_inner(args: &InferArgs) -> report::Result<()> {
             }
         }
         if let Some(rhat) = r.rhat.filter(|&x| x > mln_runtime::infer::RHAT_WARNING) {
-            eprintln!(
-                "warning: world {}: the chains disagree at the end (largest R-hat {rhat:.3} > {}): the marginals may be off; try more --samples or --chains",
+            report::warning(format_args!(
+                "world {}: the chains disagree at the end (largest R-hat {rhat:.3} > {}): the marginals may be off; try more --samples or --chains",
                 w + 1,
                 mln_runtime::infer::RHAT_WARNING
-            );
+            ));
         }
         if args.verbose {
             let net = &r.grounding.network;

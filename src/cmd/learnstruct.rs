@@ -270,7 +270,7 @@ fn learn(args: &LearnstructArgs) -> report::Result<()> {
     let text = mln_syntax::print_model(&result.model);
     super::output::write_atomic(&args.output, text.as_bytes())
         .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
-    report::line(format_args!(
+    report::summary(format_args!(
         "learned {} clause(s), {} weighted formula(s) from {} world(s) in {:.2} s \
          ({} candidates scored); score {:.4}{}; wrote {}",
         result.clauses.len(),
@@ -285,8 +285,7 @@ fn learn(args: &LearnstructArgs) -> report::Result<()> {
             ""
         },
         args.output.display()
-    ));
-    Ok(())
+    ))
 }
 
 #[cfg(test)]

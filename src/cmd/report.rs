@@ -9,6 +9,47 @@
 use std::fmt;
 use std::io::Write;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Whether standard output / standard error were closed when `mlnc` was started. Rust's
+/// runtime puts `/dev/null` in place of a closed standard stream before `main` (so that no
+/// file opened later takes descriptor 1 or 2), and writing there then succeeds: a closed
+/// stream is only seen by [`record_closed_streams`], which runs before the runtime.
+static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
+static STDERR_CLOSED: AtomicBool = AtomicBool::new(false);
+
+/// Records which of descriptors 1 and 2 are closed, before Rust's runtime replaces them.
+extern "C" fn record_closed_streams() {
+    // SAFETY: `fcntl(F_GETFD)` only asks whether a descriptor is open.
+    let closed = |fd| unsafe { libc::fcntl(fd, libc::F_GETFD) } == -1;
+    STDOUT_CLOSED.store(closed(1), Ordering::Relaxed);
+    STDERR_CLOSED.store(closed(2), Ordering::Relaxed);
+}
+
+// Run by the C runtime's initialisers, before `main` and so before Rust's own set-up.
+#[cfg(target_os = "linux")]
+#[used]
+#[unsafe(link_section = ".init_array")]
+static RECORD_CLOSED_STREAMS: extern "C" fn() = record_closed_streams;
+
+/// Whether standard output was closed when `mlnc` started.
+pub fn stdout_closed() -> bool {
+    STDOUT_CLOSED.load(Ordering::Relaxed)
+}
+
+fn stderr_closed() -> std::io::Result<()> {
+    if STDERR_CLOSED.load(Ordering::Relaxed) {
+        return Err(std::io::Error::from_raw_os_error(libc::EBADF));
+    }
+    Ok(())
+}
+
+fn stdout_open() -> std::io::Result<()> {
+    if stdout_closed() {
+        return Err(std::io::Error::from_raw_os_error(libc::EBADF));
+    }
+    Ok(())
+}
 
 /// A failure of a subcommand, as the user will read it.
 #[derive(Debug)]
@@ -50,9 +91,30 @@ impl From<&str> for Error {
 /// What a subcommand returns: `Ok` or the error to print.
 pub type Result<T> = std::result::Result<T, Error>;
 
-/// Prints `text` and a newline on standard error, ignoring a closed or full stream.
+/// Set when a line could not be written to standard error: the command then does not exit 0
+/// ([`success`]), so that a warning lost to a full or closed stream is not silent.
+static STDERR_LOST: AtomicBool = AtomicBool::new(false);
+
+/// Prints `text` and a newline on standard error. A closed or full stream is no reason to
+/// stop, but the command's exit status will not be success ([`success`]).
 pub fn line(text: impl fmt::Display) {
-    let _ = writeln!(std::io::stderr().lock(), "{text}");
+    let mut err = std::io::stderr().lock();
+    let written = stderr_closed()
+        .and_then(|()| writeln!(err, "{text}"))
+        .and_then(|()| err.flush());
+    if written.is_err() {
+        STDERR_LOST.store(true, Ordering::Relaxed);
+    }
+}
+
+/// The exit status of a command that succeeded: success, unless something it had to say on
+/// standard error was lost.
+pub fn success() -> ExitCode {
+    if STDERR_LOST.load(Ordering::Relaxed) {
+        ExitCode::FAILURE
+    } else {
+        ExitCode::SUCCESS
+    }
 }
 
 /// Prints a command's closing summary on standard error. Unlike [`line()`], a summary that
@@ -60,7 +122,8 @@ pub fn line(text: impl fmt::Display) {
 /// report lost (the output files are written by then, and the status says the rest failed).
 pub fn summary(text: impl fmt::Display) -> Result<()> {
     let mut err = std::io::stderr().lock();
-    writeln!(err, "{text}")
+    stderr_closed()
+        .and_then(|()| writeln!(err, "{text}"))
         .and_then(|()| err.flush())
         .map_err(|e| Error::Plain(format!("cannot write the summary to standard error: {e}")))
 }
@@ -79,7 +142,7 @@ pub fn error(e: &Error) -> ExitCode {
 /// The exit status of a subcommand's result, printing the error if there is one.
 pub fn finish(result: Result<()>) -> ExitCode {
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => success(),
         Err(e) => error(&e),
     }
 }
@@ -87,9 +150,43 @@ pub fn finish(result: Result<()>) -> ExitCode {
 /// Writes `text` to standard output; a closed or full stdout is an error, not a panic.
 pub fn stdout(text: &str) -> Result<()> {
     let mut out = std::io::stdout().lock();
-    out.write_all(text.as_bytes())
+    stdout_open()
+        .and_then(|()| out.write_all(text.as_bytes()))
         .and_then(|()| out.flush())
         .map_err(|e| Error::Plain(format!("cannot write to standard output: {e}")))
+}
+
+/// Prints what clap has to say (help, version, a usage error) and exits with clap's status,
+/// or with status 1 and an error when it cannot be written (a full or closed stream): clap's
+/// own `exit` ignores that and would exit 0 with the help lost.
+pub fn exit_with_clap(e: clap::Error) -> ! {
+    let to_stderr = e.use_stderr();
+    let printed = if to_stderr {
+        stderr_closed()
+            .and_then(|()| e.print())
+            .and_then(|()| std::io::stderr().flush())
+    } else {
+        stdout_open()
+            .and_then(|()| e.print())
+            .and_then(|()| std::io::stdout().flush())
+    };
+    match printed {
+        Ok(()) => std::process::exit(e.exit_code()),
+        Err(io) => {
+            let what = if to_stderr {
+                "standard error"
+            } else {
+                "standard output"
+            };
+            line(format_args!("error: cannot write to {what}: {io}"));
+            std::process::exit(if to_stderr { e.exit_code() } else { 1 });
+        }
+    }
+}
+
+/// Writes `help` (clap's help text) to standard output like [`stdout`].
+pub fn help(help: impl fmt::Display) -> Result<()> {
+    stdout(&help.to_string())
 }
 
 /// The candidate nearest to `name` by edit distance (case differences count half), if it is

@@ -153,3 +153,35 @@ fn a_full_standard_output_is_an_error_not_a_panic() {
     assert_eq!(r.code, Some(1), "{r}");
     common::assert_error(&r, "cannot write to standard output");
 }
+
+#[test]
+fn invalid_utf8_and_carriage_returns_are_located() {
+    let dir = TempDir::new("check-bytes");
+    let m = dir.write("m.mln", b"t = {A, B}\nP(t)\n1 P(x) // caf\xe9\n".as_slice());
+    let r = mlnc([OsStr::new("check"), m.as_ref()]);
+    common::assert_error(
+        &r,
+        &format!(
+            "{}: cannot read: not UTF-8 text: byte 29 (line 3)",
+            m.display()
+        ),
+    );
+    let good = dir.write("g.mln", "t = {A, B}\nP(t)\n1 P(x)\n");
+    let db = dir.write("e.db", b"P(A)\r\nP(\xff)\n".as_slice());
+    let r = mlnc([OsStr::new("check"), good.as_ref(), db.as_ref()]);
+    common::assert_error(
+        &r,
+        &format!(
+            "{}: cannot read: not UTF-8 text: byte 8 (line 2)",
+            db.display()
+        ),
+    );
+    // Classic Mac line ends: three lines, not one comment; the error is on line 3.
+    let cr = dir.write("cr.mln", "t = {A, B}\rP(t)\r1 P(x) => Q(x)\r");
+    let r = mlnc([OsStr::new("check"), cr.as_ref()]);
+    common::assert_error(&r, &format!("{}:3:", cr.display()));
+    assert!(r.stderr.contains("3 | 1 P(x) => Q(x)\n"), "{r}");
+    let cr = dir.write("ok.mln", "t = {A, B}\rP(t)\r1 P(x)\r");
+    let r = mlnc([OsStr::new("check"), cr.as_ref()]);
+    assert!(r.ok() && r.stdout.contains("formulas: 1 (1 soft"), "{r}");
+}

@@ -16,3 +16,4 @@ mod mln_examples;
 mod options_cli;
 mod output_atomic;
 mod perceive_cli;
+mod streams_cli;
