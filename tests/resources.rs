@@ -197,3 +197,100 @@ fn big_png_header(w: u32, h: u32) -> Vec<u8> {
     chunk(b"IEND", &[]);
     out
 }
+
+/// `EXIST`/`FORALL` expansion and learning's counting are bounded like grounding: a quantifier
+/// over 1,000^3 bindings, one over 2^60, and a learner's 1,000^5 groundings are refused at
+/// once, naming the formula and its place, instead of allocating gigabytes or running for
+/// minutes.
+#[test]
+fn quantifiers_and_learning_are_refused_before_they_are_built() {
+    let dir = TempDir::new("resources-quantifiers");
+    let consts: Vec<String> = (0..1000).map(|i| format!("C{i}")).collect();
+    let d = format!("d = {{{}}}\ns(d)\nr(d,d)\n", consts.join(","));
+    let ex1 = dir.write(
+        "ex1.mln",
+        format!("{d}1.0 s(a) => EXIST b,c,e r(a,b) ^ r(b,c) ^ r(c,e)\n"),
+    );
+    let xs: Vec<String> = (0..60).map(|i| format!("x{i}")).collect();
+    let rs: Vec<String> = xs.iter().map(|x| format!("R({x})")).collect();
+    let ex2 = dir.write(
+        "ex2.mln",
+        format!(
+            "t = {{A,B}}\nS(t)\nR(t)\n1 S(y) => EXIST {} ({})\n",
+            xs.join(","),
+            rs.join(" ^ ")
+        ),
+    );
+    let chain = dir.write(
+        "chain.mln",
+        format!("{d}r(a,b) ^ r(b,c) ^ r(c,e) ^ r(e,f) => s(a)\n"),
+    );
+    let db = dir.write("t.db", "r(C1,C2)\ns(C1)\n");
+    let path = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let (ex1, ex2, chain, db) = (path(&ex1), path(&ex2), path(&chain), path(&db));
+    let out = path(&dir.path("out.mln"));
+
+    let m = measure(&["infer", "-i", &ex1, "-q", "s"], &[]);
+    refused(&m, "(at ", 80, "EXIST over 1000^3 bindings");
+    assert!(
+        m.stderr
+            .contains("ex1.mln:4:1)`: expanding its quantifiers (EXIST b,c,e)")
+            && m.stderr.contains(
+                "3000000001 ground atom(s) per grounding, 3000000001000 over its 1000 grounding(s)"
+            ),
+        "{}",
+        m.stderr
+    );
+    let m = measure(&["infer", "-i", &ex2, "-q", "S"], &[]);
+    refused(
+        &m,
+        "ex2.mln:4:1)`: expanding its quantifiers (EXIST x0,x1,",
+        80,
+        "EXIST over 2^60",
+    );
+    assert!(
+        m.stderr
+            .contains("69175290276410818561 ground atom(s) per grounding"),
+        "{}",
+        m.stderr
+    );
+    // learnwts: the same guard and option name as infer.
+    for model in [&chain, &ex1] {
+        let m = measure(&["learnwts", "-i", model, "-t", &db, "-o", &out], &[]);
+        refused(
+            &m,
+            "more than the limit of 20000000; raise it with --max-ground-clauses",
+            80,
+            "learnwts",
+        );
+        assert!(m.stderr.contains(".mln:4:1)"), "{}", m.stderr);
+    }
+    let m = measure(&["learnwts", "-i", &chain, "-t", &db, "-o", &out], &[]);
+    assert!(
+        m.stderr
+            .contains("has 1000000000000000 groundings to count"),
+        "{}",
+        m.stderr
+    );
+    let m = measure(
+        &[
+            "learnwts",
+            "-i",
+            &chain,
+            "-t",
+            &db,
+            "-o",
+            &out,
+            "--max-ground-clauses",
+            "999999999999999",
+        ],
+        &[],
+    );
+    refused(
+        &m,
+        "more than the limit of 999999999999999",
+        80,
+        "learnwts, limit raised",
+    );
+    assert!(!std::path::Path::new(&out).exists());
+}

@@ -88,6 +88,28 @@ pub enum GroundError {
         /// The evidence atoms of the violated grounding, with their values (`!P(A)` if false).
         atoms: Vec<String>,
     },
+    /// Expanding a formula's `EXIST`/`FORALL` over the world's constants would build more
+    /// than the limit allows.
+    #[error(
+        "formula #{formula} `{text}`: expanding its quantifiers ({quantifiers}) over the domains gives {} ground atom(s) per grounding, {} over its {} grounding(s), more than the limit of {limit}; raise it with --max-ground-clauses, or give the quantified variables smaller domains",
+        big(*per_grounding), big(*total), big(*groundings)
+    )]
+    ExpansionTooLarge {
+        /// Index of the formula in the model.
+        formula: usize,
+        /// The formula as written and its location.
+        text: String,
+        /// The quantifiers, as `EXIST b,c,e`.
+        quantifiers: String,
+        /// Ground atoms one grounding expands into (saturating).
+        per_grounding: u128,
+        /// Groundings of the formula (an upper bound).
+        groundings: u128,
+        /// The product, saturating.
+        total: u128,
+        /// The limit.
+        limit: u64,
+    },
     /// A query names an unknown predicate or is malformed.
     #[error("bad query `{0}`: {1}")]
     BadQuery(String, String),
@@ -111,6 +133,102 @@ pub enum GroundError {
     /// The network could not be built.
     #[error(transparent)]
     Network(#[from] NetworkError),
+}
+
+/// `n` in digits, or `more than 2^127` where a count saturated.
+fn big(n: u128) -> String {
+    if n == u128::MAX {
+        "more than 2^127".to_string()
+    } else {
+        n.to_string()
+    }
+}
+
+/// Ground atoms that one grounding of `f` expands into: its atom and equality leaves, each
+/// `EXIST`/`FORALL` multiplying its body by the number of bindings of its variables (saturating).
+/// A formula without quantifiers counts its leaves.
+pub fn expansion_size(f: &Formula, def: &FormulaDef, sizes: &[usize]) -> u128 {
+    match f {
+        Formula::Atom(_) | Formula::Equal(..) => 1,
+        Formula::Not(x) => expansion_size(x, def, sizes),
+        Formula::And(xs) | Formula::Or(xs) => xs.iter().fold(0u128, |n, x| {
+            n.saturating_add(expansion_size(x, def, sizes))
+        }),
+        Formula::Implies(a, b) | Formula::Equiv(a, b) => {
+            expansion_size(a, def, sizes).saturating_add(expansion_size(b, def, sizes))
+        }
+        Formula::Exists(vars, body) | Formula::Forall(vars, body) => vars
+            .iter()
+            .map(|v| sizes[def.variables[v.index()].domain.index()] as u128)
+            .fold(expansion_size(body, def, sizes), u128::saturating_mul),
+    }
+}
+
+/// The quantifiers of `f` as written (`EXIST b,c,e; FORALL y`), shortened past 80
+/// characters; empty if it has none.
+pub fn quantifier_text(f: &Formula, def: &FormulaDef) -> String {
+    let mut qs = Vec::new();
+    quantifiers(f, def, &mut qs);
+    shorten(&qs.join("; "))
+}
+
+/// The quantifiers of `f` as written (`EXIST b,c,e`), for messages.
+fn quantifiers(f: &Formula, def: &FormulaDef, out: &mut Vec<String>) {
+    match f {
+        Formula::Atom(_) | Formula::Equal(..) => {}
+        Formula::Not(x) => quantifiers(x, def, out),
+        Formula::And(xs) | Formula::Or(xs) => xs.iter().for_each(|x| quantifiers(x, def, out)),
+        Formula::Implies(a, b) | Formula::Equiv(a, b) => {
+            quantifiers(a, def, out);
+            quantifiers(b, def, out);
+        }
+        Formula::Exists(vars, body) | Formula::Forall(vars, body) => {
+            let names: Vec<&str> = vars
+                .iter()
+                .map(|v| def.variables[v.index()].name.as_str())
+                .collect();
+            let q = if matches!(f, Formula::Exists(..)) {
+                "EXIST"
+            } else {
+                "FORALL"
+            };
+            out.push(format!("{q} {}", names.join(",")));
+            quantifiers(body, def, out);
+        }
+    }
+}
+
+/// A formula's text as written (shortened past 80 characters) and its place, `P(x) => Q(x)
+/// (at m.mln:4:1)`, or `formula #i` for a formula built in code.
+pub fn formula_text(model: &Model, formula: usize) -> String {
+    let def = &model.formulas[formula];
+    let Some(span) = def.span else {
+        return format!("formula {formula}");
+    };
+    let d = model.diagnostic(Some(span), "");
+    let snippet = model
+        .files
+        .get(span.file.0 as usize)
+        .and_then(|f| f.text.get(span.start as usize..span.end as usize))
+        .unwrap_or("")
+        .trim();
+    format!(
+        "{} (at {}:{}:{})",
+        shorten(snippet),
+        d.file,
+        d.line,
+        d.column
+    )
+}
+
+/// `text`, cut to 80 characters with `...` when longer (a formula of 100,000 conjuncts is
+/// not quoted whole).
+fn shorten(text: &str) -> String {
+    if text.chars().count() > 80 {
+        text.chars().take(77).chain("...".chars()).collect()
+    } else {
+        text.to_string()
+    }
 }
 
 /// Figures about one grounding.
@@ -374,7 +492,7 @@ pub fn ground(
     };
     g.load_evidence();
     g.make_templates(opts.semantics)?;
-    g.stats.estimate = g.estimate();
+    g.stats.estimate = g.estimate()?;
     if g.stats.estimate > g.limit {
         return Err(GroundError::TooLarge {
             estimate: g.stats.estimate,
@@ -701,31 +819,62 @@ impl<'a> Grounder<'a> {
         &self.model.formulas[self.templates[t].formula]
     }
 
-    /// Upper bound on the groundings of every template.
-    fn estimate(&self) -> u64 {
+    /// Upper bound on what grounding builds: per template, its groundings times the ground
+    /// atoms its quantifiers expand into (1 for a formula without quantifiers). A template
+    /// whose expansion alone passes the limit is an error naming it.
+    fn estimate(&self) -> Result<u64, GroundError> {
         let mut total: u128 = 0;
         for (t, tpl) in self.templates.iter().enumerate() {
             let def = self.def(t);
-            let size = |v: &VarId| self.sizes[def.variables[v.index()].domain.index()] as u128;
-            let full: u128 = tpl.vars.iter().map(size).product();
-            let best = tpl
-                .guards
-                .iter()
-                .map(|g| {
-                    let n = self.index[&g.predicate.0].atoms.len() as u128;
-                    let rest: u128 = tpl
+            let groundings = self.groundings(t);
+            let mut qs = Vec::new();
+            quantifiers(&tpl.body, def, &mut qs);
+            if qs.is_empty() {
+                total = total.saturating_add(groundings);
+                continue;
+            }
+            let per = expansion_size(&tpl.body, def, &self.sizes);
+            let all = per.saturating_mul(groundings);
+            if all > self.limit as u128 {
+                return Err(GroundError::ExpansionTooLarge {
+                    formula: tpl.formula,
+                    text: formula_text(self.model, tpl.formula),
+                    quantifiers: shorten(&qs.join("; ")),
+                    per_grounding: per,
+                    groundings,
+                    total: all,
+                    limit: self.limit,
+                });
+            }
+            total = total.saturating_add(all);
+        }
+        Ok(total.min(u64::MAX as u128) as u64)
+    }
+
+    /// Upper bound on the groundings of template `t` (through its best guard).
+    fn groundings(&self, t: usize) -> u128 {
+        let tpl = &self.templates[t];
+        let def = self.def(t);
+        let size = |v: &VarId| self.sizes[def.variables[v.index()].domain.index()] as u128;
+        let product =
+            |vs: &mut dyn Iterator<Item = &VarId>| vs.map(size).fold(1u128, u128::saturating_mul);
+        let full = product(&mut tpl.vars.iter());
+        let best = tpl
+            .guards
+            .iter()
+            .map(|g| {
+                let n = self.index[&g.predicate.0].atoms.len() as u128;
+                let rest = product(
+                    &mut tpl
                         .vars
                         .iter()
-                        .filter(|v| !g.args.contains(&Term::Var(**v)))
-                        .map(size)
-                        .product();
-                    n.saturating_mul(rest)
-                })
-                .min()
-                .unwrap_or(full);
-            total = total.saturating_add(best.min(full));
-        }
-        total.min(u64::MAX as u128) as u64
+                        .filter(|v| !g.args.contains(&Term::Var(**v))),
+                );
+                n.saturating_mul(rest)
+            })
+            .min()
+            .unwrap_or(full);
+        best.min(full)
     }
 
     /// Checks that every block of a closed-world `!` predicate that a formula uses has its one
@@ -799,21 +948,7 @@ impl<'a> Grounder<'a> {
 
     fn contradiction(&self, t: usize) -> GroundError {
         let tpl = &self.templates[t];
-        let def = self.def(t);
-        let text = match def.span {
-            Some(span) => {
-                let d = self.model.diagnostic(Some(span), "");
-                let snippet: String = self
-                    .model
-                    .files
-                    .get(span.file.0 as usize)
-                    .and_then(|f| f.text.get(span.start as usize..span.end as usize))
-                    .unwrap_or("")
-                    .to_string();
-                format!("{} (at {}:{}:{})", snippet.trim(), d.file, d.line, d.column)
-            }
-            None => format!("formula {}", tpl.formula),
-        };
+        let text = formula_text(self.model, tpl.formula);
         let atoms = self
             .trace
             .iter()

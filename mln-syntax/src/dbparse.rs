@@ -16,10 +16,33 @@ pub(crate) fn parse_databases(
     id: FileId,
     diags: &mut Diagnostics,
 ) -> Vec<Database> {
-    let tokens = tokenize(file, id, diags);
     let mut worlds = vec![Database::new(model)];
+    parse_into(model, file, id, diags, &mut worlds, true);
+    worlds
+}
+
+/// Parses one `.db` file into `worlds`, its atoms added to the last world (Alchemy's
+/// `-e a.db,b.db` reads several files into one world this way, each error in its own file).
+/// `---` starts a new world if `separators`, and is an error otherwise.
+pub(crate) fn parse_into(
+    model: &Model,
+    file: &SourceFile,
+    id: FileId,
+    diags: &mut Diagnostics,
+    worlds: &mut Vec<Database>,
+    separators: bool,
+) {
+    let tokens = tokenize(file, id, diags);
     for line in lines(&tokens) {
         if is_separator(line) {
+            if !separators {
+                diags.report(
+                    file,
+                    line[0].span,
+                    "a `---` world separator in evidence files merged into one world",
+                );
+                continue;
+            }
             worlds.push(Database::new(model));
             continue;
         }
@@ -31,7 +54,6 @@ pub(crate) fn parse_databases(
             diags.report(file, e.span, e.message);
         }
     }
-    worlds
 }
 
 fn is_separator(line: &[Token<'_>]) -> bool {
@@ -113,7 +135,7 @@ fn evidence_line(model: &Model, db: &mut Database, line: &[Token<'_>]) -> PResul
         span: atom_span,
         message: match e {
             EvidenceError::Contradiction => {
-                "this atom is given both true and false in this database".into()
+                "this atom is given both true and false in this world".into()
             }
             EvidenceError::BlockViolation => format!(
                 "a second true value for the `!` argument of `{name}`: exactly one value may be \

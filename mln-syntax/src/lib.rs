@@ -120,6 +120,28 @@ pub fn parse_databases(model: &Model, text: &str, path: &str) -> Result<Vec<Data
     diags.into_result(worlds)
 }
 
+/// Parses several `.db` texts, `(path, text)` each, as one world (Alchemy's `-e a.db,b.db`):
+/// the atoms of all of them together, so an atom given true in one and false in another is a
+/// contradiction, located in the file and line that gave it second. A `---` separator is an
+/// error here.
+pub fn parse_merged_database(model: &Model, files: &[(&str, &str)]) -> Result<Database, Error> {
+    let mut diags = error::Diagnostics::default();
+    let mut worlds = vec![Database::new(model)];
+    for (i, (path, text)) in files.iter().enumerate() {
+        let file = SourceFile::new(*path, *text);
+        dbparse::parse_into(
+            model,
+            &file,
+            FileId(i as u32),
+            &mut diags,
+            &mut worlds,
+            false,
+        );
+    }
+    let world = worlds.pop().expect("one world");
+    diags.into_result(world)
+}
+
 /// The clausal form of every formula of `model`, weights attached per `semantics`. Fails with
 /// a located error for a formula needing more than [`clause::MAX_CLAUSES_PER_FORMULA`] clauses
 /// or [`clause::MAX_NNF_NODES`] nodes (nested `<=>` grow exponentially).

@@ -59,13 +59,30 @@ pub fn run(args: &CheckArgs) -> ExitCode {
             failed = true;
         }
     }
+    let mut one_world_each = true;
+    let mut worlds = Vec::new();
     for path in &args.evidence {
         match mln_syntax::load_databases(&model, path) {
-            Ok(worlds) => database_summary(&mut out, &model, &path.display().to_string(), &worlds),
+            Ok(w) => {
+                one_world_each &= w.len() == 1;
+                database_summary(&mut out, &model, &path.display().to_string(), &w);
+                worlds.extend(w);
+            }
             Err(e) => {
                 report::error(&e.into());
                 failed = true;
             }
+        }
+    }
+    warn_expansions(&model, &worlds);
+    // `infer -e a.db,b.db` reads one-world files as one world: check them together too.
+    if args.evidence.len() > 1 && one_world_each && !failed {
+        if let Err(e) = super::infer::merged_evidence(&model, &args.evidence) {
+            report::line(
+                "note: the evidence files together, as `infer -e` merges them into one world:",
+            );
+            report::error(&e);
+            failed = true;
         }
     }
     if let Err(e) = report::stdout(&out) {
@@ -75,6 +92,56 @@ pub fn run(args: &CheckArgs) -> ExitCode {
         ExitCode::FAILURE
     } else {
         report::success()
+    }
+}
+
+/// Warns about each formula whose `EXIST`/`FORALL`, expanded over the domains (the model's,
+/// or the largest evidence world's), would pass `infer`'s default grounding limit: `infer`
+/// and `learnwts` would refuse it.
+fn warn_expansions(model: &Model, worlds: &[Database]) {
+    let sizes: Vec<usize> = (0..model.domains().len())
+        .map(|d| {
+            worlds
+                .iter()
+                .map(|w| w.domains[d].len())
+                .chain([model.domains()[d].len()])
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    let limit = mln_runtime::ground::DEFAULT_MAX_GROUND_CLAUSES;
+    for (i, def) in model.formulas.iter().enumerate() {
+        let quantifiers = mln_runtime::ground::quantifier_text(&def.formula, def);
+        if quantifiers.is_empty() {
+            continue;
+        }
+        let per = mln_runtime::ground::expansion_size(&def.formula, def, &sizes);
+        let groundings = def
+            .free_variables()
+            .iter()
+            .map(|v| sizes[def.variables[v.index()].domain.index()] as u128)
+            .fold(1u128, u128::saturating_mul);
+        let total = per.saturating_mul(groundings);
+        if total <= limit as u128 {
+            continue;
+        }
+        let shown = |n: u128| match n {
+            u128::MAX => "more than 2^127".to_string(),
+            n => n.to_string(),
+        };
+        let d = model.diagnostic(
+            def.span,
+            format!(
+                "formula #{i}: expanding {quantifiers} over the domains gives {} ground atom(s) \
+                 per grounding, {} over its {} grounding(s): more than the default \
+                 --max-ground-clauses ({limit}), so `infer` and `learnwts` will refuse it",
+                shown(per),
+                shown(total),
+                shown(groundings)
+            ),
+        );
+        let rendered = d.to_string();
+        report::line(rendered.replacen("error: ", "warning: ", 1));
     }
 }
 

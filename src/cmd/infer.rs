@@ -368,19 +368,23 @@ fn load_worlds(model: &Model, files: &[PathBuf]) -> report::Result<Vec<Database>
     if files.len() == 1 || per_file.iter().any(|w| w.len() > 1) {
         return Ok(per_file.into_iter().flatten().collect());
     }
-    let mut text = String::new();
+    Ok(vec![merged_evidence(model, files)?])
+}
+
+/// The evidence of several one-world files as one world, each error located in its own file
+/// (an atom given true in one file and false in another, at the second).
+pub(super) fn merged_evidence(model: &Model, files: &[PathBuf]) -> report::Result<Database> {
+    let mut texts = Vec::new();
     for f in files {
         let t =
             mln_syntax::read_input(f).map_err(|e| format!("cannot read {}: {e}", f.display()))?;
-        text.push_str(&t);
-        text.push('\n');
+        texts.push((f.display().to_string(), t));
     }
-    let name = files
+    let refs: Vec<(&str, &str)> = texts
         .iter()
-        .map(|f| f.display().to_string())
-        .collect::<Vec<_>>()
-        .join(",");
-    Ok(mln_syntax::parse_databases(model, &text, &name)?)
+        .map(|(p, t)| (p.as_str(), t.as_str()))
+        .collect();
+    Ok(mln_syntax::parse_merged_database(model, &refs)?)
 }
 
 /// A progress bar on standard error that appears only on a terminal and only once a run has

@@ -98,6 +98,10 @@ pub struct LearnwtsArgs {
     /// Most L-BFGS iterations [-maxIter].
     #[arg(long = "max-iter", value_name = "N", default_value_t = 1000)]
     pub max_iter: usize,
+    /// Stop before counting when the formulas have more groundings over the training worlds
+    /// than this (each weighted by what its `EXIST`/`FORALL` expand into), as `infer` does.
+    #[arg(long = "max-ground-clauses", default_value_t = mln_runtime::ground::DEFAULT_MAX_GROUND_CLAUSES)]
+    pub max_ground_clauses: u64,
     /// Leave out formulas whose learned weight is 0.
     #[arg(long = "drop-zero")]
     pub drop_zero: bool,
@@ -160,6 +164,7 @@ fn config(args: &LearnwtsArgs, linked: bool) -> report::Result<LearnConfig> {
         method,
         query: args.non_evidence.clone(),
         prior,
+        max_ground_clauses: args.max_ground_clauses,
         ..LearnConfig::default()
     };
     cfg.lbfgs.max_iterations = args.max_iter;

@@ -9,6 +9,7 @@ mod classify_cli;
 mod cli_check;
 mod common;
 mod eval_cli;
+mod hostile_cli;
 mod infer_cli;
 mod learnstruct_cli;
 mod learnwts_cli;

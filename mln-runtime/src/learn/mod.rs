@@ -121,6 +121,10 @@ pub struct LearnConfig {
     /// Most joint states of one component of linked query variables for which
     /// [`Method::Cll`] enumerates the exact conditional likelihood.
     pub max_component_states: u64,
+    /// Most groundings to count, over every formula and training world (each grounding
+    /// weighted by the ground atoms its `EXIST`/`FORALL` expand into), checked before any is
+    /// counted: the same guard as inference's `--max-ground-clauses`.
+    pub max_ground_clauses: u64,
 }
 
 /// Default of [`LearnConfig::max_component_states`]: two 20-value blocks (400 states) and
@@ -136,6 +140,7 @@ impl Default for LearnConfig {
             lbfgs: LbfgsConfig::default(),
             sampled: SampledConfig::default(),
             max_component_states: MAX_COMPONENT_STATES,
+            max_ground_clauses: crate::ground::DEFAULT_MAX_GROUND_CLAUSES,
         }
     }
 }
@@ -417,10 +422,80 @@ impl Learner {
             linked: 0,
             exact: None,
         };
+        // The whole model's size first, so that a model too large is refused at once.
+        let mut total = 0u128;
+        for (i, def) in expanded.formulas.iter().enumerate() {
+            let size = learner.grounding_size(def);
+            learner.check_size(def, i, size)?;
+            total = total.saturating_add(size);
+        }
+        if total > learner.cfg.max_ground_clauses as u128 {
+            return Err(LearnError::TooLarge(format!(
+                "the {} formula(s) have about {total} groundings over the {} training world(s), \
+                 more than the limit of {}; raise it with --max-ground-clauses",
+                expanded.formulas.len(),
+                learner.worlds.len(),
+                learner.cfg.max_ground_clauses
+            )));
+        }
         for def in expanded.formulas {
             learner.add_formula(def)?;
         }
         Ok(learner)
+    }
+
+    /// The groundings of `def` over every training world, each weighted by the ground atoms
+    /// its quantifiers expand into (saturating): what counting it costs.
+    fn grounding_size(&self, def: &FormulaDef) -> u128 {
+        let free = def.free_variables();
+        let quantified = def.variables.iter().any(|v| v.quantified);
+        self.worlds
+            .iter()
+            .map(|ws| {
+                let sizes = &ws.world.sizes;
+                let n = free
+                    .iter()
+                    .map(|v| sizes[def.variables[v.index()].domain.index()] as u128)
+                    .fold(1u128, u128::saturating_mul);
+                let per = if quantified {
+                    crate::ground::expansion_size(&def.formula, def, sizes)
+                } else {
+                    1
+                };
+                n.saturating_mul(per)
+            })
+            .fold(0u128, u128::saturating_add)
+    }
+
+    /// An error naming formula `def` (number `index`) if its `size` passes the limit.
+    fn check_size(&self, def: &FormulaDef, index: usize, size: u128) -> Result<(), LearnError> {
+        let limit = self.cfg.max_ground_clauses;
+        if size <= limit as u128 {
+            return Ok(());
+        }
+        let size = if size == u128::MAX {
+            "more than 2^127".to_string()
+        } else {
+            size.to_string()
+        };
+        let place = def
+            .span
+            .map(|sp| self.declared.diagnostic(Some(sp), ""))
+            .filter(|d| !d.file.is_empty())
+            .map(|d| format!(" (at {}:{}:{})", d.file, d.line, d.column))
+            .unwrap_or_default();
+        let what = self.describe(def, index);
+        let what: String = if what.chars().count() > 100 {
+            what.chars().take(97).chain("...".chars()).collect()
+        } else {
+            what
+        };
+        Err(LearnError::TooLarge(format!(
+            "{what}{place} has {size} groundings to count over the {} training world(s) \
+             (expanding its EXIST/FORALL, if any), more than the limit of {limit}; raise it with \
+             --max-ground-clauses",
+            self.worlds.len()
+        )))
     }
 
     /// Adds a formula (no `+` variables; constants in the ids of [`Learner::domains`]) and
@@ -432,6 +507,7 @@ impl Learner {
             ));
         }
         let index = self.slots.len();
+        self.check_size(&def, index, self.grounding_size(&def))?;
         let mut linked = false;
         if self.cfg.method == Method::Cll {
             if let Err(why) = query_independent(&self.model, &def, &self.scored) {
