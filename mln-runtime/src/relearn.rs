@@ -15,7 +15,8 @@
 //! }
 //! ```
 //!
-//! The hash of the inputs (declarations, every scene file, the options) is kept in
+//! The hash of the inputs (declarations, every scene file, the options, and the running
+//! program, which holds the learner) is kept in
 //! `<output>.hash` with the hash of the output written; when both still match, learning is
 //! skipped. [`RelearnError`]'s `Debug` is its message, so that `main` returning it prints a
 //! plain `Error: data/table/x.db:3:1: ...` rather than a struct.
@@ -182,6 +183,11 @@ impl Relearn {
             texts.push(bytes);
         }
         h.add(format!("{:?}", self.cfg).as_bytes());
+        // The learner itself is an input: a build script is rebuilt when mln-runtime changes,
+        // and a changed learner may learn another model from the same scenes.
+        if let Some(exe) = std::env::current_exe().ok().and_then(|p| std::fs::read(p).ok()) {
+            h.add(&exe);
+        }
         let inputs = h.finish();
         let stamp_path = PathBuf::from(format!("{}.hash", out.display()));
         if let (Ok(stamp), Ok(old)) = (std::fs::read_to_string(&stamp_path), std::fs::read(out)) {

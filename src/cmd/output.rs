@@ -72,7 +72,11 @@ pub const STALL_ENV: &str = "MLNC_TEST_STALL_WRITE";
 /// file); two writers leave one complete result. The permissions of a file replaced are kept;
 /// a symbolic link is followed (the file it points to is replaced). A destination that is not
 /// a regular file (`/dev/null`, a pipe) is written in place, as there is nothing to rename over.
+/// A missing parent folder is created (`-o out/scene.db` on a fresh clone).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)?;
+    }
     let target = match std::fs::metadata(path) {
         Ok(m) if !m.is_file() => return std::fs::write(path, bytes),
         // Through a symbolic link: replace the file it points to, not the link.

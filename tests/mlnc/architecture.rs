@@ -114,3 +114,48 @@ fn every_file_architecture_md_names_exists() {
         "only {checked} file names found in ARCHITECTURE.md"
     );
 }
+
+/// The README's build-time relearning snippets are what `models/` really builds: its `mln!`
+/// line is in `models/src/lib.rs`, its `Relearn` calls in `models/build.rs`, and every line of
+/// its classification snippet in `models/examples/classify.rs` (which `cargo test` builds), so
+/// a change there that the README does not follow fails here.
+#[test]
+fn the_readme_relearning_snippets_are_what_models_builds() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let read = |p: &str| std::fs::read_to_string(root.join(p)).unwrap();
+    let squash = |s: &str| s.split_whitespace().collect::<String>();
+    let readme = read("README.md");
+    let section = &readme[readme.find("`models/build.rs` is the complete example").unwrap()..];
+    let blocks: Vec<&str> = section
+        .split("```rust,ignore")
+        .skip(1)
+        .map(|b| &b[..b.find("```").unwrap()])
+        .collect();
+    assert_eq!(blocks.len(), 2, "the build.rs and the classification snippets");
+    let code_lines = |b: &str| -> Vec<String> {
+        b.lines()
+            .map(|l| l.split(" //").next().unwrap().trim().to_string())
+            .filter(|l| !l.is_empty() && !l.starts_with("//"))
+            .collect()
+    };
+    let lib = squash(&read("models/src/lib.rs"));
+    let build = squash(&read("models/build.rs"));
+    let example = squash(&read("models/examples/classify.rs"));
+    let (first, second) = (blocks[0], blocks[1]);
+    let mln_line = code_lines(first)
+        .into_iter()
+        .find(|l| l.starts_with("mln_runtime::mln!"))
+        .expect("the snippet's mln! line");
+    assert!(lib.contains(&squash(&mln_line)), "not in models/src/lib.rs: {mln_line}");
+    for call in ["Relearn::new(\"data/decls.mln\")", ".query(\"object\")", ".write_to("] {
+        assert!(first.contains(call) && build.contains(call), "{call}");
+    }
+    let lines = code_lines(second);
+    assert!(lines.len() >= 10);
+    for line in lines {
+        assert!(
+            example.contains(&squash(&line)),
+            "README line not in models/examples/classify.rs: {line}"
+        );
+    }
+}

@@ -239,3 +239,16 @@ fn a_hard_link_to_an_input_is_never_overwritten() {
     assert!(r.stderr.contains("is the evidence file"), "{r}");
     assert_eq!(std::fs::read_to_string(&ev).unwrap(), "P(C0)\n");
 }
+
+/// An output in a folder that does not exist yet (`-r out/x.result` on a fresh clone) is
+/// written, the folder created.
+#[test]
+fn a_missing_output_folder_is_created() {
+    let dir = TempDir::new("missing-folder");
+    let model = write_model(&dir, 3);
+    let result = dir.path("new/deeper/p.result");
+    let out = mlnc(infer_args(&model, &result));
+    assert!(out.ok(), "{out}");
+    let text = std::fs::read_to_string(&result).expect("the result is written");
+    assert!(is_complete(&text, 3), "{text}");
+}
