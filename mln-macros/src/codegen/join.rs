@@ -273,6 +273,11 @@ impl Gen<'_> {
     /// The dynamic test: another occurrence of a query predicate that is unknown.
     fn dyn_expr(&self, plan: &Plan) -> TokenStream {
         let form = &self.forms[plan.f];
+        // A target inside a quantifier: the quantifier also reads the same occurrence at
+        // other constants, unknown atoms in general.
+        if form.occs[plan.k].quantified {
+            return quote! { true };
+        }
         let mut dyn_terms = Vec::new();
         for (j, o) in form.occs.iter().enumerate() {
             if j == plan.k || plan.guards.contains(&j) || !self.preds[o.pred].query {

@@ -170,11 +170,14 @@ impl Gen<'_> {
                 }
             }
         }
-        let dynamic = form
-            .occs
-            .iter()
-            .enumerate()
-            .any(|(j, o)| j != k && !guards.contains(&j) && self.preds[o.pred].query);
+        // A target inside a quantifier: the quantifier reads the occurrence at other
+        // constants too.
+        let dynamic = target.quantified
+            || form
+                .occs
+                .iter()
+                .enumerate()
+                .any(|(j, o)| j != k && !guards.contains(&j) && self.preds[o.pred].query);
         Plan {
             f,
             k,

@@ -57,7 +57,10 @@ impl Gen<'_> {
     pub(super) fn linear_ok(&self, pl: usize) -> bool {
         let plan = &self.plans[pl];
         let form = &self.forms[plan.f];
+        // A target inside a quantifier shares its grounding with the quantifier's other
+        // atoms (the same occurrence at other constants), which `__links` does not list.
         matches!(form.kind, Kind::Soft(_) | Kind::SoftTable)
+            && !form.occs[plan.k].quantified
             && !form.occs.iter().enumerate().any(|(j, o)| {
                 j != plan.k && !plan.guards.contains(&j) && self.preds[o.pred].query && o.quantified
             })
