@@ -3,7 +3,7 @@
 //! factors (found by WalkSAT).
 
 use crate::chains::{Chain, GibbsConfig, Marginals, Progress, run_chains};
-use crate::compiled::{JointAtoms, resample_cluster};
+use crate::compiled::{JointAtoms, JointUnits, resample_cluster, resample_group};
 use crate::error::InferenceError;
 use crate::maxwalksat::hard_satisfying_state;
 use crate::network::{AtomId, GroundNetwork};
@@ -77,9 +77,10 @@ impl<'n> GibbsChain<'n> {
             .max()
             .unwrap_or(0);
         let groups = block_groups(net);
+        let sizes = block_sizes(net);
         let max_group = groups
             .iter()
-            .map(|g| group_states(net, g))
+            .map(|g| crate::compiled::group_states(&sizes, g))
             .max()
             .unwrap_or(0);
         GibbsChain {
@@ -236,8 +237,13 @@ impl Chain for GibbsChain<'_> {
         }
         // After the single-block updates, so that a network without linked blocks draws the
         // same numbers as before groups existed.
+        let mut units = Units {
+            st: &mut self.st,
+            hard: 0,
+        };
         for g in &self.groups {
-            update_block_group(&mut self.st, g, &mut self.scratch, rng);
+            units.hard = 0;
+            resample_group(&mut units, g, &mut self.scratch, rng, false);
         }
     }
 
@@ -249,45 +255,20 @@ impl Chain for GibbsChain<'_> {
 }
 
 /// Most joint states of a group of blocks resampled together (see [`block_groups`]).
-pub const MAX_GROUP_STATES: usize = 64;
+pub const MAX_GROUP_STATES: usize = crate::compiled::MAX_GROUP_STATES;
 
-/// The joint state count of the blocks `g`.
-pub(crate) fn group_states(net: &GroundNetwork, g: &[u32]) -> usize {
-    g.iter()
-        .map(|&u| radix(net, u))
-        .fold(1usize, |p, k| p.saturating_mul(k))
+/// The length of every block of `net`.
+fn block_sizes(net: &GroundNetwork) -> Vec<usize> {
+    (0..net.n_blocks()).map(|b| net.block(b).len()).collect()
 }
 
-/// The values of a group's unit: unit `u < n_blocks` is block `u`, unit `n_blocks + a` is
-/// free atom `a`.
-fn radix(net: &GroundNetwork, u: u32) -> usize {
-    if (u as usize) < net.n_blocks() {
-        net.block(u as usize).len()
-    } else {
-        2
-    }
-}
-
-/// Sets of blocks that Gibbs resamples jointly, by enumerating their joint states.
-///
-/// Single-block updates stall when two blocks are strongly coupled: with `object(?c1, A) ^
-/// object(?c2, B)` heavily weighted and hard `!(object(?c1, A) ^ object(?c2, A))`, moving
-/// from (A, B) to (B, A) passes through a state of tiny probability. Blocks are linked when a
-/// factor has atoms of both; each connected component of at most [`MAX_GROUP_STATES`] joint
-/// states is one group; a larger component contributes each linked pair of at most that many
-/// states instead (pairs may overlap: each update is a valid Gibbs step on its own).
+/// Sets of blocks (and free atoms linked to them) that Gibbs resamples jointly, by
+/// enumerating their joint states: [`crate::compiled::block_groups`], the one implementation
+/// that generated samplers use too, over the units that share a factor. Unit `u <
+/// n_blocks` is block `u`, unit `n_blocks + a` is free atom `a`.
 pub fn block_groups(net: &GroundNetwork) -> Vec<Vec<u32>> {
     let nb = net.n_blocks();
-    let nu = nb + net.n_atoms();
-    let mut parent: Vec<usize> = (0..nu).collect();
-    fn find(p: &mut [usize], mut x: usize) -> usize {
-        while p[x] != x {
-            p[x] = p[p[x]];
-            x = p[x];
-        }
-        x
-    }
-    let mut pairs = std::collections::BTreeSet::new();
+    let mut links = Vec::new();
     let mut seen: Vec<u32> = Vec::new();
     for f in 0..net.n_factors() {
         seen.clear();
@@ -300,166 +281,81 @@ pub fn block_groups(net: &GroundNetwork) -> Vec<Vec<u32>> {
         seen.dedup();
         for i in 0..seen.len() {
             for j in i + 1..seen.len() {
-                pairs.insert((seen[i], seen[j]));
-                let (x, y) = (
-                    find(&mut parent, seen[i] as usize),
-                    find(&mut parent, seen[j] as usize),
-                );
-                if x != y {
-                    parent[x] = y;
-                }
+                links.push((seen[i], seen[j]));
             }
         }
     }
-    let mut comps: std::collections::BTreeMap<usize, Vec<u32>> = Default::default();
-    for u in 0..nu {
-        let r = find(&mut parent, u);
-        comps.entry(r).or_default().push(u as u32);
-    }
-    let mut out = Vec::new();
-    for (_, comp) in comps {
-        // Components without a block are left to single-site updates (and hard clusters).
-        if comp.len() < 2 || comp[0] as usize >= nb {
-            continue;
-        }
-        if group_states(net, &comp) <= MAX_GROUP_STATES {
-            out.push(comp);
-        } else {
-            for &(x, y) in pairs.range((comp[0], 0)..) {
-                if comp.binary_search(&x).is_ok() && group_states(net, &[x, y]) <= MAX_GROUP_STATES
-                {
-                    out.push(vec![x, y]);
-                }
-            }
-        }
-    }
-    out
+    crate::compiled::block_groups(&block_sizes(net), net.n_atoms(), &links)
 }
 
-/// Flips `a`, adding the soft log-weight change to `energy` and the change in violated hard
-/// factors to `hard`.
-#[inline]
-fn tracked_flip(st: &mut State, a: AtomId, energy: &mut f64, hard: &mut i32) {
-    let (d, _, _) = st.delta(a);
-    *energy += if st.value[a as usize] { -d } else { d };
-    let w = &st.net.weight;
-    st.flip_with(a, |f, sat| {
-        if w[f as usize] == f64::INFINITY {
-            *hard += if sat { -1 } else { 1 };
-        }
-    });
-}
-
-/// The walk over a group's joint states: digit `i` is the value of unit `g[i]`, counted from
-/// its value at the start; each step adds one to the number the digits spell.
-struct Odometer<'a> {
-    g: &'a [u32],
-    nb: usize,
-    start: &'a [usize],
-    digit: &'a mut [usize],
-    /// Soft log-weight change since the start.
-    energy: f64,
-    /// Change in violated hard factors since the start.
+/// A chain's state as [`crate::compiled::resample_group`] sees it: `hard` counts the hard
+/// factors broken since the start of the group's update; a state is feasible when it breaks
+/// no more than the start did.
+struct Units<'s, 'n> {
+    st: &'s mut State<'n>,
     hard: i32,
 }
 
-impl Odometer<'_> {
-    fn advance(&mut self, st: &mut State) {
-        let net = st.net;
-        for i in 0..self.g.len() {
-            let u = self.g[i] as usize;
-            if u < self.nb {
-                let atoms = net.block(u);
-                let off = atoms[self.digit[i]];
-                self.digit[i] = (self.digit[i] + 1) % atoms.len();
-                let on = atoms[self.digit[i]];
-                tracked_flip(st, off, &mut self.energy, &mut self.hard);
-                tracked_flip(st, on, &mut self.energy, &mut self.hard);
-                st.block_true[u] = on;
-            } else {
-                self.digit[i] ^= 1;
-                tracked_flip(
-                    st,
-                    (u - self.nb) as AtomId,
-                    &mut self.energy,
-                    &mut self.hard,
-                );
+impl Units<'_, '_> {
+    /// Flips `a`, adding the soft log-weight change to `energy` and the change in violated
+    /// hard factors to `hard`.
+    #[inline]
+    fn tracked_flip(&mut self, a: AtomId, energy: &mut f64) {
+        let (d, _, _) = self.st.delta(a);
+        *energy += if self.st.value[a as usize] { -d } else { d };
+        let w = &self.st.net.weight;
+        let hard = &mut self.hard;
+        self.st.flip_with(a, |f, sat| {
+            if w[f as usize] == f64::INFINITY {
+                *hard += if sat { -1 } else { 1 };
             }
-            if self.digit[i] != self.start[i] {
-                break;
-            }
-        }
+        });
     }
 }
 
-/// Resamples the blocks `g` jointly from their exact conditional: visits every joint state
-/// (an odometer over the blocks, each step one block move), keeping the soft log-weight and
-/// the violated hard factors incrementally, then moves to a state drawn in proportion to its
-/// weight among those violating no more hard factors than the current one.
-pub(crate) fn update_block_group(st: &mut State, g: &[u32], scratch: &mut [f64], rng: &mut Rng) {
-    let net = st.net;
-    let n = group_states(net, g);
-    // Positions of the true atoms now: state t is these plus t's mixed-radix digits.
-    let nb = net.n_blocks();
-    let start: Vec<usize> = g
-        .iter()
-        .map(|&u| match u as usize {
-            b if b < nb => {
-                let t = st.block_true[b];
-                net.block(b).iter().position(|&a| a == t).unwrap()
-            }
-            a => st.value[a - nb] as usize,
-        })
-        .collect();
-    let mut digit = start.clone();
-    let mut max = 0.0f64;
-    scratch[0] = 0.0;
-    let mut odo = Odometer {
-        g,
-        nb,
-        start: &start,
-        digit: &mut digit,
-        energy: 0.0,
-        hard: 0,
-    };
-    for e in &mut scratch[1..n] {
-        odo.advance(st);
-        *e = if odo.hard <= 0 {
-            odo.energy
+impl JointUnits for Units<'_, '_> {
+    fn radix(&self, u: u32) -> usize {
+        let net = self.st.net;
+        if (u as usize) < net.n_blocks() {
+            net.block(u as usize).len()
         } else {
-            f64::NEG_INFINITY
-        };
-        max = max.max(*e);
+            2
+        }
     }
-    // The last step wraps every digit.
-    odo.advance(st);
-    // Back at the current state (t = n wrapped every digit). Draw a state.
-    let mut z = 0.0;
-    for e in &mut scratch[..n] {
-        *e = (*e - max).exp();
-        z += *e;
-    }
-    let mut u = rng.next_f64() * z;
-    let mut pick = 0;
-    for (t, &p) in scratch[..n].iter().enumerate() {
-        if p > 0.0 {
-            pick = t;
-            if u < p {
-                break;
+    fn digit(&self, u: u32) -> usize {
+        let net = self.st.net;
+        match u as usize {
+            b if b < net.n_blocks() => {
+                let t = self.st.block_true[b];
+                net.block(b).iter().position(|&a| a == t).unwrap_or(0)
             }
-            u -= p;
+            a => self.st.value[a - net.n_blocks()] as usize,
         }
     }
-    for (i, &u) in g.iter().enumerate() {
-        let u = u as usize;
-        let k = radix(net, u as u32);
-        let d = (start[i] + pick % k) % k;
-        pick /= k;
-        if u < nb {
-            st.set_block(u, net.block(u)[d]);
-        } else if st.value[u - nb] != (d == 1) {
-            st.flip((u - nb) as AtomId);
+    fn step(&mut self, u: u32, v: usize, energy: &mut f64) {
+        let net = self.st.net;
+        let nb = net.n_blocks();
+        if (u as usize) < nb {
+            let b = u as usize;
+            let (off, on) = (self.st.block_true[b], net.block(b)[v]);
+            self.tracked_flip(off, energy);
+            self.tracked_flip(on, energy);
+            self.st.block_true[b] = on;
+        } else {
+            self.tracked_flip(u - nb as u32, energy);
         }
+    }
+    fn put(&mut self, u: u32, v: usize) {
+        let net = self.st.net;
+        let nb = net.n_blocks();
+        if (u as usize) < nb {
+            self.st.set_block(u as usize, net.block(u as usize)[v]);
+        } else if self.st.value[u as usize - nb] != (v == 1) {
+            self.st.flip(u - nb as u32);
+        }
+    }
+    fn feasible(&mut self, _: &[u32]) -> bool {
+        self.hard <= 0
     }
 }
 

@@ -130,6 +130,187 @@ pub fn resample_clusters<A: JointAtoms + ?Sized>(
     changed
 }
 
+/// Most joint states of a group of linked units that a sampler resamples jointly (see
+/// [`block_groups`]): generated samplers and the interpreted `GibbsChain` alike.
+pub const MAX_GROUP_STATES: usize = 64;
+
+/// The number of values of unit `u` of [`block_groups`]: a block's length, or 2.
+fn unit_radix(block_sizes: &[usize], u: u32) -> usize {
+    block_sizes.get(u as usize).copied().unwrap_or(2)
+}
+
+/// The joint state count of the units `g` of [`block_groups`].
+pub fn group_states(block_sizes: &[usize], g: &[u32]) -> usize {
+    g.iter()
+        .map(|&u| unit_radix(block_sizes, u))
+        .fold(1usize, |p, k| p.saturating_mul(k))
+}
+
+/// The sets of linked units that Gibbs resamples jointly, by enumerating their joint states.
+///
+/// Units are the `!` blocks `0..block_sizes.len()` (`block_sizes[b]` values each) and the free
+/// atoms, unit `block_sizes.len() + a` for atom `a < n_atoms`; `links` are pairs of units of one
+/// grounding, in the order their groundings are met (duplicates and self-pairs are harmless).
+///
+/// Single-block updates stall when two blocks are strongly coupled: with `object(?c1, A) ^
+/// object(?c2, B)` heavily weighted and hard `!(object(?c1, A) ^ object(?c2, A))`, moving
+/// from (A, B) to (B, A) passes through a state of tiny probability. Each connected component
+/// of linked units that holds a block and has at most [`MAX_GROUP_STATES`] joint states is
+/// one group; a larger one contributes each linked pair of at most that many states instead
+/// (pairs may overlap: each update is a valid Gibbs step on its own). Components without a
+/// block are left to single-site updates and hard clusters; units of one value are left out
+/// (they have nothing to enumerate), so a group has at most 6 units.
+pub fn block_groups(block_sizes: &[usize], n_atoms: usize, links: &[(u32, u32)]) -> Vec<Vec<u32>> {
+    let nb = block_sizes.len();
+    let nu = nb + n_atoms;
+    let mut parent: Vec<usize> = (0..nu).collect();
+    fn find(p: &mut [usize], mut x: usize) -> usize {
+        while p[x] != x {
+            p[x] = p[p[x]];
+            x = p[x];
+        }
+        x
+    }
+    let mut pairs = std::collections::BTreeSet::new();
+    for &(a, b) in links {
+        if a == b {
+            continue;
+        }
+        pairs.insert((a.min(b), a.max(b)));
+        let (x, y) = (find(&mut parent, a as usize), find(&mut parent, b as usize));
+        if x != y {
+            parent[x] = y;
+        }
+    }
+    let mut comps: std::collections::BTreeMap<usize, Vec<u32>> = Default::default();
+    for u in 0..nu {
+        let r = find(&mut parent, u);
+        comps.entry(r).or_default().push(u as u32);
+    }
+    let many = |u: &u32| unit_radix(block_sizes, *u) > 1;
+    let mut out = Vec::new();
+    for (_, mut comp) in comps {
+        if comp.len() < 2 || comp[0] as usize >= nb {
+            continue;
+        }
+        if group_states(block_sizes, &comp) <= MAX_GROUP_STATES {
+            comp.retain(many);
+            if !comp.is_empty() {
+                out.push(comp);
+            }
+        } else {
+            for &(x, y) in pairs.range((comp[0], 0)..) {
+                if comp.binary_search(&x).is_ok()
+                    && many(&x)
+                    && many(&y)
+                    && group_states(block_sizes, &[x, y]) <= MAX_GROUP_STATES
+                {
+                    out.push(vec![x, y]);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The units of a group (see [`block_groups`]) as a joint update sees them: implemented by a
+/// generated sampler's state and by the interpreted `GibbsChain`.
+pub trait JointUnits {
+    /// The number of values of unit `u`.
+    fn radix(&self, u: u32) -> usize;
+    /// The current value of unit `u` (`0..radix`: a block's position of its true atom, an
+    /// atom's truth).
+    fn digit(&self, u: u32) -> usize;
+    /// Moves unit `u` to value `v`, adding the change in soft log-weight to `energy`.
+    fn step(&mut self, u: u32, v: usize, energy: &mut f64);
+    /// Moves unit `u` to value `v`, without accounting.
+    fn put(&mut self, u: u32, v: usize);
+    /// Whether the current state is allowed by the hard formulas around the units `g`.
+    fn feasible(&mut self, g: &[u32]) -> bool;
+}
+
+/// Resamples (with `greedy`, maximises) the units `g` jointly from their exact conditional:
+/// visits every joint state (an odometer over the units counted from their current values,
+/// each step one unit move), keeping the soft log-weight incrementally (`-inf` for a state
+/// that is not feasible), then moves to a state drawn in proportion to its weight (the best
+/// one). `g` has at most 8 units and [`MAX_GROUP_STATES`] states; `scratch` holds at least as
+/// many values. True if the state changed.
+pub fn resample_group<U: JointUnits + ?Sized>(
+    s: &mut U,
+    g: &[u32],
+    scratch: &mut [f64],
+    rng: &mut Rng,
+    greedy: bool,
+) -> bool {
+    let mut start = [0usize; 8];
+    let mut radix = [0usize; 8];
+    let mut n = 1usize;
+    for (i, &u) in g.iter().enumerate() {
+        start[i] = s.digit(u);
+        radix[i] = s.radix(u);
+        n *= radix[i];
+    }
+    let mut digit = start;
+    let mut energy = 0.0f64;
+    // scratch[t]: state t, whose digits are the start's plus t's mixed-radix digits.
+    scratch[0] = if s.feasible(g) {
+        0.0
+    } else {
+        f64::NEG_INFINITY
+    };
+    let mut advance = |s: &mut U, energy: &mut f64| {
+        for (i, &u) in g.iter().enumerate() {
+            digit[i] = (digit[i] + 1) % radix[i];
+            s.step(u, digit[i], energy);
+            if digit[i] != start[i] {
+                break;
+            }
+        }
+    };
+    for e in &mut scratch[1..n] {
+        advance(s, &mut energy);
+        *e = if s.feasible(g) {
+            energy
+        } else {
+            f64::NEG_INFINITY
+        };
+    }
+    // The last step wraps every digit: back at the current state.
+    advance(s, &mut energy);
+    let e = &mut scratch[..n];
+    let pick = if greedy {
+        argmax_feasible(e).unwrap_or(0)
+    } else {
+        draw_block(rng, e).unwrap_or(0)
+    };
+    let mut rest = pick;
+    for (i, &u) in g.iter().enumerate() {
+        let k = radix[i];
+        let d = (start[i] + rest % k) % k;
+        rest /= k;
+        if d != start[i] {
+            s.put(u, d);
+        }
+    }
+    pick != 0
+}
+
+/// [`resample_group`] for each of `groups` in turn; true if any changed.
+#[inline]
+pub fn resample_groups<U: JointUnits + ?Sized>(
+    s: &mut U,
+    groups: &[Vec<u32>],
+    scratch: &mut [f64],
+    rng: &mut Rng,
+    greedy: bool,
+) -> bool {
+    let mut changed = false;
+    for g in groups {
+        changed |= resample_group(s, g, scratch, rng, greedy);
+    }
+    changed
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
