@@ -97,6 +97,9 @@ pub(super) struct PredIdents {
     pub(super) lie: Ident,
     /// `__lwe_p`: function, the linear neighbours' part of the log-odds.
     pub(super) lwe: Ident,
+    /// `__benergy_p` (block): function, a block's soft energies and forbidden values (groups
+    /// of linked blocks).
+    pub(super) benergy: Ident,
 }
 
 /// The names of plan `pl`'s items.
@@ -182,6 +185,7 @@ impl PredIdents {
             draw: f("__draw_"),
             lie: f("__lie_"),
             lwe: f("__lwe_"),
+            benergy: f("__benergy_"),
         }
     }
 }

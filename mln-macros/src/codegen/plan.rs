@@ -64,6 +64,16 @@ impl Gen<'_> {
         }
     }
 
+    /// Whether some grounding can link an unknown atom of a `!` predicate to another unknown
+    /// atom: then the sampler also resamples groups of linked blocks jointly (see
+    /// `mln_runtime::compiled::block_groups`); models without such groundings get no group
+    /// code at all.
+    pub(super) fn has_groups(&self) -> bool {
+        self.plans
+            .iter()
+            .any(|p| p.dynamic && self.preds[p.pred].block.is_some())
+    }
+
     /// The plan of occurrence `k` of formula `f`: the target's variables bound first, then
     /// guards (closed-world atoms whose falsity fixes the formula) as checks once bound, else
     /// the guard with the most bound arguments as an index, else a domain loop.

@@ -360,6 +360,19 @@ impl Gen<'_> {
             })
             .collect();
         let (clusters, any_fns) = self.cluster_parts();
+        let (groups, group_fns) = self.group_parts();
+        let (groups_field, groups_init) = if self.has_groups() {
+            (
+                quote! {
+                    /// Groups of linked units (blocks, free atoms), resampled jointly (see
+                    /// `__rt::block_groups`).
+                    groups: Vec<Vec<u32>>,
+                },
+                quote! { groups: Vec::new(), },
+            )
+        } else {
+            (TokenStream::new(), TokenStream::new())
+        };
         let tables = self.tables();
         let meta_defs = self.meta_defs();
         quote! {
@@ -370,9 +383,11 @@ impl Gen<'_> {
                 /// Sets of unknown atoms tied by hard formulas, resampled jointly (ids as in
                 /// the tallies).
                 clusters: Vec<Vec<u32>>,
+                #groups_field
                 #fields
             }
             #any_fns
+            #group_fns
             #meta_defs
             /// A chain's world: the values of the query predicates' atoms.
             #[derive(Clone)]
@@ -393,10 +408,11 @@ impl Gen<'_> {
                 let mut __total = 0usize;
                 let g = __N { n };
                 #prep
-                let mut g = __Ground { n: g_n, total: __total, clusters: Vec::new(), #prep_fill };
+                let mut g = __Ground { n: g_n, total: __total, clusters: Vec::new(), #groups_init #prep_fill };
                 let __st0 = __State::evidence(&g);
                 #caches
                 #clusters
+                #groups
                 #tables
                 Ok(g)
             }

@@ -37,6 +37,19 @@ impl Gen<'_> {
             icm.extend(i);
             from_marg.extend(self.map_start(pi));
         }
+        if self.has_groups() {
+            // Groups of linked blocks, after every single update (as the interpreted chain).
+            sweep.extend(
+                quote! { if !g.groups.is_empty() { __groups(g, st, scratch, rng, false); } },
+            );
+            icm.extend(quote! {
+                if !g.groups.is_empty() {
+                    let mut rng = ::mln_runtime::Rng::new(0);
+                    changed |= __groups(g, st, scratch, &mut rng, true);
+                }
+            });
+            max_block = quote! { #max_block.max(if g.groups.is_empty() { 0 } else { __rt::MAX_GROUP_STATES }) };
+        }
         let chain = self.chain_items(sweep, icm, from_marg, tally, &max_block, has_block);
         let api = self.model_items(&max_block);
         quote! {
@@ -48,12 +61,51 @@ impl Gen<'_> {
     /// The update of every block of `!` predicate `pi`, drawn (for the sweep) and maximised
     /// (for ICM).
     fn block_updates(&self, pi: usize) -> (TokenStream, TokenStream) {
-        let delta = &self.ids.preds[pi].delta;
         let unk = &self.ids.preds[pi].unk;
         let off = &self.ids.preds[pi].off;
         let s = &self.ids.preds[pi].s;
         let blk = &self.ids.preds[pi].blk;
         let bt = &self.ids.preds[pi].bt;
+        let energy = self.block_energy(pi, false);
+        let block_update = |greedy: bool| {
+            let pick = if greedy {
+                quote! { __rt::argmax_feasible(e) }
+            } else {
+                quote! { __rt::draw_block_memo(rng, e, memo.get_mut(g.#off + s0..g.#off + s0 + l).unwrap_or_default()) }
+            };
+            quote! {
+                for b in 0..g.#blk.len() {
+                    let (s0, l) = g.#blk[b];
+                    let (s0, l) = (s0 as usize, l as usize);
+                    let cur = st.#bt[b] as usize;
+                    st.#s[g.#unk[cur] as usize] = 0;
+                    let e = &mut scratch[..l];
+                    #energy
+                    let pick: Option<usize> = { #pick };
+                    let on = match pick { Some(j) => s0 + j, None => cur };
+                    st.#s[g.#unk[on] as usize] = 1;
+                    st.#bt[b] = on as u32;
+                }
+            }
+        };
+        let sweep = block_update(false);
+        let upd = block_update(true);
+        let icm = quote! {
+            {
+                let before = st.#bt.clone();
+                #upd
+                if st.#bt != before { changed = true; }
+            }
+        };
+        (sweep, icm)
+    }
+
+    /// The energies `e` of the values of block `b` of `!` predicate `pi` (`s0`, `l`: its first
+    /// atom and length; its atoms all false in `st`): constants, one table column per neighbour
+    /// block, then the generic groundings of the atoms that have any. A value a hard formula
+    /// forbids gets `-inf`, or with `mask` keeps its soft energy and sets its bit in `bad`.
+    pub(super) fn block_energy(&self, pi: usize, mask: bool) -> TokenStream {
+        let delta = &self.ids.preds[pi].delta;
         let lbase = &self.ids.preds[pi].lbase;
         let bgen = &self.ids.preds[pi].bgen;
         let agen = &self.ids.preds[pi].agen;
@@ -78,60 +130,43 @@ impl Gen<'_> {
                 }
             })
             .collect();
-        let block_update = |greedy: bool| {
-            let pick = if greedy {
-                quote! { __rt::argmax_feasible(e) }
-            } else {
-                quote! { __rt::draw_block_memo(rng, e, memo.get_mut(g.#off + s0..g.#off + s0 + l).unwrap_or_default()) }
-            };
-            quote! {
-                for b in 0..g.#blk.len() {
-                    let (s0, l) = g.#blk[b];
-                    let (s0, l) = (s0 as usize, l as usize);
-                    let cur = st.#bt[b] as usize;
-                    st.#s[g.#unk[cur] as usize] = 0;
-                    // Energies: constants, one table column per neighbour block,
-                    // then the generic groundings of the atoms that have any.
-                    let e = &mut scratch[..l];
-                    e.copy_from_slice(&g.#lbase[s0..s0 + l]);
-                    #pair_loops
-                    if g.#lany[b] != 0 {
-                        for (j, x) in e.iter_mut().enumerate() {
-                            *x += #lwe(g, st, &g.#lin[s0 + j]);
-                        }
-                    }
-                    if g.#bgen[b] != 0 {
-                        let mut need = 0usize;
-                        let mut needed = 0usize;
-                        for j in 0..l {
-                            if g.#agen[s0 + j] == 0 { continue; }
-                            let (d, h) = #delta(g, st, s0 + j);
-                            e[j] = if h & 1 != 0 { f64::NEG_INFINITY } else { e[j] + d };
-                            if h & 2 != 0 { needed += 1; need = j; }
-                        }
-                        if needed >= 1 {
-                            for j in 0..l {
-                                if needed > 1 || j != need { e[j] = f64::NEG_INFINITY; }
-                            }
-                        }
-                    }
-                    let pick: Option<usize> = { #pick };
-                    let on = match pick { Some(j) => s0 + j, None => cur };
-                    st.#s[g.#unk[on] as usize] = 1;
-                    st.#bt[b] = on as u32;
+        let (forbid, forbid_unneeded) = if mask {
+            (
+                quote! { e[j] += d; if h & 1 != 0 { bad |= 1u64 << j; } },
+                quote! { bad |= 1u64 << j; },
+            )
+        } else {
+            (
+                quote! { e[j] = if h & 1 != 0 { f64::NEG_INFINITY } else { e[j] + d }; },
+                quote! { e[j] = f64::NEG_INFINITY; },
+            )
+        };
+        quote! {
+            // Energies: constants, one table column per neighbour block,
+            // then the generic groundings of the atoms that have any.
+            e.copy_from_slice(&g.#lbase[s0..s0 + l]);
+            #pair_loops
+            if g.#lany[b] != 0 {
+                for (j, x) in e.iter_mut().enumerate() {
+                    *x += #lwe(g, st, &g.#lin[s0 + j]);
                 }
             }
-        };
-        let sweep = block_update(false);
-        let upd = block_update(true);
-        let icm = quote! {
-            {
-                let before = st.#bt.clone();
-                #upd
-                if st.#bt != before { changed = true; }
+            if g.#bgen[b] != 0 {
+                let mut need = 0usize;
+                let mut needed = 0usize;
+                for j in 0..l {
+                    if g.#agen[s0 + j] == 0 { continue; }
+                    let (d, h) = #delta(g, st, s0 + j);
+                    #forbid
+                    if h & 2 != 0 { needed += 1; need = j; }
+                }
+                if needed >= 1 {
+                    for j in 0..l {
+                        if needed > 1 || j != need { #forbid_unneeded }
+                    }
+                }
             }
-        };
-        (sweep, icm)
+        }
     }
 
     /// The update of the single atoms of query predicate `pi` outside hard clusters, drawn

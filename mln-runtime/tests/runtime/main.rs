@@ -6,6 +6,7 @@
 mod common;
 mod compiled_equivalence;
 mod compiled_meals;
+mod compiled_oracle;
 mod grounding;
 mod macro_tutorial;
 mod macro_ui;
