@@ -104,7 +104,7 @@ fn held_out_scenes_are_classified_better_than_naive_bayes() {
                     .map(|(it, _)| it.clone())
                     .expect("every segment has its truth");
                 let c = nb.classify(&decls, db, &item);
-                bayes += usize::from(decls.constant_name(c) == name);
+                bayes += usize::from(decls.domain(query.classes).constant_name(c) == name);
             }
         }
         let acc = |n: usize| n as f64 / total.max(1) as f64;
