@@ -1,16 +1,18 @@
 //! `mlnc eval -i model.mln -t scenes/ -q object [--folds 10 | --monte-carlo 20
-//! --train-fraction 0.8] [--baseline naive-bayes] [--without isLeftTo,...] [--seed 1]
-//! [--out report/] [--json]`: cross validation of a classifier MLN over scenes (see
-//! `mln_runtime::eval`), Markdown (or JSON) on stdout, pictures in `--out`.
+//! --train-fraction 0.8] [--learn weights|structure] [--baseline naive-bayes]
+//! [--without isLeftTo,...] [--seed 1] [--out report/] [--json]`: cross validation of a
+//! classifier MLN over scenes (see `mln_runtime::eval`), Markdown (or JSON) on stdout,
+//! pictures in `--out`.
 
 use indicatif::{ProgressBar, ProgressStyle};
 use mln_runtime::eval::{self, EvalConfig, Report, Scene, Split};
 use mln_runtime::learn::Method;
+use mln_runtime::structure::{Progress, StructConfig};
 use mln_syntax::{Model, ParseOptions};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use super::report;
 
@@ -19,7 +21,9 @@ use super::report;
 pub enum LearnArg {
     /// The weights of the given formulas.
     Weights,
-    /// Structure and weights (the structure learner).
+    /// Structure and weights (the structure learner, `mlnc learnstruct`), learned on each
+    /// training fold from the declarations of `-i`. When `-i` also has formulas, they are
+    /// evaluated too (weights learned on the same folds): rows `MLN` and `MLN learned`.
     Structure,
 }
 
@@ -73,9 +77,65 @@ pub struct EvalArgs {
         requires = "monte_carlo"
     )]
     pub train_fraction: f64,
-    /// What to learn per fold.
+    /// What to learn per fold. `structure` with a model that has formulas compares the two
+    /// structures: the given formulas with learned weights (`MLN`) and the learned structure
+    /// (`MLN learned`), on the same folds.
     #[arg(long = "learn", value_enum, default_value = "weights")]
     pub learn: LearnArg,
+    /// With `--learn structure`: clauses kept in the beam (learnstruct's --beam) [default: 5].
+    #[arg(long = "beam", value_name = "N", help_heading = "Structure learning")]
+    pub beam: Option<usize>,
+    /// Most literals in a learned clause [default: 4].
+    #[arg(
+        long = "max-len",
+        value_name = "N",
+        help_heading = "Structure learning"
+    )]
+    pub max_len: Option<usize>,
+    /// Most variables in a learned clause [default: 4].
+    #[arg(
+        long = "max-vars",
+        value_name = "N",
+        help_heading = "Structure learning"
+    )]
+    pub max_vars: Option<usize>,
+    /// Most clauses added per fold [default: 30].
+    #[arg(
+        long = "max-clauses",
+        value_name = "N",
+        help_heading = "Structure learning"
+    )]
+    pub max_clauses: Option<usize>,
+    /// The least gain (nats) for a clause to be added [default: 0.5].
+    #[arg(
+        long = "min-gain",
+        value_name = "X",
+        help_heading = "Structure learning"
+    )]
+    pub min_gain: Option<f64>,
+    /// Score penalty per learned weight [default: 0].
+    #[arg(
+        long = "penalty",
+        value_name = "X",
+        help_heading = "Structure learning"
+    )]
+    pub penalty: Option<f64>,
+    /// L-BFGS iterations when scoring a candidate clause [default: 8].
+    #[arg(
+        long = "candidate-iter",
+        value_name = "N",
+        help_heading = "Structure learning"
+    )]
+    pub candidate_iter: Option<usize>,
+    /// Stop each fold's structure search after this long (`90s`, `10m`), keeping the best
+    /// model found until then. Makes the report depend on the machine's speed.
+    #[arg(
+        long = "time-limit",
+        value_name = "TIME",
+        value_parser = super::learnstruct::parse_duration,
+        help_heading = "Structure learning"
+    )]
+    pub time_limit: Option<Duration>,
     /// The weight-learning objective.
     #[arg(long = "objective", value_enum, default_value = "cll")]
     pub objective: ObjectiveArg,
@@ -148,14 +208,56 @@ pub fn load_scenes(model: &Model, paths: &[PathBuf]) -> report::Result<Vec<Scene
     Ok(scenes)
 }
 
-fn config(args: &EvalArgs) -> report::Result<EvalConfig> {
-    if args.learn == LearnArg::Structure {
-        return Err(
-            "--learn structure is not available yet: the structure learner has not landed \
-                    on main; use --learn weights with a hand-made structure"
-                .into(),
-        );
+/// The structure learner's settings (the seed is `--seed`), or an error when they are given
+/// without `--learn structure`.
+fn structure_config(args: &EvalArgs) -> report::Result<Option<StructConfig>> {
+    let given = [
+        ("--beam", args.beam.is_some()),
+        ("--max-len", args.max_len.is_some()),
+        ("--max-vars", args.max_vars.is_some()),
+        ("--max-clauses", args.max_clauses.is_some()),
+        ("--min-gain", args.min_gain.is_some()),
+        ("--penalty", args.penalty.is_some()),
+        ("--candidate-iter", args.candidate_iter.is_some()),
+        ("--time-limit", args.time_limit.is_some()),
+    ];
+    if args.learn != LearnArg::Structure {
+        return match given.iter().find(|g| g.1) {
+            Some((flag, _)) => Err(format!("{flag} needs --learn structure").into()),
+            None => Ok(None),
+        };
     }
+    let d = StructConfig::default();
+    let (min_gain, penalty) = (
+        args.min_gain.unwrap_or(d.min_gain),
+        args.penalty.unwrap_or(d.penalty),
+    );
+    if !(min_gain >= 0.0 && penalty >= 0.0) {
+        return Err("--min-gain and --penalty must not be negative".into());
+    }
+    let (beam, max_len) = (
+        args.beam.unwrap_or(d.beam),
+        args.max_len.unwrap_or(d.max_len),
+    );
+    if beam == 0 || max_len < 2 {
+        return Err("--beam must be at least 1 and --max-len at least 2".into());
+    }
+    Ok(Some(StructConfig {
+        beam,
+        max_len,
+        max_vars: args.max_vars.unwrap_or(d.max_vars),
+        max_clauses: args.max_clauses.unwrap_or(d.max_clauses),
+        min_gain,
+        penalty,
+        candidate_iterations: args.candidate_iter.unwrap_or(d.candidate_iterations),
+        time_limit: args.time_limit,
+        seed: args.seed,
+        ..d
+    }))
+}
+
+fn config(args: &EvalArgs) -> report::Result<EvalConfig> {
+    let structure = structure_config(args)?;
     if let Some(f) = args
         .learning_curve
         .iter()
@@ -177,6 +279,7 @@ fn config(args: &EvalArgs) -> report::Result<EvalConfig> {
         without: args.without.clone(),
         baseline: args.baseline.is_some(),
         curve: args.learning_curve.clone(),
+        structure,
         ..EvalConfig::default()
     };
     if args.objective == ObjectiveArg::Bpll {
@@ -186,7 +289,7 @@ fn config(args: &EvalArgs) -> report::Result<EvalConfig> {
 }
 
 fn evaluate(args: &EvalArgs) -> report::Result<()> {
-    let cfg = config(args)?;
+    let mut cfg = config(args)?;
     if let Some(out) = &args.out {
         let inputs: Vec<(&str, &Path)> = std::iter::once(("input file", args.input.as_path()))
             .chain(args.train.iter().map(|t| ("scene database", t.as_path())))
@@ -197,6 +300,8 @@ fn evaluate(args: &EvalArgs) -> report::Result<()> {
     }
     let model = mln_syntax::load_model(&args.input, &ParseOptions::default())?;
     let scenes = load_scenes(&model, &args.train)?;
+    // Learning a structure from a model that has formulas: they are the other structure.
+    cfg.compare_given = cfg.structure.is_some() && !model.formulas.is_empty();
     let bar = std::io::stderr().is_terminal().then(|| {
         let b = ProgressBar::new(0);
         if let Ok(style) =
@@ -208,7 +313,13 @@ fn evaluate(args: &EvalArgs) -> report::Result<()> {
     });
     let mut last: Option<(Instant, eval::Step)> = None;
     let start = Instant::now();
-    let report = eval::evaluate(&model, &scenes, &cfg, |step| {
+    // The structure learner's progress within a fold (from its threads).
+    let observe = |p: &Progress| {
+        if let (Some(b), Progress::Scored { done, total, .. }) = (&bar, p) {
+            b.set_message(format!("(learning structure: {done}/{total} candidates)"));
+        }
+    };
+    let on_step = |step: eval::Step| {
         if let Some((t, prev)) = last {
             let line = format!(
                 "fold {} (training fraction {:.2}) took {:.2} s",
@@ -227,7 +338,8 @@ fn evaluate(args: &EvalArgs) -> report::Result<()> {
             b.set_message(format!("(fraction {:.2})", step.fraction));
         }
         last = (step.done < step.total).then(|| (Instant::now(), step));
-    })?;
+    };
+    let report = eval::evaluate_observed(&model, &scenes, &cfg, on_step, &observe)?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }

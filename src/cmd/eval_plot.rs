@@ -1,7 +1,9 @@
 //! The pictures of `mlnc eval --out`: a confusion matrix per system and the learning curve,
-//! as SVG (plotters). SVG only: it carries its labels as text, so no font library is needed
-//! (plotters' bitmap backend cannot letter without one, and fonts would weigh on the build).
+//! each as SVG (labels as text) and PNG (through [`super::eval_png`], lettered in vision's
+//! bitmap font: plotters' bitmap backend cannot letter without a font library, and fonts
+//! would weigh on the build). One drawing function per picture serves both formats.
 
+use super::eval_png;
 use mln_runtime::eval::{Confusion, Report, mean_std};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -13,22 +15,38 @@ fn err(e: impl std::fmt::Display) -> String {
     format!("cannot draw: {e}")
 }
 
-/// Writes `<stem>.svg`, the summed confusion matrix.
-pub fn confusion(out: &Path, stem: &str, title: &str, c: &Confusion) -> Result<(), String> {
+/// Writes `<stem>.svg` and `<stem>.png`.
+fn write_both(out: &Path, stem: &str, svg: &str, png: &[u8]) -> Res {
+    for (ext, bytes) in [("svg", svg.as_bytes()), ("png", png)] {
+        let path = out.join(format!("{stem}.{ext}"));
+        std::fs::write(&path, bytes)
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// Writes `<stem>.svg` and `<stem>.png`, the summed confusion matrix.
+pub fn confusion(out: &Path, stem: &str, title: &str, c: &Confusion) -> Res {
     let used = c.used();
     let cell = 44u32;
     let (left, top) = (90u32, 70u32);
     let side = cell * used.len() as u32;
-    let size = (left + side + 20, top + side + 20);
-    let svg = out.join(format!("{stem}.svg"));
+    let title = format!("{title}: rows truth, columns predicted");
+    let title_w = eval_png::text_size(&title, 14.0).0 + 20;
+    let size = ((left + side + 20).max(title_w), top + side + 20);
+    let mut svg = String::new();
     draw_confusion(
-        &SVGBackend::new(&svg, size).into_drawing_area(),
-        title,
+        &SVGBackend::with_string(&mut svg, size).into_drawing_area(),
+        &title,
         c,
         &used,
         cell,
         (left, top),
-    )
+    )?;
+    let png = eval_png::png(size, |root| {
+        draw_confusion(root, &title, c, &used, cell, (left, top))
+    })?;
+    write_both(out, stem, &svg, &png)
 }
 
 fn draw_confusion<DB: DrawingBackend>(
@@ -44,12 +62,8 @@ fn draw_confusion<DB: DrawingBackend>(
     let small = ("sans-serif", 12).into_font();
     let at = |i: usize| i as i32 * cell as i32;
     let (l, t) = (left as i32, top as i32);
-    root.draw(&Text::new(
-        format!("{title}: rows truth, columns predicted"),
-        (10, 10),
-        font.clone(),
-    ))
-    .map_err(err)?;
+    root.draw(&Text::new(title.to_string(), (10, 10), font.clone()))
+        .map_err(err)?;
     for (r, &tr) in used.iter().enumerate() {
         let row_total: u64 = c.counts[tr].iter().sum();
         root.draw(&Text::new(
@@ -94,18 +108,24 @@ fn draw_confusion<DB: DrawingBackend>(
     root.present().map_err(err)
 }
 
-/// Writes `<stem>.svg`: mean accuracy (± one standard deviation as error
+/// Writes `<stem>.svg` and `<stem>.png`: mean accuracy (± one standard deviation as error
 /// bars) against the training fraction, one line per system.
 pub fn learning_curve(out: &Path, stem: &str, r: &Report) -> Res {
-    let svg = out.join(format!("{stem}.svg"));
-    draw_curve(&SVGBackend::new(&svg, (640, 420)).into_drawing_area(), r)
+    let size = (640, 420);
+    let mut svg = String::new();
+    draw_curve(
+        &SVGBackend::with_string(&mut svg, size).into_drawing_area(),
+        r,
+    )?;
+    let png = eval_png::png(size, |root| draw_curve(root, r))?;
+    write_both(out, stem, &svg, &png)
 }
 
 fn draw_curve<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &Report) -> Res {
     root.fill(&WHITE).map_err(err)?;
     let mut chart = ChartBuilder::on(root)
         .caption(
-            format!("Learning curve: accuracy of `{}`", r.query),
+            format!("Learning curve: accuracy of {}", r.query),
             ("sans-serif", 18),
         )
         .margin(12)
@@ -115,6 +135,7 @@ fn draw_curve<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &Report) -> 
         .map_err(err)?;
     chart
         .configure_mesh()
+        .light_line_style(RGBColor(238, 238, 238))
         .x_desc("fraction of the training scenes")
         .y_desc("accuracy")
         .draw()

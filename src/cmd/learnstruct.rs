@@ -132,7 +132,7 @@ pub struct LearnstructArgs {
 }
 
 /// `90` (seconds), `90s`, `10m`, `1.5h`.
-fn parse_duration(s: &str) -> Result<Duration, String> {
+pub fn parse_duration(s: &str) -> Result<Duration, String> {
     let (num, unit) = match s.find(|c: char| c.is_ascii_alphabetic()) {
         Some(i) => s.split_at(i),
         None => (s, "s"),

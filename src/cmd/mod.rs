@@ -5,6 +5,7 @@ pub mod check;
 pub mod classify;
 pub mod eval;
 pub mod eval_plot;
+pub mod eval_png;
 pub mod infer;
 pub mod infer_report;
 pub mod learnstruct;

@@ -1,5 +1,6 @@
 //! `mlnc eval` end to end on a few recorded scenes: the report's tables, the same seed giving
-//! the same bytes, the pictures, the ablation, and the errors users meet.
+//! the same bytes (report and pictures), the pictures' formats and sizes, structure learning
+//! beside the given formulas, the ablation, and the errors users meet.
 
 use crate::common;
 
@@ -49,13 +50,51 @@ object(item, kind!)
 0 isAbove(?a, ?b) ^ object(?a, +?x) ^ object(?b, +?y)
 ";
 
+/// The `(width, height)` of a PNG (its IHDR chunk), checking the signature.
+fn png_size(bytes: &[u8]) -> (u32, u32) {
+    assert!(bytes.len() > 33, "too short for a PNG");
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "PNG signature");
+    assert_eq!(&bytes[12..16], b"IHDR");
+    let be = |o: usize| u32::from_be_bytes(bytes[o..o + 4].try_into().unwrap());
+    (be(16), be(20))
+}
+
+/// The `width` and `height` attributes of an SVG's root element.
+fn svg_size(svg: &str) -> (u32, u32) {
+    let attr = |name: &str| -> u32 {
+        let at = svg.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+        svg[at..].split('"').next().unwrap().parse().unwrap()
+    };
+    assert!(svg.starts_with("<svg"), "{svg}");
+    (attr("width"), attr("height"))
+}
+
+/// Every picture of `out` (`<stem>.svg` and `<stem>.png`): drawn, both formats of one size,
+/// a sane size, and the text the SVG must carry.
+fn check_pictures(out: &std::path::Path, stems: &[(&str, &[&str])]) {
+    for (stem, texts) in stems {
+        let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
+        let png = std::fs::read(out.join(format!("{stem}.png"))).unwrap();
+        let (w, h) = svg_size(&svg);
+        assert_eq!(png_size(&png), (w, h), "{stem}: the PNG is the SVG's size");
+        assert!(
+            (200..=2000).contains(&w) && (200..=2000).contains(&h),
+            "{stem}: {w}x{h}"
+        );
+        // A blank picture compresses to almost nothing.
+        assert!(png.len() > 2000, "{stem}: {} bytes", png.len());
+        for t in *texts {
+            assert!(svg.contains(t), "{stem}: {t}");
+        }
+    }
+}
+
 #[test]
 fn a_report_is_reproducible_and_has_its_tables_and_pictures() {
     let dir = TempDir::new("eval-report");
     let model = dir.write("shapes.mln", SHAPES);
-    let out = dir.path("report");
-    let args = |out: Option<&str>| {
-        let mut a = vec![
+    let args = |out: &str| {
+        vec![
             "eval".to_string(),
             "-i".into(),
             model.display().to_string(),
@@ -71,13 +110,14 @@ fn a_report_is_reproducible_and_has_its_tables_and_pictures() {
             "0.5".into(),
             "--seed".into(),
             "4".into(),
-        ];
-        if let Some(o) = out {
-            a.extend(["--out".to_string(), o.to_string()]);
-        }
-        a
+            // Seconds, not a minute: `cll` would sample (isAbove links two items).
+            "--objective".into(),
+            "bpll".into(),
+            "--out".into(),
+            dir.path(out).display().to_string(),
+        ]
     };
-    let first = mlnc(args(Some(out.to_str().unwrap())));
+    let first = mlnc(args("report"));
     assert!(first.ok(), "{first}");
     for needle in [
         "| MLN |",
@@ -94,20 +134,95 @@ fn a_report_is_reproducible_and_has_its_tables_and_pictures() {
             .contains("fold 1 (training fraction 1.00) took"),
         "{first}"
     );
-    let second = mlnc(args(None));
+    let second = mlnc(args("again"));
     assert_eq!(first.stdout, second.stdout, "same seed, same bytes");
-    for f in [
-        "confusion-mln.svg",
-        "confusion-naive-bayes.svg",
-        "learning-curve.svg",
-        "report.json",
-    ] {
-        assert!(out.join(f).is_file(), "{f}");
-    }
+    let (out, again) = (dir.path("report"), dir.path("again"));
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert_eq!(md, first.stdout);
-    let svg = std::fs::read_to_string(out.join("confusion-mln.svg")).unwrap();
-    assert!(svg.contains("Pot") && svg.starts_with("<svg"), "{svg}");
+    assert!(out.join("report.json").is_file());
+    check_pictures(
+        &out,
+        &[
+            ("confusion-mln", &["MLN: rows truth", "\nPot\n", "\n2\n"]),
+            ("confusion-naive-bayes", &["Naive Bayes: rows truth"]),
+            (
+                "learning-curve",
+                &[
+                    "Learning curve",
+                    "fraction of the training scenes",
+                    "\nMLN\n",
+                    "\nNaive Bayes\n",
+                ],
+            ),
+        ],
+    );
+    for f in [
+        "confusion-mln.svg",
+        "confusion-mln.png",
+        "confusion-naive-bayes.png",
+        "learning-curve.svg",
+        "learning-curve.png",
+    ] {
+        let (a, b) = (std::fs::read(out.join(f)), std::fs::read(again.join(f)));
+        assert!(
+            a.unwrap() == b.unwrap(),
+            "{f}: same seed, same picture bytes"
+        );
+    }
+}
+
+#[test]
+fn a_learned_structure_is_evaluated_beside_the_given_formulas() {
+    let dir = TempDir::new("eval-structure");
+    let model = dir.write("shapes.mln", SHAPES);
+    let out = dir.path("report");
+    let r = mlnc([
+        "eval",
+        "-i",
+        model.to_str().unwrap(),
+        "-t",
+        &scenes(),
+        "-q",
+        "object",
+        "--folds",
+        "3",
+        "--learn",
+        "structure",
+        "--beam",
+        "1",
+        "--max-len",
+        "2",
+        "--max-clauses",
+        "2",
+        "--objective",
+        "bpll",
+        "--baseline",
+        "naive-bayes",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(r.ok(), "{r}");
+    for needle in [
+        "| MLN |",
+        "| MLN learned |",
+        "| Naive Bayes |",
+        "## MLN learned: confusion matrix",
+        "## Learned structure per fold",
+        "- fold 3: ",
+        "  - `object(",
+    ] {
+        assert!(r.stdout.contains(needle), "{needle}\n{r}");
+    }
+    check_pictures(
+        &out,
+        &[("confusion-mln-learned", &["MLN learned: rows truth"])],
+    );
+    let json = std::fs::read_to_string(out.join("report.json")).unwrap();
+    assert!(
+        json.contains("\"learned\":[{\"clauses\":[\"object("),
+        "{json}"
+    );
+    assert!(json.contains("\"name\":\"MLN learned\""), "{json}");
 }
 
 #[test]
@@ -166,8 +281,12 @@ fn bad_queries_predicates_and_splits_are_clear_errors() {
         "cannot make 7 folds of 6 scene(s)",
     );
     assert_error(
-        &run(&["-q", "object", "--learn", "structure"]),
-        "--learn structure is not available yet",
+        &run(&["-q", "object", "--beam", "2"]),
+        "--beam needs --learn structure",
+    );
+    assert_error(
+        &run(&["-q", "object", "--learn", "structure", "--beam", "0"]),
+        "--beam must be at least 1",
     );
     assert_error(&run(&["-q", "object", "--out", m]), "--out");
 }

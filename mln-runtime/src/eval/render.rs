@@ -2,7 +2,7 @@
 //! on the report, so the same seed gives the same bytes.
 
 use super::metrics::{Confusion, mean_std};
-use super::run::{Report, SystemResult};
+use super::run::{NAIVE_BAYES, Report, SystemResult};
 use super::split::Split;
 use std::fmt::Write;
 
@@ -97,11 +97,13 @@ pub fn markdown(r: &Report) -> String {
             o.push('\n');
         }
     }
+    learned(&mut o, r);
+    let mlns = r.systems.iter().filter(|s| s.name != NAIVE_BAYES).count();
     let _ = writeln!(
         o,
         "\n{} of the {} held-out scene inferences were Gibbs-sampled (the others exact).",
         r.sampled_scenes,
-        r.folds.iter().map(|f| f.test.len()).sum::<usize>()
+        r.folds.iter().map(|f| f.test.len()).sum::<usize>() * mlns
     );
     let _ = writeln!(o, "\n## Split (test scenes per fold)\n");
     for (k, f) in r.folds.iter().enumerate() {
@@ -116,6 +118,34 @@ pub fn markdown(r: &Report) -> String {
         );
     }
     o
+}
+
+/// The clauses the structure learner kept on each fold.
+fn learned(o: &mut String, r: &Report) {
+    if r.learned.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        o,
+        "\n## Learned structure per fold (clauses in the order they were accepted)\n"
+    );
+    for (k, l) in r.learned.iter().enumerate() {
+        let _ = writeln!(
+            o,
+            "- fold {}: {} clause(s), {} weighted formula(s){}",
+            k + 1,
+            l.clauses.len(),
+            l.formulas,
+            if l.timed_out {
+                " (time limit reached)"
+            } else {
+                ""
+            }
+        );
+        for c in &l.clauses {
+            let _ = writeln!(o, "  - `{c}`");
+        }
+    }
 }
 
 fn per_class(o: &mut String, s: &SystemResult) {
@@ -247,8 +277,16 @@ pub fn json(r: &Report) -> String {
             json_list(&f.test, |&i| json_str(&r.scenes[i]))
         )
     });
+    let learned = json_list(&r.learned, |l| {
+        format!(
+            "{{\"clauses\":{},\"formulas\":{},\"timed_out\":{}}}",
+            json_list(&l.clauses, |c| json_str(c)),
+            l.formulas,
+            l.timed_out
+        )
+    });
     format!(
-        "{{\"query\":{},\"seed\":{},\"split\":{split},\"without\":{},\"scenes\":{},\"folds\":{folds},\"systems\":{systems},\"curve\":{curve},\"sampled_scenes\":{}}}\n",
+        "{{\"query\":{},\"seed\":{},\"split\":{split},\"without\":{},\"scenes\":{},\"folds\":{folds},\"systems\":{systems},\"curve\":{curve},\"learned\":{learned},\"sampled_scenes\":{}}}\n",
         json_str(&r.query),
         r.seed,
         json_list(&r.without, |w| json_str(w)),

@@ -1,5 +1,6 @@
-//! The evaluation loop: per fold, learn on the training scenes, classify the held-out ones
-//! (MLN and baseline), and collect confusion matrices; then the learning curve.
+//! The evaluation loop: per fold, learn on the training scenes (weights for the given
+//! formulas, and/or structure plus weights), classify the held-out ones (each MLN and the
+//! baseline), and collect confusion matrices; then the learning curve.
 
 use super::bayes::{NaiveBayes, argmax};
 use super::metrics::Confusion;
@@ -10,6 +11,7 @@ use crate::exact::{exact, state_count};
 use crate::gibbs::gibbs;
 use crate::ground::{GroundOptions, ground};
 use crate::learn::{LearnConfig, Learner, Method, Prior};
+use crate::structure::{Progress, StructConfig, learn_structure};
 use mln_syntax::{ConstantId, Database, Model, PredicateId};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -35,7 +37,21 @@ pub struct EvalConfig {
     pub gibbs: GibbsConfig,
     /// Learning-curve fractions of each fold's training scenes (empty: no curve).
     pub curve: Vec<f64>,
+    /// Structure learning per fold (its `query` is set to the query predicate): the clauses
+    /// are learned from the model's declarations alone and evaluated as the system
+    /// [`LEARNED`]. `None`: weights for the model's formulas only.
+    pub structure: Option<StructConfig>,
+    /// With `structure`: also evaluate the model's own formulas (weights learned per fold) as
+    /// the system [`GIVEN`], so the two structures meet on the same folds.
+    pub compare_given: bool,
 }
+
+/// The name of the system whose structure is the model's formulas.
+pub const GIVEN: &str = "MLN";
+/// The name of the system whose structure was learned on each fold.
+pub const LEARNED: &str = "MLN learned";
+/// The name of the baseline.
+pub const NAIVE_BAYES: &str = "Naive Bayes";
 
 impl Default for EvalConfig {
     fn default() -> Self {
@@ -58,8 +74,38 @@ impl Default for EvalConfig {
                 ..GibbsConfig::default()
             },
             curve: Vec::new(),
+            structure: None,
+            compare_given: false,
         }
     }
+}
+
+impl EvalConfig {
+    /// The systems evaluated, in report order.
+    pub fn systems(&self) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        if self.structure.is_none() || self.compare_given {
+            v.push(GIVEN);
+        }
+        if self.structure.is_some() {
+            v.push(LEARNED);
+        }
+        if self.baseline {
+            v.push(NAIVE_BAYES);
+        }
+        v
+    }
+}
+
+/// What the structure learner found on one fold's training scenes (the main run).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LearnedFold {
+    /// The clauses kept, as text, in the order they were accepted.
+    pub clauses: Vec<String>,
+    /// Weighted formulas after the `+` expansion.
+    pub formulas: usize,
+    /// The time limit stopped the search (the best model found until then).
+    pub timed_out: bool,
 }
 
 /// The results of one classifier: one confusion matrix per fold.
@@ -112,10 +158,13 @@ pub struct Report {
     pub systems: Vec<SystemResult>,
     /// The learning curve (empty without one).
     pub curve: Vec<CurvePoint>,
-    /// Held-out scenes inferred by Gibbs sampling rather than exactly.
+    /// Held-out scene inferences (per MLN system, of the main run) by Gibbs sampling rather
+    /// than exact.
     pub sampled_scenes: usize,
     /// Warnings of the learner (deduplicated).
     pub warnings: Vec<String>,
+    /// Per fold, the structure learned (empty without structure learning).
+    pub learned: Vec<LearnedFold>,
 }
 
 /// What the loop reports as it goes: a fold (or a learning-curve fold) is about to run.
@@ -137,19 +186,22 @@ pub fn evaluate(
     model: &Model,
     scenes: &[Scene],
     cfg: &EvalConfig,
+    progress: impl FnMut(Step),
+) -> Result<Report, String> {
+    evaluate_observed(model, scenes, cfg, progress, &|_| {})
+}
+
+/// [`evaluate`], with `observe` hearing the structure learner's progress (from several
+/// threads) while a fold learns its structure.
+pub fn evaluate_observed(
+    model: &Model,
+    scenes: &[Scene],
+    cfg: &EvalConfig,
     mut progress: impl FnMut(Step),
+    observe: &(dyn Fn(&Progress) + Sync),
 ) -> Result<Report, String> {
     let query = Query::new(model, &cfg.query).map_err(|e| e.to_string())?;
-    let mut drop: Vec<PredicateId> = Vec::new();
-    for name in &cfg.without {
-        let id = model
-            .predicate_id(name)
-            .ok_or_else(|| format!("--without: no predicate `{name}` is declared"))?;
-        if id == query.predicate {
-            return Err(format!("--without: `{name}` is the query"));
-        }
-        drop.push(id);
-    }
+    let drop = dropped(model, &query, &cfg.without)?;
     let folds = folds(scenes.len(), cfg.split, cfg.seed).map_err(|e| e.to_string())?;
     let ablated = without_formulas(model, &drop);
     let mut curve_fracs: Vec<f64> = cfg.curve.iter().copied().filter(|&f| f < 1.0).collect();
@@ -168,9 +220,12 @@ pub fn evaluate(
         drop: &drop,
         scenes,
         cfg,
+        observe,
         sampled: 0,
         warnings: Vec::new(),
+        learned: Vec::new(),
     };
+    // Per system, per fold.
     let mut run = |ctx: &mut Ctx, fraction: f64| -> Result<Vec<Vec<Confusion>>, String> {
         let mut out: Vec<Vec<Confusion>> = Vec::new();
         for (k, f) in folds.iter().enumerate() {
@@ -182,7 +237,7 @@ pub fn evaluate(
             } else {
                 f.train.clone()
             };
-            let per_system = ctx.fold(&train, &f.test)?;
+            let per_system = ctx.fold(&train, &f.test, fraction >= 1.0)?;
             for (s, c) in per_system.into_iter().enumerate() {
                 if out.len() <= s {
                     out.push(Vec::new());
@@ -195,15 +250,12 @@ pub fn evaluate(
     };
     let main = run(&mut ctx, 1.0)?;
     let sampled_scenes = ctx.sampled;
-    let mut names = vec!["MLN".to_string()];
-    if cfg.baseline {
-        names.push("Naive Bayes".to_string());
-    }
-    let systems: Vec<SystemResult> = names
-        .iter()
+    let systems: Vec<SystemResult> = cfg
+        .systems()
+        .into_iter()
         .zip(&main)
         .map(|(n, f)| SystemResult {
-            name: n.clone(),
+            name: n.to_string(),
             folds: f.clone(),
         })
         .collect();
@@ -217,20 +269,14 @@ pub fn evaluate(
                 .enumerate()
                 .map(|(k, f)| subset(&f.train, fr, cfg.seed ^ k as u64).len())
                 .collect(),
-            accuracy: r
-                .iter()
-                .map(|fs| fs.iter().map(Confusion::accuracy).collect())
-                .collect(),
+            accuracy: accuracies(&r),
         });
     }
     if !cfg.curve.is_empty() {
         curve.push(CurvePoint {
             fraction: 1.0,
             train_scenes: folds.iter().map(|f| f.train.len()).collect(),
-            accuracy: main
-                .iter()
-                .map(|fs| fs.iter().map(Confusion::accuracy).collect())
-                .collect(),
+            accuracy: accuracies(&main),
         });
     }
     progress(Step {
@@ -253,7 +299,31 @@ pub fn evaluate(
         curve,
         sampled_scenes,
         warnings,
+        learned: ctx.learned,
     })
+}
+
+/// The predicates `--without` names, checked.
+fn dropped(model: &Model, query: &Query, names: &[String]) -> Result<Vec<PredicateId>, String> {
+    let mut drop = Vec::new();
+    for name in names {
+        let id = model
+            .predicate_id(name)
+            .ok_or_else(|| format!("--without: no predicate `{name}` is declared"))?;
+        if id == query.predicate {
+            return Err(format!("--without: `{name}` is the query"));
+        }
+        drop.push(id);
+    }
+    Ok(drop)
+}
+
+/// Per system, per fold accuracy.
+fn accuracies(per_system: &[Vec<Confusion>]) -> Vec<Vec<Option<f64>>> {
+    per_system
+        .iter()
+        .map(|fs| fs.iter().map(Confusion::accuracy).collect())
+        .collect()
 }
 
 /// (truth, predicted) class per item of a scene, and whether it was sampled.
@@ -266,43 +336,40 @@ struct Ctx<'a> {
     drop: &'a [PredicateId],
     scenes: &'a [Scene],
     cfg: &'a EvalConfig,
+    observe: &'a (dyn Fn(&Progress) + Sync),
     sampled: usize,
     warnings: Vec<String>,
+    learned: Vec<LearnedFold>,
 }
 
 impl Ctx<'_> {
-    /// Learns on `train`, classifies `test`: one confusion matrix per system.
-    fn fold(&mut self, train: &[usize], test: &[usize]) -> Result<Vec<Confusion>, String> {
+    /// Learns on `train`, classifies `test`: one confusion matrix per system (in
+    /// [`EvalConfig::systems`] order). `main`: the full training set (recorded in the report).
+    fn fold(
+        &mut self,
+        train: &[usize],
+        test: &[usize],
+        main: bool,
+    ) -> Result<Vec<Confusion>, String> {
         let classes: Vec<String> = self.model.domain(self.query.classes).constants().to_vec();
         let train_dbs: Vec<Database> = train
             .iter()
             .map(|&i| without(self.model, &self.scenes[i].db, self.drop))
             .collect();
-        let mut lc = self.cfg.learn.clone();
-        lc.query = vec![self.query.name.clone()];
-        let mut learner =
-            Learner::new(self.model, &train_dbs, &lc).map_err(|e| format!("learning: {e}"))?;
-        self.warnings.extend(learner.warnings().iter().cloned());
-        learner.optimise();
-        let learned = learner.model(false);
-        let mut drop_q = self.drop.to_vec();
-        drop_q.push(self.query.predicate);
-        let results: Vec<Result<Classified, String>> = test
-            .par_iter()
-            .map(|&i| self.classify_mln(&learned, i, &drop_q))
-            .collect();
-        let mut mln = Confusion::new(classes.clone());
-        for r in results {
-            let (pairs, sampled) = r?;
-            self.sampled += sampled as usize;
-            for (t, p) in pairs {
-                mln.add(t, p);
-            }
+        let mut out = Vec::new();
+        if self.cfg.structure.is_none() || self.cfg.compare_given {
+            let learned = self.learn_weights(&train_dbs)?;
+            out.push(self.classify_all(&learned, test, &classes)?);
         }
-        let mut out = vec![mln];
+        if let Some(sc) = &self.cfg.structure {
+            let learned = self.learn_structure(sc, &train_dbs, main)?;
+            out.push(self.classify_all(&learned, test, &classes)?);
+        }
         if self.cfg.baseline {
             let refs: Vec<_> = train.iter().map(|&i| &self.scenes[i]).collect();
             let nb = NaiveBayes::train(self.model, self.query, self.drop, &refs)?;
+            let mut drop_q = self.drop.to_vec();
+            drop_q.push(self.query.predicate);
             let mut c = Confusion::new(classes);
             for &i in test {
                 let ev = without(self.model, &self.scenes[i].db, &drop_q);
@@ -313,6 +380,67 @@ impl Ctx<'_> {
             out.push(c);
         }
         Ok(out)
+    }
+
+    /// The model's formulas with weights learned discriminatively on the query.
+    fn learn_weights(&mut self, train_dbs: &[Database]) -> Result<Model, String> {
+        let mut lc = self.cfg.learn.clone();
+        lc.query = vec![self.query.name.clone()];
+        let mut learner =
+            Learner::new(self.model, train_dbs, &lc).map_err(|e| format!("learning: {e}"))?;
+        self.warnings.extend(learner.warnings().iter().cloned());
+        learner.optimise();
+        Ok(learner.model(false))
+    }
+
+    /// Clauses and weights learned from the model's declarations alone (its formulas are
+    /// the other structure, not a starting point).
+    fn learn_structure(
+        &mut self,
+        sc: &StructConfig,
+        train_dbs: &[Database],
+        main: bool,
+    ) -> Result<Model, String> {
+        let mut decls = self.model.clone();
+        decls.formulas.clear();
+        let mut sc = sc.clone();
+        sc.query = vec![self.query.name.clone()];
+        let r = learn_structure(&decls, train_dbs, &sc, self.observe)
+            .map_err(|e| format!("structure learning: {e}"))?;
+        self.warnings
+            .extend(r.notes.iter().map(|n| format!("structure learning: {n}")));
+        if main {
+            self.learned.push(LearnedFold {
+                clauses: r.clauses.clone(),
+                formulas: r.model.formulas.len(),
+                timed_out: r.timed_out,
+            });
+        }
+        Ok(r.model)
+    }
+
+    /// Classifies every scene of `test` with `learned`.
+    fn classify_all(
+        &mut self,
+        learned: &Model,
+        test: &[usize],
+        classes: &[String],
+    ) -> Result<Confusion, String> {
+        let mut drop_q = self.drop.to_vec();
+        drop_q.push(self.query.predicate);
+        let results: Vec<Result<Classified, String>> = test
+            .par_iter()
+            .map(|&i| self.classify_mln(learned, i, &drop_q))
+            .collect();
+        let mut c = Confusion::new(classes.to_vec());
+        for r in results {
+            let (pairs, sampled) = r?;
+            self.sampled += sampled as usize;
+            for (t, p) in pairs {
+                c.add(t, p);
+            }
+        }
+        Ok(c)
     }
 
     /// (truth, predicted) per item of scene `i`, and whether it was sampled.
