@@ -49,6 +49,11 @@ pub(crate) struct VarTable {
 }
 
 impl VarTable {
+    /// The index in [`VarTable::vars`] of the variable with key `key`, if it has counts.
+    pub fn index(&self, key: u64) -> Option<usize> {
+        self.map.get(&key).map(|&i| i as usize)
+    }
+
     /// The base target of variable `var` of predicate `pred`, registering it if new.
     fn base(&mut self, world: &TrainingWorld, scales: &[f64], pred: usize, var: usize) -> u32 {
         let key = world.key(pred, var);
@@ -121,6 +126,7 @@ pub(crate) fn count_formula(
             scored,
             record: None,
             state: None,
+            atoms: None,
         };
         eval::formula(&ctx, &def.formula, binding, &mut probe) as i32
     };
@@ -134,6 +140,7 @@ pub(crate) fn count_formula(
                 scored,
                 record: Some(&mut rec),
                 state: None,
+                atoms: None,
             };
             eval::formula(&ctx, &def.formula, &mut binding, &mut probe) as i32
         };

@@ -39,6 +39,7 @@ use counts::{Entries, count_formula};
 use mln_syntax::{Database, Domain, FormulaDef, Model, Term, Weight};
 use objective::{Role, WorldState};
 use rayon::prelude::*;
+use std::sync::Arc;
 use world::TrainingWorld;
 
 /// Training worlds evaluated by one parallel task (fixed, so that the order of summation, and
@@ -190,8 +191,12 @@ struct Slot {
     def: FormulaDef,
     kind: Kind,
     weight: f64,
-    /// Counts per world.
-    counts: Vec<Entries>,
+    /// Counts per world (shared by the learner's clones: a structure search clones the
+    /// learner per candidate).
+    counts: Arc<Vec<Entries>>,
+    /// Per world, the groundings that depend on query atoms (formulas linking query atoms
+    /// only; made on demand for the enumerated conditional likelihood).
+    deps: Option<Arc<Vec<Vec<linked::Dep>>>>,
     /// Groundings reading a query atom, per world (sampled learning only; made on demand).
     query: Option<Vec<sampled::QueryGroundings>>,
     /// It links query atoms.
@@ -578,7 +583,8 @@ impl Learner {
             def,
             kind,
             weight,
-            counts,
+            counts: Arc::new(counts),
+            deps: None,
             query: None,
             linked,
         }));
@@ -593,7 +599,7 @@ impl Learner {
             self.linked -= slot.linked as usize;
             self.invalidate();
             if let Kind::Hard(sign) = slot.kind {
-                for (ws, e) in self.worlds.iter_mut().zip(&slot.counts) {
+                for (ws, e) in self.worlds.iter_mut().zip(slot.counts.iter()) {
                     ws.apply_hard(e, -sign);
                 }
             }
@@ -732,15 +738,31 @@ impl Learner {
                 Some(Ok(l)) => l,
                 _ => unreachable!("enumerates() made the layouts"),
             };
-            // Fixed chunks, added in order: bit-for-bit the same for any thread count.
-            layouts
+            let slots = &self.slots;
+            // Fixed chunks, added in order: bit-for-bit the same for any thread count. Each
+            // world: the per-variable pass without the components' variables, then the
+            // components.
+            self.worlds
                 .par_chunks_mut(WORLDS_PER_TASK)
-                .map(|chunk| {
+                .zip(layouts.par_chunks_mut(WORLDS_PER_TASK))
+                .enumerate()
+                .map(|(c, (worlds, layouts))| {
                     let mut g = vec![0.0; np];
-                    let o = chunk
-                        .iter_mut()
-                        .map(|l| l.evaluate(&by_slot, weights, &mut g))
-                        .sum::<f64>();
+                    let mut o = 0.0;
+                    for (k, (ws, l)) in worlds.iter_mut().zip(layouts).enumerate() {
+                        let j = c * WORLDS_PER_TASK + k;
+                        if ws.compiled.is_none() {
+                            ws.compile(
+                                roles.iter().map(|&(role, i)| {
+                                    let s = slots[i].as_ref().expect("live slot");
+                                    (role, &s.counts[j])
+                                }),
+                                &l.excluded,
+                            );
+                        }
+                        o += ws.evaluate(weights, &mut g);
+                        o += l.evaluate(&by_slot, weights, &mut g);
+                    }
                     (o, g)
                 })
                 .collect::<Vec<_>>()
@@ -758,10 +780,13 @@ impl Learner {
                     for (k, ws) in chunk.iter_mut().enumerate() {
                         let j = c * WORLDS_PER_TASK + k;
                         if ws.compiled.is_none() {
-                            ws.compile(roles.iter().map(|&(role, i)| {
-                                let s = slots[i].as_ref().expect("live slot");
-                                (role, &s.counts[j])
-                            }));
+                            ws.compile(
+                                roles.iter().map(|&(role, i)| {
+                                    let s = slots[i].as_ref().expect("live slot");
+                                    (role, &s.counts[j])
+                                }),
+                                &[],
+                            );
                         }
                         o += ws.evaluate(weights, &mut g);
                     }
@@ -795,26 +820,29 @@ impl Learner {
             return false;
         }
         if self.exact.is_none() {
-            let union = self.model.domains();
+            self.make_deps();
             let slots = &self.slots;
-            let scored = &self.scored;
             let limit = self.cfg.max_component_states;
             // Every world is built, then reduced in a fixed way: collecting straight into a
             // `Result` would return whichever world's error a thread met first.
             let built: Vec<Result<linked::Layout, linked::TooLarge>> = self
                 .worlds
                 .par_iter()
-                .map(|ws| {
-                    let formulas: Vec<(u32, FormulaDef)> = slots
+                .enumerate()
+                .map(|(j, ws)| {
+                    let linking: Vec<(u32, &[linked::Dep])> = slots
                         .iter()
                         .enumerate()
                         .filter_map(|(i, s)| {
                             let s = s.as_ref()?;
-                            let local = world::remap_constants(&s.def, union, &ws.world.domains)?;
-                            Some((i as u32, local))
+                            Some((i as u32, s.deps.as_ref()?[j].as_slice()))
                         })
                         .collect();
-                    linked::build(&ws.world, &formulas, scored, limit)
+                    let others = slots.iter().enumerate().filter_map(|(i, s)| {
+                        let s = s.as_ref().filter(|s| !s.linked)?;
+                        Some((i as u32, &s.counts[j]))
+                    });
+                    linked::build(&ws.world, &ws.table, &linking, others, limit)
                 })
                 .collect();
             let largest_refused = built
@@ -828,6 +856,28 @@ impl Learner {
             });
         }
         matches!(self.exact, Some(Ok(_)))
+    }
+
+    /// Grounds the formulas that link query atoms for the enumerated conditional likelihood
+    /// (once per formula: kept across additions and removals of others).
+    fn make_deps(&mut self) {
+        let union = self.model.domains();
+        let scored = &self.scored;
+        let worlds = &self.worlds;
+        for s in self.slots.iter_mut().flatten() {
+            if s.linked && s.deps.is_none() {
+                let deps = worlds
+                    .par_iter()
+                    .map(
+                        |ws| match world::remap_constants(&s.def, union, &ws.world.domains) {
+                            Some(local) => linked::formula_deps(&ws.world, &local, scored),
+                            None => Vec::new(),
+                        },
+                    )
+                    .collect();
+                s.deps = Some(Arc::new(deps));
+            }
+        }
     }
 
     /// Which objective [`Learner::optimise`] runs with the current formulas (for

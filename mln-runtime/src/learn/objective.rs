@@ -54,12 +54,15 @@ pub(crate) struct Compiled {
     deltas: Vec<f64>,
     score: Vec<f64>,
     prob: Vec<f64>,
+    /// `-sum scale * ln k` over the active variables left out (enumerated elsewhere).
+    offset: f64,
 }
 
 /// A training world with its counts layout.
 #[derive(Debug, Clone)]
 pub(crate) struct WorldState {
-    pub world: TrainingWorld,
+    /// Shared by the learner's clones (never changed after it is laid out).
+    pub world: std::sync::Arc<TrainingWorld>,
     pub table: VarTable,
     /// Per target: sum of the hard formulas' count differences (signed by [`Role::Hard`]).
     pub hard: Vec<i32>,
@@ -86,7 +89,7 @@ impl WorldState {
             }
         }
         WorldState {
-            world,
+            world: std::sync::Arc::new(world),
             table: VarTable::default(),
             hard: Vec::new(),
             log_uniform,
@@ -102,8 +105,14 @@ impl WorldState {
         }
     }
 
-    /// Builds the evaluation layout from the formulas' roles and their entries in this world.
-    pub fn compile<'a>(&mut self, formulas: impl Iterator<Item = (Role, &'a Entries)>) {
+    /// Builds the evaluation layout from the formulas' roles and their entries in this world,
+    /// leaving out the variables whose keys are in `excluded` (their terms are computed
+    /// elsewhere: the linked components).
+    pub fn compile<'a>(
+        &mut self,
+        formulas: impl Iterator<Item = (Role, &'a Entries)>,
+        excluded: &[u64],
+    ) {
         let n = self.table.n_targets;
         self.hard.resize(n, 0);
         // Owner variable of every target.
@@ -147,7 +156,17 @@ impl WorldState {
         let mut index: HashMap<Key, usize> = HashMap::new();
         let mut c = Compiled::default();
         let mut reps: Vec<usize> = Vec::new();
+        let mut skip = vec![false; nv];
+        for &key in excluded {
+            if let Some(i) = self.table.index(key) {
+                skip[i] = true;
+            }
+        }
         for (i, v) in self.table.vars.iter().enumerate() {
+            if skip[i] {
+                c.offset -= v.scale * (v.k as f64).ln();
+                continue;
+            }
             let len = if v.binary { 1 } else { 1 + v.k as usize };
             let (b, entries) = (v.base as usize, std::mem::take(&mut per_var[i]));
             let mut entries = entries;
@@ -222,7 +241,7 @@ impl WorldState {
         let (forbidden, prob) = (&c.forbidden[..], &mut c.prob[..]);
         // Start from the uniform log-probability of every scored variable, then correct the
         // active ones (class by class).
-        let mut obj = self.log_uniform + self.table.active_log_k;
+        let mut obj = self.log_uniform + self.table.active_log_k + c.offset;
         for v in &c.classes {
             let b = v.base as usize;
             if v.binary {

@@ -79,6 +79,7 @@ pub(crate) fn query_groundings(
             scored: query,
             record: Some(&mut rec),
             state: None,
+            atoms: None,
         };
         let t = eval::formula(&ctx, &def.formula, &mut binding, &mut probe);
         if !rec.is_empty() {
@@ -116,6 +117,7 @@ fn count(
             scored: query,
             record: None,
             state: Some(state),
+            atoms: None,
         };
         n += eval::formula(&ctx, &def.formula, &mut binding, &mut probe) as u32 as f64;
     }

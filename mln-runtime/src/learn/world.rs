@@ -191,6 +191,9 @@ pub(crate) struct Probe<'a> {
     pub record: Option<&'a mut Vec<(u32, usize, u32)>>,
     /// Values of the scored predicates' variables replacing the data (sampled learning).
     pub state: Option<&'a [Vec<u32>]>,
+    /// Truths of single scored atoms `(pred, var, value, truth)` replacing the data (and
+    /// `state`): tabulating a grounding over the atoms it reads.
+    pub atoms: Option<&'a [(u32, usize, u32, bool)]>,
 }
 
 impl World for Probe<'_> {
@@ -212,6 +215,17 @@ impl World for Probe<'_> {
                         Some(_) => val == o.value,
                         None => o.value == 1,
                     };
+                }
+            }
+        }
+        if let Some(atoms) = self.atoms {
+            if self.scored[p] {
+                let (v, val) = l.var_of(args);
+                let found = atoms
+                    .iter()
+                    .find(|a| a.0 as usize == p && a.1 == v && a.2 == val);
+                if let Some(a) = found {
+                    return a.3;
                 }
             }
         }
