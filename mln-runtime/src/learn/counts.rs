@@ -16,9 +16,9 @@
 //! special case.
 
 use super::world::{NO_VALUE, Override, Probe, TrainingWorld};
+use crate::hash::FxMap;
 use mln_syntax::eval::{self, Context};
 use mln_syntax::{ConstantId, FormulaDef, VarId};
-use std::collections::HashMap;
 
 /// One scored variable that some formula's counts refer to.
 #[derive(Debug, Clone, Copy)]
@@ -39,7 +39,7 @@ pub(crate) struct ActiveVar {
 /// a variable left without counts (its formulas removed) scores exactly like one never seen.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct VarTable {
-    map: HashMap<u64, u32>,
+    map: FxMap<u64, u32>,
     /// The active variables.
     pub vars: Vec<ActiveVar>,
     /// Number of targets.
@@ -55,7 +55,7 @@ impl VarTable {
     }
 
     /// The base target of variable `var` of predicate `pred`, registering it if new.
-    fn base(&mut self, world: &TrainingWorld, scales: &[f64], pred: usize, var: usize) -> u32 {
+    pub fn base(&mut self, world: &TrainingWorld, scales: &[f64], pred: usize, var: usize) -> u32 {
         let key = world.key(pred, var);
         if let Some(&i) = self.map.get(&key) {
             return self.vars[i as usize].base;
@@ -250,7 +250,7 @@ impl Groundings {
     }
 }
 
-fn finish(mut out: Entries, mut raw: Vec<(u32, i32)>) -> Entries {
+pub(super) fn finish(mut out: Entries, mut raw: Vec<(u32, i32)>) -> Entries {
     raw.sort_unstable_by_key(|e| e.0);
     for (t, d) in raw {
         if out.targets.last() == Some(&t) {

@@ -25,9 +25,9 @@
 use super::counts::{Entries, VarTable};
 use super::objective::Role;
 use super::world::{NO_VALUE, Probe, TrainingWorld};
+use crate::hash::FxMap;
 use mln_syntax::eval::{self, Context};
 use mln_syntax::{ConstantId, Formula, FormulaDef, Term, VarId};
-use std::collections::HashMap;
 
 /// A grounding reading more atoms than this is tabulated over its variables' values instead
 /// of over the atoms' truths (`2^n` rows).
@@ -370,7 +370,7 @@ pub(crate) fn build<'a>(
     limit: u64,
 ) -> Result<Layout, TooLarge> {
     // Dense ids of the variables of multi-variable groundings.
-    let mut index: HashMap<VarKey, u32> = HashMap::new();
+    let mut index: FxMap<VarKey, u32> = FxMap::default();
     let mut list: Vec<VarKey> = Vec::new();
     let mut id = |v: VarKey| -> u32 {
         *index.entry(v).or_insert_with(|| {
@@ -396,7 +396,7 @@ pub(crate) fn build<'a>(
         parent[rb as usize] = ra;
     }
     // Components in order of their first variable; each variable's local index.
-    let mut comp_of_root: HashMap<u32, usize> = HashMap::new();
+    let mut comp_of_root: FxMap<u32, usize> = FxMap::default();
     let mut members: Vec<Vec<u32>> = Vec::new();
     let mut place = vec![(0u32, 0u32); nv];
     for v in 0..nv as u32 {
@@ -445,7 +445,7 @@ pub(crate) fn build<'a>(
     let actual = |v: VarKey| world.preds[v.0 as usize].actual(v.1);
     // Unary terms from the other formulas' count differences: every target of a component
     // variable, with its variable and offset.
-    let mut at_target: HashMap<u32, (u32, u32, u32)> = HashMap::new();
+    let mut at_target: FxMap<u32, (u32, u32, u32)> = FxMap::default();
     for (v, &key) in list.iter().enumerate() {
         if let Some(i) = table.index(world.key(key.0 as usize, key.1)) {
             let a = &table.vars[i];
@@ -563,36 +563,79 @@ fn advance(vals: &mut [u32], ks: &[u32]) {
 }
 
 /// Fills a component's per-state linking entries: per state, the count differences of the
-/// linking groundings per formula slot.
+/// linking groundings per formula slot. Sparse: a grounding adds entries only at the states
+/// where its truth differs from the data's, found row by row of its table (the states that
+/// give that row), so a grounding of `object(a, Cup) ^ object(b, Plate)` costs a state or
+/// two, not all of the component's.
 fn enumerate(c: &mut Component, deps: &[LocalDep], data: &[u32]) {
-    let data_truth: Vec<bool> = deps.iter().map(|d| d.truth(data)).collect();
-    let mut vals = vec![0u32; c.ks.len()];
-    let mut acc: Vec<(u32, i32)> = Vec::new();
-    c.offsets = Vec::with_capacity(c.n_states + 1);
-    for _ in 0..c.n_states {
-        c.offsets.push(c.slots.len() as u32);
-        acc.clear();
-        for (d, dep) in deps.iter().enumerate() {
-            let t = dep.truth(&vals);
-            if t != data_truth[d] {
-                acc.push((dep.slot, t as i32 - data_truth[d] as i32));
+    let mut triples: Vec<(u32, u32, i32)> = Vec::new();
+    let n = c.ks.len();
+    let mut allowed: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for dep in deps {
+        let t0 = dep.truth(data);
+        let radices: Vec<usize> = dep
+            .readers
+            .iter()
+            .map(|&(_, x, k)| if x.is_some() { 2 } else { k as usize })
+            .collect();
+        for (row, &t) in dep.table.iter().enumerate() {
+            if t == t0 {
+                continue;
+            }
+            // The values each variable may take in this row.
+            for (i, a) in allowed.iter_mut().enumerate() {
+                a.clear();
+                a.extend(0..c.ks[i]);
+            }
+            let mut rest = row;
+            for (&(v, x, _), &r) in dep.readers.iter().zip(&radices).rev() {
+                let digit = (rest % r) as u32;
+                rest /= r;
+                let a = &mut allowed[v as usize];
+                match x {
+                    Some(x) if digit == 1 => a.retain(|&val| val == x),
+                    Some(x) => a.retain(|&val| val != x),
+                    None => a.retain(|&val| val == digit),
+                }
+            }
+            if allowed.iter().any(Vec::is_empty) {
+                continue;
+            }
+            let d = t as i32 - t0 as i32;
+            let mut pick = vec![0usize; n];
+            'states: loop {
+                let state = (0..n).fold(0usize, |s, i| {
+                    s * c.ks[i] as usize + allowed[i][pick[i]] as usize
+                });
+                triples.push((state as u32, dep.slot, d));
+                for i in (0..n).rev() {
+                    pick[i] += 1;
+                    if pick[i] < allowed[i].len() {
+                        continue 'states;
+                    }
+                    pick[i] = 0;
+                }
+                break;
             }
         }
-        acc.sort_unstable_by_key(|e| e.0);
-        let mut i = 0;
-        while i < acc.len() {
-            let (s, mut d) = acc[i];
-            i += 1;
-            while i < acc.len() && acc[i].0 == s {
-                d += acc[i].1;
-                i += 1;
+    }
+    triples.sort_unstable_by_key(|e| (e.0, e.1));
+    c.offsets = Vec::with_capacity(c.n_states + 1);
+    let mut next = 0;
+    for s in 0..c.n_states as u32 {
+        c.offsets.push(c.slots.len() as u32);
+        while next < triples.len() && triples[next].0 == s {
+            let (_, slot, mut d) = triples[next];
+            next += 1;
+            while next < triples.len() && triples[next].0 == s && triples[next].1 == slot {
+                d += triples[next].2;
+                next += 1;
             }
             if d != 0 {
-                c.slots.push(s);
+                c.slots.push(slot);
                 c.deltas.push(d);
             }
         }
-        advance(&mut vals, &c.ks);
     }
     c.offsets.push(c.slots.len() as u32);
 }

@@ -24,6 +24,7 @@
 //! Semantics: a formula's weight counts once per true grounding of the whole formula
 //! (Richardson & Domingos, pracmln), i.e. [`mln_syntax::Semantics::PerFormula`].
 
+mod conjunction;
 mod counts;
 pub mod lbfgs;
 mod linked;
@@ -172,6 +173,15 @@ pub enum LearnError {
     Unsupported(String),
 }
 
+/// What adding one formula would have warned about (summed up per template).
+#[derive(Debug, Default)]
+struct Notice {
+    /// Why it links query atoms.
+    linked: Option<String>,
+    /// Every grounding is fixed by the evidence.
+    fixed: bool,
+}
+
 /// A sampled gradient and the variance of each count, per parameter.
 type GradientAndVariance = (Vec<f64>, Vec<f64>);
 
@@ -188,7 +198,8 @@ enum Kind {
 
 #[derive(Debug, Clone)]
 struct Slot {
-    def: FormulaDef,
+    /// Shared by the learner's clones.
+    def: Arc<FormulaDef>,
     kind: Kind,
     weight: f64,
     /// Counts per world (shared by the learner's clones: a structure search clones the
@@ -511,18 +522,181 @@ impl Learner {
                 "a formula with `+` variables must be expanded before it is added".into(),
             ));
         }
+        self.check_size(&def, self.slots.len(), self.grounding_size(&def))?;
+        let counts = self.count(&def);
+        let (h, _) = self.push_slot(def, counts, true);
+        Ok(h)
+    }
+
+    /// Adds a formula that may have `+` variables: its expansions over [`Learner::domains`]
+    /// (in the order of [`mln_syntax::expand_per_constant`]), each as by
+    /// [`Learner::add_formula`]. A conjunction of literals is counted once for all its
+    /// expansions (one pass over its groundings per world, evidence literals first); the
+    /// warnings about its expansions are summed up in one per template.
+    pub fn add_template(&mut self, def: FormulaDef) -> Result<Vec<FormulaHandle>, LearnError> {
+        if !def.has_per_constant_variables() {
+            return Ok(vec![self.add_formula(def)?]);
+        }
+        let mut m = self.model.clone();
+        m.formulas = vec![def.clone()];
+        let expanded = mln_syntax::expand_per_constant(&m, self.model.domains())
+            .map_err(|e| LearnError::Syntax(e.to_string()))?
+            .formulas;
+        let fast = conjunction::literals(&def, &self.scored).filter(|_| def.unique.is_empty());
+        let Some(lits) = fast else {
+            return expanded.into_iter().map(|f| self.add_formula(f)).collect();
+        };
+        for (i, f) in expanded.iter().enumerate() {
+            self.check_size(f, self.slots.len() + i, self.grounding_size(f))?;
+        }
+        let per_world = self.count_template(&def, &lits, expanded.len());
+        let mut per_world: Vec<std::vec::IntoIter<Entries>> =
+            per_world.into_iter().map(Vec::into_iter).collect();
+        let (mut fixed, mut linked) = (0usize, None);
+        let mut handles = Vec::with_capacity(expanded.len());
+        for f in expanded {
+            let counts = per_world
+                .iter_mut()
+                .map(|w| w.next().expect("one count per expansion"))
+                .collect();
+            let (h, notice) = self.push_slot(f, counts, false);
+            fixed += notice.fixed as usize;
+            linked = linked.or(notice.linked);
+            handles.push(h);
+        }
+        let n = handles.len();
+        let index = handles.first().map_or(0, |h| h.0);
+        if let Some(why) = linked {
+            let msg = format!(
+                "{} (its {n} expansions): {why}, so the conditional likelihood does not \
+                 factorise; it is enumerated per component of linked query atoms where they are \
+                 small, and sampled (MC-SAT) otherwise",
+                self.describe(&def, index)
+            );
+            self.warnings.push(msg);
+        }
+        if fixed > 0 {
+            let msg = format!(
+                "{}: every grounding of {fixed} of its {n} expansions is fixed by the evidence \
+                 (no scored atom changes its truth); their weights cannot be learned",
+                self.describe(&def, index)
+            );
+            self.warnings.push(msg);
+        }
+        Ok(handles)
+    }
+
+    /// Per world, the counts of every expansion of the conjunction `lits` of template `def`.
+    fn count_template(
+        &mut self,
+        def: &FormulaDef,
+        lits: &[conjunction::Literal],
+        n: usize,
+    ) -> Vec<Vec<Entries>> {
+        let union = self.model.domains();
+        let plus: Vec<usize> = (0..def.variables.len())
+            .filter(|&v| def.variables[v].per_constant)
+            .collect();
+        self.worlds
+            .par_iter_mut()
+            .zip(&self.scales)
+            .map(|(ws, scales)| {
+                let Some(local) = world::remap_constants(def, union, &ws.world.domains) else {
+                    return vec![Entries::default(); n];
+                };
+                let world = &ws.world;
+                let map = conjunction::PlusMap {
+                    vars: plus
+                        .iter()
+                        .map(|&v| {
+                            let d = def.variables[v].domain.index();
+                            let ids = world.domains[d]
+                                .constants()
+                                .iter()
+                                .map(|c| {
+                                    union[d]
+                                        .constant_id(c)
+                                        .expect("the union has every world's constants")
+                                        .0
+                                })
+                                .collect();
+                            (v, union[d].len() as u32, ids)
+                        })
+                        .collect(),
+                };
+                let table = &mut ws.table;
+                let mut lookup = |p: usize, v: usize| table.base(world, scales, p, v);
+                let mut out =
+                    conjunction::count_conjunction(world, &local, lits, &map, n, &mut lookup);
+                // An expansion naming a constant this world lacks has no groundings here.
+                let present: Vec<Vec<bool>> = map
+                    .vars
+                    .iter()
+                    .map(|(_, radix, ids)| {
+                        let mut p = vec![false; *radix as usize];
+                        for &i in ids {
+                            p[i as usize] = true;
+                        }
+                        p
+                    })
+                    .collect();
+                if present.iter().any(|p| p.iter().any(|x| !x)) {
+                    for (e, entries) in out.iter_mut().enumerate() {
+                        let mut rest = e;
+                        let mut here = true;
+                        for ((_, radix, _), p) in map.vars.iter().zip(&present).rev() {
+                            here &= p[rest % *radix as usize];
+                            rest /= *radix as usize;
+                        }
+                        if !here {
+                            entries.groundings = 0;
+                        }
+                    }
+                }
+                out
+            })
+            .collect()
+    }
+
+    /// Counts `def` (no `+` variables) in every world.
+    fn count(&mut self, def: &FormulaDef) -> Vec<Entries> {
+        let union = self.model.domains();
+        let scored = &self.scored;
+        self.worlds
+            .par_iter_mut()
+            .zip(&self.scales)
+            .map(|(ws, scales)| {
+                match world::remap_constants(def, union, &ws.world.domains) {
+                    Some(local) => count_formula(&ws.world, &mut ws.table, &local, scored, scales),
+                    // A constant this world does not have: no groundings here.
+                    None => Entries::default(),
+                }
+            })
+            .collect()
+    }
+
+    /// Adds a counted formula; `report`: push its warnings (else only return them).
+    fn push_slot(
+        &mut self,
+        def: FormulaDef,
+        counts: Vec<Entries>,
+        report: bool,
+    ) -> (FormulaHandle, Notice) {
         let index = self.slots.len();
-        self.check_size(&def, index, self.grounding_size(&def))?;
+        let mut notice = Notice::default();
         let mut linked = false;
         if self.cfg.method == Method::Cll {
             if let Err(why) = query_independent(&self.model, &def, &self.scored) {
-                let msg = format!(
-                    "{}: {why}, so the conditional likelihood does not factorise; it is \
-                     enumerated per component of linked query atoms where they are small, and \
-                     sampled (MC-SAT) otherwise",
-                    self.describe(&def, index)
-                );
-                self.warnings.push(msg);
+                if report {
+                    let msg = format!(
+                        "{}: {why}, so the conditional likelihood does not factorise; it is \
+                         enumerated per component of linked query atoms where they are small, and \
+                         sampled (MC-SAT) otherwise",
+                        self.describe(&def, index)
+                    );
+                    self.warnings.push(msg);
+                }
+                notice.linked = Some(why);
                 linked = true;
             }
         }
@@ -534,20 +708,6 @@ impl Learner {
             Weight::Soft(w) => (Kind::Learned, w),
             Weight::Unspecified => (Kind::Learned, 0.0),
         };
-        let union = self.model.domains();
-        let scored = &self.scored;
-        let counts: Vec<Entries> = self
-            .worlds
-            .par_iter_mut()
-            .zip(&self.scales)
-            .map(|(ws, scales)| {
-                match world::remap_constants(&def, union, &ws.world.domains) {
-                    Some(local) => count_formula(&ws.world, &mut ws.table, &local, scored, scales),
-                    // A constant this world does not have: no groundings here.
-                    None => Entries::default(),
-                }
-            })
-            .collect();
         if let Kind::Hard(sign) = kind {
             for (ws, e) in self.worlds.iter_mut().zip(&counts) {
                 ws.apply_hard(e, sign);
@@ -567,6 +727,9 @@ impl Learner {
                 self.warnings.push(msg);
             }
         } else if counts.iter().all(|e| e.len() == 0) {
+            notice.fixed = true;
+        }
+        if notice.fixed && report {
             let msg = format!(
                 "{}: every grounding is fixed by the evidence (no scored atom changes its truth); \
                  its weight cannot be learned and {}",
@@ -580,7 +743,7 @@ impl Learner {
             self.warnings.push(msg);
         }
         self.slots.push(Some(Slot {
-            def,
+            def: Arc::new(def),
             kind,
             weight,
             counts: Arc::new(counts),
@@ -590,7 +753,7 @@ impl Learner {
         }));
         self.linked += linked as usize;
         self.invalidate();
-        Ok(FormulaHandle(index))
+        (FormulaHandle(index), notice)
     }
 
     /// Removes a formula and its counts.
@@ -624,7 +787,7 @@ impl Learner {
 
     /// A formula's definition.
     pub fn formula(&self, h: FormulaHandle) -> Option<&FormulaDef> {
-        self.slots.get(h.0)?.as_ref().map(|s| &s.def)
+        self.slots.get(h.0)?.as_ref().map(|s| &*s.def)
     }
 
     /// A formula's current weight (`+-inf` for hard ones).
@@ -1168,7 +1331,7 @@ impl Learner {
         let mut m = self.declared.clone();
         let union = self.model.domains();
         for s in self.slots.iter().flatten() {
-            let mut def = s.def.clone();
+            let mut def = (*s.def).clone();
             if s.kind == Kind::Learned {
                 if drop_zero && s.weight == 0.0 {
                     continue;

@@ -18,7 +18,7 @@
 
 use super::counts::{Entries, VarTable};
 use super::world::TrainingWorld;
-use std::collections::HashMap;
+use crate::hash::FxMap;
 
 /// What a formula contributes to an evaluation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,7 +59,7 @@ pub(crate) struct Compiled {
 }
 
 /// A training world with its counts layout.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub(crate) struct WorldState {
     /// Shared by the learner's clones (never changed after it is laid out).
     pub world: std::sync::Arc<TrainingWorld>,
@@ -70,6 +70,20 @@ pub(crate) struct WorldState {
     pub log_uniform: f64,
     /// The evaluation layout; `None` after an edit.
     pub compiled: Option<Compiled>,
+}
+
+impl Clone for WorldState {
+    /// A clone without the evaluation layout (rebuilt on its first evaluation): clones are
+    /// what structure learning edits, so a copied layout would be dropped unused.
+    fn clone(&self) -> Self {
+        WorldState {
+            world: self.world.clone(),
+            table: self.table.clone(),
+            hard: self.hard.clone(),
+            log_uniform: self.log_uniform,
+            compiled: None,
+        }
+    }
 }
 
 impl WorldState {
@@ -153,7 +167,7 @@ impl WorldState {
             fixed: Vec<u64>,
             entries: Vec<(u32, u32, i32)>,
         }
-        let mut index: HashMap<Key, usize> = HashMap::new();
+        let mut index: FxMap<Key, usize> = FxMap::default();
         let mut c = Compiled::default();
         let mut reps: Vec<usize> = Vec::new();
         let mut skip = vec![false; nv];

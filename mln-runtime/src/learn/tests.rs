@@ -1153,3 +1153,64 @@ fn a_formula_without_information_stays_near_zero() {
     // the 300 held-out clusters).
     assert!(a1 >= a0 - 0.015, "{a1} < {a0}");
 }
+
+#[test]
+fn a_template_counted_in_one_pass_equals_its_expansions_counted_apart() {
+    let decls: String = SCENE_MODEL
+        .lines()
+        .take_while(|l| !l.starts_with(|c: char| c.is_ascii_digit()))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let templates = [
+        "hasShape(c, +s) ^ object(c, +o)",
+        "near(c, d) ^ !hasShape(d, Round) ^ object(c, +o)",
+        "near(c, d) ^ object(c, +o) ^ object(d, +p)",
+        "object(c, +o) ^ !object(c, Cup)",
+        "object(c, +o) ^ object(d, +o) ^ near(d, c)",
+        "!near(c, d) ^ hasShape(c, +s) ^ object(d, +o)",
+        "near(c, d) ^ object(d, Fork)",
+    ];
+    for (method, query) in [
+        (Method::Cll, vec!["object".to_string()]),
+        (Method::Bpll, vec![]),
+    ] {
+        let cfg = LearnConfig {
+            method,
+            query,
+            prior: None,
+            ..LearnConfig::default()
+        };
+        let (m, dbs) = text(&decls, SCENE_DBS);
+        let mut one = Learner::new(&m, &dbs, &cfg).unwrap();
+        let mut apart = one.clone();
+        for t in templates {
+            let (tm, _) = text(&format!("{decls}\n0 {t}\n"), SCENE_DBS);
+            let def = tm.formulas[0].clone();
+            let handles = one.add_template(def.clone()).unwrap();
+            let mut single = apart.base_model().clone();
+            single.formulas = vec![def];
+            let expanded = mln_syntax::expand_per_constant(&single, apart.domains()).unwrap();
+            let mut hs = Vec::new();
+            for f in expanded.formulas {
+                hs.push(apart.add_formula(f).unwrap());
+            }
+            assert_eq!(handles, hs, "{t}");
+        }
+        let np = one.parameters().len();
+        for seed in 0..3 {
+            let w = weights(np, seed + 40);
+            let (mut g1, mut g2) = (vec![0.0; np], vec![0.0; np]);
+            let f1 = one.objective(&w, &mut g1);
+            let f2 = apart.objective(&w, &mut g2);
+            assert!(
+                (f1 - f2).abs() < 1e-9 * f1.abs().max(1.0),
+                "{method:?}: {f1} vs {f2}"
+            );
+            for (a, b) in g1.iter().zip(&g2) {
+                assert!((a - b).abs() < 1e-9, "{method:?}: {g1:?} vs {g2:?}");
+            }
+        }
+        assert_eq!(one.stats().groundings, apart.stats().groundings);
+        assert_eq!(one.stats().entries, apart.stats().entries);
+    }
+}

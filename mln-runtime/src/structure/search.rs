@@ -220,22 +220,17 @@ impl Search<'_> {
 
     /// Adds a clause and its expansions to the model (weights start at 0).
     fn add(&self, st: &mut State, c: Clause) -> Result<(), StructError> {
-        let mut m = self.base.clone();
-        m.formulas = vec![c.to_formula(&self.base, &self.space.query, Weight::Unspecified)];
-        let expanded = mln_syntax::expand_per_constant(&m, st.learner.domains())
-            .map_err(|e| StructError::Config(e.to_string()))?;
+        let def = c.to_formula(&self.base, &self.space.query, Weight::Unspecified);
         let linked = c.links_query_atoms(&self.base, &self.space.query);
-        let mut handles = Vec::with_capacity(expanded.formulas.len());
-        for f in expanded.formulas {
-            if let Some(v) = &mut st.valid {
-                v.add_formula(f.clone())?;
-            }
-            let h = st.learner.add_formula(f)?;
+        if let Some(v) = &mut st.valid {
+            v.add_template(def.clone())?;
+        }
+        let handles = st.learner.add_template(def)?;
+        for h in &handles {
             if st.linked.len() <= h.0 {
                 st.linked.resize(h.0 + 1, false);
             }
             st.linked[h.0] = linked;
-            handles.push(h);
         }
         st.clauses.push((c, handles));
         Ok(())
