@@ -6,12 +6,15 @@
 use mln_runtime::relearn::{Outcome, Relearn, RelearnError};
 use std::path::{Path, PathBuf};
 
-/// The models: the name of the output and the scene-file prefixes it learns from.
-const MODELS: [(&str, &[&str]); 4] = [
-    ("table", &["table_"]),
-    ("kitchen", &["kitchen_"]),
-    ("study", &["study_"]),
-    ("all", &["table_", "kitchen_", "study_"]),
+/// The models: the name of the output, the scene-file prefixes it learns from, and the most
+/// clauses the search adds (besides the class prior). The bound keeps a clean build's learning
+/// to a few minutes on two cores: each accepted clause is a beam search whose candidates are
+/// scored by relearning, and the model over all 180 scenes costs three times a context's.
+const MODELS: [(&str, &[&str], usize); 4] = [
+    ("table", &["table_"], 5),
+    ("kitchen", &["kitchen_"], 5),
+    ("study", &["study_"], 5),
+    ("all", &["table_", "kitchen_", "study_"], 3),
 ];
 
 fn main() {
@@ -30,10 +33,10 @@ fn run() -> Result<(), RelearnError> {
     let scenes = scene_files(scenes_dir)?;
     // The models learn one after the other: the learner already scores candidates on every
     // core, and one at a time keeps the peak memory of a build low.
-    for (name, prefixes) in MODELS {
+    for (name, prefixes, max_clauses) in MODELS {
         let mut job = Relearn::new("data/decls.mln")
             .query("object")
-            .options(|c| c.max_clauses = 1);
+            .options(|c| c.max_clauses = max_clauses);
         let mut n = 0;
         for f in scenes.iter().filter(|f| {
             let file = f.file_name().and_then(|n| n.to_str()).unwrap_or("");

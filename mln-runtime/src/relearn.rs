@@ -185,7 +185,10 @@ impl Relearn {
         h.add(format!("{:?}", self.cfg).as_bytes());
         // The learner itself is an input: a build script is rebuilt when mln-runtime changes,
         // and a changed learner may learn another model from the same scenes.
-        if let Some(exe) = std::env::current_exe().ok().and_then(|p| std::fs::read(p).ok()) {
+        if let Some(exe) = std::env::current_exe()
+            .ok()
+            .and_then(|p| std::fs::read(p).ok())
+        {
             h.add(&exe);
         }
         let inputs = h.finish();

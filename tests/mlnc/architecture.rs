@@ -125,13 +125,19 @@ fn the_readme_relearning_snippets_are_what_models_builds() {
     let read = |p: &str| std::fs::read_to_string(root.join(p)).unwrap();
     let squash = |s: &str| s.split_whitespace().collect::<String>();
     let readme = read("README.md");
-    let section = &readme[readme.find("`models/build.rs` is the complete example").unwrap()..];
+    let section = &readme[readme
+        .find("`models/build.rs` is the complete example")
+        .unwrap()..];
     let blocks: Vec<&str> = section
         .split("```rust,ignore")
         .skip(1)
         .map(|b| &b[..b.find("```").unwrap()])
         .collect();
-    assert_eq!(blocks.len(), 2, "the build.rs and the classification snippets");
+    assert_eq!(
+        blocks.len(),
+        2,
+        "the build.rs and the classification snippets"
+    );
     let code_lines = |b: &str| -> Vec<String> {
         b.lines()
             .map(|l| l.split(" //").next().unwrap().trim().to_string())
@@ -146,8 +152,15 @@ fn the_readme_relearning_snippets_are_what_models_builds() {
         .into_iter()
         .find(|l| l.starts_with("mln_runtime::mln!"))
         .expect("the snippet's mln! line");
-    assert!(lib.contains(&squash(&mln_line)), "not in models/src/lib.rs: {mln_line}");
-    for call in ["Relearn::new(\"data/decls.mln\")", ".query(\"object\")", ".write_to("] {
+    assert!(
+        lib.contains(&squash(&mln_line)),
+        "not in models/src/lib.rs: {mln_line}"
+    );
+    for call in [
+        "Relearn::new(\"data/decls.mln\")",
+        ".query(\"object\")",
+        ".write_to(",
+    ] {
         assert!(first.contains(call) && build.contains(call), "{call}");
     }
     let lines = code_lines(second);
