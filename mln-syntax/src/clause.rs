@@ -226,16 +226,26 @@ fn distribute(n: Nnf) -> Option<Vec<Vec<Literal>>> {
         }
         Nnf::Or(parts) => {
             let mut acc: Vec<Vec<Literal>> = vec![Vec::new()];
+            // The longest clause of `acc`: every clause of the product is a concatenation.
+            let mut acc_width = 0;
             for p in parts {
                 let sub = distribute(p)?;
                 if acc.len().saturating_mul(sub.len()) > MAX_CLAUSES_PER_FORMULA {
                     return None;
                 }
-                // Every clause of the product is a concatenation: bound the literal total too.
-                let width = acc.iter().map(Vec::len).max().unwrap_or(0)
-                    + sub.iter().map(Vec::len).max().unwrap_or(0);
+                // Bound the literal total too.
+                let width = acc_width + sub.iter().map(Vec::len).max().unwrap_or(0);
                 if (acc.len() * sub.len()).saturating_mul(width) > MAX_NNF_NODES {
                     return None;
+                }
+                acc_width = width;
+                // One clause (a literal of a long disjunction): extend in place, since copying
+                // every partial clause once per literal is quadratic in the disjunction.
+                if let [only] = sub.as_slice() {
+                    for a in &mut acc {
+                        a.extend(only.iter().cloned());
+                    }
+                    continue;
                 }
                 let mut next = Vec::with_capacity(acc.len() * sub.len());
                 for a in &acc {
@@ -280,10 +290,25 @@ fn complementary(a: &Literal, b: &Literal) -> bool {
     }
 }
 
-/// Removes duplicate and always-false literals; `None` if the clause is always true.
+/// Removes duplicate and always-false literals; `None` if the clause is always true. Atom
+/// literals are compared through a hash map (a clause of 100,000 literals must not compare
+/// every pair); the rarer equality and existential literals among themselves.
 fn simplify(literals: Vec<Literal>) -> Option<Vec<Literal>> {
     let mut out: Vec<Literal> = Vec::with_capacity(literals.len());
+    let mut atoms: crate::hash::FastMap<Atom, bool> = Default::default();
+    let mut others: Vec<Literal> = Vec::new();
     for l in literals {
+        if let Literal::Atom { positive, atom } = &l {
+            match atoms.get(atom) {
+                Some(p) if p != positive => return None,
+                Some(_) => continue,
+                None => {
+                    atoms.insert(atom.clone(), *positive);
+                    out.push(l);
+                    continue;
+                }
+            }
+        }
         if let Literal::Equal {
             positive,
             left,
@@ -297,10 +322,11 @@ fn simplify(literals: Vec<Literal>) -> Option<Vec<Literal>> {
                 continue; // x != x is false: drop the literal
             }
         }
-        if out.iter().any(|o| complementary(o, &l)) {
+        if others.iter().any(|o| complementary(o, &l)) {
             return None;
         }
-        if !out.contains(&l) {
+        if !others.contains(&l) {
+            others.push(l.clone());
             out.push(l);
         }
     }
