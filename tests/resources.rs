@@ -31,14 +31,32 @@ fn measure(args: &[&str], env: &[(&str, &str)]) -> Measured {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let mut stderr = String::new();
-    std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
+    let mut pipe = child.stderr.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut stderr = String::new();
+        std::io::Read::read_to_string(&mut pipe, &mut stderr).unwrap();
+        stderr
+    });
     let mut status = 0;
     // SAFETY: a zeroed rusage is a valid value, and `wait4` reaps our own child by its pid.
     let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
     let pid = child.id() as libc::pid_t;
-    let got = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
-    assert_eq!(got, pid, "wait4");
+    // A generous bound on each run, to catch a path that went quadratic (not a timing test:
+    // every run here takes a second or two).
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    loop {
+        let got = unsafe { libc::wait4(pid, &mut status, libc::WNOHANG, &mut usage) };
+        if got == pid {
+            break;
+        }
+        assert_eq!(got, 0, "wait4");
+        if std::time::Instant::now() > deadline {
+            child.kill().unwrap();
+            panic!("mlnc {args:?} still running after 60 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let stderr = reader.join().unwrap();
     Measured {
         code: if libc::WIFEXITED(status) {
             libc::WEXITSTATUS(status)
@@ -293,4 +311,118 @@ fn quantifiers_and_learning_are_refused_before_they_are_built() {
         "learnwts, limit raised",
     );
     assert!(!std::path::Path::new(&out).exists());
+}
+
+/// `+x` expansion over 100,000 constants grounds (and learns) in linear time: trying each
+/// reached atom against every expanded formula made 30,000 constants take 12 s and 100,000
+/// run for minutes.
+#[test]
+fn per_constant_expansion_over_100000_constants_is_linear() {
+    let dir = TempDir::new("resources-plus");
+    let n: Vec<String> = (1..=100_000).map(|i| i.to_string()).collect();
+    let model = dir.write(
+        "plus.mln",
+        format!("n = {{{}}}\nP(n)\nQ(n)\n1 P(+x) => Q(x)\n", n.join(",")),
+    );
+    let odd: Vec<String> = (1..=100_000)
+        .step_by(2)
+        .map(|i| format!("P({i})\n"))
+        .collect();
+    let db = dir.write("p.db", odd.concat());
+    let (model, db) = (model.to_str().unwrap(), db.to_str().unwrap());
+    let quick = ["-q", "Q", "--samples", "1", "--burn-in", "0", "-v"];
+    for evidence in [&[][..], &["-e", db][..]] {
+        let mut args = vec!["infer", "-i", model];
+        args.extend_from_slice(evidence);
+        args.extend_from_slice(&quick);
+        let m = measure(&args, &[]);
+        assert_eq!(m.code, 0, "{}", m.stderr);
+        assert!(
+            m.stderr
+                .contains("100000 query atoms, network of 100000 atoms"),
+            "{}",
+            m.stderr
+        );
+        eprintln!(
+            "+x over 100000, evidence {evidence:?}: peak {} MiB",
+            m.peak_mib
+        );
+    }
+    let out = dir.path("out.mln");
+    let m = measure(
+        &[
+            "learnwts",
+            "-i",
+            model,
+            "-t",
+            db,
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert_eq!(m.code, 0, "{}", m.stderr);
+    assert!(m.stderr.contains("learned 100000 weights"), "{}", m.stderr);
+}
+
+/// One formula of 100,000 conjuncts is read, checked, grounded and learned in linear time:
+/// putting it in clausal form copied the growing clause once per literal (and compared every
+/// pair of literals), so `check` ran past 600 s.
+#[test]
+fn a_formula_of_100000_conjuncts_is_linear() {
+    let dir = TempDir::new("resources-conjuncts");
+    let same = vec!["Smokes(x)"; 100_000].join(" ^ ");
+    let model = dir.write(
+        "same.mln",
+        format!("Smokes(person)\nCancer(person)\n1 {same} => Cancer(x)\n"),
+    );
+    // Distinct literals: the duplicate test must not compare every pair either.
+    let distinct: Vec<String> = (0..100_000).map(|i| format!("R(x, K{i})")).collect();
+    let distinct = dir.write(
+        "distinct.mln",
+        format!(
+            "R(person, thing)\nCancer(person)\n1 {} => Cancer(x)\n",
+            distinct.join(" ^ ")
+        ),
+    );
+    let db = dir.write("e.db", "Smokes(A)\nSmokes(B)\nCancer(A)\n");
+    let (model, distinct, db) = (
+        model.to_str().unwrap(),
+        distinct.to_str().unwrap(),
+        db.to_str().unwrap(),
+    );
+    for m in [model, distinct] {
+        let r = measure(&["check", m], &[]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+    }
+    let r = measure(
+        &[
+            "infer",
+            "-i",
+            model,
+            "-e",
+            db,
+            "-q",
+            "Cancer",
+            "--samples",
+            "10",
+        ],
+        &[],
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stderr.contains("wrote 1 query atom"), "{}", r.stderr);
+    let out = dir.path("out.mln");
+    let r = measure(
+        &[
+            "learnwts",
+            "-i",
+            model,
+            "-t",
+            db,
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
 }

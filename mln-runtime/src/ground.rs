@@ -231,6 +231,50 @@ fn shorten(text: &str) -> String {
     }
 }
 
+/// The atom occurrences of one predicate in the templates, indexed so that a ground atom
+/// meets only the occurrences it can unify with: `+x` expansion makes one template per
+/// constant (`P(C1) => Q(C1)`, ...), and trying each atom against all of them was quadratic.
+#[derive(Clone, Debug, Default)]
+struct Occurrences {
+    /// `(template, occurrence)`, in the order the templates were made.
+    all: Vec<(usize, Atom)>,
+    /// Indices into `all` of the occurrences without a constant argument.
+    general: Vec<usize>,
+    /// Indices into `all` by the position and constant of an occurrence's first constant
+    /// argument (an atom unifies only if it has that constant there).
+    by_constant: FxMap<(u32, u32), Vec<usize>>,
+}
+
+impl Occurrences {
+    fn push(&mut self, template: usize, atom: Atom) {
+        let i = self.all.len();
+        let first = atom.args.iter().enumerate().find_map(|(pos, t)| match t {
+            Term::Const { id, .. } => Some((pos as u32, id.0)),
+            Term::Var(_) => None,
+        });
+        match first {
+            Some(k) => self.by_constant.entry(k).or_default().push(i),
+            None => self.general.push(i),
+        }
+        self.all.push((template, atom));
+    }
+
+    /// The occurrences that `args` may unify with, in template order (so that factors are
+    /// built in the same order as by trying every occurrence).
+    fn candidates(&self, args: &[ConstantId]) -> Vec<usize> {
+        let mut out = self.general.clone();
+        for (pos, c) in args.iter().enumerate() {
+            if let Some(v) = self.by_constant.get(&(pos as u32, c.0)) {
+                out.extend_from_slice(v);
+            }
+        }
+        if out.len() > self.general.len() {
+            out.sort_unstable();
+        }
+        out
+    }
+}
+
 /// Figures about one grounding.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct GroundStats {
@@ -410,8 +454,8 @@ struct Grounder<'a> {
     block_true: FxMap<Key, u32>,
     index: FxMap<u32, TrueIndex>,
     templates: Vec<Template>,
-    /// Predicate -> (template, atom occurrence) pairs.
-    occurrences: Vec<Vec<(usize, Atom)>>,
+    /// Predicate -> its (template, atom occurrence) pairs.
+    occurrences: Vec<Occurrences>,
     registry: FxMap<Key, AtomId>,
     atoms: Vec<GroundAtom>,
     queue: Vec<AtomId>,
@@ -476,7 +520,7 @@ pub fn ground(
         block_true: FxMap::default(),
         index: FxMap::default(),
         templates: Vec::new(),
-        occurrences: vec![Vec::new(); np],
+        occurrences: vec![Occurrences::default(); np],
         registry: FxMap::default(),
         atoms: Vec::new(),
         queue: Vec::new(),
@@ -775,7 +819,7 @@ impl<'a> Grounder<'a> {
                 let t = self.templates.len();
                 for a in occ {
                     if !self.closed[a.predicate.index()] {
-                        self.occurrences[a.predicate.index()].push((t, a.clone()));
+                        self.occurrences[a.predicate.index()].push(t, a.clone());
                     }
                 }
                 for gd in &guards {
@@ -1035,7 +1079,8 @@ impl<'a> Grounder<'a> {
         let atom = self.atoms[a as usize].clone();
         let occs = std::mem::take(&mut self.occurrences[atom.predicate.index()]);
         let r = (|| {
-            for (t, occ) in &occs {
+            for i in occs.candidates(&atom.args) {
+                let (t, occ) = &occs.all[i];
                 let def = self.def(*t);
                 let mut binding: Vec<Option<ConstantId>> = vec![None; def.variables.len()];
                 let mut ok = true;
