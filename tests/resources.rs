@@ -426,3 +426,48 @@ fn a_formula_of_100000_conjuncts_is_linear() {
     );
     assert_eq!(r.code, 0, "{}", r.stderr);
 }
+
+/// `-maxSeconds` holds with many chains on a network where one batch of sweeps of 1,024
+/// chains takes far longer than the limit: making the chains, burn-in and sampling all stop
+/// at it, and each cut is said (burn-in used to be cut short without a word).
+#[test]
+fn the_time_limit_holds_with_many_chains() {
+    let dir = TempDir::new("resources-chains");
+    let consts: Vec<String> = (0..3000).map(|i| format!("C{i}")).collect();
+    let model = dir.write(
+        "m.mln",
+        format!(
+            "t = {{{}}}\nP(t)\nQ(t)\n1 P(x) => Q(x)\n-0.5 Q(x)\nQ(x) => P(x).\n",
+            consts.join(",")
+        ),
+    );
+    let m = measure(
+        &[
+            "infer",
+            "-i",
+            model.to_str().unwrap(),
+            "-q",
+            "P,Q",
+            "-numChains",
+            "1024",
+            "-maxSeconds",
+            "1",
+            "-burnMinSteps",
+            "1000000",
+            "-maxSteps",
+            "1000000",
+        ],
+        &[],
+    );
+    assert_eq!(m.code, 0, "{}", m.stderr);
+    for said in [
+        "burn-in stopped at the --max-seconds limit (1 s) after ",
+        "sampling stopped at the --max-seconds limit (1 s) after ",
+    ] {
+        assert!(m.stderr.contains(said), "{said:?} not in\n{}", m.stderr);
+    }
+    eprintln!(
+        "1024 chains, 1 s limit: peak {} MiB\n{}",
+        m.peak_mib, m.stderr
+    );
+}

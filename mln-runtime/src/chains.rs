@@ -32,8 +32,9 @@ pub struct GibbsConfig {
     /// (Alchemy's `-burnMaxSteps`): their Gelman-Rubin statistic over the burn-in sweeps past
     /// `burn_in` falls below `convergence` (1.05 if unset). Needs two or more chains.
     pub burn_in_max: Option<usize>,
-    /// A wall-clock limit on burn-in and sampling together (Alchemy's `-maxSeconds`),
-    /// checked between batches; at least one batch is always tallied. When the limit cuts a
+    /// A wall-clock limit on making the chains, burn-in and sampling together (Alchemy's
+    /// `-maxSeconds`), checked between sub-batches of sweeps short enough to keep to it with
+    /// many chains; at least one chain is made and one sweep tallied. When the limit cuts a
     /// run short, how many sweeps were tallied, and so the result, depends on the machine's
     /// speed: runs are reproducible only without a limit or when it is not reached.
     pub max_seconds: Option<f64>,
@@ -70,8 +71,12 @@ pub struct Marginals {
     pub probs: Vec<f64>,
     /// Tallied sweeps per chain (0 for exact inference).
     pub samples: usize,
-    /// Chains run.
+    /// Chains run (fewer than planned only when a wall-clock limit passed while they were
+    /// being made).
     pub chains: usize,
+    /// Burn-in sweeps per chain, adaptive burn-in included (fewer than planned only when a
+    /// wall-clock limit passed during burn-in; 0 for exact inference).
+    pub burn_in: usize,
     /// Largest Gelman-Rubin statistic over the variables at the end (with 2+ chains).
     pub rhat: Option<f64>,
 }
@@ -86,8 +91,108 @@ impl Marginals {
 /// Progress callback: `(sweeps done, sweeps planned)`, per chain, called between batches.
 pub type Progress<'a> = &'a (dyn Fn(u64, u64) + Sync);
 
+/// How often a run with a wall-clock limit looks at the clock: sweeps are run in sub-batches
+/// that grow while they take less than this, so that one batch of many chains on a large
+/// network cannot overrun the limit by much.
+const CLOCK_CHECK: Duration = Duration::from_millis(20);
+
+/// The wall-clock limit of a run and the size of its sub-batches.
+struct Pace {
+    deadline: Option<Instant>,
+    sub: usize,
+}
+
+impl Pace {
+    fn out_of_time(&self) -> bool {
+        self.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+
+    /// Runs `m` sweeps of every chain in lockstep (tallying them if `tally`) and returns the
+    /// sweeps done: `m`, or fewer (at least one) when the deadline passed. Without a deadline
+    /// the `m` sweeps are one parallel task per chain; with one, sub-batches between which the
+    /// clock is read. Either way each chain makes the same moves, so a run that the limit
+    /// does not cut gives the same result as without a limit.
+    fn sweep<C: Chain>(
+        &mut self,
+        chains: &mut [(C, Rng, Vec<u64>)],
+        m: usize,
+        tally: bool,
+    ) -> usize {
+        let run = |chains: &mut [(C, Rng, Vec<u64>)], n: usize| {
+            chains.par_iter_mut().for_each(|(c, rng, counts)| {
+                for _ in 0..n {
+                    c.step(rng);
+                    if tally {
+                        c.tally(counts);
+                    }
+                }
+            })
+        };
+        if self.deadline.is_none() {
+            run(chains, m);
+            return m;
+        }
+        let mut done = 0;
+        while done < m {
+            let n = self.sub.min(m - done);
+            let start = Instant::now();
+            run(chains, n);
+            done += n;
+            if self.out_of_time() {
+                break;
+            }
+            if start.elapsed() < CLOCK_CHECK {
+                self.sub = self.sub.saturating_mul(2);
+            } else if start.elapsed() > 2 * CLOCK_CHECK {
+                self.sub = (self.sub / 2).max(1);
+            }
+        }
+        done
+    }
+}
+
+/// Makes the chains, all in parallel; with a wall-clock limit a thread-count at a time,
+/// stopping early (with at least one chain) once the limit has passed.
+fn make_chains<C, E, F>(
+    cfg: &GibbsConfig,
+    n: usize,
+    make: &F,
+    pace: &Pace,
+) -> Result<Vec<(C, Rng, Vec<u64>)>, E>
+where
+    C: Chain,
+    E: Send,
+    F: Fn(usize, &mut Rng) -> Result<C, E> + Sync,
+{
+    let k = cfg.chains.max(1);
+    let build = |range: std::ops::Range<usize>| {
+        range
+            .into_par_iter()
+            .map(|i| {
+                let mut rng = Rng::stream(cfg.seed, i as u64);
+                make(i, &mut rng).map(|c| (c, rng, vec![0u64; n]))
+            })
+            .collect::<Result<Vec<_>, E>>()
+    };
+    if pace.deadline.is_none() {
+        return build(0..k);
+    }
+    let group = rayon::current_num_threads().max(1);
+    let mut chains = Vec::with_capacity(k);
+    while chains.len() < k {
+        let from = chains.len();
+        chains.extend(build(from..(from + group).min(k))?);
+        if pace.out_of_time() {
+            break;
+        }
+    }
+    Ok(chains)
+}
+
 /// Runs `cfg.chains` chains made by `make(k, rng_k)`, `cfg.burn_in` sweeps of burn-in then up to
-/// `cfg.samples` tallied sweeps, and returns the marginals of the `n` variables.
+/// `cfg.samples` tallied sweeps, and returns the marginals of the `n` variables. A wall-clock
+/// limit (`cfg.max_seconds`) covers making the chains, burn-in and sampling: fewer chains,
+/// less burn-in or fewer samples than planned ([`Marginals`] says how many) when it passes.
 pub fn run_chains<C, E, F>(
     cfg: &GibbsConfig,
     n: usize,
@@ -99,29 +204,20 @@ where
     E: Send,
     F: Fn(usize, &mut Rng) -> Result<C, E> + Sync,
 {
-    let k = cfg.chains.max(1);
-    let mut chains: Vec<(C, Rng, Vec<u64>)> = (0..k)
-        .into_par_iter()
-        .map(|i| {
-            let mut rng = Rng::stream(cfg.seed, i as u64);
-            make(i, &mut rng).map(|c| (c, rng, vec![0u64; n]))
-        })
-        .collect::<Result<_, E>>()?;
+    let mut pace = Pace {
+        deadline: cfg.max_seconds.and_then(|s| {
+            Instant::now().checked_add(Duration::try_from_secs_f64(s.max(0.0)).ok()?)
+        }),
+        sub: 1,
+    };
+    let mut chains = make_chains(cfg, n, &make, &pace)?;
+    let k = chains.len();
     let total = (cfg.burn_in + cfg.samples) as u64;
     let batch = cfg.check_every.max(1);
-    let deadline = cfg
-        .max_seconds
-        .and_then(|s| Instant::now().checked_add(Duration::try_from_secs_f64(s.max(0.0)).ok()?));
-    let out_of_time = || deadline.is_some_and(|d| Instant::now() >= d);
     let mut done = 0usize;
-    while done < cfg.burn_in && !out_of_time() {
+    while done < cfg.burn_in && !pace.out_of_time() {
         let m = batch.min(cfg.burn_in - done);
-        chains.par_iter_mut().for_each(|(c, rng, _)| {
-            for _ in 0..m {
-                c.step(rng);
-            }
-        });
-        done += m;
+        done += pace.sweep(&mut chains, m, false);
         if let Some(p) = progress {
             p(done as u64, total);
         }
@@ -130,16 +226,11 @@ where
     if let Some(max) = cfg.burn_in_max.filter(|_| k >= 2) {
         let threshold = cfg.convergence.unwrap_or(1.05);
         let mut extra = 0usize;
-        while done < max && !out_of_time() {
+        while done < max && !pace.out_of_time() {
             let m = batch.min(max - done);
-            chains.par_iter_mut().for_each(|(c, rng, counts)| {
-                for _ in 0..m {
-                    c.step(rng);
-                    c.tally(counts);
-                }
-            });
-            done += m;
-            extra += m;
+            let swept = pace.sweep(&mut chains, m, true);
+            done += swept;
+            extra += swept;
             if let Some(p) = progress {
                 p(done as u64, total);
             }
@@ -155,13 +246,7 @@ where
     let mut rhat = None;
     while sampled < cfg.samples {
         let m = batch.min(cfg.samples - sampled);
-        chains.par_iter_mut().for_each(|(c, rng, counts)| {
-            for _ in 0..m {
-                c.step(rng);
-                c.tally(counts);
-            }
-        });
-        sampled += m;
+        sampled += pace.sweep(&mut chains, m, true);
         if let Some(p) = progress {
             p((done + sampled) as u64, total.max((done + sampled) as u64));
         }
@@ -172,7 +257,7 @@ where
                 break;
             }
         }
-        if out_of_time() {
+        if pace.out_of_time() {
             break;
         }
     }
@@ -190,6 +275,7 @@ where
         probs,
         samples: sampled,
         chains: k,
+        burn_in: done,
         rhat,
     })
 }
@@ -253,8 +339,18 @@ mod tests {
         };
         let r: Result<_, ()> = run_chains(&cfg, 1, |_, _| Ok(Flip(false)), None);
         let m = r.unwrap();
-        assert!(m.samples >= 10 && m.samples % 10 == 0 && m.samples < cfg.samples);
-        assert!((m.probs[0] - 0.5).abs() < 1e-9, "{}", m.probs[0]);
+        assert!(m.samples >= 1 && m.samples < cfg.samples);
+        assert!(m.burn_in < cfg.burn_in);
+        // Every chain flips from false each sweep: true after an odd number of sweeps, burn-in
+        // included, so the marginal also checks the burn-in count.
+        let odd = (1..=m.samples).filter(|s| (m.burn_in + s) % 2 == 1).count();
+        let expected = odd as f64 / m.samples as f64;
+        assert!(
+            (m.probs[0] - expected).abs() < 1e-9,
+            "{} {}",
+            m.probs[0],
+            m.samples
+        );
         // Without a limit, the plan is followed exactly.
         let cfg = GibbsConfig {
             samples: 30,

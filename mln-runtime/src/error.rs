@@ -17,6 +17,8 @@ pub enum InferenceError {
         flips: u64,
         /// Hard factors still violated.
         violated: usize,
+        /// Those factors (network factor ids), for naming their formulas.
+        factors: Vec<usize>,
     },
     /// Exact enumeration was asked for a network that is too large.
     #[error(

@@ -132,6 +132,7 @@ pub fn exact(net: &GroundNetwork, limit: u64) -> Result<ExactResult, InferenceEr
                         probs,
                         samples: 0,
                         chains: 0,
+                        burn_in: 0,
                         rhat: None,
                     },
                     map: MapState {

@@ -124,6 +124,11 @@ pub enum GroundError {
         "the evidence gives `{0}` no true value, but `!` requires exactly one and `{1}` is closed world (not given = false): give its value, or make `{1}` open world (-ow {1}, or query it)"
     )]
     ClosedBlockWithoutValue(String, String),
+    /// The evidence gives every value of a `!` block false (open world or closed).
+    #[error(
+        "the evidence gives every value of `{0}` false, but `!` requires exactly one to be true: give its true value, or remove a false one"
+    )]
+    FalseBlock(String),
     /// A grounding is too large to put in CNF.
     #[error("a grounding of formula #{0} needs more than {MAX_CNF_CLAUSES} clauses in CNF")]
     CnfTooLarge(usize),
@@ -535,6 +540,7 @@ pub fn ground(
         trace: Vec::new(),
     };
     g.load_evidence();
+    g.check_false_blocks()?;
     g.make_templates(opts.semantics)?;
     g.stats.estimate = g.estimate()?;
     if g.stats.estimate > g.limit {
@@ -919,6 +925,40 @@ impl<'a> Grounder<'a> {
             .min()
             .unwrap_or(full);
         best.min(full)
+    }
+
+    /// Checks that no `!` block has every value given false in the evidence: whatever the
+    /// world assumption, `!` then has no value left to be true.
+    fn check_false_blocks(&self) -> Result<(), GroundError> {
+        let mut falses: FxMap<Key, usize> = FxMap::default();
+        for a in &self.db.false_atoms {
+            let pred = self.model.predicate(a.predicate);
+            let Some(b) = pred.block else { continue };
+            let bk = self.block_key(a.predicate, &a.args, b);
+            if self.block_true.contains_key(&bk) {
+                continue;
+            }
+            let n = falses.entry(bk).or_default();
+            *n += 1;
+            if *n >= self.sizes[pred.args[b].index()] {
+                let shown: Vec<String> = a
+                    .args
+                    .iter()
+                    .zip(&pred.args)
+                    .enumerate()
+                    .map(|(i, (&c, d))| match i == b {
+                        true => "?".to_string(),
+                        false => self.db.domain(*d).constant_name(c).to_string(),
+                    })
+                    .collect();
+                return Err(GroundError::FalseBlock(format!(
+                    "{}({})",
+                    pred.name,
+                    shown.join(", ")
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// Checks that every block of a closed-world `!` predicate that a formula uses has its one

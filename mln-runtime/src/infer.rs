@@ -52,6 +52,69 @@ pub enum InferError {
     /// The method failed.
     #[error(transparent)]
     Inference(#[from] InferenceError),
+    /// Local search found no state satisfying the hard formulas: those still violated.
+    #[error(
+        "found no state satisfying the hard formulas ({violated} ground formula(s) still violated after {flips} flips): {}",
+        formulas.join("; ")
+    )]
+    HardUnsatisfiable {
+        /// Flips made.
+        flips: u64,
+        /// Hard ground formulas still violated.
+        violated: usize,
+        /// Per violated formula: its text and place, how many of its groundings, and the
+        /// atoms of one of them.
+        formulas: Vec<String>,
+    },
+}
+
+/// `e`, with the hard formulas a [`InferenceError::HardUnsatisfiable`] leaves violated named
+/// (text, place, and the atoms of one violated grounding); other errors as they are.
+fn unsatisfiable(model: &Model, grounding: &Grounding, e: InferenceError) -> InferError {
+    let InferenceError::HardUnsatisfiable {
+        flips,
+        violated,
+        factors,
+    } = e
+    else {
+        return e.into();
+    };
+    let net = &grounding.network;
+    // (origin formula, violated groundings, the first one's factor), in formula order.
+    let mut per: Vec<(u32, usize, usize)> = Vec::new();
+    for &f in &factors {
+        let o = net.origin(f);
+        match per.iter_mut().find(|p| p.0 == o) {
+            Some(p) => p.1 += 1,
+            None => per.push((o, 1, f)),
+        }
+    }
+    per.sort_by_key(|p| p.0);
+    let formulas = per
+        .iter()
+        .take(5)
+        .map(|&(o, n, f)| {
+            let mut atoms: Vec<&str> = net
+                .factor_clauses(f)
+                .flat_map(|c| net.clause(c).iter().map(|l| grounding.atom_name(l.atom())))
+                .collect();
+            atoms.dedup();
+            let text = match (o as usize) < model.formulas.len() {
+                true => crate::ground::formula_text(model, o as usize),
+                false => format!("formula {o}"),
+            };
+            format!(
+                "`{text}`: {n} grounding(s), e.g. over {}",
+                atoms.iter().take(8).copied().collect::<Vec<_>>().join(", ")
+            )
+        })
+        .chain((per.len() > 5).then(|| format!("and {} more formula(s)", per.len() - 5)))
+        .collect();
+    InferError::HardUnsatisfiable {
+        flips,
+        violated,
+        formulas,
+    }
 }
 
 /// The result for one world: each inferred query atom with its probability (1 or 0 for MAP),
@@ -68,6 +131,9 @@ pub struct WorldResult {
     /// The largest Gelman-Rubin statistic over the atoms at the end, for the sampling
     /// methods run with two or more chains.
     pub rhat: Option<f64>,
+    /// Chains run and burn-in sweeps per chain, for the sampling methods: fewer than planned
+    /// when a time limit passed while the chains were made or burning in.
+    pub chains_and_burn_in: Option<(usize, usize)>,
 }
 
 /// An R-hat above this at the end of sampling means the chains still disagree.
@@ -85,28 +151,33 @@ pub fn infer_world(
     let net = &grounding.network;
     let mut samples = None;
     let mut rhat = None;
+    let mut chains_and_burn_in = None;
+    let named = |e| unsatisfiable(model, &grounding, e);
     let probs: Vec<f64> = match method {
         Method::Exact { limit } => exact(net, *limit)?.marginals.probs,
         Method::Gibbs(cfg) => {
-            let m = gibbs_with_progress(net, cfg, progress)?;
+            let m = gibbs_with_progress(net, cfg, progress).map_err(named)?;
             samples = Some(m.samples);
             rhat = m.rhat;
+            chains_and_burn_in = Some((m.chains, m.burn_in));
             m.probs
         }
         Method::McSat(cfg) => {
-            let m = mc_sat_with_progress(net, cfg, progress)?;
+            let m = mc_sat_with_progress(net, cfg, progress).map_err(named)?;
             samples = Some(m.samples);
             rhat = m.rhat;
+            chains_and_burn_in = Some((m.chains, m.burn_in));
             m.probs
         }
         Method::Map(cfg) => {
             let m = max_walk_sat(net, cfg);
             if m.hard_violations > 0 {
-                return Err(InferenceError::HardUnsatisfiable {
+                let e = InferenceError::HardUnsatisfiable {
                     flips: m.flips,
                     violated: m.hard_violations,
-                }
-                .into());
+                    factors: crate::maxwalksat::violated_hard(net, &m.values),
+                };
+                return Err(unsatisfiable(model, &grounding, e));
             }
             m.values.iter().map(|&v| v as u8 as f64).collect()
         }
@@ -122,6 +193,7 @@ pub fn infer_world(
         grounding,
         samples,
         rhat,
+        chains_and_burn_in,
     })
 }
 

@@ -139,6 +139,13 @@ pub fn max_walk_sat(net: &GroundNetwork, cfg: &MaxWalkSatConfig) -> MapState {
     }
 }
 
+/// The hard factors that `values` violates.
+pub(crate) fn violated_hard(net: &GroundNetwork, values: &[bool]) -> Vec<usize> {
+    (0..net.n_factors())
+        .filter(|&f| net.is_hard(f) && !net.factor_satisfied(f, values))
+        .collect()
+}
+
 /// A random state that satisfies every hard factor (WalkSAT on the hard factors only), for
 /// starting a chain.
 pub(crate) fn hard_satisfying_state(
@@ -165,6 +172,7 @@ pub(crate) fn hard_satisfying_state(
             return Err(InferenceError::HardUnsatisfiable {
                 flips: flips as u64,
                 violated: s.n_violated(),
+                factors: violated_hard(net, &s.st.value),
             });
         }
         flips += 1;

@@ -270,6 +270,7 @@ fn run_inner(args: &InferArgs) -> report::Result<()> {
         lines: 0,
         worlds: worlds.len(),
         samples: None,
+        chains: None,
     };
     let mut out = String::new();
     for (w, db) in worlds.iter().enumerate() {
@@ -287,6 +288,23 @@ fn run_inner(args: &InferArgs) -> report::Result<()> {
         let numbered = (worlds.len() > 1).then_some(w + 1);
         infer_report::warn_unmatched(&model, &opts, &r.grounding, numbered);
         summary.add_samples(r.samples);
+        if let (Some(limit), Some((chains, burn_in))) = (args.max_seconds, r.chains_and_burn_in) {
+            summary.add_chains(chains);
+            if chains < args.chains {
+                report::warning(format_args!(
+                    "world {}: only {chains} of {} chains were started within the --max-seconds limit ({limit} s); a run cut short by time depends on the machine's speed",
+                    w + 1,
+                    args.chains
+                ));
+            }
+            if burn_in < args.burn_in {
+                report::warning(format_args!(
+                    "world {}: burn-in stopped at the --max-seconds limit ({limit} s) after {burn_in} of {} steps per chain: the samples may not be from the model's distribution",
+                    w + 1,
+                    args.burn_in
+                ));
+            }
+        }
         if let (Some(limit), Some(n)) = (args.max_seconds, r.samples) {
             if n < args.samples {
                 let why = if args.convergence.is_some() || args.test_convergence {

@@ -123,6 +123,8 @@ pub struct Summary {
     pub worlds: usize,
     /// Fewest and most samples per chain tallied over the worlds (sampling methods).
     pub samples: Option<(usize, usize)>,
+    /// Fewest chains run in a world, when a time limit stopped starting them.
+    pub chains: Option<usize>,
 }
 
 impl Summary {
@@ -132,6 +134,11 @@ impl Summary {
             let (lo, hi) = self.samples.unwrap_or((n, n));
             self.samples = Some((lo.min(n), hi.max(n)));
         }
+    }
+
+    /// Notes the chains one world ran.
+    pub fn add_chains(&mut self, n: usize) {
+        self.chains = Some(self.chains.map_or(n, |c| c.min(n)));
     }
 
     /// Prints `wrote N query atoms (W worlds) to DEST in T s: METHOD` on standard error; an
@@ -164,6 +171,7 @@ impl Summary {
             Some((lo, hi)) => format!("{lo}-{hi}"),
             None => "0".to_string(),
         };
+        let chains = self.chains.map_or(chains, |c| c.min(chains));
         format!("{per_chain} samples per chain x {chains} chains")
     }
 }

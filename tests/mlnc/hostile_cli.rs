@@ -78,3 +78,65 @@ fn a_contradiction_across_evidence_files_is_located_in_its_file() {
     let r = mlnc(["check", &m, &worlds, &e2]);
     assert!(r.ok(), "{r}");
 }
+
+#[test]
+fn a_block_the_evidence_makes_all_false_is_an_error_under_any_world() {
+    let dir = TempDir::new("hostile-block");
+    let m = dir
+        .write(
+            "m.mln",
+            "t = {A, B}\nc = {X, Y}\nIs(t, c!)\nR(t)\n1.0 Is(x, X) => R(x)\n",
+        )
+        .display()
+        .to_string();
+    let e = dir
+        .write("e.db", "Is(A, X)\n!Is(B, X)\n!Is(B, Y)\n")
+        .display()
+        .to_string();
+    for world in [&["--ow", "Is"][..], &[][..], &["--cw", "Is"][..]] {
+        let mut args = vec!["infer", "-i", &m, "-e", &e, "-q", "R"];
+        args.extend_from_slice(world);
+        let r = mlnc(&args);
+        assert_error(
+            &r,
+            "the evidence gives every value of `Is(B, ?)` false, but `!` requires exactly one to be true",
+        );
+    }
+    // One value left open is fine: it must be the true one.
+    let e = dir
+        .write("ok.db", "Is(A, X)\n!Is(B, X)\n")
+        .display()
+        .to_string();
+    let r = mlnc(["infer", "-i", &m, "-e", &e, "-q", "R", "--ow", "Is"]);
+    assert!(r.ok(), "{r}");
+}
+
+#[test]
+fn unsatisfiable_hard_formulas_are_named() {
+    let dir = TempDir::new("hostile-unsat");
+    let m = dir
+        .write(
+            "m.mln",
+            "t = {A, B}\nP(t)\nQ(t)\nP(x) => Q(x).\nP(x).\n!Q(A).\n",
+        )
+        .display()
+        .to_string();
+    for method in ["--mcsat", "--gibbs", "--map"] {
+        let r = mlnc(["infer", "-i", &m, "-q", "P,Q", method]);
+        assert_error(
+            &r,
+            "found no state satisfying the hard formulas (1 ground formula(s) still violated after ",
+        );
+        // Whichever of the three the search leaves violated, it is named with its place.
+        assert!(
+            ["`P(x) => Q(x). (at ", "`P(x). (at ", "`!Q(A). (at ",]
+                .iter()
+                .any(|t| r.stderr.contains(t)),
+            "{r}"
+        );
+        assert!(
+            r.stderr.contains(&format!("{m}:")) && r.stderr.contains("1 grounding(s), e.g. over "),
+            "{r}"
+        );
+    }
+}
