@@ -93,6 +93,20 @@ impl Space {
             .collect()
     }
 
+    /// The `evidence ^ query` unit templates (the seeds that link no two query atoms, of two
+    /// literals): cheap, and what the learned structure is built on (`shape(c, +s) ^ object(c,
+    /// +o)`), so the search starts from them instead of having to find each first. Unfocused:
+    /// none.
+    pub fn unit_templates(&self) -> Vec<Clause> {
+        if !self.focused {
+            return Vec::new();
+        }
+        self.seeds()
+            .into_iter()
+            .filter(|c| c.len() == 2 && !c.links_query_atoms(&self.model, &self.query))
+            .collect()
+    }
+
     /// The first beam. Focused: `evidence ^ query` unit templates for every evidence predicate
     /// and every way of sharing the query's variables, the query's co-occurrence template
     /// `q(a, +x) ^ q(b, +y)` and `e(a, b) ^ q(a, +x) ^ q(b, +y)` for every evidence predicate

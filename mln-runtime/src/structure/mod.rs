@@ -85,6 +85,10 @@ pub struct StructConfig {
     pub seed: u64,
     /// Most candidates scored per beam iteration (a seeded sample beyond that).
     pub max_candidates: usize,
+    /// Focused: start from every `evidence ^ query` unit template that gains on its own
+    /// (`shape(c, +s) ^ object(c, +o)`; tried one by one, kept if it raises the score by
+    /// `min_gain`), before the beam search; they are pruned like any other clause.
+    pub unit_templates: bool,
 }
 
 impl Default for StructConfig {
@@ -109,6 +113,7 @@ impl Default for StructConfig {
             time_limit: None,
             seed: 1,
             max_candidates: 200,
+            unit_templates: true,
         }
     }
 }

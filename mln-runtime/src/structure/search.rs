@@ -128,6 +128,27 @@ pub(super) fn run(
     }
     state.score = s.optimise(&mut state, cfg.max_iterations);
     let mut trace = vec![state.score];
+    // The unit templates, each kept if it gains (the search then adds what they miss).
+    if cfg.unit_templates {
+        for c in s.space.unit_templates() {
+            if s.out_of_time() {
+                break;
+            }
+            let text = c.display(&s.base).to_string();
+            let mut next = state.clone();
+            s.add(&mut next, c)?;
+            next.score = s.optimise(&mut next, cfg.max_iterations);
+            if next.score > state.score + self_min_gain(cfg) {
+                (s.observe)(&Progress::Accepted {
+                    clause: text,
+                    gain: next.score - state.score,
+                    score: next.score,
+                });
+                state = next;
+                trace.push(state.score);
+            }
+        }
+    }
     let mut accepted = 0;
     while accepted < cfg.max_clauses && !s.out_of_time() {
         let Some(clause) = s.round(&state)? else {

@@ -168,8 +168,9 @@ fn recovers_the_clauses_of_a_known_mln() {
     let recall = hits as f64 / truth.len() as f64;
     eprintln!("trace {:?}", r.trace);
     eprintln!("learned {learned:?}\nprecision {precision:.2} recall {recall:.2}");
-    assert!(recall >= 2.0 / 3.0, "recall {recall}: {learned:?}");
-    assert!(precision >= 0.5, "precision {precision}: {learned:?}");
+    // Measured: precision 1.00, recall 1.00 (the three clauses exactly).
+    assert!(recall >= 1.0, "recall {recall}: {learned:?}");
+    assert!(precision >= 0.75, "precision {precision}: {learned:?}");
     // The per-constant clause is always found, with the diagonal weights positive.
     assert!(learned.contains(&&truth[0]), "{learned:?}");
     // The score never goes down along the search.
