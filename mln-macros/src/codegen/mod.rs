@@ -16,8 +16,9 @@
 //! groundings whose other atoms are all evidence folded into the atom's constant log-odds, the
 //! others cached), [`tables`] (the caches packed into per-atom records, linear neighbours,
 //! threshold and pair tables, in sweep order), [`clusters`] (hard clusters), [`kernels`] (the
-//! per-predicate counts, log-odds and draw of one atom), [`sweep`] (the sweep, ICM, `Sampler`,
-//! `Model`) and [`results`] (`Marginals`, `World`).
+//! per-predicate counts, log-odds and draw of one atom), [`sweep`] (the sweep, ICM, the MAP
+//! start and the tally, which `__Ground` offers the runtime's chain and `Sampler` through
+//! `mln_runtime::compiled::CompiledSampler`; `Model`) and [`results`] (`Marginals`, `World`).
 
 use crate::names::{self, Namespace};
 use mln_syntax::eval::value_when_false;

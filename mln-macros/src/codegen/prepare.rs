@@ -376,8 +376,10 @@ impl Gen<'_> {
         let tables = self.tables();
         let meta_defs = self.meta_defs();
         quote! {
-            /// Everything inference needs about one evidence, prepared once.
-            struct __Ground {
+            /// Everything inference needs about one evidence, prepared once (public only as
+            /// the parameter of `Sampler`).
+            #[doc(hidden)]
+            pub struct __Ground {
                 n: [usize; #nd],
                 total: usize,
                 /// Sets of unknown atoms tied by hard formulas, resampled jointly (ids as in
@@ -390,8 +392,9 @@ impl Gen<'_> {
             #group_fns
             #meta_defs
             /// A chain's world: the values of the query predicates' atoms.
+            #[doc(hidden)]
             #[derive(Clone)]
-            struct __State { #st_fields }
+            pub struct __State { #st_fields }
 
             impl __State {
                 fn evidence(g: &__Ground) -> Self { __State { #st_from_ev } }

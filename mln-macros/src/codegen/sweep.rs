@@ -1,4 +1,5 @@
-//! Emission of the sweep and the chain-facing items: `__Chain`, `Sampler`, `Model`.
+//! Emission of the sweep and the chain-facing items: the sweep, ICM, the MAP start and the
+//! tally behind the runtime's `CompiledSampler`, `Sampler` (the runtime's) and `Model`.
 
 use super::*;
 
@@ -22,7 +23,7 @@ impl Gen<'_> {
                 {
                     let c = &mut counts[g.#off..g.#off + g.#unk.len()];
                     for (c, &a) in c.iter_mut().zip(&g.#unk) {
-                        *c += self.st.#s[a as usize] as u64;
+                        *c += st.#s[a as usize] as u64;
                     }
                 }
             });
@@ -51,7 +52,7 @@ impl Gen<'_> {
             max_block = quote! { #max_block.max(if g.groups.is_empty() { 0 } else { __rt::MAX_GROUP_STATES }) };
         }
         let chain = self.chain_items(sweep, icm, from_marg, tally, &max_block, has_block);
-        let api = self.model_items(&max_block);
+        let api = self.model_items();
         quote! {
             #chain
             #api
@@ -254,8 +255,9 @@ impl Gen<'_> {
         }
     }
 
-    /// The chain of the compiled model: `__Chain`, the sweep, ICM, the MAP start, and the
-    /// runtime's `Chain` trait.
+    /// The model-shaped part of a chain: the sweep, ICM, the MAP start and the tally, and
+    /// `__Ground`'s implementation of the runtime's `CompiledSampler` that calls them (the
+    /// chain itself is the runtime's).
     fn chain_items(
         &self,
         sweep: TokenStream,
@@ -266,24 +268,6 @@ impl Gen<'_> {
         has_block: bool,
     ) -> TokenStream {
         quote! {
-        /// One Gibbs chain of the compiled model.
-        struct __Chain<'g> {
-            g: &'g __Ground,
-            st: __State,
-            scratch: Vec<f64>,
-            // Per block atom: its last energy and that energy's `exp` (see `draw_block_memo`).
-            memo: Vec<[f64; 2]>,
-        }
-        impl<'g> __Chain<'g> {
-            fn new(g: &'g __Ground, rng: &mut ::mln_runtime::Rng) -> Self {
-                let scratch = vec![0.0; (#max_block).max(g.clusters.iter().map(|c| 1usize << c.len()).max().unwrap_or(0))];
-                let memo = if #has_block { vec![[0.0, 1.0]; g.total] } else { Vec::new() };
-                let mut c = __Chain { g, st: __State::random(g, rng), scratch, memo };
-                // A few sweeps that let the hard formulas settle before burn-in counts.
-                for _ in 0..3 { ::mln_runtime::Chain::step(&mut c, rng); }
-                c
-            }
-        }
         #[inline(always)]
         fn __sweep(g: &__Ground, st: &mut __State, scratch: &mut [f64], memo: &mut [[f64; 2]], rng_out: &mut ::mln_runtime::Rng) {
             let _ = &memo;
@@ -308,47 +292,36 @@ impl Gen<'_> {
         fn __from_marginals(g: &__Ground, st: &mut __State, probs: &[f64]) {
             #from_marg
         }
-        impl ::mln_runtime::Chain for __Chain<'_> {
-            #[inline]
-            fn step(&mut self, rng: &mut ::mln_runtime::Rng) {
-                __sweep(self.g, &mut self.st, &mut self.scratch, &mut self.memo, rng);
+        impl __rt::CompiledSampler for __Ground {
+            type State = __State;
+            fn unknown_atoms(&self) -> usize { self.total }
+            fn scratch_len(&self) -> usize {
+                let g = self;
+                (#max_block).max(g.clusters.iter().map(|c| 1usize << c.len()).max().unwrap_or(0))
             }
-            fn tally(&self, counts: &mut [u64]) {
-                let g = self.g;
+            fn has_blocks(&self) -> bool { #has_block }
+            fn random_state(&self, rng: &mut ::mln_runtime::Rng) -> __State { __State::random(self, rng) }
+            #[inline]
+            fn sweep(&self, st: &mut __State, scratch: &mut [f64], memo: &mut [[f64; 2]], rng: &mut ::mln_runtime::Rng) {
+                __sweep(self, st, scratch, memo, rng);
+            }
+            fn icm(&self, st: &mut __State, scratch: &mut [f64]) -> bool { __icm(self, st, scratch) }
+            fn set_from_marginals(&self, st: &mut __State, probs: &[f64]) { __from_marginals(self, st, probs) }
+            fn tally(&self, st: &__State, counts: &mut [u64]) {
+                let g = self;
+                let _ = (st, &counts);
                 #tally
             }
         }
         }
     }
 
-    /// The public items of inference: `Sampler` and `Model`.
-    fn model_items(&self, max_block: &TokenStream) -> TokenStream {
+    /// The public items of inference: `Sampler` (the runtime's, on this model's `__Ground`)
+    /// and `Model`, whose methods prepare the evidence and call the runtime.
+    fn model_items(&self) -> TokenStream {
         quote! {
         /// One Gibbs chain of the compiled model, driven sweep by sweep.
-        pub struct Sampler {
-            g: __Ground,
-            st: __State,
-            scratch: Vec<f64>,
-            memo: Vec<[f64; 2]>,
-            rng: ::mln_runtime::Rng,
-        }
-        impl Sampler {
-            /// One sweep: every unknown atom (block, hard cluster) resampled once.
-            #[inline]
-            pub fn sweep(&mut self) {
-                __sweep(&self.g, &mut self.st, &mut self.scratch, &mut self.memo, &mut self.rng);
-            }
-            /// Unknown atoms, i.e. atom updates per sweep.
-            pub fn unknown_atoms(&self) -> usize {
-                self.g.total
-            }
-            /// Adds the current state of every unknown atom to `counts` (length
-            /// [`Sampler::unknown_atoms`]).
-            pub fn tally(&self, counts: &mut [u64]) {
-                let c = __Chain { g: &self.g, st: self.st.clone(), scratch: Vec::new(), memo: Vec::new() };
-                ::mln_runtime::Chain::tally(&c, counts);
-            }
-        }
+        pub type Sampler = __rt::Sampler<__Ground>;
 
         /// The compiled model: weights are constants of the generated code.
         #[derive(Clone, Copy, Debug, Default)]
@@ -368,45 +341,26 @@ impl Gen<'_> {
             /// [`Model::gibbs`], returning evidence problems as errors.
             pub fn try_gibbs(&self, ev: &Evidence, cfg: &GibbsConfig) -> Result<Marginals, __rt::PrepareError> {
                 let g = __prepare(ev)?;
-                let raw = Self::run(&g, cfg);
+                let raw = __rt::marginals(&g, cfg);
                 Ok(Marginals { g, raw, store: ev.store.clone() })
-            }
-
-            fn run(g: &__Ground, cfg: &GibbsConfig) -> ::mln_runtime::Marginals {
-                let r: Result<_, ::std::convert::Infallible> = ::mln_runtime::run_chains(
-                    cfg, g.total, |_, rng| Ok(__Chain::new(g, rng)), None);
-                match r { Ok(m) => m, Err(e) => match e {} }
             }
 
             /// One chain on `ev` seeded with `seed`, to drive sweep by sweep (benchmarks,
             /// custom schedules). Panics like [`Model::gibbs`].
             pub fn sampler(&self, ev: &Evidence, seed: u64) -> Sampler {
-                let g = __prepare(ev).unwrap_or_else(|e| panic!("{e}"));
-                let mut rng = ::mln_runtime::Rng::new(seed);
-                let (st, scratch, memo) = {
-                    let c = __Chain::new(&g, &mut rng);
-                    (c.st, c.scratch, c.memo)
-                };
-                Sampler { g, st, scratch, memo, rng }
+                __rt::Sampler::new(__prepare(ev).unwrap_or_else(|e| panic!("{e}")), seed)
             }
 
             /// A most probable world given `ev`: Gibbs marginals (a short run), rounded,
             /// then iterated conditional modes to a local optimum.
             pub fn map(&self, ev: &Evidence) -> World {
-                self.map_with(ev, &GibbsConfig { samples: 500, burn_in: 100, chains: 1, ..GibbsConfig::default() })
+                self.map_with(ev, &__rt::map_schedule())
             }
 
             /// [`Model::map`] with the schedule of the marginal run.
             pub fn map_with(&self, ev: &Evidence, cfg: &GibbsConfig) -> World {
                 let g = __prepare(ev).unwrap_or_else(|e| panic!("{e}"));
-                let raw = Self::run(&g, cfg);
-                let mut rng = ::mln_runtime::Rng::new(cfg.seed);
-                let mut st = __State::random(&g, &mut rng);
-                let mut scratch = vec![0.0; { let g = &g; (#max_block).max(g.clusters.iter().map(|c| 1usize << c.len()).max().unwrap_or(0)) }];
-                __from_marginals(&g, &mut st, &raw.probs);
-                for _ in 0..100 {
-                    if !__icm(&g, &mut st, &mut scratch) { break; }
-                }
+                let st = __rt::map_state(&g, cfg);
                 World { g, st, store: ev.store.clone() }
             }
         }
