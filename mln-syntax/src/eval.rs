@@ -127,10 +127,106 @@ pub fn clause(
     literals.iter().any(|l| literal(ctx, l, binding, world))
 }
 
+/// The leaves of a three-valued (Kleene) evaluation by [`kleene`]: what each atom and
+/// equality is (`None`: unknown), and how a quantifier is read.
+///
+/// The connectives are Kleene's strong ones: `!None = None`; a conjunction is false as soon
+/// as one conjunct is, true if all are, else unknown (dually for disjunctions); `a => b` is
+/// true when `a` is false or `b` true; `a <=> b` is known when both sides are.
+pub trait Kleene {
+    /// The value of an atom occurrence.
+    fn atom(&mut self, atom: &crate::model::Atom) -> Option<bool>;
+    /// The value of the equality `left = right`.
+    fn equal(&mut self, left: Term, right: Term) -> Option<bool>;
+    /// The value of `EXIST vars body` (`exists`) or `FORALL vars body`. By default the body's
+    /// value (right when the leaves do not depend on the bound variables); a grounded
+    /// evaluation expands the quantifier over its domains with [`kleene_fold`].
+    fn quantified(&mut self, vars: &[VarId], exists: bool, body: &Formula) -> Option<bool> {
+        let _ = (vars, exists);
+        kleene(body, self)
+    }
+    /// Called before each sub-formula is evaluated; the value is handed back to
+    /// [`Kleene::decided`]. A walk that records what the value depends on (the atoms it met)
+    /// returns its record's length here.
+    fn mark(&mut self) -> usize {
+        0
+    }
+    /// Called when the sub-formula begun at `mark` has a known value: nothing it read can
+    /// change that value, so a record can forget what was read since `mark`.
+    fn decided(&mut self, mark: usize) {
+        let _ = mark;
+    }
+}
+
+/// The three-valued (Kleene) value of `formula` with leaves from `k`: `Some` when the known
+/// leaves decide it, `None` when it depends on an unknown one. Conjunctions, disjunctions and
+/// `=>` stop at the first operand that decides them (later operands are not visited).
+pub fn kleene<K: Kleene + ?Sized>(formula: &Formula, k: &mut K) -> Option<bool> {
+    let mark = k.mark();
+    let value = match formula {
+        Formula::Atom(a) => k.atom(a),
+        Formula::Equal(l, r) => k.equal(*l, *r),
+        Formula::Not(f) => kleene(f, k).map(|b| !b),
+        Formula::And(fs) => kleene_fold(false, fs.iter().map(|f| kleene(f, k))),
+        Formula::Or(fs) => kleene_fold(true, fs.iter().map(|f| kleene(f, k))),
+        Formula::Implies(a, b) => match kleene(a, k) {
+            Some(false) => Some(true),
+            va => match (va, kleene(b, k)) {
+                (_, Some(true)) => Some(true),
+                (Some(true), Some(false)) => Some(false),
+                _ => None,
+            },
+        },
+        Formula::Equiv(a, b) => {
+            let (va, vb) = (kleene(a, k), kleene(b, k));
+            Some(va? == vb?)
+        }
+        Formula::Exists(vs, f) => k.quantified(vs, true, f),
+        Formula::Forall(vs, f) => k.quantified(vs, false, f),
+    };
+    if value.is_some() {
+        k.decided(mark);
+    }
+    value
+}
+
+/// A Kleene disjunction (`decisive = true`) or conjunction (`false`) of `values`, consumed
+/// lazily: the first value equal to `decisive` decides it (the rest are not drawn); otherwise
+/// it is `!decisive` if every value is known, else unknown. Also a quantifier over its
+/// instances (`EXIST` is a disjunction, `FORALL` a conjunction).
+pub fn kleene_fold(decisive: bool, values: impl IntoIterator<Item = Option<bool>>) -> Option<bool> {
+    let mut out = Some(!decisive);
+    for v in values {
+        match v {
+            Some(x) if x == decisive => return Some(decisive),
+            Some(_) => {}
+            None => out = None,
+        }
+    }
+    out
+}
+
+/// The leaves of [`value_when_false`]: the guard atom false, every other atom unknown.
+struct WhenFalse<'a>(&'a crate::model::Atom);
+
+impl Kleene for WhenFalse<'_> {
+    fn atom(&mut self, atom: &crate::model::Atom) -> Option<bool> {
+        (atom == self.0).then_some(false)
+    }
+
+    fn equal(&mut self, l: Term, r: Term) -> Option<bool> {
+        match (l, r) {
+            _ if l == r => Some(true),
+            (Term::Const { domain: a, .. }, Term::Const { domain: b, .. }) if a == b => Some(false),
+            _ => None,
+        }
+    }
+}
+
 /// The value `formula` takes when `atom` is false, whatever the truth of every other atom
-/// (`None` if it still depends on them): Kleene's three-valued evaluation with `atom` false
-/// and the other atoms unknown. This is the guard test of the grounder and of `mln!`: where
-/// it is `Some`, only the groundings in which `atom` is true need to be visited.
+/// (`None` if it still depends on them): Kleene's three-valued evaluation ([`kleene`]) with
+/// `atom` false and the other atoms unknown. This is the guard test of the grounder and of
+/// `mln!`: where it is `Some`, only the groundings in which `atom` is true need to be visited.
 ///
 /// Every occurrence equal to `atom` is false (the same terms name the same ground atom under
 /// any binding). An equality is fixed when its sides are the same term (`x = x` holds) or two
@@ -138,48 +234,7 @@ pub fn clause(
 /// depends on the binding. A quantifier takes its body's value when that is fixed: `atom` is
 /// meant to hold only free variables, so its value does not vary with the bound ones.
 pub fn value_when_false(formula: &Formula, atom: &crate::model::Atom) -> Option<bool> {
-    let v = |f: &Formula| value_when_false(f, atom);
-    match formula {
-        Formula::Atom(a) => (a == atom).then_some(false),
-        Formula::Equal(l, r) => match (l, r) {
-            _ if l == r => Some(true),
-            (Term::Const { domain: a, .. }, Term::Const { domain: b, .. }) if a == b => Some(false),
-            _ => None,
-        },
-        Formula::Not(f) => v(f).map(|b| !b),
-        Formula::And(fs) => {
-            let mut all = Some(true);
-            for f in fs {
-                match v(f) {
-                    Some(false) => return Some(false),
-                    None => all = None,
-                    Some(true) => {}
-                }
-            }
-            all
-        }
-        Formula::Or(fs) => {
-            let mut any = Some(false);
-            for f in fs {
-                match v(f) {
-                    Some(true) => return Some(true),
-                    None => any = None,
-                    Some(false) => {}
-                }
-            }
-            any
-        }
-        Formula::Implies(a, b) => match (v(a), v(b)) {
-            (Some(false), _) | (_, Some(true)) => Some(true),
-            (Some(true), Some(false)) => Some(false),
-            _ => None,
-        },
-        Formula::Equiv(a, b) => match (v(a), v(b)) {
-            (Some(x), Some(y)) => Some(x == y),
-            _ => None,
-        },
-        Formula::Exists(_, f) | Formula::Forall(_, f) => v(f),
-    }
+    kleene(formula, &mut WhenFalse(atom))
 }
 
 #[cfg(test)]
@@ -255,5 +310,123 @@ mod tests {
             id: ConstantId(1),
         };
         assert_eq!(value_when_false(&or(Formula::Equal(a, c)), &g), None);
+    }
+
+    /// Leaves for the randomised test: atom `i` (a nullary predicate) known from `known[i]`,
+    /// recording the unknown atoms it reads and forgetting those of decided sub-formulas.
+    struct Partial<'a> {
+        known: &'a [Option<bool>],
+        read: Vec<usize>,
+    }
+
+    impl super::Kleene for Partial<'_> {
+        fn atom(&mut self, atom: &Atom) -> Option<bool> {
+            let i = atom.predicate.index();
+            if self.known[i].is_none() {
+                self.read.push(i);
+            }
+            self.known[i]
+        }
+        fn equal(&mut self, l: Term, r: Term) -> Option<bool> {
+            Some(l == r)
+        }
+        fn mark(&mut self) -> usize {
+            self.read.len()
+        }
+        fn decided(&mut self, mark: usize) {
+            self.read.truncate(mark);
+        }
+    }
+
+    /// A random formula over nullary atoms `0..n`, at most `depth` connectives deep.
+    fn random_formula(seed: &mut u64, n: u64, depth: u32) -> Formula {
+        let mut next = |m: u64| {
+            *seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (*seed >> 33) % m
+        };
+        let atom = |i: u64| {
+            Formula::Atom(Atom {
+                predicate: PredicateId(i as u32),
+                args: Vec::new(),
+            })
+        };
+        if depth == 0 {
+            return atom(next(n));
+        }
+        let (op, a) = (next(7), next(n));
+        let mut sub = || random_formula(seed, n, depth - 1);
+        match op {
+            0 => atom(a),
+            1 => Formula::Not(Box::new(sub())),
+            2 => Formula::And(vec![sub(), sub(), sub()]),
+            3 => Formula::Or(vec![sub(), sub()]),
+            4 => Formula::Implies(Box::new(sub()), Box::new(sub())),
+            5 => Formula::Equiv(Box::new(sub()), Box::new(sub())),
+            _ => Formula::Exists(vec![VarId(0)], Box::new(sub())),
+        }
+    }
+
+    /// Oracle: every completion of the unknown atoms, evaluated two-valued. A known value of
+    /// `kleene` is the value of every completion, and the value of a completion depends only
+    /// on the unknown atoms the walk kept as read.
+    #[test]
+    fn kleene_is_sound_and_keeps_what_the_value_depends_on() {
+        let n = 4usize;
+        let mut seed = 7u64;
+        let def = dummy_def();
+        let ctx = crate::eval::Context {
+            def: &def,
+            domain_sizes: &[1],
+        };
+        for case in 0..3000 {
+            let f = random_formula(&mut seed, n as u64, 1 + case % 4);
+            let known: Vec<Option<bool>> = (0..n)
+                .map(|i| match (seed >> (2 * i + 20)) % 3 {
+                    0 => None,
+                    v => Some(v == 1),
+                })
+                .collect();
+            let mut leaves = Partial {
+                known: &known,
+                read: Vec::new(),
+            };
+            let value = super::kleene(&f, &mut leaves);
+            let read = leaves.read;
+            assert_eq!(value.is_some(), read.is_empty(), "{f:?} {known:?}");
+            let mut by_read = std::collections::HashMap::new();
+            for bits in 0..1u32 << n {
+                let world: Vec<bool> = (0..n)
+                    .map(|i| known[i].unwrap_or(bits >> i & 1 == 1))
+                    .collect();
+                let t = crate::eval::formula(
+                    &ctx,
+                    &f,
+                    &mut [ConstantId(0)],
+                    &mut |p: PredicateId, _: &[ConstantId]| world[p.index()],
+                );
+                if let Some(v) = value {
+                    assert_eq!(t, v, "{f:?} {known:?}");
+                }
+                let key: Vec<bool> = read.iter().map(|&i| world[i]).collect();
+                assert_eq!(
+                    *by_read.entry(key).or_insert(t),
+                    t,
+                    "{f:?} {known:?} {read:?}"
+                );
+            }
+        }
+    }
+
+    /// A formula definition with one variable of domain 0 (the quantifiers' `VarId(0)`).
+    fn dummy_def() -> crate::model::FormulaDef {
+        let m = parse_model(
+            "t = {A}\nS(t)\n1 EXIST x S(x)\n",
+            "t.mln",
+            &ParseOptions::default(),
+        )
+        .unwrap();
+        m.formulas[0].clone()
     }
 }

@@ -27,7 +27,7 @@ use super::objective::Role;
 use super::world::{NO_VALUE, Probe, TrainingWorld};
 use crate::hash::FxMap;
 use mln_syntax::eval::{self, Context};
-use mln_syntax::{ConstantId, Formula, FormulaDef, Term, VarId};
+use mln_syntax::{Atom, ConstantId, Formula, FormulaDef, Term, VarId};
 
 /// A grounding reading more atoms than this is tabulated over its variables' values instead
 /// of over the atoms' truths (`2^n` rows).
@@ -64,118 +64,68 @@ impl Dep {
     }
 }
 
-/// Three-valued evaluation (Kleene): `None` when the value depends on a query variable.
-/// Pushes every query variable read; a sub-formula whose value is decided drops the variables
-/// it pushed, so what is left are those the grounding's value can depend on.
+/// The leaves of the three-valued evaluation ([`eval::kleene`]) of one grounding: query
+/// atoms unknown, everything else from the data, equalities and quantifiers over the binding.
+/// Records every query atom read; a sub-formula whose value is decided drops the atoms it
+/// pushed, so what is left are those the grounding's value can depend on.
 struct Walk<'a> {
+    ctx: Context<'a>,
     world: &'a TrainingWorld,
     scored: &'a [bool],
+    binding: Vec<ConstantId>,
     /// `(predicate, variable, value)` of every query atom read (value 1 for a plain atom).
     found: Vec<(u32, usize, u32)>,
 }
 
 impl Walk<'_> {
-    fn eval(&mut self, ctx: &Context<'_>, f: &Formula, binding: &mut [ConstantId]) -> Option<bool> {
-        let mark = self.found.len();
-        let r = self.inner(ctx, f, binding);
-        if r.is_some() {
-            self.found.truncate(mark);
-        }
-        r
-    }
-
-    fn inner(
-        &mut self,
-        ctx: &Context<'_>,
-        f: &Formula,
-        binding: &mut [ConstantId],
-    ) -> Option<bool> {
-        let resolve = |t: &Term, b: &[ConstantId]| match *t {
-            Term::Var(v) => b[v.index()],
+    fn resolve(&self, t: Term) -> ConstantId {
+        match t {
+            Term::Var(v) => self.binding[v.index()],
             Term::Const { id, .. } => id,
-        };
-        match f {
-            Formula::Atom(a) => {
-                let args: Vec<ConstantId> = a.args.iter().map(|t| resolve(t, binding)).collect();
-                let p = a.predicate.index();
-                let l = &self.world.preds[p];
-                if self.scored[p] {
-                    let (v, val) = l.var_of(&args);
-                    // A block without a value in the data is not scored: it stays as it is.
-                    if l.block.is_none() || l.value[v] != NO_VALUE {
-                        self.found.push((p as u32, v, val));
-                        return None;
-                    }
-                }
-                Some(l.holds_index(l.atom_index(&args)))
-            }
-            Formula::Equal(a, b) => Some(resolve(a, binding) == resolve(b, binding)),
-            Formula::Not(g) => self.eval(ctx, g, binding).map(|x| !x),
-            Formula::And(gs) => self.junction(ctx, gs.iter(), binding, false),
-            Formula::Or(gs) => self.junction(ctx, gs.iter(), binding, true),
-            Formula::Implies(a, b) => {
-                let ta = self.eval(ctx, a, binding);
-                if ta == Some(false) {
-                    return Some(true);
-                }
-                let tb = self.eval(ctx, b, binding);
-                match (ta, tb) {
-                    (_, Some(true)) => Some(true),
-                    (Some(x), Some(y)) => Some(!x || y),
-                    _ => None,
-                }
-            }
-            Formula::Equiv(a, b) => {
-                let ta = self.eval(ctx, a, binding);
-                let tb = self.eval(ctx, b, binding);
-                Some(ta? == tb?)
-            }
-            Formula::Exists(vs, g) => self.quantified(ctx, vs, g, binding, true),
-            Formula::Forall(vs, g) => self.quantified(ctx, vs, g, binding, false),
         }
     }
+}
 
-    /// A conjunction (`decisive = false`) or disjunction (`true`).
-    fn junction<'f>(
-        &mut self,
-        ctx: &Context<'_>,
-        gs: impl Iterator<Item = &'f Formula>,
-        binding: &mut [ConstantId],
-        decisive: bool,
-    ) -> Option<bool> {
-        let mut out = Some(!decisive);
-        for g in gs {
-            match self.eval(ctx, g, binding) {
-                Some(x) if x == decisive => return Some(decisive),
-                Some(_) => {}
-                None => out = None,
+impl eval::Kleene for Walk<'_> {
+    fn atom(&mut self, a: &Atom) -> Option<bool> {
+        let args: Vec<ConstantId> = a.args.iter().map(|&t| self.resolve(t)).collect();
+        let p = a.predicate.index();
+        let l = &self.world.preds[p];
+        if self.scored[p] {
+            let (v, val) = l.var_of(&args);
+            // A block without a value in the data is not scored: it stays as it is.
+            if l.block.is_none() || l.value[v] != NO_VALUE {
+                self.found.push((p as u32, v, val));
+                return None;
             }
         }
-        out
+        Some(l.holds_index(l.atom_index(&args)))
     }
 
-    fn quantified(
-        &mut self,
-        ctx: &Context<'_>,
-        vars: &[VarId],
-        body: &Formula,
-        binding: &mut [ConstantId],
-        exists: bool,
-    ) -> Option<bool> {
+    fn equal(&mut self, l: Term, r: Term) -> Option<bool> {
+        Some(self.resolve(l) == self.resolve(r))
+    }
+
+    fn quantified(&mut self, vars: &[VarId], exists: bool, body: &Formula) -> Option<bool> {
         let Some((&first, rest)) = vars.split_first() else {
-            return self.eval(ctx, body, binding);
+            return eval::kleene(body, self);
         };
-        let size = ctx.domain_sizes[ctx.def.variables[first.index()].domain.index()];
-        let mut out = Some(!exists);
-        for c in 0..size as u32 {
-            binding[first.index()] = ConstantId(c);
-            match self.quantified(ctx, rest, body, binding, exists) {
-                Some(x) if x == exists => return Some(exists),
-                Some(_) => {}
-                None => out = None,
-            }
-        }
-        out
+        let size = self.ctx.domain_sizes[self.ctx.def.variables[first.index()].domain.index()];
+        eval::kleene_fold(
+            exists,
+            (0..size as u32).map(|c| {
+                self.binding[first.index()] = ConstantId(c);
+                self.quantified(rest, exists, body)
+            }),
+        )
+    }
+
+    fn mark(&mut self) -> usize {
+        self.found.len()
+    }
+
+    fn decided(&mut self, mark: usize) {
+        self.found.truncate(mark);
     }
 }
 
@@ -191,15 +141,16 @@ fn find(parent: &mut [u32], mut x: u32) -> u32 {
 /// The groundings of `def` (constants in the world's ids) whose truth depends on query atoms,
 /// each tabulated over what it reads.
 pub(crate) fn formula_deps(world: &TrainingWorld, def: &FormulaDef, scored: &[bool]) -> Vec<Dep> {
-    let ctx = Context {
-        def,
-        domain_sizes: &world.sizes,
-    };
     let mut groundings = super::counts::Groundings::new(world, def);
     let mut binding = vec![ConstantId(0); def.variables.len()];
     let mut walk = Walk {
+        ctx: Context {
+            def,
+            domain_sizes: &world.sizes,
+        },
         world,
         scored,
+        binding: binding.clone(),
         found: Vec::new(),
     };
     let mut state: Vec<Vec<u32>> = world
@@ -214,7 +165,8 @@ pub(crate) fn formula_deps(world: &TrainingWorld, def: &FormulaDef, scored: &[bo
     let mut out = Vec::new();
     while groundings.next(&mut binding) {
         walk.found.clear();
-        if walk.eval(&ctx, &def.formula, &mut binding).is_some() {
+        walk.binding.copy_from_slice(&binding);
+        if eval::kleene(&def.formula, &mut walk).is_some() {
             continue;
         }
         walk.found.sort_unstable();
@@ -234,7 +186,7 @@ pub(crate) fn formula_deps(world: &TrainingWorld, def: &FormulaDef, scored: &[bo
                 .map(|var| Reader { var, value: None })
                 .collect()
         };
-        let table = tabulate(world, &ctx, &mut binding, &readers, scored, &mut state);
+        let table = tabulate(world, &walk.ctx, &mut binding, &readers, scored, &mut state);
         if table.iter().any(|&t| t != table[0]) {
             out.push(Dep { readers, table });
         }
