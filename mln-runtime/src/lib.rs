@@ -23,6 +23,7 @@ pub use mln_syntax as syntax;
 
 pub mod chains;
 pub mod compiled;
+pub mod data_files;
 pub mod error;
 pub mod eval;
 pub mod exact;

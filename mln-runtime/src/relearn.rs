@@ -130,27 +130,7 @@ impl Relearn {
         if self.data.is_empty() {
             return Err(fail(&self.decls, "no training data given (Relearn::data)"));
         }
-        let mut files = Vec::new();
-        for d in &self.data {
-            if d.is_dir() {
-                let entries =
-                    std::fs::read_dir(d).map_err(|e| fail(d, format!("cannot read: {e}")))?;
-                let mut found: Vec<PathBuf> = entries
-                    .filter_map(|e| e.ok().map(|e| e.path()))
-                    .filter(|p| p.extension().is_some_and(|x| x == "db") && p.is_file())
-                    .collect();
-                found.sort();
-                if found.is_empty() {
-                    return Err(fail(d, "no .db files in this folder"));
-                }
-                files.extend(found);
-            } else if d.is_file() {
-                files.push(d.clone());
-            } else {
-                return Err(fail(d, "no such file or folder"));
-            }
-        }
-        Ok(files)
+        crate::data_files::db_files(&self.data).map_err(|e| fail(&e.path, e.message))
     }
 
     /// Learns (unless nothing changed since the last call) and writes the model to `out`,

@@ -170,24 +170,7 @@ pub fn run(args: &EvalArgs) -> ExitCode {
 
 /// Every scene of the given files and directories (a directory's `.db` files in name order).
 pub fn load_scenes(model: &Model, paths: &[PathBuf]) -> report::Result<Vec<Scene>> {
-    let mut files = Vec::new();
-    for p in paths {
-        if p.is_dir() {
-            let rd =
-                std::fs::read_dir(p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
-            let mut inside: Vec<PathBuf> = rd
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|f| f.extension().is_some_and(|x| x == "db"))
-                .collect();
-            if inside.is_empty() {
-                return Err(format!("{}: no .db files in this directory", p.display()).into());
-            }
-            inside.sort();
-            files.extend(inside);
-        } else {
-            files.push(p.clone());
-        }
-    }
+    let files = mln_runtime::data_files::db_files(paths).map_err(|e| e.to_string())?;
     let mut scenes = Vec::new();
     for f in &files {
         let worlds = mln_syntax::load_databases(model, f)?;
