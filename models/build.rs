@@ -3,6 +3,7 @@
 //! compiles each with `mln!`. Unchanged inputs skip learning (the relearn API keeps a hash
 //! beside each output), so an unchanged rebuild costs milliseconds.
 
+use mln_runtime::data_files::db_files_in;
 use mln_runtime::relearn::{Outcome, Relearn, RelearnError};
 use std::path::{Path, PathBuf};
 
@@ -30,7 +31,7 @@ fn run() -> Result<(), RelearnError> {
     let scenes_dir = Path::new("data/scenes");
     // A scene added or removed changes the folder.
     println!("cargo:rerun-if-changed={}", scenes_dir.display());
-    let scenes = scene_files(scenes_dir)?;
+    let scenes = db_files_in(scenes_dir)?;
     // The models learn one after the other: the learner already scores candidates on every
     // core, and one at a time keeps the peak memory of a build low.
     for (name, prefixes, max_clauses) in MODELS {
@@ -71,19 +72,4 @@ fn run() -> Result<(), RelearnError> {
         }
     }
     Ok(())
-}
-
-/// The `.db` files of the scene folder, in name order.
-fn scene_files(dir: &Path) -> Result<Vec<PathBuf>, RelearnError> {
-    let fail = |message: String| RelearnError {
-        file: dir.to_path_buf(),
-        message,
-    };
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|e| fail(format!("cannot read the recorded scenes: {e}")))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "db"))
-        .collect();
-    files.sort();
-    Ok(files)
 }

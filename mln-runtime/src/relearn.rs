@@ -80,6 +80,15 @@ impl fmt::Debug for RelearnError {
 
 impl std::error::Error for RelearnError {}
 
+impl From<crate::data_files::DataPathError> for RelearnError {
+    fn from(e: crate::data_files::DataPathError) -> Self {
+        RelearnError {
+            file: e.path,
+            message: e.message,
+        }
+    }
+}
+
 fn fail(file: &Path, message: impl Into<String>) -> RelearnError {
     RelearnError {
         file: file.to_path_buf(),
@@ -130,7 +139,7 @@ impl Relearn {
         if self.data.is_empty() {
             return Err(fail(&self.decls, "no training data given (Relearn::data)"));
         }
-        crate::data_files::db_files(&self.data).map_err(|e| fail(&e.path, e.message))
+        crate::data_files::db_files(&self.data).map_err(RelearnError::from)
     }
 
     /// Learns (unless nothing changed since the last call) and writes the model to `out`,
