@@ -144,7 +144,14 @@ fn the_readme_relearning_snippets_are_what_models_builds() {
             .filter(|l| !l.is_empty() && !l.starts_with("//"))
             .collect()
     };
-    let lib = squash(&read("models/src/lib.rs"));
+    // Comments (the modules' doc comments inside the `mln!` calls) aside.
+    let uncommented = |s: &str| -> String {
+        s.lines()
+            .filter(|l| !l.trim_start().starts_with("//"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let lib = squash(&uncommented(&read("models/src/lib.rs")));
     let build = squash(&read("models/build.rs"));
     let example = squash(&read("models/examples/classify.rs"));
     let (first, second) = (blocks[0], blocks[1]);

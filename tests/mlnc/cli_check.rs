@@ -125,7 +125,7 @@ fn help_works_for_help_and_every_subcommand() {
     assert!(r.ok(), "{r}");
     assert!(r.stdout.contains("Usage: mlnc help [COMMAND]"), "{r}");
     let r = mlnc(["help"]);
-    assert!(r.ok() && r.stdout.contains("Usage: mlnc <COMMAND>"), "{r}");
+    assert!(r.ok() && r.stdout.contains("Usage: mlnc [COMMAND]"), "{r}");
     for sub in ["check", "infer", "learnwts", "perceive"] {
         let r = mlnc(["help", sub]);
         assert!(r.ok(), "{r}");

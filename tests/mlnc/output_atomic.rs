@@ -189,7 +189,9 @@ fn learnwts_replaces_its_output_whole() {
 fn a_failed_png_after_the_evidence_says_the_evidence_was_written() {
     let dir = TempDir::new("atomic-perceive");
     let db = dir.path("s.db");
-    let png = dir.path("missing-dir/s.png");
+    // A missing folder would be created: a file where the folder should be cannot be.
+    dir.write("not-a-folder", "");
+    let png = dir.path("not-a-folder/s.png");
     let labels = dir.path("l.pcd");
     let cap = capture("milk.pcd");
     let r = mlnc([
