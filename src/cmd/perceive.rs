@@ -424,16 +424,7 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
             .segmentation
             .segments
             .iter()
-            .map(|s| {
-                (
-                    s.points.len(),
-                    [
-                        s.centroid.x as f64,
-                        s.centroid.y as f64,
-                        s.centroid.z as f64,
-                    ],
-                )
-            })
+            .map(|s| (s.points.len(), [s.centroid.x, s.centroid.y, s.centroid.z]))
             .collect();
         let reports = super::classify::item_reports(&ev, c, &segments);
         let (samples, seed) = (args.samples as usize, args.seed);
