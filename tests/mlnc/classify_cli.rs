@@ -44,7 +44,7 @@ fn items(json: &str) -> Vec<Item> {
 }
 
 /// The item whose centroid is nearest to `at` (metres, camera frame).
-fn nearest<'a>(items: &'a [Item], at: [f64; 3]) -> &'a Item {
+fn nearest(items: &[Item], at: [f64; 3]) -> &Item {
     let d = |i: &Item| (0..3).map(|k| (i.centroid[k] - at[k]).powi(2)).sum::<f64>();
     items
         .iter()
