@@ -42,7 +42,7 @@ fn main() {
                 Some((weight.parse::<f64>().ok()?, text))
             })
             .collect();
-        formulas.sort_by(|a, b| b.0.abs().total_cmp(&a.0.abs()).then(a.1.cmp(&b.1)));
+        formulas.sort_by(|a, b| b.0.abs().total_cmp(&a.0.abs()).then(a.1.cmp(b.1)));
         println!(
             "the {w} model: {} weighted formulas; the {} strongest:",
             formulas.len(),
