@@ -247,14 +247,20 @@ mod tests {
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .collect();
         assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
-        // A directory that does not exist: the error is the creation's, nothing is left.
-        assert!(write_atomic(&dir.join("no/such/r.txt"), b"x").is_err());
+        // A folder that does not exist is created; one that cannot be (a file is in the way)
+        // is the creation's error.
+        write_atomic(&dir.join("new/deeper/r.txt"), b"x").unwrap();
+        assert_eq!(std::fs::read(dir.join("new/deeper/r.txt")).unwrap(), b"x");
+        std::fs::write(dir.join("a-file"), b"").unwrap();
+        assert!(write_atomic(&dir.join("a-file/r.txt"), b"x").is_err());
         std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]
     fn a_failed_output_says_which_were_written() {
         let dir = scratch("partial");
+        // A file where the picture's folder should be: that folder cannot be created.
+        std::fs::write(dir.join("no"), b"").unwrap();
         let (db, png, pcd) = (dir.join("s.db"), dir.join("no/s.png"), dir.join("l.pcd"));
         let outs = [
             ("-o", db.as_path(), b"db".to_vec()),
