@@ -50,11 +50,7 @@ fn naive_bayes() -> (mln_runtime::syntax::Model, NaiveBayes) {
     let decls = std::fs::read_to_string(data.join("decls.mln")).unwrap();
     let model = parse_model(&decls, "decls.mln", &ParseOptions::default()).unwrap();
     let mut scenes = Vec::new();
-    let mut files: Vec<_> = std::fs::read_dir(data.join("scenes"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
-    files.sort();
+    let files = mln_runtime::data_files::db_files_in(&data.join("scenes")).unwrap();
     for f in files {
         let text = std::fs::read_to_string(&f).unwrap();
         for db in parse_databases(&model, &text, &f.display().to_string()).unwrap() {
