@@ -87,6 +87,11 @@ pub struct PerceiveArgs {
     /// as cutlery need less than the default) [default: 0.015].
     #[arg(long, value_name = "METRES", value_parser = distance, help_heading = SEGMENTS)]
     pub min_height: Option<f64>,
+    /// Object candidates lie at least this far inside the support plane's outline, in metres:
+    /// drops walls and cabinet sides that rise at the table's edge, and the noise where they
+    /// meet it [default: 0; with --model: the recording's 0.02].
+    #[arg(long, value_name = "METRES", value_parser = edge_margin, help_heading = SEGMENTS)]
+    pub edge_margin: Option<f64>,
     /// Segments with fewer points are dropped [default: 200].
     #[arg(long, value_name = "POINTS", value_parser = clap::value_parser!(u32).range(1..), help_heading = SEGMENTS)]
     pub min_segment: Option<u32>,
@@ -133,6 +138,7 @@ impl PerceiveArgs {
             plane_threshold: None,
             min_height: None,
             min_segment: None,
+            edge_margin: None,
             model: Some(models::classify::Which::Table),
             json: false,
             samples: 1000,
@@ -165,6 +171,16 @@ fn distance(s: &str) -> Result<f64, String> {
         Ok(v) if v > 0.0 && v <= 0.1 => Ok(v),
         _ => Err(format!(
             "`{s}` is not an inlier distance (metres, above 0 and at most 0.1)"
+        )),
+    }
+}
+
+/// Parses `--edge-margin`: metres, 0 (the whole outline) up to 0.2.
+fn edge_margin(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if (0.0..=0.2).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "`{s}` is not a margin inside the table's outline (metres, 0 to 0.2)"
         )),
     }
 }
@@ -268,11 +284,16 @@ fn no_segments(
     );
     if seg.candidates == 0 {
         format!(
-            "{name}: no segments: {support}, and no point lies {:.1} to {:.0} cm above it, inside \
+            "{name}: no segments: {support}, and no point lies {:.1} to {:.0} cm above it, {}inside \
              its outline and nearer than {:.1} m; if that plane is an object's face or a wall \
              rather than the table, use a capture that shows more of the table around the objects",
             params.min_height * 100.0,
             params.max_height * 100.0,
+            if params.edge_margin > 0.0 {
+                format!("{:.1} cm ", params.edge_margin * 100.0)
+            } else {
+                String::new()
+            },
             params.max_range
         )
     } else {
@@ -332,6 +353,9 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
     }
     if let Some(v) = args.min_segment {
         params.segment.min_segment = v as usize;
+    }
+    if let Some(v) = args.edge_margin {
+        params.segment.edge_margin = v;
     }
     params.segment.method = match args.method {
         MethodArg::RegionGrowing => vision::segment::Method::RegionGrowing,

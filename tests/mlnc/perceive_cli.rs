@@ -82,6 +82,45 @@ fn depth_png_with_colour_and_intrinsics() {
     assert!(png.exists());
 }
 
+/// `--edge-margin` keeps candidates inside the support plane's outline: on the breakfast
+/// counter (recording-like settings that keep small segments) it drops the wall rising at the
+/// counter's back edge and the small segments along its base, and keeps every segment of a
+/// thousand points or more that is not the wall (plate, bowl, carton, box, cabinet side).
+#[test]
+fn an_edge_margin_drops_the_wall_at_the_tables_edge() {
+    let d = data("robosherlock_depth_1522249987296654516.png");
+    let c = data("robosherlock_rgb_1522249987296654516.png");
+    let segments = |margin: &str| -> Vec<usize> {
+        let out = perceive(&[
+            d.as_os_str(),
+            "--rgb".as_ref(),
+            c.as_os_str(),
+            "--intrinsics".as_ref(),
+            "525,525,319.75,239.75".as_ref(),
+            "--plane-threshold".as_ref(),
+            "0.005".as_ref(),
+            "--min-height".as_ref(),
+            "0.007".as_ref(),
+            "--min-segment".as_ref(),
+            "60".as_ref(),
+            "--edge-margin".as_ref(),
+            margin.as_ref(),
+        ]);
+        assert!(out.ok(), "{out}");
+        // The summary lists each segment as `itemN  <points> points at ...`.
+        out.stderr
+            .lines()
+            .filter_map(|l| l.trim_start().strip_prefix("item"))
+            .filter_map(|l| l.split_whitespace().nth(1)?.parse().ok())
+            .collect()
+    };
+    let (all, inside) = (segments("0"), segments("0.02"));
+    assert!(all.len() >= inside.len() + 5, "{all:?} vs {inside:?}");
+    let large = |v: &[usize]| v.iter().filter(|&&n| n >= 1000).count();
+    // The wall is the one large segment that goes.
+    assert_eq!(large(&inside), large(&all) - 1, "{all:?} vs {inside:?}");
+}
+
 #[test]
 fn bad_input_is_a_clear_error() {
     let out = perceive(&["/nonexistent/x.pcd".as_ref()]);
@@ -328,6 +367,8 @@ fn bad_shape_thresholds_are_refused() {
         ("--cylinder-share", "2", "is not a share"),
         ("--shape-margin", "many", "is not a share"),
         ("--shape-threshold", "0", "is not an inlier distance"),
+        ("--edge-margin", "nan", "is not a margin"),
+        ("--edge-margin", "0.5", "is not a margin"),
     ] {
         let r = perceive_str(&[cap, flag, value]);
         assert_eq!(r.code, Some(2), "{flag} {value}: {r}");

@@ -188,9 +188,45 @@ pub fn in_convex(hull: &[[f64; 2]], p: [f64; 2]) -> bool {
     true
 }
 
+/// Whether `p` lies inside the convex polygon `hull` (counter-clockwise) by at least `margin`:
+/// its distance to every edge's line is `margin` or more. A margin of zero is [`in_convex`].
+pub fn in_convex_by(hull: &[[f64; 2]], p: [f64; 2], margin: f64) -> bool {
+    if hull.len() < 3 {
+        return false;
+    }
+    let edges = hull.iter().zip(hull.iter().skip(1).chain(&hull[..1]));
+    for (a, b) in edges {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let cross = dx * (p[1] - a[1]) - dy * (p[0] - a[0]);
+        // cross / |edge| is the signed distance from the edge's line (positive inside).
+        if cross < margin * dx.hypot(dy) {
+            return false;
+        }
+    }
+    true
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_margin_keeps_points_that_far_inside_the_hull() {
+        // The unit square, counter-clockwise.
+        let sq = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        assert!(in_convex_by(&sq, [0.5, 0.5], 0.0) && in_convex_by(&sq, [0.5, 0.5], 0.49));
+        assert!(!in_convex_by(&sq, [0.5, 0.5], 0.51));
+        assert!(in_convex_by(&sq, [0.9, 0.5], 0.09) && !in_convex_by(&sq, [0.9, 0.5], 0.11));
+        // A slanted edge measures the true distance, not the coordinate difference.
+        let tri = [[0.0, 0.0], [2.0, 0.0], [0.0, 2.0]];
+        // (0.9, 0.9) is nearest to the slanted edge x + y = 2.
+        let d = (2.0 - 0.9 - 0.9) / 2f64.sqrt();
+        assert!(in_convex_by(&tri, [0.9, 0.9], d - 1e-9));
+        assert!(!in_convex_by(&tri, [0.9, 0.9], d + 1e-9));
+        for p in [[0.3, 0.2], [1.5, 0.9], [-0.1, 0.5]] {
+            assert_eq!(in_convex_by(&sq, p, 0.0), in_convex(&sq, p), "{p:?}");
+        }
+    }
 
     #[test]
     fn eigen_matches_nalgebra() {

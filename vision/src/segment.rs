@@ -13,7 +13,7 @@
 //!    grid.
 
 use crate::cloud::PointCloud;
-use crate::geom::{V3, convex_hull, in_convex, plane_frame, v3};
+use crate::geom::{V3, convex_hull, in_convex, in_convex_by, plane_frame, v3};
 use crate::grid::{EMPTY, Grid};
 use crate::normals::{NormalCurv, build_tree, grid_normals, has_normal};
 use crate::ransac::{Plane, RansacParams, fit_plane};
@@ -44,6 +44,10 @@ pub struct SegmentParams {
     pub max_height: f64,
     /// Segments rising higher than this above the plane are walls, not objects.
     pub max_object_height: f64,
+    /// Object candidates project at least this far inside the support plane's outline: a
+    /// wall or cabinet side rising at the table's edge projects onto the edge itself, and the
+    /// depth noise where it meets the table leaves small spurious segments there.
+    pub edge_margin: f64,
     /// Objects farther from the sensor than this are not segmented: Kinect-class depth error
     /// grows with the square of the range (about 1.5 cm at 1.5 m), too coarse for the
     /// centimetre thresholds here.
@@ -100,6 +104,7 @@ impl Default for SegmentParams {
             min_height: 0.015,
             max_height: 1.0,
             max_object_height: 0.45,
+            edge_margin: 0.0,
             max_range: 1.5,
             method: Method::RegionGrowing,
             cluster_tolerance: 0.02,
@@ -165,6 +170,11 @@ impl SupportPlane {
     /// Whether point `p` projects inside the plane's hull.
     pub fn over(&self, p: &V3) -> bool {
         in_convex(&self.hull, [p.dot(&self.u), p.dot(&self.v)])
+    }
+
+    /// Whether point `p` projects inside the plane's hull by at least `margin`.
+    pub fn over_by(&self, p: &V3, margin: f64) -> bool {
+        in_convex_by(&self.hull, [p.dot(&self.u), p.dot(&self.v)], margin)
     }
 }
 
@@ -353,7 +363,10 @@ pub fn segment(
             }
             let p = v3(&cloud.points[i as usize]);
             let h = plane.plane.signed_distance(&p);
-            h > params.min_height && h < params.max_height && p.norm() < max_range && plane.over(&p)
+            h > params.min_height
+                && h < params.max_height
+                && p.norm() < max_range
+                && plane.over_by(&p, params.edge_margin)
         })
         .collect();
     let mut point_normals = None;
