@@ -15,12 +15,14 @@ use vision::{PerceiveParams, Perception, PointCloud, perceive};
 /// 200): with the defaults cutlery and pens never reach the evidence (they lie within the
 /// plane's band), and the conventions that tell a fork from a knife (left or right of the
 /// plate) could not be learned. The price on real captures is small spurious segments where
-/// noisy surfaces meet the table (the base of a wall), which the defaults suppress.
+/// noisy surfaces meet the table, which the defaults suppress: candidates therefore keep 2 cm
+/// inside the table's outline, where a wall or a cabinet side rising at its edge cannot reach.
 pub fn perception() -> PerceiveParams {
     let mut p = PerceiveParams::default();
     p.segment.plane.threshold = 0.005;
     p.segment.min_height = 0.007;
     p.segment.min_segment = 60;
+    p.segment.edge_margin = 0.02;
     p
 }
 

@@ -288,36 +288,41 @@ pub fn make(kind: Kind, rng: &mut Rng) -> Object {
     }
 }
 
-/// The kinds of a scene of `context`: 1 to 6, drawn from its pool, sometimes with one piece of
+/// The kinds of a scene of `context`: 1 to 6, the anchor and then weighted draws without
+/// replacement from the rest of its pool (kept in pool order), sometimes with one piece of
 /// clutter from elsewhere.
 fn choose_kinds(context: Context, rng: &mut Rng) -> Vec<Kind> {
     let n = 1 + rng.below(6);
-    let pool = context.pool();
-    let mut kinds: Vec<Kind> = Vec::new();
-    // Weighted draws without replacement, in pool order so the anchor comes first.
-    let mut taken = vec![false; pool.len()];
-    while kinds.len() < n && taken.iter().any(|t| !t) {
-        let total: f64 = pool
+    let (anchor, rest) = context
+        .pool()
+        .split_first()
+        .expect("every pool has an anchor");
+    let mut taken = vec![false; rest.len()];
+    for _ in 1..n.min(rest.len() + 1) {
+        let total: f64 = rest
             .iter()
             .zip(&taken)
             .filter(|(_, t)| !**t)
             .map(|(k, _)| k.1)
             .sum();
         let mut x = rng.uniform() * total;
-        let k = (0..pool.len())
-            .filter(|&k| !taken[k])
-            .find(|&k| {
-                x -= pool[k].1;
-                x < 0.0
-            })
-            .unwrap_or_else(|| (0..pool.len()).rfind(|&k| !taken[k]).unwrap_or(0));
-        taken[k] = true;
-    }
-    for (k, t) in taken.iter().enumerate() {
-        if *t && kinds.len() < n {
-            kinds.push(pool[k].0);
+        let free = (0..rest.len()).filter(|&k| !taken[k]);
+        // The last free kind takes what rounding leaves of x.
+        let k = free.clone().find(|&k| {
+            x -= rest[k].1;
+            x < 0.0
+        });
+        if let Some(k) = k.or_else(|| free.last()) {
+            taken[k] = true;
         }
     }
+    let mut kinds = vec![anchor.0];
+    kinds.extend(
+        rest.iter()
+            .zip(&taken)
+            .filter(|(_, t)| **t)
+            .map(|(k, _)| k.0),
+    );
     if kinds.len() >= 2 && rng.chance(0.25) {
         let foreign: &[Kind] = match context {
             Context::Table => &[Kind::Book, Kind::Box, Kind::Pen, Kind::Pot],
@@ -516,5 +521,42 @@ mod tests {
         // Mostly by convention, not always.
         assert!(forks > 50 && left as f64 > 0.8 * forks as f64 && left < forks);
         assert!(knives > 50 && right as f64 > 0.8 * knives as f64);
+    }
+
+    /// Each kind of a context's pool is set in some of its scenes, about as often as its
+    /// weight says (a draw that ignored the weights set only the first kinds of the pool).
+    #[test]
+    fn every_kind_of_a_pool_is_set_about_as_often_as_its_weight_says() {
+        for context in Context::ALL {
+            let mut seen = std::collections::BTreeMap::<Kind, usize>::new();
+            let scenes = 400;
+            for seed in 0..scenes {
+                let kinds = choose_kinds(context, &mut Rng::new(seed));
+                assert_eq!(kinds[0], context.pool()[0].0, "the anchor comes first");
+                assert!((1..=6).contains(&kinds.len()));
+                for k in kinds {
+                    *seen.entry(k).or_default() += 1;
+                }
+            }
+            for &(kind, weight) in &context.pool()[1..] {
+                let share = seen.get(&kind).copied().unwrap_or(0) as f64 / scenes as f64;
+                // Heavier kinds are drawn more often; every kind at least now and then.
+                assert!(share > 0.1 * weight, "{context:?} {kind:?}: {share}");
+            }
+            // The heaviest and the lightest kind listed once (Study lists Book and Pen twice).
+            let once: Vec<_> = context.pool()[1..]
+                .iter()
+                .filter(|(k, _)| context.pool().iter().filter(|(j, _)| j == k).count() == 1)
+                .collect();
+            let count = |k: &Kind| seen.get(k).copied().unwrap_or(0);
+            let heavy = once.iter().max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+            let light = once.iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+            assert!(
+                count(&heavy.0) > count(&light.0),
+                "{context:?}: {heavy:?} {} vs {light:?} {}",
+                count(&heavy.0),
+                count(&light.0)
+            );
+        }
     }
 }

@@ -72,13 +72,25 @@ fn the_main_job_classifies_the_bundled_scene_and_draws_it() {
         first.contains("classified by the learned table model"),
         "{first}"
     );
-    // One line per segment of the bundled scene (a fork, a plate, a spoon, a knife in two).
+    // One line per segment of the bundled scene, as many as its recording found.
+    let index = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/models/data/index.tsv"
+    ))
+    .unwrap();
+    let recorded: usize = index
+        .lines()
+        .find_map(|l| l.strip_prefix("table_000\t"))
+        .and_then(|l| l.split('\t').nth(4))
+        .expect("index.tsv lists table_000 with its segments")
+        .parse()
+        .unwrap();
     assert_eq!(
         first
             .lines()
             .filter(|l| l.trim_start().starts_with("item"))
             .count(),
-        5,
+        recorded,
         "{first}"
     );
     let png = std::fs::read(dir.path("out/scene.png")).expect("the main job writes out/scene.png");
@@ -121,12 +133,28 @@ fn breakfast(model: &str) -> common::Run {
     ])
 }
 
-/// What issue 13 asks of the learned table model on a real capture. It does not hold yet: the
-/// recording's settings find 17 segments here (the wall's base gives eight small ones), the
-/// learned co-occurrence and relation clauses tie them together, and plate and bowl both come
-/// out as Cup (0.97, 0.95).
+/// The breakfast counter's wall and the cabinet side rise at the counter's edge: the
+/// recording's 2 cm margin inside the support plane's outline keeps them and the noise where
+/// they meet the counter out of the evidence (without it, eight small segments lined the
+/// wall's base, right of the cereal box, and tied the classes together), and the bowl on the
+/// plate comes out as a bowl.
 #[test]
-#[ignore = "the learned table model calls the breakfast counter's plate and bowl Cup"]
+fn the_breakfast_counter_wall_gives_no_segments_and_the_bowl_is_a_bowl() {
+    let out = breakfast("table");
+    assert!(out.ok(), "{out}");
+    let items = items(&out.stdout);
+    let at_wall_base = |i: &&Item| i.centroid[0] > 0.28 && i.centroid[1] < -0.17;
+    assert_eq!(items.iter().filter(at_wall_base).count(), 0, "{out}");
+    let bowl = nearest(&items, [0.02, 0.0, 1.05]);
+    assert_eq!(bowl.class, "Bowl", "{bowl:?}\n{out}");
+}
+
+/// What issue 13 asks of the learned table model on a real capture. It does not hold yet: the
+/// plate under the bowl shows a rim and an annulus (hasCircle, hasSphere, hasPlane), which
+/// the recorded bowls also show when the simulator splits one in two, and four segments
+/// stand behind it (isAbove) as a split bowl's parts do; it comes out as Bowl.
+#[test]
+#[ignore = "the learned table model calls the breakfast counter's plate a Bowl"]
 fn the_breakfast_counter_plate_and_bowl_come_out_as_plate_and_bowl() {
     let out = breakfast("table");
     assert!(out.ok(), "{out}");
