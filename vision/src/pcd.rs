@@ -188,6 +188,14 @@ fn parse_header(bytes: &[u8]) -> Result<(Header, usize), PcdErrorKind> {
     let mut points = None;
     let mut viewpoint = IDENTITY_VIEWPOINT;
     let mut fields_line = 0;
+    // Classic Mac files end their lines with a lone `\r`: then every `\r` ends a line (and the
+    // DATA line's ends where binary data starts, even if its first byte is `\n`); otherwise a
+    // line ends at `\n` (a `\r` before it is trimmed with the other white space).
+    let cr_only = bytes
+        .iter()
+        .position(|&b| b == b'\n' || b == b'\r')
+        .is_some_and(|k| bytes[k] == b'\r' && bytes.get(k + 1) != Some(&b'\n'));
+    let eol = if cr_only { b'\r' } else { b'\n' };
     loop {
         if pos >= bytes.len() {
             return Err(header_err(
@@ -197,7 +205,7 @@ fn parse_header(bytes: &[u8]) -> Result<(Header, usize), PcdErrorKind> {
         }
         let end = bytes[pos..]
             .iter()
-            .position(|&b| b == b'\n')
+            .position(|&b| b == eol)
             .map_or(bytes.len(), |k| pos + k);
         line_no += 1;
         let raw = &bytes[pos..end];
@@ -218,6 +226,20 @@ fn parse_header(bytes: &[u8]) -> Result<(Header, usize), PcdErrorKind> {
                     return Err(header_err(line_no, "FIELDS lists no field"));
                 }
                 fields_line = line_no;
+                // A field the reader uses must be unambiguous (padding `_` may repeat).
+                if let Some((k, t)) = rest
+                    .iter()
+                    .enumerate()
+                    .find(|(k, t)| READ_FIELDS.contains(*t) && rest[..*k].contains(t))
+                {
+                    return Err(header_err(
+                        line_no,
+                        format!(
+                            "field `{t}` is listed twice (the second is field {})",
+                            k + 1
+                        ),
+                    ));
+                }
                 names = Some(rest.iter().map(|s| s.to_string()).collect());
             }
             "SIZE" => {
@@ -365,6 +387,11 @@ fn parse_header(bytes: &[u8]) -> Result<(Header, usize), PcdErrorKind> {
         }
     }
 }
+
+/// The fields the reader takes values from.
+const READ_FIELDS: &[&str] = &[
+    "x", "y", "z", "rgb", "rgba", "normal_x", "normal_y", "normal_z", "label",
+];
 
 fn one_usize(rest: &[&str], line: usize, what: &str) -> Result<usize, PcdErrorKind> {
     match rest {
@@ -655,7 +682,8 @@ fn decode_ascii(
     let mut normals = lay.normal.map(|_| Vec::with_capacity(cap));
     let mut labels = lay.label.map(|_| Vec::with_capacity(cap));
     let mut toks: Vec<&str> = Vec::with_capacity(ncols);
-    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    // Any line end: `\n`, `\r\n` or a classic Mac `\r` (empty lines are skipped anyway).
+    let mut lines = text.split(['\n', '\r']).filter(|l| !l.trim().is_empty());
     for i in 0..n {
         let Some(line) = lines.next() else {
             return Err(PcdErrorKind::Point {
@@ -900,6 +928,70 @@ mod tests {
             let r = parse_pcd(&b, "mem").unwrap();
             same(&c, &r);
         }
+    }
+
+    /// `bytes` with the header's line ends (through the DATA line) made `eol`, and the data's
+    /// too when `data_too` (ascii data).
+    fn with_line_ends(bytes: &[u8], eol: &[u8], data_too: bool) -> Vec<u8> {
+        let data = bytes.windows(5).position(|w| w == b"DATA ").unwrap();
+        let header_end = data + bytes[data..].iter().position(|&b| b == b'\n').unwrap() + 1;
+        let (head, rest) = bytes.split_at(header_end);
+        let convert = |part: &[u8], out: &mut Vec<u8>| {
+            for &b in part {
+                match b {
+                    b'\n' => out.extend_from_slice(eol),
+                    _ => out.push(b),
+                }
+            }
+        };
+        let mut out = Vec::new();
+        convert(head, &mut out);
+        match data_too {
+            true => convert(rest, &mut out),
+            false => out.extend_from_slice(rest),
+        }
+        out
+    }
+
+    #[test]
+    fn classic_mac_and_windows_line_ends_read_the_same_cloud() {
+        let mut c = sample();
+        // The first binary byte is `\n`: it belongs to the data, not to the DATA line's end.
+        c.points[0][0] = f32::from_bits(0x3f80_000a);
+        for f in [
+            PcdFormat::Binary,
+            PcdFormat::Ascii,
+            PcdFormat::BinaryCompressed,
+        ] {
+            let b = pcd_bytes(&c, f);
+            for eol in [&b"\r"[..], b"\r\n"] {
+                let text = with_line_ends(&b, eol, f == PcdFormat::Ascii);
+                let r = parse_pcd(&text, "mem").unwrap_or_else(|e| panic!("{f:?} {eol:?}: {e}"));
+                same(&c, &r);
+            }
+        }
+        // Errors are on their own line of a CR-only header.
+        let bad = b"VERSION .7\rFIELDS x y z\rSIZE 4 4 4\rTYPE F F Q\rWIDTH 1\rDATA ascii\r1 2 3\r";
+        let e = parse_pcd(bad, "mac.pcd").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "mac.pcd:4: bad PCD header: unknown TYPE `Q` (expected F, U or I)"
+        );
+    }
+
+    #[test]
+    fn a_field_the_reader_uses_twice_is_refused_padding_is_not() {
+        let twice = b"VERSION .7\nFIELDS x y z x\nSIZE 4 4 4 4\nTYPE F F F F\nWIDTH 1\nDATA ascii\n1 2 3 4\n";
+        let e = parse_pcd(twice, "m.pcd").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "m.pcd:2: bad PCD header: field `x` is listed twice (the second is field 4)"
+        );
+        let padded = b"VERSION .7\nFIELDS x _ y _ z\nSIZE 4 4 4 4 4\nTYPE F F F F F\nWIDTH 1\nDATA ascii\n1 0 2 0 3\n";
+        assert_eq!(
+            parse_pcd(padded, "m.pcd").unwrap().points,
+            [[1.0, 2.0, 3.0]]
+        );
     }
 
     #[test]
