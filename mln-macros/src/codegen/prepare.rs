@@ -27,6 +27,12 @@ impl Gen<'_> {
     /// `__Ground`, `__State` and `__prepare`.
     pub(super) fn ground(&self) -> TokenStream {
         let mut parts = Parts::default();
+        if self.preds.iter().any(|p| p.block.is_some()) {
+            // Whatever the world assumption, a block given all false has no value to be true.
+            parts
+                .prep
+                .extend(quote! { ev.store.check_false_blocks()?; });
+        }
         for (pi, p) in self.preds.iter().enumerate() {
             self.evidence_parts(pi, &mut parts);
             if p.query {

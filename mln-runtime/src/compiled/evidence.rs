@@ -108,6 +108,45 @@ impl EvidenceStore {
         Ok(())
     }
 
+    /// Checks that no `!` block has every value given false: whatever the world assumption,
+    /// `!` then has no value left to be true (the interpreted grounding refuses the same
+    /// evidence with the same message, [`crate::ground::GroundError::FalseBlock`]).
+    pub fn check_false_blocks(&self) -> Result<(), PrepareError> {
+        for (pred, ps) in self.schema.predicates.iter().enumerate() {
+            let Some(b) = ps.block else { continue };
+            let mut falses: HashMap<Vec<u32>, usize, FastHash> = HashMap::default();
+            for (args, &v) in &self.facts[pred] {
+                let mut key = args.clone();
+                key[b] = u32::MAX;
+                if !v && !self.blocks[pred].contains_key(&key) {
+                    *falses.entry(key).or_default() += 1;
+                }
+            }
+            // The first such block in argument order, whatever the map's order.
+            let values = self.domain_size(ps.args[b]);
+            let Some(key) = falses
+                .into_iter()
+                .filter(|&(_, n)| n >= values)
+                .map(|(k, _)| k)
+                .min()
+            else {
+                continue;
+            };
+            let shown: Vec<&str> = key
+                .iter()
+                .zip(ps.args)
+                .enumerate()
+                .map(|(i, (&c, &d))| if i == b { "?" } else { self.domains[d].name(c) })
+                .collect();
+            return Err(PrepareError::FalseBlock(format!(
+                "{}({})",
+                ps.name,
+                shown.join(", ")
+            )));
+        }
+        Ok(())
+    }
+
     /// Checks that every block of `!` predicate `pred`, closed world in the generated model,
     /// has its true value in the evidence (otherwise all its values would be false, which `!`
     /// forbids). Predicates with more than ten million blocks are not checked.
@@ -240,6 +279,11 @@ pub enum PrepareError {
     /// The evidence makes every value of a `!` block false.
     #[error("the evidence makes every value of a `{0}` block false, but one must be true")]
     EmptyBlock(&'static str),
+    /// The evidence gives every value of a `!` block false (query predicate or not).
+    #[error(
+        "the evidence gives every value of `{0}` false, but `!` requires exactly one to be true: give its true value, or remove a false one"
+    )]
+    FalseBlock(String),
     /// A predicate has too many ground atoms to hold densely.
     #[error("predicate `{0}` has too many ground atoms for this evidence")]
     TooLarge(&'static str),

@@ -394,3 +394,99 @@ fn a_closed_world_block_without_a_value_is_a_prepare_error() {
     let m = model.gibbs(&ev, &cfg(1));
     assert!(m.grasp(c2) > m.grasp(c1));
 }
+
+mln_runtime::mln!(mod unread_block {
+    colour = {Red, Blue}
+    colour(item, colour!)
+    long(item)
+    1.0 long(x)
+}, query = [long]);
+
+/// The interpreted grounding's refusal of `ev` (queries `queries`, `open` open world).
+fn runtime_refusal(
+    source: &str,
+    db: &mln_runtime::syntax::Database,
+    queries: &[&str],
+    open: &[&str],
+) -> String {
+    let model = parse_model(source, "model.mln", &ParseOptions::default()).unwrap();
+    let opts = GroundOptions {
+        queries: queries.iter().map(|q| q.to_string()).collect(),
+        open_world: open.iter().map(|q| q.to_string()).collect(),
+        ..Default::default()
+    };
+    match ground(&model, db, &opts) {
+        Ok(_) => panic!("the runtime grounds it"),
+        Err(e) => e.to_string(),
+    }
+}
+
+/// A `!` block whose every value the evidence gives false is refused by the generated model
+/// as by the runtime, with the same message, whether the predicate is a query (open world),
+/// closed world and read by a formula, or read by none; one value left open is the true one.
+#[test]
+fn a_block_given_all_false_is_refused_as_the_runtime_refuses_it() {
+    use mln_runtime::compiled::PrepareError;
+    let want = |block: &str| PrepareError::FalseBlock(block.into());
+
+    // Query predicate (open world).
+    use two_blocks::{Object, ObjectAtom};
+    let mut ev = two_blocks::Evidence::new();
+    let (i0, i1) = (ev.item("I0"), ev.item("I1"));
+    ev.assert(ObjectAtom(i0, Object::Cup));
+    ev.deny(ObjectAtom(i1, Object::Cup))
+        .deny(ObjectAtom(i1, Object::Plate));
+    let model = two_blocks::Model::new();
+    // One value left: it is the true one.
+    let m = model.gibbs(&ev, &cfg(3));
+    assert_eq!(m.by_name("object", &["I1", "Fork"]), Some(1.0));
+    ev.deny(ObjectAtom(i1, Object::Fork));
+    let err = model.try_gibbs(&ev, &cfg(3)).err().expect("an error");
+    assert_eq!(err, want("object(I1, ?)"));
+    let parsed = parse_model(two_blocks::SOURCE, "m.mln", &ParseOptions::default()).unwrap();
+    let db = ev.to_database(&parsed).unwrap();
+    let queries = ["object", "place", "moved"];
+    assert_eq!(
+        runtime_refusal(two_blocks::SOURCE, &db, &queries, &[]),
+        err.to_string()
+    );
+
+    // Closed world, read by a formula (the runtime under either world assumption).
+    use closed_block::{Long, Object as O};
+    let mut ev = closed_block::Evidence::new();
+    let c1 = ev.cluster("C1");
+    ev.assert(Long(c1))
+        .deny(closed_block::ObjectAtom(c1, O::Fork))
+        .deny(closed_block::ObjectAtom(c1, O::Knife));
+    let err = closed_block::Model::new()
+        .try_gibbs(&ev, &cfg(1))
+        .err()
+        .expect("an error");
+    assert_eq!(err, want("object(C1, ?)"));
+    let parsed = parse_model(closed_block::SOURCE, "m.mln", &ParseOptions::default()).unwrap();
+    let db = ev.to_database(&parsed).unwrap();
+    for open in [&[][..], &["object"][..]] {
+        assert_eq!(
+            runtime_refusal(closed_block::SOURCE, &db, &["grasp"], open),
+            err.to_string()
+        );
+    }
+
+    // Read by no formula.
+    use unread_block::{Colour, ColourAtom};
+    let mut ev = unread_block::Evidence::new();
+    let it = ev.item("A");
+    ev.deny(ColourAtom(it, Colour::Red))
+        .deny(ColourAtom(it, Colour::Blue));
+    let err = unread_block::Model::new()
+        .try_gibbs(&ev, &cfg(1))
+        .err()
+        .expect("an error");
+    assert_eq!(err, want("colour(A, ?)"));
+    let parsed = parse_model(unread_block::SOURCE, "m.mln", &ParseOptions::default()).unwrap();
+    let db = ev.to_database(&parsed).unwrap();
+    assert_eq!(
+        runtime_refusal(unread_block::SOURCE, &db, &["long"], &[]),
+        err.to_string()
+    );
+}
