@@ -471,3 +471,98 @@ fn the_time_limit_holds_with_many_chains() {
         m.peak_mib, m.stderr
     );
 }
+
+/// Query atoms are bounded like ground formulas: `-q R` over three arguments of 1,000
+/// constants names 10^9 atoms, which were all made (until memory ran out) when no formula
+/// mentioned `R`. The formulas' own estimate is checked first, so its message (which names
+/// more) wins where both apply.
+#[test]
+fn query_atoms_are_bounded_by_the_grounding_limit() {
+    let dir = TempDir::new("resources-query");
+    let consts: Vec<String> = (0..1000).map(|i| format!("C{i}")).collect();
+    let model = dir.write(
+        "m.mln",
+        format!("d = {{{}}}\nR(d,d,d)\nS(d)\n1 S(x)\n", consts.join(",")),
+    );
+    let model = model.to_str().unwrap();
+    let m = measure(&["infer", "-i", model, "-q", "R"], &[]);
+    refused(
+        &m,
+        "the queries name 1000000000 ground atoms, more than the limit of 20000000; raise it with --max-ground-clauses",
+        80,
+        "query atoms",
+    );
+    // Raised past them, the limit is the user's: a partly ground query is within it.
+    let m = measure(
+        &[
+            "infer",
+            "-i",
+            model,
+            "-q",
+            "R(C1, y, z)",
+            "--samples",
+            "1",
+            "--burn-in",
+            "0",
+        ],
+        &[],
+    );
+    assert_eq!(m.code, 0, "{}", m.stderr);
+    // Where the formulas are too many as well, their message comes first.
+    let m = measure(
+        &[
+            "infer",
+            "-i",
+            model,
+            "-q",
+            "R,S",
+            "--max-ground-clauses",
+            "10",
+        ],
+        &[],
+    );
+    refused(
+        &m,
+        "the ground network would have about 1000 ground formulas",
+        80,
+        "both",
+    );
+}
+
+/// `eval --monte-carlo N` made all N splits before learning any: 10^8 runs over six scenes
+/// ran out of memory. Runs are bounded: refused before any split is made.
+#[test]
+fn monte_carlo_runs_are_bounded() {
+    let dir = TempDir::new("resources-runs");
+    let model = dir.write(
+        "c.mln",
+        "object = {Cup, Plate}\nobject(item, object!)\nlong(item)\n1.0 long(x) ^ object(x, +o)\n",
+    );
+    std::fs::create_dir_all(dir.path("scenes")).unwrap();
+    for i in 0..6 {
+        dir.write(
+            &format!("scenes/s{i}.db"),
+            format!("long(I{i})\nobject(I{i}, Cup)\n"),
+        );
+    }
+    let m = measure(
+        &[
+            "eval",
+            "-i",
+            model.to_str().unwrap(),
+            "-t",
+            dir.path("scenes").to_str().unwrap(),
+            "-q",
+            "object",
+            "--monte-carlo",
+            "100000000",
+        ],
+        &[],
+    );
+    refused(
+        &m,
+        "100000000 Monte Carlo runs is more than 10000",
+        80,
+        "Monte Carlo runs",
+    );
+}

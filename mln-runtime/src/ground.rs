@@ -110,6 +110,18 @@ pub enum GroundError {
         /// The limit.
         limit: u64,
     },
+    /// The queries name more ground atoms than the limit allows (each is made, and each
+    /// costs its name and its place in the network, whether or not a formula mentions it).
+    #[error(
+        "the queries name {} ground atoms, more than the limit of {limit}; raise it with --max-ground-clauses, or query fewer (a constant in an argument: `R(A, y)`)",
+        big(*atoms)
+    )]
+    TooManyQueryAtoms {
+        /// The number of query atoms (saturating).
+        atoms: u128,
+        /// The limit.
+        limit: u64,
+    },
     /// A query names an unknown predicate or is malformed.
     #[error("bad query `{0}`: {1}")]
     BadQuery(String, String),
@@ -549,6 +561,15 @@ pub fn ground(
             limit: g.limit,
         });
     }
+    // The query atoms are made one by one below, whether or not a formula mentions them:
+    // bound them by the same limit (after the formulas' estimate, whose message names more).
+    let query_atoms = query_atom_count(model, db, &queries);
+    if query_atoms > u128::from(g.limit) {
+        return Err(GroundError::TooManyQueryAtoms {
+            atoms: query_atoms,
+            limit: g.limit,
+        });
+    }
     g.check_hard()?;
     g.check_closed_blocks()?;
 
@@ -605,6 +626,22 @@ pub fn ground(
 
 /// A query pattern: per argument, a constant or a wildcard.
 type Pattern = Vec<Option<ConstantId>>;
+
+/// The ground atoms that `queries` name: per pattern, the product of its wildcards' domain
+/// sizes (saturating; a predicate queried twice counts twice, an upper bound).
+fn query_atom_count(model: &Model, db: &Database, queries: &[(PredicateId, Pattern)]) -> u128 {
+    queries
+        .iter()
+        .map(|(p, pattern)| {
+            pattern
+                .iter()
+                .zip(&model.predicate(*p).args)
+                .filter(|(c, _)| c.is_none())
+                .map(|(_, d)| db.domain(*d).len() as u128)
+                .fold(1u128, u128::saturating_mul)
+        })
+        .fold(0u128, u128::saturating_add)
+}
 
 /// The query atoms, read by the language's own query parser (one `-q` string a line), with
 /// their predicates and constants looked up in the model and the world.

@@ -50,7 +50,17 @@ pub enum SplitError {
     /// Zero Monte Carlo runs.
     #[error("Monte Carlo cross validation needs at least one run")]
     NoRuns,
+    /// More Monte Carlo runs than [`MAX_RUNS`].
+    #[error(
+        "{0} Monte Carlo runs is more than {MAX_RUNS}: each is a split held in memory and a \
+         model learned (more runs only narrow the spread of the mean)"
+    )]
+    TooManyRuns(usize),
 }
+
+/// Most Monte Carlo runs: each split is held (two index lists over the scenes) before any is
+/// learned, so a run count must not grow memory without bound.
+pub const MAX_RUNS: usize = 10_000;
 
 /// A seeded Fisher-Yates shuffle of `0..n`.
 pub fn shuffled(n: usize, rng: &mut Rng) -> Vec<usize> {
@@ -91,6 +101,9 @@ pub fn folds(n: usize, split: Split, seed: u64) -> Result<Vec<Fold>, SplitError>
         } => {
             if runs == 0 {
                 return Err(SplitError::NoRuns);
+            }
+            if runs > MAX_RUNS {
+                return Err(SplitError::TooManyRuns(runs));
             }
             let n_train = (train_fraction * n as f64).round() as usize;
             if !(train_fraction > 0.0 && train_fraction < 1.0) || n_train == 0 || n_train >= n {
@@ -178,6 +191,16 @@ mod tests {
         assert!(folds(10, bad(1.0), 1).is_err());
         assert!(folds(10, bad(0.01), 1).is_err());
         assert!(folds(10, bad(f64::NAN), 1).is_err());
+        // A run count is refused before any split is made (10^12 runs used to be allocated).
+        let runs = |runs| Split::MonteCarlo {
+            runs,
+            train_fraction: 0.5,
+        };
+        assert_eq!(folds(10, runs(MAX_RUNS), 1).map(|f| f.len()), Ok(MAX_RUNS));
+        assert_eq!(
+            folds(10, runs(1 << 40), 1),
+            Err(SplitError::TooManyRuns(1 << 40))
+        );
     }
 
     #[test]
