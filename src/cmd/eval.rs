@@ -83,12 +83,18 @@ pub struct EvalArgs {
     #[arg(long = "learn", value_enum, default_value = "weights")]
     pub learn: LearnArg,
     /// With `--learn structure`: clauses kept in the beam (learnstruct's --beam) [default: 5].
-    #[arg(long = "beam", value_name = "N", help_heading = "Structure learning")]
+    #[arg(
+        long = "beam",
+        value_name = "N",
+        value_parser = super::numbers::at_least_one,
+        help_heading = "Structure learning"
+    )]
     pub beam: Option<usize>,
     /// Most literals in a learned clause [default: 4].
     #[arg(
         long = "max-len",
         value_name = "N",
+        value_parser = super::numbers::at_least_one,
         help_heading = "Structure learning"
     )]
     pub max_len: Option<usize>,
@@ -96,6 +102,7 @@ pub struct EvalArgs {
     #[arg(
         long = "max-vars",
         value_name = "N",
+        value_parser = super::numbers::at_least_one,
         help_heading = "Structure learning"
     )]
     pub max_vars: Option<usize>,
@@ -110,6 +117,7 @@ pub struct EvalArgs {
     #[arg(
         long = "min-gain",
         value_name = "X",
+        value_parser = super::numbers::non_negative,
         help_heading = "Structure learning"
     )]
     pub min_gain: Option<f64>,
@@ -117,6 +125,7 @@ pub struct EvalArgs {
     #[arg(
         long = "penalty",
         value_name = "X",
+        value_parser = super::numbers::non_negative,
         help_heading = "Structure learning"
     )]
     pub penalty: Option<f64>,
@@ -124,6 +133,7 @@ pub struct EvalArgs {
     #[arg(
         long = "candidate-iter",
         value_name = "N",
+        value_parser = super::numbers::at_least_one,
         help_heading = "Structure learning"
     )]
     pub candidate_iter: Option<usize>,
@@ -136,6 +146,10 @@ pub struct EvalArgs {
         help_heading = "Structure learning"
     )]
     pub time_limit: Option<Duration>,
+    /// Stop a fold before counting when the formulas (or a learned clause) have more
+    /// groundings over its training scenes than this, as `learnwts` does.
+    #[arg(long = "max-ground-clauses", default_value_t = mln_runtime::ground::DEFAULT_MAX_GROUND_CLAUSES)]
+    pub max_ground_clauses: u64,
     /// The weight-learning objective.
     #[arg(long = "objective", value_enum, default_value = "cll")]
     pub objective: ObjectiveArg,
@@ -235,6 +249,7 @@ fn structure_config(args: &EvalArgs) -> report::Result<Option<StructConfig>> {
         candidate_iterations: args.candidate_iter.unwrap_or(d.candidate_iterations),
         time_limit: args.time_limit,
         seed: args.seed,
+        max_ground_clauses: args.max_ground_clauses,
         ..d
     }))
 }
@@ -265,6 +280,7 @@ fn config(args: &EvalArgs) -> report::Result<EvalConfig> {
         structure,
         ..EvalConfig::default()
     };
+    cfg.learn.max_ground_clauses = args.max_ground_clauses;
     if args.objective == ObjectiveArg::Bpll {
         cfg.learn.method = Method::Bpll;
     }
@@ -352,20 +368,27 @@ fn evaluate(args: &EvalArgs) -> report::Result<()> {
     report::stdout(&text)
 }
 
+/// report.md, report.json and the pictures, each replaced whole (a kill mid-write leaves the
+/// old file), and a failure naming what was and was not written.
 fn write_outputs(out: &Path, r: &Report) -> report::Result<()> {
-    let write = |name: &str, text: &str| {
-        std::fs::write(out.join(name), text)
-            .map_err(|e| format!("cannot write {}: {e}", out.join(name).display()))
-    };
-    write("report.md", &eval::render::markdown(r))?;
-    write("report.json", &eval::render::json(r))?;
+    let mut files: super::eval_plot::Files = vec![
+        ("report.md".into(), eval::render::markdown(r).into_bytes()),
+        ("report.json".into(), eval::render::json(r).into_bytes()),
+    ];
     for s in &r.systems {
         let stem = format!("confusion-{}", slug(&s.name));
-        super::eval_plot::confusion(out, &stem, &s.name, &s.total())?;
+        files.extend(super::eval_plot::confusion(&stem, &s.name, &s.total())?);
     }
     if !r.curve.is_empty() {
-        super::eval_plot::learning_curve(out, "learning-curve", r)?;
+        files.extend(super::eval_plot::learning_curve("learning-curve", r)?);
     }
+    let paths: Vec<PathBuf> = files.iter().map(|(name, _)| out.join(name)).collect();
+    let outputs: Vec<(&str, &Path, Vec<u8>)> = paths
+        .iter()
+        .zip(files)
+        .map(|(p, (_, bytes))| ("--out", p.as_path(), bytes))
+        .collect();
+    super::output::write_outputs(&outputs)?;
     Ok(())
 }
 

@@ -7,7 +7,6 @@ use super::eval_png;
 use mln_runtime::eval::{Confusion, Report, mean_std};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use std::path::Path;
 
 type Res = Result<(), String>;
 
@@ -15,18 +14,19 @@ fn err(e: impl std::fmt::Display) -> String {
     format!("cannot draw: {e}")
 }
 
-/// Writes `<stem>.svg` and `<stem>.png`.
-fn write_both(out: &Path, stem: &str, svg: &str, png: &[u8]) -> Res {
-    for (ext, bytes) in [("svg", svg.as_bytes()), ("png", png)] {
-        let path = out.join(format!("{stem}.{ext}"));
-        std::fs::write(&path, bytes)
-            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    }
-    Ok(())
+/// A picture's files: `(file name, bytes)`, written by the caller with the other outputs.
+pub type Files = Vec<(String, Vec<u8>)>;
+
+/// `<stem>.svg` and `<stem>.png`.
+fn both(stem: &str, svg: String, png: Vec<u8>) -> Files {
+    vec![
+        (format!("{stem}.svg"), svg.into_bytes()),
+        (format!("{stem}.png"), png),
+    ]
 }
 
-/// Writes `<stem>.svg` and `<stem>.png`, the summed confusion matrix.
-pub fn confusion(out: &Path, stem: &str, title: &str, c: &Confusion) -> Res {
+/// `<stem>.svg` and `<stem>.png`, the summed confusion matrix.
+pub fn confusion(stem: &str, title: &str, c: &Confusion) -> Result<Files, String> {
     let used = c.used();
     let cell = 44u32;
     let (left, top) = (90u32, 70u32);
@@ -46,7 +46,7 @@ pub fn confusion(out: &Path, stem: &str, title: &str, c: &Confusion) -> Res {
     let png = eval_png::png(size, |root| {
         draw_confusion(root, &title, c, &used, cell, (left, top))
     })?;
-    write_both(out, stem, &svg, &png)
+    Ok(both(stem, svg, png))
 }
 
 fn draw_confusion<DB: DrawingBackend>(
@@ -108,9 +108,9 @@ fn draw_confusion<DB: DrawingBackend>(
     root.present().map_err(err)
 }
 
-/// Writes `<stem>.svg` and `<stem>.png`: mean accuracy (± one standard deviation as error
+/// `<stem>.svg` and `<stem>.png`: mean accuracy (± one standard deviation as error
 /// bars) against the training fraction, one line per system.
-pub fn learning_curve(out: &Path, stem: &str, r: &Report) -> Res {
+pub fn learning_curve(stem: &str, r: &Report) -> Result<Files, String> {
     let size = (640, 420);
     let mut svg = String::new();
     draw_curve(
@@ -118,7 +118,7 @@ pub fn learning_curve(out: &Path, stem: &str, r: &Report) -> Res {
         r,
     )?;
     let png = eval_png::png(size, |root| draw_curve(root, r))?;
-    write_both(out, stem, &svg, &png)
+    Ok(both(stem, svg, png))
 }
 
 fn draw_curve<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &Report) -> Res {

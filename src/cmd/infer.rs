@@ -254,6 +254,13 @@ fn run_inner(args: &InferArgs) -> report::Result<()> {
             }
         }
     }
+    if queries
+        .iter()
+        .all(|q| q.trim().trim_matches(',').trim().is_empty())
+    {
+        // `-q ''` (or a query file of comments) would infer nothing and say it succeeded.
+        return Err("no query atoms: -q and -f name none (give e.g. -q Smokes,Cancer)".into());
+    }
     infer_report::check_world_flags(&queries, &args.closed_world, &args.open_world)?;
     let opts = GroundOptions {
         queries,

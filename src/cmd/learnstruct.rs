@@ -7,7 +7,7 @@
 //! `-bestGainUnchangedLimit`, `-multipleDatabases`) are accepted through
 //! [`super::alchemy_args::rewrite`].
 
-use super::report;
+use super::{numbers, report};
 use indicatif::{ProgressBar, ProgressStyle};
 use mln_runtime::learn::Prior;
 use mln_runtime::structure::{Progress, StructConfig, learn_structure};
@@ -68,26 +68,26 @@ pub struct LearnstructArgs {
     #[arg(long = "ne", value_name = "PREDS", value_delimiter = ',')]
     pub non_evidence: Vec<String>,
     /// Clauses kept in the beam [-beamSize].
-    #[arg(long = "beam", value_name = "N", default_value_t = 5)]
+    #[arg(long = "beam", value_name = "N", default_value_t = 5, value_parser = numbers::at_least_one)]
     pub beam: usize,
     /// Most literals in a clause [-maxNumPredicates].
-    #[arg(long = "max-len", value_name = "N", default_value_t = 4)]
+    #[arg(long = "max-len", value_name = "N", default_value_t = 4, value_parser = numbers::at_least_one)]
     pub max_len: usize,
     /// Most variables in a clause [-maxVars].
-    #[arg(long = "max-vars", value_name = "N", default_value_t = 4)]
+    #[arg(long = "max-vars", value_name = "N", default_value_t = 4, value_parser = numbers::at_least_one)]
     pub max_vars: usize,
     /// Drop learned formulas whose weight is below this in absolute value [-minWt].
-    #[arg(long = "min-weight", value_name = "X", default_value_t = 0.01)]
+    #[arg(long = "min-weight", value_name = "X", default_value_t = 0.01, value_parser = numbers::non_negative)]
     pub min_weight: f64,
     /// Score penalty per learned weight [-penalty].
-    #[arg(long = "penalty", value_name = "X", default_value_t = 0.0)]
+    #[arg(long = "penalty", value_name = "X", default_value_t = 0.0, value_parser = numbers::non_negative)]
     pub penalty: f64,
     /// The least gain (held-out objective, nats) for a clause to be added.
-    #[arg(long = "min-gain", value_name = "X", default_value_t = 0.5)]
+    #[arg(long = "min-gain", value_name = "X", default_value_t = 0.5, value_parser = numbers::non_negative)]
     pub min_gain: f64,
     /// A longer clause replaces a shorter one in a beam search only when it gains
     /// `1 + X` times as much (0: plain best gain).
-    #[arg(long = "refine-margin", value_name = "X", default_value_t = 1.0)]
+    #[arg(long = "refine-margin", value_name = "X", default_value_t = 1.0, value_parser = numbers::non_negative)]
     pub refine_margin: f64,
     /// Candidates expanding to more formulas than this (through `+` variables) are skipped.
     #[arg(long = "max-expansions", value_name = "N", default_value_t = 1000)]
@@ -96,20 +96,25 @@ pub struct LearnstructArgs {
     #[arg(long = "no-prior")]
     pub no_prior: bool,
     /// Mean of the Gaussian prior on every weight [-priorMean] (default 0).
-    #[arg(long = "prior-mean", value_name = "X", allow_negative_numbers = true)]
+    #[arg(
+        long = "prior-mean",
+        value_name = "X",
+        allow_negative_numbers = true,
+        value_parser = numbers::finite
+    )]
     pub prior_mean: Option<f64>,
     /// Standard deviation of the prior [-priorStdDev] (default 2 focused, 100 unfocused).
-    #[arg(long = "prior-stdev", value_name = "X")]
+    #[arg(long = "prior-stdev", value_name = "X", value_parser = numbers::positive)]
     pub prior_stdev: Option<f64>,
     /// L-BFGS iterations when scoring a candidate [-looseMaxIter].
-    #[arg(long = "candidate-iter", value_name = "N", default_value_t = 8)]
+    #[arg(long = "candidate-iter", value_name = "N", default_value_t = 8, value_parser = numbers::at_least_one)]
     pub candidate_iter: usize,
     /// L-BFGS iterations of a full relearn [-tightMaxIter].
-    #[arg(long = "max-iter", value_name = "N", default_value_t = 200)]
+    #[arg(long = "max-iter", value_name = "N", default_value_t = 200, value_parser = numbers::at_least_one)]
     pub max_iter: usize,
     /// Stop a beam search when its best gain has not changed for this many iterations
     /// [-bestGainUnchangedLimit].
-    #[arg(long = "unchanged-limit", value_name = "N", default_value_t = 2)]
+    #[arg(long = "unchanged-limit", value_name = "N", default_value_t = 2, value_parser = numbers::at_least_one)]
     pub unchanged_limit: usize,
     /// Most clauses added.
     #[arg(long = "max-clauses", value_name = "N", default_value_t = 30)]
@@ -117,6 +122,10 @@ pub struct LearnstructArgs {
     /// Stop with the best model so far after this long (`90`, `90s`, `10m`, `1h`).
     #[arg(long = "time-limit", value_name = "TIME", value_parser = parse_duration)]
     pub time_limit: Option<Duration>,
+    /// Stop before counting when a clause has more groundings over the training worlds
+    /// than this (each weighted by what its `EXIST`/`FORALL` expand into), as `learnwts` does.
+    #[arg(long = "max-ground-clauses", default_value_t = mln_runtime::ground::DEFAULT_MAX_GROUND_CLAUSES)]
+    pub max_ground_clauses: u64,
     /// Seed (for the sample of candidates when a beam iteration has too many).
     #[arg(long = "seed", value_name = "N", default_value_t = 1)]
     pub seed: u64,
@@ -131,22 +140,21 @@ pub struct LearnstructArgs {
     pub multiple_databases: bool,
 }
 
-/// `90` (seconds), `90s`, `10m`, `1.5h`.
+/// `90` (seconds), `90s`, `10m`, `1.5h`: a number, then an optional unit.
 pub fn parse_duration(s: &str) -> Result<Duration, String> {
-    let (num, unit) = match s.find(|c: char| c.is_ascii_alphabetic()) {
-        Some(i) => s.split_at(i),
-        None => (s, "s"),
-    };
-    let scale = match unit {
-        "s" => 1.0,
+    let t = s.trim();
+    let num = t.trim_end_matches(|c: char| c.is_ascii_alphabetic());
+    let scale = match &t[num.len()..] {
+        "" | "s" => 1.0,
         "m" | "min" => 60.0,
         "h" => 3600.0,
-        _ => return Err(format!("`{s}`: the unit is s, m or h")),
+        unit => return Err(format!("`{s}`: the unit `{unit}` is not s, m or h")),
     };
-    match num.trim().parse::<f64>() {
-        Ok(x) if x >= 0.0 && x.is_finite() => Ok(Duration::from_secs_f64(x * scale)),
-        _ => Err(format!("`{s}` is not a duration (e.g. 90s, 10m)")),
-    }
+    let secs = match num.trim().parse::<f64>() {
+        Ok(x) if x >= 0.0 && x.is_finite() => x * scale,
+        _ => return Err(format!("`{s}` is not a duration (e.g. 90s, 10m)")),
+    };
+    Duration::try_from_secs_f64(secs).map_err(|_| format!("`{s}` is longer than any run"))
 }
 
 /// Runs `mlnc learnstruct`.
@@ -180,15 +188,6 @@ fn config(args: &LearnstructArgs) -> report::Result<StructConfig> {
             stdev,
         })
     };
-    if !(args.min_weight >= 0.0
-        && args.penalty >= 0.0
-        && args.min_gain >= 0.0
-        && args.refine_margin >= 0.0)
-    {
-        return Err(
-            "--min-weight, --penalty, --min-gain and --refine-margin must not be negative".into(),
-        );
-    }
     Ok(StructConfig {
         query: args.non_evidence.clone(),
         beam: args.beam,
@@ -206,6 +205,7 @@ fn config(args: &LearnstructArgs) -> report::Result<StructConfig> {
         max_clauses: args.max_clauses,
         time_limit: args.time_limit,
         seed: args.seed,
+        max_ground_clauses: args.max_ground_clauses,
         ..StructConfig::default()
     })
 }
@@ -299,5 +299,14 @@ mod tests {
         assert_eq!(parse_duration("1.5h"), Ok(Duration::from_secs(5400)));
         assert!(parse_duration("3 weeks").is_err());
         assert!(parse_duration("-1s").is_err());
+        // Exponents are numbers, not units; durations past Duration's range are refused.
+        assert_eq!(parse_duration("1e2s"), Ok(Duration::from_secs(100)));
+        assert_eq!(parse_duration("1e1m"), Ok(Duration::from_secs(600)));
+        for huge in ["1e30", "99999999999999999999999", "100000000000000000h"] {
+            let e = parse_duration(huge).unwrap_err();
+            assert!(e.contains("longer than any run"), "{huge}: {e}");
+        }
+        assert!(parse_duration("5 weeks").unwrap_err().contains("`weeks`"));
+        assert!(parse_duration("nan").is_err() && parse_duration("inf").is_err());
     }
 }

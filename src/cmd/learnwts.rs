@@ -96,7 +96,7 @@ pub struct LearnwtsArgs {
     #[arg(long = "prior-stdev", value_name = "X", value_parser = super::numbers::positive)]
     pub prior_stdev: Option<f64>,
     /// Most L-BFGS iterations [-maxIter].
-    #[arg(long = "max-iter", value_name = "N", default_value_t = 1000)]
+    #[arg(long = "max-iter", value_name = "N", default_value_t = 1000, value_parser = super::numbers::at_least_one)]
     pub max_iter: usize,
     /// Stop before counting when the formulas have more groundings over the training worlds
     /// than this (each weighted by what its `EXIST`/`FORALL` expand into), as `infer` does.

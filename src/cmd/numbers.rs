@@ -46,6 +46,14 @@ pub fn positive(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A finite number of at least 0 (a penalty, a least gain, a margin).
+pub fn non_negative(s: &str) -> Result<f64, String> {
+    match number(s)? {
+        x if x >= 0.0 => Ok(x),
+        x => Err(format!("{x} is below 0")),
+    }
+}
+
 /// A probability: 0 to 1.
 pub fn probability(s: &str) -> Result<f64, String> {
     match number(s)? {
@@ -92,6 +100,9 @@ mod tests {
         }
         assert_eq!(finite("-2.5"), Ok(-2.5));
         assert!(positive("0").is_err() && positive("-1").is_err());
+        assert_eq!(non_negative("0"), Ok(0.0));
+        assert!(non_negative("-0.5").is_err() && non_negative("inf").is_err());
+        assert!(non_negative("nan").is_err());
         assert_eq!(probability("1"), Ok(1.0));
         assert!(probability("1.5").is_err());
         assert_eq!(percent("100"), Ok(100.0));

@@ -239,15 +239,18 @@ fn parse_intrinsics(s: &str) -> Result<Intrinsics, String> {
         .collect::<Result<_, _>>()
         .map_err(|_| format!("--intrinsics `{s}`: expected four numbers fx,fy,cx,cy"))?;
     match v[..] {
-        [fx, fy, cx, cy] if fx > 0.0 && fy > 0.0 => Ok(Intrinsics {
-            fx,
-            fy,
-            cx,
-            cy,
-            ..Intrinsics::default()
-        }),
+        // `nan` and `inf` parse as numbers but place no pixel.
+        [fx, fy, cx, cy] if fx > 0.0 && fy > 0.0 && v.iter().all(|x| x.is_finite()) => {
+            Ok(Intrinsics {
+                fx,
+                fy,
+                cx,
+                cy,
+                ..Intrinsics::default()
+            })
+        }
         _ => Err(format!(
-            "--intrinsics `{s}`: expected four numbers fx,fy,cx,cy (fx, fy > 0)"
+            "--intrinsics `{s}`: expected four numbers fx,fy,cx,cy (finite, fx and fy > 0)"
         )),
     }
 }
@@ -563,4 +566,28 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
         report::summary(s.trim_end())?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn intrinsics_are_four_finite_numbers() {
+        let k = parse_intrinsics("525,525,319.5,239.5").unwrap();
+        assert_eq!((k.fx, k.fy, k.cx, k.cy), (525.0, 525.0, 319.5, 239.5));
+        for bad in [
+            "nan,525,319.5,239.5",
+            "525,inf,319.5,239.5",
+            "525,525,nan,239.5",
+            "525,525,319.5,-inf",
+            "0,525,1,1",
+            "525,525,1",
+            "525,525,1,1,1",
+            "a,b,c,d",
+        ] {
+            let e = parse_intrinsics(bad).unwrap_err();
+            assert!(e.starts_with(&format!("--intrinsics `{bad}`")), "{e}");
+        }
+    }
 }

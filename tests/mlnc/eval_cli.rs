@@ -286,7 +286,7 @@ fn bad_queries_predicates_and_splits_are_clear_errors() {
     );
     assert_error(
         &run(&["-q", "object", "--learn", "structure", "--beam", "0"]),
-        "--beam must be at least 1",
+        "invalid value '0' for '--beam <N>': 0 would do nothing; give at least 1",
     );
     assert_error(&run(&["-q", "object", "--out", m]), "--out");
 }

@@ -140,3 +140,193 @@ fn unsatisfiable_hard_formulas_are_named() {
         );
     }
 }
+
+/// A small classifier: two shapes decide two objects, in six scenes of two items.
+fn classifier(dir: &TempDir) -> (String, String) {
+    let m = dir
+        .write(
+            "c.mln",
+            "object = {Cup, Plate}\nshape = {Cyl, Flat}\nobject(item, object!)\n\
+             shape(item, shape!)\n1.0 shape(x, +s) ^ object(x, +o)\n",
+        )
+        .display()
+        .to_string();
+    std::fs::create_dir_all(dir.path("scenes")).unwrap();
+    for i in 0..6 {
+        dir.write(
+            &format!("scenes/s{i}.db"),
+            format!(
+                "shape(I{i}, Cyl)\nobject(I{i}, Cup)\nshape(J{i}, Flat)\nobject(J{i}, Plate)\n"
+            ),
+        );
+    }
+    (m, dir.path("scenes").display().to_string())
+}
+
+#[test]
+fn learners_name_their_grounding_limit_by_an_option_they_have() {
+    let dir = TempDir::new("hostile-learn-limit");
+    let (m, scenes) = classifier(&dir);
+    let train = format!("{scenes}/s0.db");
+    let out = dir.path("o.mln").display().to_string();
+    // learnstruct and eval said "raise it with --max-ground-clauses" without having it.
+    let r = mlnc([
+        "learnstruct",
+        "-i",
+        &m,
+        "-o",
+        &out,
+        "-t",
+        &train,
+        "--ne",
+        "object",
+        "--max-ground-clauses",
+        "3",
+    ]);
+    assert_error(&r, "");
+    assert!(
+        r.stderr
+            .contains("more than the limit of 3; raise it with --max-ground-clauses"),
+        "{r}"
+    );
+    let r = mlnc([
+        "learnstruct",
+        "-i",
+        &m,
+        "-o",
+        &out,
+        "-t",
+        &train,
+        "--ne",
+        "object",
+        "--max-ground-clauses",
+        "1000",
+    ]);
+    assert!(r.ok(), "{r}");
+    let r = mlnc([
+        "eval",
+        "-i",
+        &m,
+        "-t",
+        &scenes,
+        "-q",
+        "object",
+        "--folds",
+        "3",
+        "--max-ground-clauses",
+        "3",
+    ]);
+    assert!(
+        !r.ok()
+            && r.stderr
+                .contains("more than the limit of 3; raise it with --max-ground-clauses"),
+        "{r}"
+    );
+}
+
+#[test]
+fn meaningless_names_and_queries_are_refused() {
+    let dir = TempDir::new("hostile-names");
+    let (m, scenes) = classifier(&dir);
+    let train = format!("{scenes}/s0.db");
+    let out = dir.path("o.mln").display().to_string();
+    // A misspelt -ne of generative learning was ignored without a word.
+    let r = mlnc([
+        "learnwts", "-i", &m, "-o", &out, "-t", &train, "--ne", "objcet",
+    ]);
+    assert_error(&r, "unknown query predicate `objcet`");
+    assert!(!dir.path("o.mln").exists());
+    // An empty query inferred nothing and reported success.
+    for q in [&["-q", ""][..], &["-q", " , "][..]] {
+        let mut args = vec!["infer", "-i", &m, "-e", &train];
+        args.extend_from_slice(q);
+        let r = mlnc(&args);
+        assert_error(&r, "no query atoms: -q and -f name none");
+    }
+    let qf = dir
+        .write("q.txt", "// nothing but comments\n\n")
+        .display()
+        .to_string();
+    let r = mlnc(["infer", "-i", &m, "-e", &train, "-f", &qf]);
+    assert_error(&r, "no query atoms");
+}
+
+#[test]
+fn learner_numbers_that_mean_nothing_are_refused_as_typed() {
+    let dir = TempDir::new("hostile-learn-numbers");
+    let (m, scenes) = classifier(&dir);
+    let train = format!("{scenes}/s0.db");
+    let out = dir.path("o.mln").display().to_string();
+    let base = [
+        "learnstruct",
+        "-i",
+        &m,
+        "-o",
+        &out,
+        "-t",
+        &train,
+        "--ne",
+        "object",
+    ];
+    for (flag, value, why) in [
+        ("--prior-mean", "nan", "is not a finite number"),
+        ("-priorMean", "inf", "is not a finite number"),
+        ("--prior-stdev", "0", "is not above 0"),
+        ("--penalty", "inf", "is not a finite number"),
+        ("--min-weight", "-1", "is below 0"),
+        ("--min-gain", "nan", "is not a finite number"),
+        ("--refine-margin", "inf", "is not a finite number"),
+        ("--beam", "0", "at least 1"),
+        ("--max-vars", "0", "at least 1"),
+        ("--max-iter", "0", "at least 1"),
+        ("--candidate-iter", "0", "at least 1"),
+        ("-bestGainUnchangedLimit", "0", "at least 1"),
+        ("--time-limit", "1e30", "is longer than any run"),
+        (
+            "--time-limit",
+            "99999999999999999999999",
+            "is longer than any run",
+        ),
+    ] {
+        let mut args = base.to_vec();
+        args.extend([flag, value]);
+        let r = mlnc(&args);
+        assert_eq!(r.code, Some(2), "{flag} {value}: {r}");
+        assert!(
+            r.stderr
+                .contains(&format!("invalid value '{value}' for '{flag}"))
+                && r.stderr.contains(why),
+            "{flag} {value}: {r}"
+        );
+    }
+    let r = mlnc([
+        "learnwts", "-i", &m, "-o", &out, "-t", &train, "-maxIter", "0",
+    ]);
+    assert!(r.stderr.contains("invalid value '0' for '-maxIter"), "{r}");
+    for (flag, value) in [
+        ("--min-gain", "inf"),
+        ("--penalty", "nan"),
+        ("--max-vars", "0"),
+    ] {
+        let r = mlnc([
+            "eval",
+            "-i",
+            &m,
+            "-t",
+            &scenes,
+            "-q",
+            "object",
+            "--learn",
+            "structure",
+            flag,
+            value,
+        ]);
+        assert!(
+            r.code == Some(2)
+                && r.stderr
+                    .contains(&format!("invalid value '{value}' for '{flag}")),
+            "{flag} {value}: {r}"
+        );
+    }
+    assert!(!dir.path("o.mln").exists());
+}

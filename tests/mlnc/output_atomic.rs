@@ -254,3 +254,66 @@ fn a_missing_output_folder_is_created() {
     let text = std::fs::read_to_string(&result).expect("the result is written");
     assert!(is_complete(&text, 3), "{text}");
 }
+
+/// `eval --out` replaces its report and pictures whole: killed while writing report.md, the
+/// old report is intact; a full run then writes every file.
+#[test]
+fn eval_killed_mid_report_leaves_the_old_report() {
+    let dir = TempDir::new("atomic-eval");
+    let model = dir.write(
+        "c.mln",
+        "object = {Cup, Plate}\nshape = {Cyl, Flat}\nobject(item, object!)\n\
+         shape(item, shape!)\n1.0 shape(x, +s) ^ object(x, +o)\n",
+    );
+    std::fs::create_dir_all(dir.path("scenes")).unwrap();
+    for i in 0..6 {
+        dir.write(
+            &format!("scenes/s{i}.db"),
+            format!(
+                "shape(I{i}, Cyl)\nobject(I{i}, Cup)\nshape(J{i}, Flat)\nobject(J{i}, Plate)\n"
+            ),
+        );
+    }
+    let scenes = dir.path("scenes");
+    let out = dir.path("report");
+    std::fs::create_dir_all(&out).unwrap();
+    let report = dir.write("report/report.md", "old report\n");
+    let args = [
+        "eval".as_ref(),
+        "-i".as_ref(),
+        model.as_os_str(),
+        "-t".as_ref(),
+        scenes.as_os_str(),
+        "-q".as_ref(),
+        "object".as_ref(),
+        "--folds".as_ref(),
+        "3".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ];
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mlnc"))
+        .args(args)
+        .env("MLNC_TEST_STALL_WRITE", "60")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while temporaries(&report).is_empty() {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no temporary report appeared"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_eq!(std::fs::read_to_string(&report).unwrap(), "old report\n");
+    let r = mlnc(args);
+    assert!(r.ok(), "{r}");
+    let text = std::fs::read_to_string(&report).unwrap();
+    assert!(text.contains("3-fold cross validation"), "{text}");
+    for f in ["report.json", "confusion-mln.svg", "confusion-mln.png"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+}

@@ -360,6 +360,11 @@ impl Learner {
         let expanded = mln_syntax::expand_per_constant(model, &union)
             .map_err(|e| LearnError::Syntax(e.to_string()))?;
         let np = model.predicates().len();
+        // Every query name is checked, whatever the method (a misspelt `-ne` of generative
+        // learning, which scores every predicate, would otherwise pass without a word).
+        if let Some(name) = cfg.query.iter().find(|q| model.predicate_id(q).is_none()) {
+            return Err(LearnError::UnknownPredicate(name.clone()));
+        }
         let scored = match cfg.method {
             Method::Cll | Method::Dpll | Method::Dbpll => {
                 if cfg.query.is_empty() {

@@ -89,6 +89,9 @@ pub struct StructConfig {
     /// (`shape(c, +s) ^ object(c, +o)`; tried one by one, kept if it raises the score by
     /// `min_gain`), before the beam search; they are pruned like any other clause.
     pub unit_templates: bool,
+    /// The weight learner's grounding bound ([`crate::learn::LearnConfig::max_ground_clauses`]):
+    /// a clause whose groundings over the training worlds pass it is refused, naming it.
+    pub max_ground_clauses: u64,
 }
 
 impl Default for StructConfig {
@@ -114,6 +117,7 @@ impl Default for StructConfig {
             seed: 1,
             max_candidates: 200,
             unit_templates: true,
+            max_ground_clauses: crate::ground::DEFAULT_MAX_GROUND_CLAUSES,
         }
     }
 }

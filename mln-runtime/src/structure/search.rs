@@ -64,6 +64,7 @@ pub(super) fn run(
         query: cfg.query.clone(),
         prior: cfg.prior,
         lbfgs: LbfgsConfig::default(),
+        max_ground_clauses: cfg.max_ground_clauses,
         ..LearnConfig::default()
     };
     // The union domains of all worlds, so that `+` sees every constant in both parts.
