@@ -566,3 +566,38 @@ fn monte_carlo_runs_are_bounded() {
         "Monte Carlo runs",
     );
 }
+
+/// `--max-seconds` holds for MAP too: MaxWalkSAT with endless tries and flips on a network
+/// whose target cost no state reaches stopped only at the machine's patience.
+#[test]
+fn the_time_limit_holds_for_map() {
+    let dir = TempDir::new("resources-map");
+    let model = dir.write(
+        "m.mln",
+        "t = {A, B, C}\nP(t)\nQ(t)\n1 P(x) v Q(x)\n1 P(x) v !Q(x)\n1 !P(x) v Q(x)\n1 !P(x) v !Q(x)\n",
+    );
+    let m = measure(
+        &[
+            "infer",
+            "-i",
+            model.to_str().unwrap(),
+            "-q",
+            "P,Q",
+            "-m",
+            "-tries",
+            "1000000000",
+            "-mwsMaxSteps",
+            "1000000000000",
+            "-maxSeconds",
+            "0.5",
+        ],
+        &[],
+    );
+    assert_eq!(m.code, 0, "{}", m.stderr);
+    assert!(
+        m.stderr
+            .contains("the MAP search stopped at the --max-seconds limit (0.5 s) after "),
+        "{}",
+        m.stderr
+    );
+}

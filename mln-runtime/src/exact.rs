@@ -140,6 +140,7 @@ pub fn exact(net: &GroundNetwork, limit: u64) -> Result<ExactResult, InferenceEr
                         cost,
                         hard_violations,
                         flips: 0,
+                        timed_out: false,
                     },
                     log_z: max + z.ln(),
                 });

@@ -134,6 +134,8 @@ pub struct WorldResult {
     /// Chains run and burn-in sweeps per chain, for the sampling methods: fewer than planned
     /// when a time limit passed while the chains were made or burning in.
     pub chains_and_burn_in: Option<(usize, usize)>,
+    /// For MAP: the flips made, and whether the time limit stopped the search.
+    pub map_flips: Option<(u64, bool)>,
 }
 
 /// An R-hat above this at the end of sampling means the chains still disagree.
@@ -152,6 +154,7 @@ pub fn infer_world(
     let mut samples = None;
     let mut rhat = None;
     let mut chains_and_burn_in = None;
+    let mut map_flips = None;
     let named = |e| unsatisfiable(model, &grounding, e);
     let probs: Vec<f64> = match method {
         Method::Exact { limit } => exact(net, *limit)?.marginals.probs,
@@ -179,6 +182,7 @@ pub fn infer_world(
                 };
                 return Err(unsatisfiable(model, &grounding, e));
             }
+            map_flips = Some((m.flips, m.timed_out));
             m.values.iter().map(|&v| v as u8 as f64).collect()
         }
     };
@@ -194,6 +198,7 @@ pub fn infer_world(
         samples,
         rhat,
         chains_and_burn_in,
+        map_flips,
     })
 }
 

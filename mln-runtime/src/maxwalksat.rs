@@ -20,6 +20,9 @@ pub struct MaxWalkSatConfig {
     pub target_cost: f64,
     /// Seed.
     pub seed: u64,
+    /// A wall-clock limit on the search (all tries), checked every [`FLIPS_PER_CLOCK`] flips:
+    /// the best state found by then is the answer ([`MapState::timed_out`] says so).
+    pub max_seconds: Option<f64>,
 }
 
 impl Default for MaxWalkSatConfig {
@@ -30,9 +33,13 @@ impl Default for MaxWalkSatConfig {
             noise: 0.5,
             target_cost: 0.0,
             seed: 1,
+            max_seconds: None,
         }
     }
 }
+
+/// Flips between two looks at the clock under [`MaxWalkSatConfig::max_seconds`].
+pub const FLIPS_PER_CLOCK: u64 = 1024;
 
 /// A MAP state found by MaxWalkSAT (or by exact enumeration).
 #[derive(Clone, Debug, PartialEq)]
@@ -45,6 +52,8 @@ pub struct MapState {
     pub hard_violations: usize,
     /// Flips made over all tries.
     pub flips: u64,
+    /// Whether the time limit stopped the search before its tries and flips were done.
+    pub timed_out: bool,
 }
 
 /// Soft cost of `values`: the weight of violated soft factors and biases.
@@ -99,6 +108,10 @@ pub fn max_walk_sat(net: &GroundNetwork, cfg: &MaxWalkSatConfig) -> MapState {
     let mut best: Option<(f64, Vec<bool>)> = None;
     let mut flips = 0u64;
     let eps = 1e-9 * (1.0 + net.soft_weight_sum());
+    let deadline = cfg.max_seconds.and_then(|s| {
+        std::time::Instant::now().checked_add(std::time::Duration::try_from_secs_f64(s).ok()?)
+    });
+    let mut timed_out = false;
     'tries: for _ in 0..cfg.tries.max(1) {
         let mut s = weighted_search(net, random_values(net, &mut rng));
         let consider = |s: &Search, best: &mut Option<(f64, Vec<bool>)>| {
@@ -116,6 +129,12 @@ pub fn max_walk_sat(net: &GroundNetwork, cfg: &MaxWalkSatConfig) -> MapState {
             }
             flips += 1;
             consider(&s, &mut best);
+            if flips % FLIPS_PER_CLOCK == 0
+                && deadline.is_some_and(|d| std::time::Instant::now() >= d)
+            {
+                timed_out = true;
+                break 'tries;
+            }
         }
         if best
             .as_ref()
@@ -136,6 +155,7 @@ pub fn max_walk_sat(net: &GroundNetwork, cfg: &MaxWalkSatConfig) -> MapState {
         cost,
         hard_violations,
         flips,
+        timed_out,
     }
 }
 
@@ -178,4 +198,47 @@ pub(crate) fn hard_satisfying_state(
         flips += 1;
     }
     Ok(s.st.value)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::network::{Lit, NetworkBuilder};
+
+    /// Ten pairs of atoms, each with the four clauses over the pair: every state violates
+    /// exactly one per pair, so no state reaches the target cost and only the tries, the
+    /// flips or the clock end the search.
+    fn unreachable_target() -> GroundNetwork {
+        let mut b = NetworkBuilder::new();
+        let first = b.add_atoms(20);
+        for a in (first..first + 20).step_by(2) {
+            for (sa, sb) in [(true, true), (true, false), (false, true), (false, false)] {
+                b.add_clause(1.0, &[Lit::new(a, sa), Lit::new(a + 1, sb)], 0);
+            }
+        }
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn the_time_limit_ends_a_search_of_endless_tries() {
+        let net = unreachable_target();
+        let cfg = MaxWalkSatConfig {
+            tries: usize::MAX,
+            max_flips: usize::MAX,
+            max_seconds: Some(0.05),
+            ..Default::default()
+        };
+        let m = max_walk_sat(&net, &cfg);
+        assert!(m.timed_out && m.flips > 0 && m.flips % FLIPS_PER_CLOCK == 0);
+        assert_eq!((m.cost, m.hard_violations), (10.0, 0));
+        // Without a limit, the flips end it, and it says it was not cut short.
+        let m = max_walk_sat(
+            &net,
+            &MaxWalkSatConfig {
+                max_flips: 5000,
+                ..Default::default()
+            },
+        );
+        assert!(!m.timed_out && m.flips == 5000);
+    }
 }

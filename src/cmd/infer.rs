@@ -123,8 +123,8 @@ pub struct InferArgs {
     /// Stop sampling early once the Gelman-Rubin statistic of every atom is below this.
     #[arg(long = "convergence", value_name = "RHAT", value_parser = numbers::rhat)]
     pub convergence: Option<f64>,
-    /// A wall-clock limit on burn-in and sampling, per world, checked between batches of
-    /// sweeps [-maxSeconds]. A run cut short by it depends on the machine's speed (a warning
+    /// A wall-clock limit on burn-in and sampling (or on the MAP search), per world, checked
+    /// between batches of sweeps (of flips) [-maxSeconds]. A run cut short by it depends on the machine's speed (a warning
     /// says how many samples were taken); without it, a seed gives the same result file.
     #[arg(long = "max-seconds", value_name = "SECONDS", value_parser = positive_seconds)]
     pub max_seconds: Option<f64>,
@@ -199,6 +199,7 @@ impl InferArgs {
                 noise: self.noise,
                 target_cost: self.target_cost,
                 seed: self.seed as u64,
+                max_seconds: self.max_seconds,
             })
         } else if self.gibbs {
             Method::Gibbs(schedule)
@@ -325,6 +326,12 @@ fn run_inner(args: &InferArgs) -> report::Result<()> {
                     args.samples
                 ));
             }
+        }
+        if let (Some(limit), Some((flips, true))) = (args.max_seconds, r.map_flips) {
+            report::warning(format_args!(
+                "world {}: the MAP search stopped at the --max-seconds limit ({limit} s) after {flips} flips, with the best state found by then; a run cut short by time depends on the machine's speed",
+                w + 1
+            ));
         }
         if let Some(rhat) = r.rhat.filter(|&x| x > mln_runtime::infer::RHAT_WARNING) {
             report::warning(format_args!(
