@@ -1,5 +1,7 @@
 //! `mlnc`: the command line of the MLN compiler and runtime.
 
+#[cfg(test)]
+mod cli_fuzz;
 mod cmd;
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
@@ -17,7 +19,7 @@ struct Cli {
     command: Option<Command>,
 }
 
-#[derive(Subcommand)]
+#[derive(Subcommand, Debug)]
 enum Command {
     /// Parse and check a model and evidence; print a summary or the errors.
     Check(cmd::check::CheckArgs),
@@ -46,15 +48,24 @@ const ALCHEMY_SPELLINGS: &[(&str, cmd::alchemy_args::Spellings)] = &[
     ("learnstruct", cmd::learnstruct::ALCHEMY_FLAGS),
 ];
 
+/// The command line as parsed (`command` is [`Cli::command`], built): Alchemy spellings
+/// rewritten, then clap, its errors naming the flags as typed.
+fn parse(
+    command: &mut clap::Command,
+    args: impl IntoIterator<Item = std::ffi::OsString>,
+) -> Result<Cli, clap::Error> {
+    let rewritten = cmd::alchemy_args::rewrite(args, command, ALCHEMY_SPELLINGS)?;
+    command
+        .try_get_matches_from_mut(&rewritten.args)
+        .and_then(|m| Cli::from_arg_matches(&m))
+        .map_err(|e| rewritten.as_typed(e))
+}
+
 fn main() -> ExitCode {
     let mut command = Cli::command();
     command.build();
-    let rewritten = cmd::alchemy_args::rewrite(std::env::args_os(), &command, ALCHEMY_SPELLINGS)
-        .unwrap_or_else(|e| cmd::report::exit_with_clap(e));
-    let cli = command
-        .try_get_matches_from_mut(&rewritten.args)
-        .and_then(|m| Cli::from_arg_matches(&m))
-        .unwrap_or_else(|e| cmd::report::exit_with_clap(rewritten.as_typed(e)));
+    let cli =
+        parse(&mut command, std::env::args_os()).unwrap_or_else(|e| cmd::report::exit_with_clap(e));
     let Some(command_given) = cli.command else {
         return cmd::classify::main_job();
     };

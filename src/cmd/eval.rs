@@ -74,7 +74,8 @@ pub struct EvalArgs {
         long = "train-fraction",
         value_name = "X",
         default_value_t = 0.8,
-        requires = "monte_carlo"
+        requires = "monte_carlo",
+        value_parser = super::numbers::open_fraction
     )]
     pub train_fraction: f64,
     /// What to learn per fold. `structure` with a model that has formulas compares the two
@@ -163,7 +164,8 @@ pub struct EvalArgs {
     #[arg(
         long = "learning-curve",
         value_name = "FRACTIONS",
-        value_delimiter = ','
+        value_delimiter = ',',
+        value_parser = super::numbers::fraction
     )]
     pub learning_curve: Vec<f64>,
     /// Seed of the split, the learning-curve subsets and Gibbs sampling.

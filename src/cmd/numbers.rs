@@ -54,6 +54,22 @@ pub fn non_negative(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A share of a whole that leaves something: above 0, at most 1 (a learning-curve point).
+pub fn fraction(s: &str) -> Result<f64, String> {
+    match number(s)? {
+        x if x > 0.0 && x <= 1.0 => Ok(x),
+        x => Err(format!("{x} is not a fraction in (0, 1]")),
+    }
+}
+
+/// A share that leaves something on both sides: strictly between 0 and 1 (a training share).
+pub fn open_fraction(s: &str) -> Result<f64, String> {
+    match number(s)? {
+        x if x > 0.0 && x < 1.0 => Ok(x),
+        x => Err(format!("{x} is not a fraction strictly between 0 and 1")),
+    }
+}
+
 /// A probability: 0 to 1.
 pub fn probability(s: &str) -> Result<f64, String> {
     match number(s)? {
@@ -103,6 +119,10 @@ mod tests {
         assert_eq!(non_negative("0"), Ok(0.0));
         assert!(non_negative("-0.5").is_err() && non_negative("inf").is_err());
         assert!(non_negative("nan").is_err());
+        assert_eq!(fraction("1"), Ok(1.0));
+        assert!(fraction("0").is_err() && fraction("nan").is_err() && fraction("1.5").is_err());
+        assert_eq!(open_fraction("0.8"), Ok(0.8));
+        assert!(open_fraction("1").is_err() && open_fraction("0").is_err());
         assert_eq!(probability("1"), Ok(1.0));
         assert!(probability("1.5").is_err());
         assert_eq!(percent("100"), Ok(100.0));
