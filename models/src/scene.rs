@@ -306,13 +306,13 @@ fn choose_kinds(context: Context, rng: &mut Rng) -> Vec<Kind> {
             .map(|(k, _)| k.1)
             .sum();
         let mut x = rng.uniform() * total;
-        let free = (0..rest.len()).filter(|&k| !taken[k]);
+        let mut free = (0..rest.len()).filter(|&k| !taken[k]);
         // The last free kind takes what rounding leaves of x.
         let k = free.clone().find(|&k| {
             x -= rest[k].1;
             x < 0.0
         });
-        if let Some(k) = k.or_else(|| free.last()) {
+        if let Some(k) = k.or_else(|| free.next_back()) {
             taken[k] = true;
         }
     }
