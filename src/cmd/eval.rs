@@ -6,7 +6,7 @@
 
 use indicatif::{ProgressBar, ProgressStyle};
 use mln_runtime::eval::{self, EvalConfig, Report, Scene, Split};
-use mln_runtime::learn::Method;
+use mln_runtime::learn::{Method, Prior};
 use mln_runtime::structure::{Progress, StructConfig};
 use mln_syntax::{Model, ParseOptions};
 use std::io::IsTerminal;
@@ -40,8 +40,12 @@ pub enum ObjectiveArg {
     /// Conditional log-likelihood of the query (exact when no formula links two items;
     /// MC-SAT-sampled otherwise).
     Cll,
-    /// Block pseudo-log-likelihood (fast for formulas linking items).
+    /// Block pseudo-log-likelihood (generative: every block and evidence atom given the
+    /// rest, so the shape and relation atoms are modelled too).
     Bpll,
+    /// Discriminative block pseudo-log-likelihood: each item's class given the evidence and
+    /// the other items' classes (fast and convex for formulas linking items).
+    Dbpll,
 }
 
 /// Arguments of `mlnc eval`.
@@ -154,6 +158,12 @@ pub struct EvalArgs {
     /// The weight-learning objective.
     #[arg(long = "objective", value_enum, default_value = "cll")]
     pub objective: ObjectiveArg,
+    /// Standard deviation of the Gaussian prior on the given formulas' weights [default: 2].
+    #[arg(long = "prior-stdev", value_name = "X", value_parser = super::numbers::positive)]
+    pub prior_stdev: Option<f64>,
+    /// Gibbs samples per held-out scene too large for exact inference [default: 500].
+    #[arg(long = "samples", value_name = "N")]
+    pub samples: Option<usize>,
     /// A baseline run on the same folds.
     #[arg(long = "baseline", value_enum)]
     pub baseline: Option<BaselineArg>,
@@ -283,8 +293,19 @@ fn config(args: &EvalArgs) -> report::Result<EvalConfig> {
         ..EvalConfig::default()
     };
     cfg.learn.max_ground_clauses = args.max_ground_clauses;
-    if args.objective == ObjectiveArg::Bpll {
-        cfg.learn.method = Method::Bpll;
+    cfg.learn.method = match args.objective {
+        ObjectiveArg::Cll => Method::Cll,
+        ObjectiveArg::Bpll => Method::Bpll,
+        ObjectiveArg::Dbpll => Method::Dbpll,
+    };
+    if let Some(stdev) = args.prior_stdev {
+        cfg.learn.prior = Some(Prior { mean: 0.0, stdev });
+    }
+    if let Some(samples) = args.samples {
+        if samples == 0 {
+            return Err("--samples must be at least 1".into());
+        }
+        cfg.gibbs.samples = samples;
     }
     Ok(cfg)
 }

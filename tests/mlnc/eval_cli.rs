@@ -289,4 +289,52 @@ fn bad_queries_predicates_and_splits_are_clear_errors() {
         "invalid value '0' for '--beam <N>': 0 would do nothing; give at least 1",
     );
     assert_error(&run(&["-q", "object", "--out", m]), "--out");
+    assert_error(
+        &run(&["-q", "object", "--samples", "0"]),
+        "--samples must be at least 1",
+    );
+    assert_error(
+        &run(&["-q", "object", "--prior-stdev", "0"]),
+        "invalid value '0' for '--prior-stdev <X>': 0 is not above 0",
+    );
+}
+
+#[test]
+fn the_objective_and_the_prior_reach_the_weight_learner() {
+    let dir = TempDir::new("eval-objective");
+    let model = dir.write("shapes.mln", SHAPES);
+    let s = scenes();
+    let run = |extra: &[&str]| {
+        let mut a = vec![
+            "eval",
+            "-i",
+            model.to_str().unwrap(),
+            "-t",
+            &s,
+            "-q",
+            "object",
+            "--folds",
+            "3",
+        ];
+        a.extend_from_slice(extra);
+        let r = mlnc(a);
+        assert!(r.ok(), "{r}");
+        r.stdout
+    };
+    let dbpll = run(&["--objective", "dbpll"]);
+    assert!(dbpll.contains("| MLN |"), "{dbpll}");
+    assert_eq!(
+        dbpll,
+        run(&["--objective", "dbpll"]),
+        "same seed, same bytes"
+    );
+    let bpll = run(&["--objective", "bpll"]);
+    assert_ne!(
+        dbpll, bpll,
+        "the discriminative objective learns other weights"
+    );
+    // A prior this narrow keeps every weight at 0: every class is as likely, so the
+    // report changes.
+    let narrow = run(&["--objective", "dbpll", "--prior-stdev", "0.000001"]);
+    assert_ne!(dbpll, narrow);
 }
