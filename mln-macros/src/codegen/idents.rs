@@ -81,8 +81,16 @@ pub(super) struct PredIdents {
     pub(super) fast0: Ident,
     /// `fast1_p` (single): per partner, atoms with one linear neighbour.
     pub(super) fast1: Ident,
+    /// `fastn_p` (single): atoms whose neighbours are all linear with at most one group per
+    /// partner, as CSR rows: (state index, table zero, per partner the end of its entries in
+    /// `fent_p` and its index effect).
+    pub(super) fastn: Ident,
+    /// `fent_p` (single): per partner, the neighbours of the `fastn_p` rows, row after row.
+    pub(super) fent: Ident,
     /// `rest_p` (single): the other records.
     pub(super) rest: Ident,
+    /// `__fast_p` (single): function, the sweep's fast classes of the predicate.
+    pub(super) fast: Ident,
     /// `__Mp`: the type of a generic-path record.
     pub(super) mty: Ident,
     /// `__Lp`: the type of a fast-path record.
@@ -177,7 +185,10 @@ impl PredIdents {
             th: f("th_"),
             fast0: f("fast0_"),
             fast1: f("fast1_"),
+            fastn: f("fastn_"),
+            fent: f("fent_"),
             rest: f("rest_"),
+            fast: f("__fast_"),
             mty: f("__M"),
             lty: f("__L"),
             delta: f("__delta_"),

@@ -10,6 +10,7 @@ impl Gen<'_> {
         let mut tally = TokenStream::new();
         let mut icm = TokenStream::new();
         let mut from_marg = TokenStream::new();
+        let mut items = TokenStream::new();
         let mut max_block = quote! { 0usize };
         let has_block = self.preds.iter().any(|p| p.query && p.block.is_some());
         for (pi, p) in self.preds.iter().enumerate() {
@@ -32,7 +33,9 @@ impl Gen<'_> {
                 max_block = quote! { #max_block.max(g.#blk.iter().map(|b| b.1 as usize).max().unwrap_or(0)) };
                 self.block_updates(pi)
             } else {
-                self.single_updates(pi)
+                let (s, i, item) = self.single_updates(pi);
+                items.extend(item);
+                (s, i)
             };
             sweep.extend(s);
             icm.extend(i);
@@ -54,6 +57,7 @@ impl Gen<'_> {
         let chain = self.chain_items(sweep, icm, from_marg, tally, &max_block, has_block);
         let api = self.model_items();
         quote! {
+            #items
             #chain
             #api
         }
@@ -171,8 +175,9 @@ impl Gen<'_> {
     }
 
     /// The update of the single atoms of query predicate `pi` outside hard clusters, drawn
-    /// class by class (for the sweep) and maximised (for ICM).
-    fn single_updates(&self, pi: usize) -> (TokenStream, TokenStream) {
+    /// class by class (for the sweep) and maximised (for ICM), and the function of its fast
+    /// classes.
+    fn single_updates(&self, pi: usize) -> (TokenStream, TokenStream, TokenStream) {
         let delta = &self.ids.preds[pi].delta;
         let unk = &self.ids.preds[pi].unk;
         let s = &self.ids.preds[pi].s;
@@ -184,25 +189,78 @@ impl Gen<'_> {
         let fast1 = &self.ids.preds[pi].fast1;
         let rest = &self.ids.preds[pi].rest;
         let th = &self.ids.preds[pi].th;
-        let fast1_loops = self
-            .lin_partners(pi)
-            .into_iter()
-            .enumerate()
-            .map(|(qk, q)| {
-                let sq = &self.ids.preds[q].s;
-                quote! {
-                    for &[a, zero, u] in &g.#fast1[#qk] {
-                        let t = g.#th.table[(zero + st.#sq[u as usize] as u32) as usize];
-                        st.#s[a as usize] = __rt::draw_threshold32(rng, t) as u8;
-                    }
+        let fast = &self.ids.preds[pi].fast;
+        let fastn = &self.ids.preds[pi].fastn;
+        let fent = &self.ids.preds[pi].fent;
+        let partners = self.lin_partners(pi);
+        let nq = partners.len();
+        let fast1_loops = partners.iter().enumerate().map(|(qk, &q)| {
+            let sq = &self.ids.preds[q].s;
+            quote! {
+                for &[a, zero, u] in &g.#fast1[#qk] {
+                    let t = g.#th.table[(zero + #sq[u as usize] as u32) as usize];
+                    #s[a as usize] = w.draw32(t) as u8;
                 }
-            });
-        let sweep = quote! {
-            // The free atoms not in a hard cluster, class by class (see `__prepare`).
-            for &(a, t) in &g.#fast0 {
-                st.#s[a as usize] = __rt::draw_threshold32(rng, t) as u8;
             }
-            #(#fast1_loops)*
+        });
+        // One CSR row: per partner, the true neighbours among its entries times its index
+        // effect; the entries of a partner are contiguous from row to row.
+        let fastn_parts: TokenStream = partners
+            .iter()
+            .enumerate()
+            .map(|(qk, &q)| {
+                let sq = &self.ids.preds[q].s;
+                let end = 2 + qk;
+                let ie = 2 + nq + qk;
+                quote! {
+                    let end = r[#end] as usize;
+                    let mut n = 0u32;
+                    for &u in &g.#fent[#qk][e[#qk]..end] {
+                        n += #sq[u as usize] as u32;
+                    }
+                    t += r[#ie] * n;
+                    e[#qk] = end;
+                }
+            })
+            .collect();
+        // The fast classes read and write the predicate's state and read its partners':
+        // one slice each, passed as parameters so that the loops keep them (and the
+        // generator) in registers, and the state's byte stores cannot alias them.
+        let others: Vec<usize> = {
+            let mut o: Vec<usize> = partners.iter().copied().filter(|&q| q != pi).collect();
+            o.dedup();
+            o
+        };
+        let other_params = others.iter().map(|&q| {
+            let sq = &self.ids.preds[q].s;
+            quote! { #sq: &[u8] }
+        });
+        let other_args = others.iter().map(|&q| {
+            let sq = &self.ids.preds[q].s;
+            quote! { &st.#sq }
+        });
+        let item = quote! {
+            /// The sweep's fast classes of the predicate's free atoms (see `__prepare`), drawn
+            /// with the sweep's generator `w`: a constant conditional, one linear neighbour,
+            /// CSR rows of linear neighbours.
+            #[inline(never)]
+            fn #fast(g: &__Ground, #s: &mut [u8], #(#other_params,)* mut w: __rt::SweepRng) -> __rt::SweepRng {
+                for &(a, t) in &g.#fast0 {
+                    #s[a as usize] = w.draw32(t) as u8;
+                }
+                #(#fast1_loops)*
+                let mut e = [0usize; #nq];
+                for r in &g.#fastn {
+                    let mut t = r[1];
+                    #fastn_parts
+                    #s[r[0] as usize] = w.draw32(g.#th.table[t as usize]) as u8;
+                }
+                w
+            }
+        };
+        let sweep = quote! {
+            // The free atoms not in a hard cluster: the fast classes, then the rest.
+            w = #fast(g, &mut st.#s, #(#other_args,)* w);
             for &mi in &g.#rest {
                 let mi = mi as usize;
                 let a = g.#lin[mi].idx as usize;
@@ -221,7 +279,7 @@ impl Gen<'_> {
                 st.#s[a] = new as u8;
             }
         };
-        (sweep, icm)
+        (sweep, icm, item)
     }
 
     /// The MAP start of query predicate `pi` from marginals: each block's most probable atom,
@@ -274,6 +332,9 @@ impl Gen<'_> {
             // A local copy keeps the generator's state in registers through the loops.
             let mut rng_local = rng_out.clone();
             let rng = &mut rng_local;
+            // The fast classes' generator, seeded from the chain's (see `SweepRng`).
+            let mut w = __rt::SweepRng::new(rng);
+            let _ = &w;
             #sweep
             if !g.clusters.is_empty() { __clusters(g, st, scratch, rng, false); }
             *rng_out = rng_local;

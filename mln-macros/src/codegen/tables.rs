@@ -281,13 +281,19 @@ impl Gen<'_> {
         let fast0 = &self.ids.preds[pi].fast0;
         let fast1 = &self.ids.preds[pi].fast1;
         let rest = &self.ids.preds[pi].rest;
+        let fastn = &self.ids.preds[pi].fastn;
+        let fent = &self.ids.preds[pi].fent;
+        let w = 2 + 2 * nq;
         quote! {
             let mut sing: Vec<u32> = g.#sing.iter().map(|&i| g.#mpos[i as usize]).collect();
             sing.sort_unstable();
             // The sweep's classes of free atoms: a constant conditional (one
-            // threshold), one linear neighbour (a two-entry table), and the rest.
+            // threshold), one linear neighbour (a two-entry table), linear neighbours in at
+            // most one group per partner (a CSR row), and the rest.
             let mut fast0: Vec<(u32, u32)> = Vec::new();
             let mut fast1: [Vec<[u32; 3]>; #nq] = Default::default();
+            let mut fastn: Vec<[u32; #w]> = Vec::new();
+            let mut fent: [Vec<u32>; #nq] = Default::default();
             let mut rest: Vec<u32> = Vec::new();
             for &mi in &sing {
                 let l = &g.#lin[mi as usize];
@@ -304,10 +310,31 @@ impl Gen<'_> {
                         continue;
                     }
                 }
+                // A compact table's index effects are its strides (positive), so the row's
+                // index is `zero + sum_k ie_k * (true neighbours of partner k)`.
+                if l.generic == 0 && l.zero != u32::MAX && (0..#nq).all(|k| l.lr[k + 1] - l.lr[k] <= 1) {
+                    let mut row = [0u32; #w];
+                    row[0] = l.idx;
+                    row[1] = l.zero;
+                    let mut e = l.le0 as usize;
+                    for k in 0..#nq {
+                        if l.lr[k + 1] > l.lr[k] {
+                            let grp = g.#lgrp[l.lr[k] as usize];
+                            fent[k].extend_from_slice(&g.#lent[e..grp.end as usize]);
+                            row[2 + #nq + k] = grp.ie as u32;
+                            e = grp.end as usize;
+                        }
+                        row[2 + k] = fent[k].len() as u32;
+                    }
+                    fastn.push(row);
+                    continue;
+                }
                 rest.push(mi);
             }
             g.#fast0 = fast0;
             g.#fast1 = fast1;
+            g.#fastn = fastn;
+            g.#fent = fent;
             g.#rest = rest;
             g.#sing = sing;
         }

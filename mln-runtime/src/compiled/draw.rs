@@ -48,6 +48,38 @@ pub fn draw_threshold32(rng: &mut Rng, t: u32) -> bool {
     ((rng.next_u64() >> 32) as u32) < t
 }
 
+/// The generator of a sweep's single-atom fast paths: wyrand (Wang Yi's), a one-word state
+/// that moves by an addition, and one 64x64->128-bit multiply per draw, against the four words
+/// and eleven operations of the chain's [`Rng`] (xoshiro256++). A sweep seeds it with one draw
+/// of the chain's generator, so the chain stays a function of its seed; streams of two sweeps
+/// overlap only if their seeds lie within a sweep's draws of each other on wyrand's Weyl
+/// sequence (probability about `draws / 2^63`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SweepRng(u64);
+
+impl SweepRng {
+    /// The generator of one sweep, seeded from the chain's generator.
+    #[inline(always)]
+    pub fn new(rng: &mut Rng) -> Self {
+        SweepRng(rng.next_u64())
+    }
+
+    /// The next 64 random bits.
+    #[inline(always)]
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0xa076_1d64_78bd_642f);
+        let t = (self.0 as u128) * ((self.0 ^ 0xe703_7ed1_a0b4_28db) as u128);
+        ((t >> 64) as u64) ^ (t as u64)
+    }
+
+    /// True with the probability that `t` encodes (see [`threshold32`]), like
+    /// [`draw_threshold32`].
+    #[inline(always)]
+    pub fn draw32(&mut self, t: u32) -> bool {
+        ((self.next_u64() >> 32) as u32) < t
+    }
+}
+
 /// Picks one value of a block from per-value log-weights `energy` (`-inf` = infeasible);
 /// returns `None` when no value is feasible. Same scheme as the interpreted block update.
 pub fn draw_block(rng: &mut Rng, energy: &mut [f64]) -> Option<usize> {
@@ -147,6 +179,37 @@ mod tests {
         assert_eq!(draw_block_memo(&mut rng, &mut s, &mut memo), Some(0));
         let mut s = [f64::NEG_INFINITY; 2];
         assert_eq!(draw_block_memo(&mut rng, &mut s, &mut memo), None);
+    }
+
+    #[test]
+    fn sweep_rng_draws_at_the_threshold_and_repeats_for_a_seed() {
+        let mut w = SweepRng::new(&mut Rng::new(3));
+        let mut again = SweepRng::new(&mut Rng::new(3));
+        for p in [0.0f64, 0.02, 0.5, 0.9, 1.0] {
+            let t = threshold32((p / (1.0 - p)).ln());
+            let hits = (0..100_000).filter(|_| w.draw32(t)).count();
+            assert!((hits as f64 / 100_000.0 - p).abs() < 0.006, "{p}: {hits}");
+            (0..100_000).for_each(|_| {
+                again.draw32(t);
+            });
+        }
+        assert_eq!(w, again);
+        // Bits: each of the 64 is set about half the time.
+        let mut ones = [0u32; 64];
+        for _ in 0..20_000 {
+            let x = w.next_u64();
+            for (b, o) in ones.iter_mut().enumerate() {
+                *o += ((x >> b) & 1) as u32;
+            }
+        }
+        assert!(
+            ones.iter().all(|&o| (9_600..10_400).contains(&o)),
+            "{ones:?}"
+        );
+        assert_ne!(
+            SweepRng::new(&mut Rng::new(4)),
+            SweepRng::new(&mut Rng::new(3))
+        );
     }
 
     #[test]

@@ -95,6 +95,10 @@ pub struct LinearGroup {
 pub struct LinearPacker {
     /// `(partner predicate slot, neighbour's dense index, index effect, log-odds effect)`.
     terms: Vec<(u32, u32, i64, f64)>,
+    /// The compact tables appended so far, by content: equal tables are stored once (atoms
+    /// with the same evidence pattern have equal conditionals), which keeps the table of a
+    /// large graph in the first-level cache.
+    tables: HashMap<Vec<u32>, u32>,
 }
 
 impl LinearPacker {
@@ -192,16 +196,23 @@ impl LinearPacker {
             stride *= m;
             start = g.end;
         }
-        let zero = table.len() as u32;
-        for e in 0..size {
-            let mut d = base;
-            let mut r = e;
-            for &(m, we) in &radix {
-                d += we * (r % m) as f64;
-                r /= m;
-            }
-            table.push(threshold32(d));
+        let own: Vec<u32> = (0..size)
+            .map(|e| {
+                let mut d = base;
+                let mut r = e;
+                for &(m, we) in &radix {
+                    d += we * (r % m) as f64;
+                    r /= m;
+                }
+                threshold32(d)
+            })
+            .collect();
+        if let Some(&zero) = self.tables.get(&own) {
+            return (lr, zero);
         }
+        let zero = table.len() as u32;
+        table.extend_from_slice(&own);
+        self.tables.insert(own, zero);
         (lr, zero)
     }
 }
@@ -318,6 +329,29 @@ mod tests {
         }
         let (_, zero) = p.pack_table::<2>(0.0, &mut groups, &mut entries, &mut table);
         assert_eq!(zero, u32::MAX);
+    }
+
+    #[test]
+    fn equal_compact_tables_are_stored_once() {
+        let mut p = LinearPacker::default();
+        let (mut groups, mut entries, mut table) = (Vec::new(), Vec::new(), Vec::new());
+        let mut zeros = Vec::new();
+        // Atoms 0 and 2 have equal conditionals (two neighbours of effect 0.7 and base 0.1,
+        // whoever the neighbours are); atom 1 another base.
+        for (base, nb) in [(0.1, [3, 4]), (0.2, [3, 4]), (0.1, [8, 9])] {
+            for n in nb {
+                p.push(0, n, 0, 0.7);
+            }
+            zeros.push(
+                p.pack_table::<2>(base, &mut groups, &mut entries, &mut table)
+                    .1,
+            );
+        }
+        assert_eq!(zeros, [0, 3, 0]);
+        assert_eq!(table.len(), 6);
+        assert_eq!(table[4], threshold32(0.2 + 0.7));
+        // The neighbours stay each atom's own.
+        assert_eq!(entries, [3, 4, 3, 4, 8, 9]);
     }
 
     #[test]
