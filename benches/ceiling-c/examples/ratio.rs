@@ -1,0 +1,139 @@
+//! The generated smokers sampler against the C ceiling, interleaved (thread CPU time), without
+//! the root package's build (a quick loop while working on the code generator):
+//! `cargo run --profile bench -p ceiling-c --example ratio [ROUNDS]`; `.. -- SWEEPS gen|c`
+//! runs a fixed number of sweeps of one engine at N = 1,000 (for instruction counts).
+use mln_runtime::syntax::{ParseOptions, load_databases, parse_model};
+
+mln_runtime::mln!(mod smokers = "../../../shared/data/bench/smokers/smokers.mln", query = [Smokes, Cancer]);
+
+const DIR: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../../shared/data/bench/smokers/"
+);
+
+/// This thread's CPU time in seconds: a shared machine's other processes take turns on the
+/// cores, and the time they run is not this thread's.
+fn cpu() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec through a valid pointer.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 + 1e-9 * ts.tv_nsec as f64
+}
+
+fn main() {
+    let only = std::env::args().nth(2);
+    if let Some(which) = only.as_deref() {
+        // A fixed amount of work for instruction counts (valgrind): `ratio SWEEPS gen|c`.
+        let sweeps: usize = std::env::args().nth(1).unwrap().parse().unwrap();
+        return fixed(sweeps, which);
+    }
+    let rounds: usize = std::env::args()
+        .nth(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(20);
+    for n in [1000, 10000] {
+        let text = std::fs::read_to_string(format!("{DIR}smokers.mln")).unwrap();
+        let model = parse_model(&text, "smokers.mln", &ParseOptions::default()).unwrap();
+        let db = load_databases(&model, format!("{DIR}smokers_{n}.db"))
+            .unwrap()
+            .remove(0);
+        let ev = smokers::Evidence::from_database(&model, &db).unwrap();
+        let mut generated = smokers::Model::new().sampler(&ev, 1);
+        let atoms = generated.unknown_atoms();
+        let person = model.domain_id("person").unwrap();
+        let fp = model.predicate_id("Friends").unwrap();
+        let sp = model.predicate_id("Smokes").unwrap();
+        let mut g = ceiling_c::Graph {
+            n: db.domain(person).len(),
+            ..Default::default()
+        };
+        for a in &db.true_atoms {
+            if a.predicate == fp {
+                g.friends.push((a.args[0].0, a.args[1].0));
+            } else if a.predicate == sp {
+                g.smokes.push(a.args[0].0);
+            }
+        }
+        let pad: usize = std::env::var("PAD")
+            .ok()
+            .and_then(|p| p.parse().ok())
+            .unwrap_or(0);
+        let _pad = vec![1u8; pad];
+        let mut c = match ceiling_c::Gibbs::new(&g, 0.646696, 1.519900, 12345) {
+            Ok(c) => c,
+            Err(e) => {
+                println!("{e}");
+                return;
+            }
+        };
+        assert_eq!(c.updates_per_sweep(), atoms);
+        let sweeps = 2_000_000 / atoms;
+        let (mut tg, mut tc) = (Vec::new(), Vec::new());
+        for _ in 0..rounds {
+            let t = cpu();
+            for _ in 0..sweeps {
+                generated.sweep();
+            }
+            tg.push(cpu() - t);
+            let t = cpu();
+            for _ in 0..sweeps {
+                c.sweep_nocount(1);
+            }
+            tc.push(cpu() - t);
+        }
+        tg.sort_by(f64::total_cmp);
+        tc.sort_by(f64::total_cmp);
+        let rate = |t: f64| (sweeps * atoms) as f64 / t / 1e6;
+        println!(
+            "N={n}: generated {:.1} / {:.1} M/s, C {:.1} / {:.1} M/s (best / median); generated/C {:.3} / {:.3}",
+            rate(tg[0]),
+            rate(tg[rounds / 2]),
+            rate(tc[0]),
+            rate(tc[rounds / 2]),
+            tc[0] / tg[0],
+            tc[rounds / 2] / tg[rounds / 2]
+        );
+    }
+}
+
+/// `sweeps` sweeps of one engine at N = 1,000.
+fn fixed(sweeps: usize, which: &str) {
+    let text = std::fs::read_to_string(format!("{DIR}smokers.mln")).unwrap();
+    let model = parse_model(&text, "smokers.mln", &ParseOptions::default()).unwrap();
+    let db = load_databases(&model, format!("{DIR}smokers_1000.db"))
+        .unwrap()
+        .remove(0);
+    let ev = smokers::Evidence::from_database(&model, &db).unwrap();
+    let mut generated = smokers::Model::new().sampler(&ev, 1);
+    let person = model.domain_id("person").unwrap();
+    let fp = model.predicate_id("Friends").unwrap();
+    let sp = model.predicate_id("Smokes").unwrap();
+    let mut g = ceiling_c::Graph {
+        n: db.domain(person).len(),
+        ..Default::default()
+    };
+    for a in &db.true_atoms {
+        if a.predicate == fp {
+            g.friends.push((a.args[0].0, a.args[1].0));
+        } else if a.predicate == sp {
+            g.smokes.push(a.args[0].0);
+        }
+    }
+    let mut c = ceiling_c::Gibbs::new(&g, 0.646696, 1.519900, 12345).unwrap();
+    for _ in 0..sweeps {
+        if which == "gen" {
+            generated.sweep();
+        } else {
+            c.sweep_nocount(1);
+        }
+    }
+    let mut counts = vec![0; generated.unknown_atoms()];
+    generated.tally(&mut counts);
+    println!(
+        "{}",
+        counts.iter().sum::<u64>() + c.mean_marginals().0 as u64
+    );
+}
