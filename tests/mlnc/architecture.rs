@@ -46,8 +46,12 @@ fn every_workspace_member_is_a_top_level_crate_in_the_code_map() {
     let members = workspace_members(&manifest);
     assert!(members.len() >= 5, "members: {members:?}");
     for member in members {
+        // The one exception: bench-only support crates live beside the benches they serve
+        // (`benches/ceiling-c`, the C ceiling), outside the product's layout.
+        let bench_support =
+            member.starts_with("benches/") && !member["benches/".len()..].contains('/');
         assert!(
-            !member.contains('/'),
+            !member.contains('/') || bench_support,
             "{member} is nested: members sit at the top level"
         );
         assert!(
@@ -55,7 +59,8 @@ fn every_workspace_member_is_a_top_level_crate_in_the_code_map() {
             "{member} has no manifest"
         );
         assert!(
-            architecture.contains(&format!("`{member}`")),
+            architecture.contains(&format!("`{member}`"))
+                || architecture.contains(&format!("`{member}/`")),
             "ARCHITECTURE.md's code map does not name `{member}`"
         );
     }
