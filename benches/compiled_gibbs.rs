@@ -39,25 +39,6 @@ fn smokers_inputs(n: usize) -> (Model, mln_runtime::syntax::Database) {
 const W1: f64 = 0.646696;
 const W2: f64 = 1.519900;
 
-/// The same graph in the C ceiling's terms: people by their index in the database's domain.
-fn c_graph(model: &Model, db: &mln_runtime::syntax::Database) -> ceiling_c::Graph {
-    let person = model.domain_id("person").unwrap();
-    let friends_p = model.predicate_id("Friends").unwrap();
-    let smokes_p = model.predicate_id("Smokes").unwrap();
-    let mut g = ceiling_c::Graph {
-        n: db.domain(person).len(),
-        ..Default::default()
-    };
-    for a in &db.true_atoms {
-        if a.predicate == friends_p {
-            g.friends.push((a.args[0].0, a.args[1].0));
-        } else if a.predicate == smokes_p {
-            g.smokes.push(a.args[0].0);
-        }
-    }
-    g
-}
-
 /// The C ceiling on `g`, or `None` (and why, printed once per call) where it is not built.
 fn c_ceiling(g: &ceiling_c::Graph, seed: u64) -> Option<ceiling_c::Gibbs> {
     match ceiling_c::Gibbs::new(g, W1, W2, seed) {
@@ -86,7 +67,7 @@ fn bench_smokers(c: &mut Criterion) {
         let mut counts = vec![0u64; atoms];
         let mut ceiling = ceiling::from_database(&model, &db);
         assert_eq!(ceiling.unknown_atoms(), atoms);
-        let mut cc = c_ceiling(&c_graph(&model, &db), 12345);
+        let mut cc = c_ceiling(&ceiling_c::Graph::from_smokers(&model, &db), 12345);
 
         let mut g = c.benchmark_group(format!("smokers_{n}"));
         g.throughput(Throughput::Elements(atoms as u64));
@@ -284,7 +265,7 @@ fn report_smokers(n: usize) {
     let mut counts = vec![0u64; atoms];
     let mut tallied = smokers::Model::new().sampler(&ev, 2);
     let mut ceiling = ceiling::from_database(&model, &db);
-    let graph = c_graph(&model, &db);
+    let graph = ceiling_c::Graph::from_smokers(&model, &db);
     let mut cc = c_ceiling(&graph, 12345);
     let mut ccount = c_ceiling(&graph, 54321);
     let base = if cc.is_some() {
@@ -359,7 +340,7 @@ fn report_smokers(n: usize) {
 fn report_c_main(n: usize) {
     let (model, db) = smokers_inputs(n);
     let path = std::env::temp_dir().join(format!("mlnc-ceiling-smokers_{n}.txt"));
-    if std::fs::write(&path, c_graph(&model, &db).to_text()).is_err() {
+    if std::fs::write(&path, ceiling_c::Graph::from_smokers(&model, &db).to_text()).is_err() {
         return;
     }
     let sweeps = (4_000_000 / (1.7 * n as f64) as usize).to_string();

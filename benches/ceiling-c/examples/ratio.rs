@@ -43,20 +43,7 @@ fn main() {
         let ev = smokers::Evidence::from_database(&model, &db).unwrap();
         let mut generated = smokers::Model::new().sampler(&ev, 1);
         let atoms = generated.unknown_atoms();
-        let person = model.domain_id("person").unwrap();
-        let fp = model.predicate_id("Friends").unwrap();
-        let sp = model.predicate_id("Smokes").unwrap();
-        let mut g = ceiling_c::Graph {
-            n: db.domain(person).len(),
-            ..Default::default()
-        };
-        for a in &db.true_atoms {
-            if a.predicate == fp {
-                g.friends.push((a.args[0].0, a.args[1].0));
-            } else if a.predicate == sp {
-                g.smokes.push(a.args[0].0);
-            }
-        }
+        let g = ceiling_c::Graph::from_smokers(&model, &db);
         let pad: usize = std::env::var("PAD")
             .ok()
             .and_then(|p| p.parse().ok())
@@ -108,20 +95,7 @@ fn fixed(sweeps: usize, which: &str) {
         .remove(0);
     let ev = smokers::Evidence::from_database(&model, &db).unwrap();
     let mut generated = smokers::Model::new().sampler(&ev, 1);
-    let person = model.domain_id("person").unwrap();
-    let fp = model.predicate_id("Friends").unwrap();
-    let sp = model.predicate_id("Smokes").unwrap();
-    let mut g = ceiling_c::Graph {
-        n: db.domain(person).len(),
-        ..Default::default()
-    };
-    for a in &db.true_atoms {
-        if a.predicate == fp {
-            g.friends.push((a.args[0].0, a.args[1].0));
-        } else if a.predicate == sp {
-            g.smokes.push(a.args[0].0);
-        }
-    }
+    let g = ceiling_c::Graph::from_smokers(&model, &db);
     let mut c = ceiling_c::Gibbs::new(&g, 0.646696, 1.519900, 12345).unwrap();
     for _ in 0..sweeps {
         if which == "gen" {

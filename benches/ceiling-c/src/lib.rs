@@ -41,6 +41,38 @@ pub struct Graph {
 }
 
 impl Graph {
+    /// The smokers workload of `db` (a database of the smokers model `model`): people by their
+    /// index in the `person` domain, the true `Friends` pairs and `Smokes` atoms.
+    ///
+    /// # Panics
+    /// When `model` has no `person` domain or no `Friends` or `Smokes` predicate.
+    pub fn from_smokers(
+        model: &mln_runtime::syntax::Model,
+        db: &mln_runtime::syntax::Database,
+    ) -> Graph {
+        let person = model
+            .domain_id("person")
+            .expect("the smokers model has `person`");
+        let friends = model
+            .predicate_id("Friends")
+            .expect("the smokers model has `Friends`");
+        let smokes = model
+            .predicate_id("Smokes")
+            .expect("the smokers model has `Smokes`");
+        let mut g = Graph {
+            n: db.domain(person).len(),
+            ..Default::default()
+        };
+        for a in &db.true_atoms {
+            if a.predicate == friends {
+                g.friends.push((a.args[0].0, a.args[1].0));
+            } else if a.predicate == smokes {
+                g.smokes.push(a.args[0].0);
+            }
+        }
+        g
+    }
+
     /// The C program's input format (what `gen.py` writes): `N n`, `FRIENDS E` and E pairs,
     /// `SMOKES K` and K people, the lists sorted.
     pub fn to_text(&self) -> String {
