@@ -132,19 +132,28 @@ impl EvidenceStore {
             else {
                 continue;
             };
-            let shown: Vec<&str> = key
-                .iter()
-                .zip(ps.args)
-                .enumerate()
-                .map(|(i, (&c, &d))| if i == b { "?" } else { self.domains[d].name(c) })
-                .collect();
-            return Err(PrepareError::FalseBlock(format!(
-                "{}({})",
-                ps.name,
-                shown.join(", ")
-            )));
+            return Err(PrepareError::FalseBlock(self.block_name(pred, &key)));
         }
         Ok(())
+    }
+
+    /// The block of `pred` whose other arguments are `key`, as the runtime names it:
+    /// `object(I1, ?)`, the `!` argument shown as `?`.
+    fn block_name(&self, pred: usize, key: &[u32]) -> String {
+        let ps = &self.schema.predicates[pred];
+        let shown: Vec<&str> = key
+            .iter()
+            .zip(ps.args)
+            .enumerate()
+            .map(|(i, (&c, &d))| {
+                if Some(i) == ps.block {
+                    "?"
+                } else {
+                    self.domains[d].name(c)
+                }
+            })
+            .collect();
+        format!("{}({})", ps.name, shown.join(", "))
     }
 
     /// Checks that every block of `!` predicate `pred`, closed world in the generated model,
@@ -163,14 +172,8 @@ impl EvidenceStore {
             self.blocks[pred].contains_key(&key)
         });
         let Some(key) = missing else { return Ok(()) };
-        let shown: Vec<&str> = key
-            .iter()
-            .zip(ps.args)
-            .enumerate()
-            .map(|(i, (&c, &d))| if i == b { "?" } else { self.domains[d].name(c) })
-            .collect();
         Err(PrepareError::ClosedBlockWithoutValue(
-            format!("{}({})", ps.name, shown.join(", ")),
+            self.block_name(pred, &key),
             ps.name,
         ))
     }
