@@ -121,7 +121,8 @@ fn held_out_scenes_are_classified_at_least_as_well_as_by_naive_bayes() {
         // model beats the baseline. The kitchen model does not (0.375 against 0.545): its
         // linked clauses are scored and weighted by pseudo-likelihood, the neighbours' true
         // classes given, and the weights overstate the coupling once every class is unknown
-        // (the same structure with MC-SAT-sampled CLL weights scores 0.50, as naive Bayes).
+        // (in 5-fold cross validation on the kitchen scenes, a two-clause learned structure
+        // scores 0.366 with pseudo-likelihood weights and 0.502 with MC-SAT-sampled CLL weights).
         if context != Context::Kitchen {
             context_beats.push((context, mln, bayes));
         }
