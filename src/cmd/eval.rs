@@ -118,6 +118,9 @@ pub struct EvalArgs {
         help_heading = "Structure learning"
     )]
     pub max_clauses: Option<usize>,
+    /// Learn only clauses with one query atom (as `learnstruct --unlinked`).
+    #[arg(long = "unlinked", help_heading = "Structure learning")]
+    pub unlinked: bool,
     /// The least gain (nats) for a clause to be added [default: 0.5].
     #[arg(
         long = "min-gain",
@@ -229,6 +232,7 @@ fn structure_config(args: &EvalArgs) -> report::Result<Option<StructConfig>> {
         ("--penalty", args.penalty.is_some()),
         ("--candidate-iter", args.candidate_iter.is_some()),
         ("--time-limit", args.time_limit.is_some()),
+        ("--unlinked", args.unlinked),
     ];
     if args.learn != LearnArg::Structure {
         return match given.iter().find(|g| g.1) {
@@ -262,6 +266,7 @@ fn structure_config(args: &EvalArgs) -> report::Result<Option<StructConfig>> {
         time_limit: args.time_limit,
         seed: args.seed,
         max_ground_clauses: args.max_ground_clauses,
+        link_query_atoms: !args.unlinked,
         ..d
     }))
 }

@@ -119,6 +119,11 @@ pub struct LearnstructArgs {
     /// Most clauses added.
     #[arg(long = "max-clauses", value_name = "N", default_value_t = 30)]
     pub max_clauses: usize,
+    /// Only clauses with one query atom: an item's class from its own evidence and its
+    /// neighbours' (`isLeftTo(c, d) ^ hasCircle(d) ^ object(c, +k)`), never from their
+    /// classes. The score and the weights are then the exact conditional likelihood.
+    #[arg(long = "unlinked")]
+    pub unlinked: bool,
     /// Stop with the best model so far after this long (`90`, `90s`, `10m`, `1h`).
     #[arg(long = "time-limit", value_name = "TIME", value_parser = parse_duration)]
     pub time_limit: Option<Duration>,
@@ -206,6 +211,7 @@ fn config(args: &LearnstructArgs) -> report::Result<StructConfig> {
         time_limit: args.time_limit,
         seed: args.seed,
         max_ground_clauses: args.max_ground_clauses,
+        link_query_atoms: !args.unlinked,
         ..StructConfig::default()
     })
 }

@@ -18,6 +18,8 @@ pub(crate) struct Space {
     pub small: Vec<bool>,
     pub max_len: usize,
     pub max_vars: usize,
+    /// Whether a clause may link two query atoms ([`super::StructConfig::link_query_atoms`]).
+    pub links: bool,
 }
 
 impl Space {
@@ -29,6 +31,7 @@ impl Space {
         max_len: usize,
         max_vars: usize,
         max_plus: usize,
+        links: bool,
     ) -> Self {
         let mut small: Vec<bool> = model.domains().iter().map(|d| d.closed).collect();
         for p in model.predicates() {
@@ -47,6 +50,7 @@ impl Space {
             small,
             max_len,
             max_vars,
+            links,
         }
     }
 
@@ -108,9 +112,9 @@ impl Space {
     }
 
     /// The first beam. Focused: `evidence ^ query` unit templates for every evidence predicate
-    /// and every way of sharing the query's variables, the query's co-occurrence template
-    /// `q(a, +x) ^ q(b, +y)` and `e(a, b) ^ q(a, +x) ^ q(b, +y)` for every evidence predicate
-    /// relating two of the query's arguments. Unfocused: the unit clause of every predicate.
+    /// and every way of sharing the query's variables, and unless links are off, the query's
+    /// co-occurrence template `q(a, +x) ^ q(b, +y)` and `e(a, b) ^ q(a, +x) ^ q(b, +y)` for
+    /// every evidence predicate relating two of the query's arguments. Unfocused: the unit clause of every predicate.
     pub fn seeds(&self) -> Vec<Clause> {
         let mut out = Vec::new();
         if !self.focused {
@@ -145,6 +149,9 @@ impl Space {
                     }
                 }
             }
+            if !self.links {
+                out.extend(self.neighbour_seeds(&unit));
+            }
             // Two query atoms: co-occurrence (any two values, or the same value), then
             // through each relation.
             let mut vars = unit.vars.clone();
@@ -165,7 +172,7 @@ impl Space {
                 ],
             );
             for pair in dedup(vec![any, same]) {
-                if !pair.links_query_atoms(&self.model, &self.query) {
+                if !self.links || !pair.links_query_atoms(&self.model, &self.query) {
                     continue;
                 }
                 out.push(pair.clone());
@@ -181,10 +188,57 @@ impl Space {
         dedup(out)
     }
 
+    /// Without links, what stands in for the linking seeds: the query atom with a relation to
+    /// another item and that item's evidence (`near(c, d) ^ flat(d) ^ object(c, +o)`, the
+    /// neighbour's observation instead of its class). Seeds, because the relation alone
+    /// rarely gains (it counts neighbours of any kind), so the beam would not refine it.
+    fn neighbour_seeds(&self, unit: &Clause) -> Vec<Clause> {
+        let mut out = Vec::new();
+        if self.max_len < 3 {
+            return out;
+        }
+        let evidence: Vec<PredicateId> = self.preds().filter(|p| !self.query[p.index()]).collect();
+        let non_plus = |c: &Clause| c.vars.iter().filter(|v| !v.plus).count();
+        for &rel in &evidence {
+            for pair in self.add_literal(unit, rel, true) {
+                // The relation must bring the neighbour (a new variable that is not `+`).
+                if non_plus(&pair) == non_plus(unit) {
+                    continue;
+                }
+                for &e in &evidence {
+                    for c in self.add_literal(&pair, e, true) {
+                        // (`Clause::new` orders literals and variables canonically, so the
+                        // new literal is found by what it reads: the neighbour alone.)
+                        let item: Vec<usize> = c
+                            .lits
+                            .iter()
+                            .filter(|l| self.query[l.pred.index()])
+                            .flat_map(|l| l.args.iter().copied())
+                            .filter(|&v| !c.vars[v].plus)
+                            .collect();
+                        let on_neighbour = c.lits.iter().any(|l| {
+                            let free: Vec<usize> = l
+                                .args
+                                .iter()
+                                .copied()
+                                .filter(|&v| !c.vars[v].plus)
+                                .collect();
+                            !free.is_empty() && free.iter().all(|v| !item.contains(v))
+                        });
+                        if non_plus(&c) == non_plus(&pair) && on_neighbour {
+                            out.push(c);
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
     /// Every clause one step from `c`: one literal added (every predicate, both signs unless
     /// the literal brings a new variable, every assignment sharing a variable of `c`), one
     /// sign flipped (literals without `+` variables), one literal removed. Focused: every
-    /// result keeps a query literal.
+    /// result keeps a query literal. Links off: no result links two query atoms.
     pub fn refinements(&self, c: &Clause) -> Vec<Clause> {
         let mut out = Vec::new();
         if c.len() < self.max_len {
@@ -211,7 +265,10 @@ impl Space {
             }
         }
         out.retain(|r| {
-            r != c && r.is_meaningful(&self.query) && (!self.focused || r.mentions(&self.query))
+            r != c
+                && r.is_meaningful(&self.query)
+                && (!self.focused || r.mentions(&self.query))
+                && (self.links || !r.links_query_atoms(&self.model, &self.query))
         });
         dedup(out)
     }

@@ -89,6 +89,13 @@ pub struct StructConfig {
     /// (`shape(c, +s) ^ object(c, +o)`; tried one by one, kept if it raises the score by
     /// `min_gain`), before the beam search; they are pruned like any other clause.
     pub unit_templates: bool,
+    /// Whether a clause may link two query atoms (`isLeftTo(a, b) ^ object(a, +x) ^
+    /// object(b, +y)`). Off: every clause has one query atom, so an item's class is decided
+    /// by its own evidence and its neighbours' (`isLeftTo(a, b) ^ hasCircle(b) ^
+    /// object(a, +x)`), the items are independent given the evidence, and the score and the
+    /// weights are the exact conditional likelihood rather than the pseudo-likelihood that
+    /// overstates the coupling of linked items once all their classes are unknown.
+    pub link_query_atoms: bool,
     /// The weight learner's grounding bound ([`crate::learn::LearnConfig::max_ground_clauses`]):
     /// a clause whose groundings over the training worlds pass it is refused, naming it.
     pub max_ground_clauses: u64,
@@ -117,6 +124,7 @@ impl Default for StructConfig {
             seed: 1,
             max_candidates: 200,
             unit_templates: true,
+            link_query_atoms: true,
             max_ground_clauses: crate::ground::DEFAULT_MAX_GROUND_CLAUSES,
         }
     }

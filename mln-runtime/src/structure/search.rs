@@ -105,6 +105,7 @@ pub(super) fn run(
         cfg.max_len,
         cfg.max_vars,
         cfg.max_plus_domain,
+        cfg.link_query_atoms,
     );
     let mut s = Search {
         space,

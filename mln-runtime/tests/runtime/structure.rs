@@ -441,3 +441,136 @@ fn learned_scene_structure_beats_naive_bayes_and_the_hand_written_one() {
         "learned {learned} vs hand-written {hand_acc}"
     );
 }
+
+/// Scenes where an item's class depends on its neighbours' evidence, not their classes:
+/// `2 shape(c, +s) ^ object(c, +o)` (shape `Si` points to `Ki`) and `2.5 near(c, d) ^ flat(d)
+/// ^ object(c, K1)` per flat neighbour, the classes drawn exactly from that distribution.
+/// Returns (with the truth, without it, the generating model's most probable class per item).
+fn neighbour_scenes(n: usize, seed: u64) -> (String, String, Vec<Vec<usize>>) {
+    let mut rng = Rng::new(seed);
+    let (mut full, mut ev, mut best) = (String::new(), String::new(), Vec::new());
+    for s in 0..n {
+        if s > 0 {
+            full.push_str("---\n");
+            ev.push_str("---\n");
+        }
+        let k = 3 + rng.below(3) as usize;
+        let shape: Vec<usize> = (0..k).map(|_| rng.below(3) as usize).collect();
+        let flat: Vec<bool> = (0..k).map(|_| rng.chance(0.4)).collect();
+        let mut lines = String::new();
+        let mut flat_neighbours = vec![0usize; k];
+        for c in 0..k {
+            let _ = writeln!(lines, "shape(C{c}, S{})", shape[c]);
+            if flat[c] {
+                let _ = writeln!(lines, "flat(C{c})");
+            }
+            if rng.chance(0.5) {
+                let _ = writeln!(lines, "tall(C{c})");
+            }
+            for d in (0..k).filter(|&d| d != c) {
+                if rng.chance(0.4) {
+                    let _ = writeln!(lines, "near(C{c}, C{d})");
+                    flat_neighbours[c] += flat[d] as usize;
+                }
+            }
+        }
+        let mut decided = Vec::new();
+        for c in 0..k {
+            let score = |o: usize| {
+                2.0 * (shape[c] == o) as u8 as f64
+                    + if o == 1 {
+                        2.5 * flat_neighbours[c] as f64
+                    } else {
+                        0.0
+                    }
+            };
+            // Never a tie: 2.5 n against 2 or 0.
+            decided.push(
+                (0..3)
+                    .max_by(|a, b| score(*a).total_cmp(&score(*b)))
+                    .unwrap(),
+            );
+            let w: Vec<f64> = (0..3).map(|o| score(o).exp()).collect();
+            let mut u = rng.next_f64() * w.iter().sum::<f64>();
+            let mut class = 2;
+            for (o, wo) in w.iter().enumerate() {
+                if u < *wo {
+                    class = o;
+                    break;
+                }
+                u -= wo;
+            }
+            let _ = writeln!(full, "object(C{c}, K{class})");
+        }
+        full.push_str(&lines);
+        ev.push_str(&lines);
+        best.push(decided);
+    }
+    (full, ev, best)
+}
+
+#[test]
+fn without_links_the_search_finds_the_neighbours_evidence_and_decides_as_the_truth_does() {
+    let m = parse(KNOWN_DECLS);
+    let (train, _, _) = neighbour_scenes(80, 5);
+    let dbs = mln_syntax::parse_databases(&m, &train, "train.db").unwrap();
+    let cfg = StructConfig {
+        link_query_atoms: false,
+        ..known_config()
+    };
+    let r = learn_structure(&m, &dbs, &cfg, &quiet).unwrap();
+    eprintln!("learned {:#?}\ntrace {:?}", r.clauses, r.trace);
+    let mut query = vec![false; m.predicates().len()];
+    query[m.predicate_id("object").unwrap().index()] = true;
+    assert!(
+        r.templates.iter().all(|c| !c.links_query_atoms(&m, &query)),
+        "a clause links two query atoms: {:?}",
+        r.clauses
+    );
+    let neighbour = canonical(
+        &m,
+        &[
+            ("near", &[0, 1], true),
+            ("flat", &[1], true),
+            ("object", &[0, 2], true),
+        ],
+        &[2],
+    );
+    assert!(
+        r.clauses.contains(&neighbour),
+        "{neighbour} not in {:?}",
+        r.clauses
+    );
+    // On new scenes the learned model's most probable class is the generating model's.
+    let (_, test_ev, decided) = neighbour_scenes(30, 6);
+    let tests = mln_syntax::parse_databases(&r.model, &test_ev, "test.db").unwrap();
+    let opts = GroundOptions {
+        queries: vec!["object".into()],
+        ..GroundOptions::default()
+    };
+    let (mut agree, mut total) = (0, 0);
+    for (db, decided) in tests.iter().zip(&decided) {
+        let res = infer_world(
+            &r.model,
+            db,
+            &opts,
+            &InferMethod::Exact { limit: 1 << 20 },
+            None,
+        )
+        .unwrap();
+        for (c, &o) in decided.iter().enumerate() {
+            let prefix = format!("object(C{c},");
+            let best = res
+                .atoms
+                .iter()
+                .filter(|(n, _)| n.starts_with(&prefix))
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap();
+            agree += (best.0 == format!("object(C{c},K{o})")) as usize;
+            total += 1;
+        }
+    }
+    let rate = agree as f64 / total as f64;
+    eprintln!("agreement with the generating model: {rate:.3} of {total}");
+    assert!(rate >= 0.95, "agreement {rate}");
+}
