@@ -1,5 +1,6 @@
 //! Relearns the object models from the recorded scenes (`data/scenes/*.db`) with the
-//! structure learner, one per context and one over all of them, into `OUT_DIR`; `src/lib.rs`
+//! structure learner (clauses of one query atom: an item's class from its own evidence and
+//! its neighbours'), one per context and one over all of them, into `OUT_DIR`; `src/lib.rs`
 //! compiles each with `mln!`. Unchanged inputs skip learning (the relearn API keeps a hash
 //! beside each output), so an unchanged rebuild costs milliseconds.
 
@@ -8,14 +9,14 @@ use mln_runtime::relearn::{Outcome, Relearn, RelearnError};
 use std::path::{Path, PathBuf};
 
 /// The models: the name of the output, the scene-file prefixes it learns from, and the most
-/// clauses the search adds (besides the class prior). The bound keeps a clean build's learning
-/// to a few minutes on two cores: each accepted clause is a beam search whose candidates are
-/// scored by relearning, and the model over all 180 scenes costs three times a context's.
+/// clauses the search adds (besides the class prior and the unit templates). The search
+/// stops earlier when no clause gains `min_gain` on the held-out scenes (on the recorded
+/// corpus after 4-8 clauses); the bound keeps a bigger corpus's build bounded.
 const MODELS: [(&str, &[&str], usize); 4] = [
-    ("table", &["table_"], 5),
-    ("kitchen", &["kitchen_"], 5),
-    ("study", &["study_"], 5),
-    ("all", &["table_", "kitchen_", "study_"], 3),
+    ("table", &["table_"], 12),
+    ("kitchen", &["kitchen_"], 12),
+    ("study", &["study_"], 12),
+    ("all", &["table_", "kitchen_", "study_"], 12),
 ];
 
 fn main() {
@@ -35,9 +36,14 @@ fn run() -> Result<(), RelearnError> {
     // The models learn one after the other: the learner already scores candidates on every
     // core, and one at a time keeps the peak memory of a build low.
     for (name, prefixes, max_clauses) in MODELS {
-        let mut job = Relearn::new("data/decls.mln")
-            .query("object")
-            .options(|c| c.max_clauses = max_clauses);
+        let mut job = Relearn::new("data/decls.mln").query("object").options(|c| {
+            c.max_clauses = max_clauses;
+            // Context through the neighbours' evidence, not their classes: the
+            // pseudo-likelihood that scores and weights linked clauses conditions on the
+            // neighbours' true classes and overstates the coupling once all are unknown
+            // (kitchen, 5 folds: 0.287 with the linked clauses, 0.498 without).
+            c.link_query_atoms = false;
+        });
         let mut n = 0;
         for f in scenes.iter().filter(|f| {
             let file = f.file_name().and_then(|n| n.to_str()).unwrap_or("");

@@ -117,15 +117,11 @@ fn held_out_scenes_are_classified_at_least_as_well_as_by_naive_bayes() {
             acc(bayes)
         ));
         assert!(total >= 10, "{}: only {total} segments", context.name());
-        // Where the learned links help (the table's and the study's conventions), the context
-        // model beats the baseline. The kitchen model does not (0.375 against 0.545): its
-        // linked clauses are scored and weighted by pseudo-likelihood, the neighbours' true
-        // classes given, and the weights overstate the coupling once every class is unknown
-        // (in 5-fold cross validation on the kitchen scenes, a two-clause learned structure
-        // scores 0.366 with pseudo-likelihood weights and 0.502 with MC-SAT-sampled CLL weights).
-        if context != Context::Kitchen {
-            context_beats.push((context, mln, bayes));
-        }
+        // Every context model at least as good as the baseline (measured: table 0.500
+        // against 0.417, kitchen 0.568 against 0.545, study 0.818 against 0.818). With
+        // clauses linking two items' classes, weighted by pseudo-likelihood, the kitchen
+        // model scored 0.375.
+        context_beats.push((context, mln, bayes));
         bayes_right += bayes;
         by_all_right += all;
         all_right += mln;
@@ -148,8 +144,8 @@ fn held_out_scenes_are_classified_at_least_as_well_as_by_naive_bayes() {
         acc(by_all_right) >= FLOOR,
         "held-out accuracy under {FLOOR}:\n{report}"
     );
-    // Over every context, the model over all contexts beats the baseline (measured: 0.580
-    // against 0.552 on 181 segments; the context models 0.547).
+    // Over every context, the model over all contexts beats the baseline (measured: 0.663
+    // against 0.552 on 181 segments; the context models 0.591).
     assert!(by_all_right >= bayes_right, "{report}");
     for (context, mln, bayes) in context_beats {
         assert!(mln >= bayes, "{context:?}: {mln} < {bayes}\n{report}");

@@ -149,12 +149,11 @@ fn the_breakfast_counter_wall_gives_no_segments_and_the_bowl_is_a_bowl() {
     assert_eq!(bowl.class, "Bowl", "{bowl:?}\n{out}");
 }
 
-/// What issue 13 asks of the learned table model on a real capture. It does not hold yet: the
-/// plate under the bowl shows a rim and an annulus (hasCircle, hasSphere, hasPlane), which
-/// the recorded bowls also show when the simulator splits one in two, and four segments
-/// stand behind it (isAbove) as a split bowl's parts do; it comes out as Bowl.
+/// What issue 13 asks of the learned table model on a real capture: the plate under the bowl
+/// is a plate and the bowl a bowl. (With clauses linking two items' classes, the plate came
+/// out as a Bowl: it shows a rim and an annulus, as the simulator's bowls do when split in
+/// two, and the linked `isAbove(a, b) ^ object(a, Bowl) ^ object(b, Bowl)` pulled it along.)
 #[test]
-#[ignore = "the learned table model calls the breakfast counter's plate a Bowl"]
 fn the_breakfast_counter_plate_and_bowl_come_out_as_plate_and_bowl() {
     let out = breakfast("table");
     assert!(out.ok(), "{out}");
