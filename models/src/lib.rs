@@ -9,7 +9,8 @@
 //! `models/data/` byte for byte (see models/README.md).
 //!
 //! The build script relearns one object model per context and one over all contexts from
-//! those scenes (structure and weights, focused on `object`), and `mln!` compiles each into a
+//! those scenes (structure and weights, focused on `object`, each item's class from its own
+//! and its neighbours' evidence), and `mln!` compiles each into a
 //! typed module: [`table::Model`], [`kitchen::Model`], [`study::Model`] and [`all::Model`].
 //! Their learned text is [`table::SOURCE`] and so on.
 //!
@@ -24,6 +25,9 @@
 //! ```compile_fail,E0599
 //! let spork = models::table::Kind::Spork; // no such class: error[E0599]
 //! ```
+//!
+//! (The same for a query, with the compiler's message, is the trybuild case
+//! `mln-runtime/tests/ui/unknown_class_in_query.rs`.)
 
 pub mod classify;
 pub mod objects;
@@ -33,9 +37,9 @@ pub mod rng;
 pub mod scene;
 pub mod sdf;
 
-/// A recorded table scene bundled with mlnc (`data/clouds/table_000.pcd`: a plate with a fork
-/// left of it, a spoon above it and a knife right of it), as `(name, PCD bytes)`: what
-/// `cargo run --release` classifies.
+/// A recorded table scene bundled with mlnc (`data/clouds/table_000.pcd`: a plate, a bowl, a
+/// cup and a knife; `data/index.tsv` lists each scene's objects and segments), as `(name, PCD
+/// bytes)`: what `cargo run --release` classifies.
 pub const BUNDLED_CAPTURE: (&str, &[u8]) = (
     "models/data/clouds/table_000.pcd",
     include_bytes!("../data/clouds/table_000.pcd"),
