@@ -184,14 +184,17 @@ pub(crate) fn tokenize<'a>(
     diags: &mut Diagnostics,
 ) -> Vec<Token<'a>> {
     let text: &str = &file.text;
+    // A byte-order mark (what some Windows editors put first in a UTF-8 file) is not text:
+    // skipped, and columns count from after it.
+    let bom = if text.starts_with('\u{feff}') { 3 } else { 0 };
     let mut lx = Lexer {
         text,
         bytes: text.as_bytes(),
-        pos: 0,
+        pos: bom,
         line: 1,
-        line_start: 0,
+        line_start: bom,
         file: id,
-        column_cache: (0, 1),
+        column_cache: (bom, 1),
     };
     let mut out = Vec::with_capacity(text.len() / 3);
     while lx.pos < lx.bytes.len() {

@@ -178,6 +178,30 @@ fn carriage_returns_end_lines() {
 }
 
 #[test]
+fn a_byte_order_mark_is_skipped() {
+    let text = "t = {A, B}\r\nP(t)\r\n1.5 P(x)\r\n";
+    let plain = parse(text);
+    let marked = parse(&format!("\u{feff}{text}"));
+    assert_eq!(
+        mln_syntax::print_model(&marked),
+        mln_syntax::print_model(&plain)
+    );
+    // Columns count from after the mark.
+    let e =
+        mln_syntax::parse_model("\u{feff}P(t) Q", "bom.mln", &ParseOptions::default()).unwrap_err();
+    assert_eq!(
+        (e.diagnostics[0].line, e.diagnostics[0].column),
+        (1, 6),
+        "{e}"
+    );
+    let worlds = mln_syntax::parse_databases(&plain, "\u{feff}P(A)\r\n!P(B)\r\n", "e.db").unwrap();
+    assert_eq!(worlds[0].true_atoms.len() + worlds[0].false_atoms.len(), 2);
+    // Only first: elsewhere it is still a stray character, with its place.
+    let e = mln_syntax::parse_databases(&plain, "P(A)\n\u{feff}P(B)\n", "e.db").unwrap_err();
+    assert!(e.to_string().contains("e.db:2:1"), "{e}");
+}
+
+#[test]
 fn precedence_not_and_or_implies_equiv() {
     let m = parse("A(t)\nB(t)\nC(t)\nD(t)\n1 !A(x) ^ B(x) v C(x) => D(x) <=> A(x)\n");
     let Formula::Equiv(left, _) = &m.formulas[0].formula else {
