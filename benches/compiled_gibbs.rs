@@ -26,6 +26,10 @@ mod ceiling;
 #[path = "ceiling/objects20.rs"]
 mod ceiling_objects;
 
+#[path = "ceiling/scene.rs"]
+mod scene;
+use scene::{Scene, scene};
+
 fn smokers_inputs(n: usize) -> (Model, mln_runtime::syntax::Database) {
     let text = std::fs::read_to_string(format!("{SMOKERS}smokers.mln")).unwrap();
     let model = parse_model(&text, "smokers.mln", &ParseOptions::default()).unwrap();
@@ -98,44 +102,6 @@ fn bench_smokers(c: &mut Criterion) {
             g.bench_function("interpreted", |b| b.iter(|| chain.step(&mut rng)));
         }
         g.finish();
-    }
-}
-
-/// An object-recognition scene: `n` clusters, each of one shape, `k` random neighbours
-/// (symmetric), drawn from `seed`.
-struct Scene {
-    ev: objects::Evidence,
-    clusters: Vec<objects::Cluster>,
-    /// Each cluster's shape, by name (for the ceiling).
-    shapes: Vec<String>,
-    /// The `isNextTo` pairs, both directions, by cluster index.
-    next: Vec<(u32, u32)>,
-}
-
-fn scene(n: u32, k: usize, seed: u64) -> Scene {
-    let mut ev = objects::Evidence::new();
-    let mut rng = Rng::new(seed);
-    let clusters: Vec<objects::Cluster> = (0..n).map(|i| ev.cluster(&format!("C{i}"))).collect();
-    let (mut shapes, mut next) = (Vec::new(), Vec::new());
-    for (i, &c) in clusters.iter().enumerate() {
-        let s = objects::Shape::ALL[rng.below(4) as usize];
-        ev.assert(objects::ShapeAtom(c, s));
-        shapes.push(s.to_string());
-        for _ in 0..k {
-            let j = rng.below(n);
-            let d = clusters[j as usize];
-            if d != c {
-                ev.assert(objects::IsNextTo(c, d));
-                ev.assert(objects::IsNextTo(d, c));
-                next.extend([(i as u32, j), (j, i as u32)]);
-            }
-        }
-    }
-    Scene {
-        ev,
-        clusters,
-        shapes,
-        next,
     }
 }
 
@@ -403,31 +369,9 @@ fn report_objects() {
         r[0].0 / r[2].0,
         r[0].1 / r[2].1
     );
-    // The same distribution on a scene small enough to mix (the 300-cluster graph orders
-    // into one value, a different one per chain): every marginal, ceiling against generated.
-    let small = scene(4, 1, 5);
-    let mut ceiling = objects_ceiling(&small, 7);
-    let k = ceiling_objects::K;
-    let mut freq = vec![0.0f64; 4 * k];
     let sweeps = 40_000;
-    for _ in 0..sweeps {
-        ceiling.sweep(&mut rng3);
-        for (c, &v) in ceiling.values().iter().enumerate() {
-            freq[c * k + v as usize] += 1.0 / sweeps as f64;
-        }
-    }
-    let cfg = mln_runtime::GibbsConfig {
-        samples: sweeps,
-        chains: 1,
-        ..Default::default()
-    };
-    let m = objects::Model::new().gibbs(&small.ev, &cfg);
-    let mut worst = 0.0f64;
-    for (c, &cl) in small.clusters.iter().enumerate() {
-        for (v, &o) in objects::Object::ALL.iter().enumerate() {
-            worst = worst.max((m.object(cl).prob(o) - freq[c * k + v]).abs());
-        }
-    }
+    let text = std::fs::read_to_string(OBJECTS20).unwrap();
+    let worst = scene::worst_marginal_gap(&text, sweeps);
     println!(
         "  4-cluster scene, {sweeps} sweeps each: largest difference of a marginal, generated vs ceiling {worst:.4}"
     );

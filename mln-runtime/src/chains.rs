@@ -204,6 +204,9 @@ where
     E: Send,
     F: Fn(usize, &mut Rng) -> Result<C, E> + Sync,
 {
+    if in_one_piece(cfg, progress) {
+        return run_whole(cfg, n, &make);
+    }
     let mut pace = Pace {
         deadline: cfg.max_seconds.and_then(|s| {
             Instant::now().checked_add(Duration::try_from_secs_f64(s.max(0.0)).ok()?)
@@ -280,6 +283,259 @@ where
     })
 }
 
+/// Whether a run has nothing to do between its batches of sweeps (no progress to report, no
+/// clock to read, no convergence test that could stop it or extend its burn-in), so that each
+/// chain can run from start to end in one task: one hand-over between threads for the whole
+/// run instead of one per batch (each costs a thread's wake-up, which on a loaded machine is
+/// longer than a small model's batch).
+fn in_one_piece(cfg: &GibbsConfig, progress: Option<Progress<'_>>) -> bool {
+    let tests = cfg.chains >= 2 && (cfg.convergence.is_some() || cfg.burn_in_max.is_some());
+    progress.is_none() && cfg.max_seconds.is_none() && !tests
+}
+
+/// Chain `i` of a run in one piece: made by `make` from its own stream
+/// ([`Rng::stream`]`(cfg.seed, i)`), `cfg.burn_in` sweeps, then `cfg.samples` tallied ones;
+/// its counts of the `n` variables, or `None` if `stop()` said so between two sweeps.
+fn run_one<C, E>(
+    cfg: &GibbsConfig,
+    n: usize,
+    i: usize,
+    make: impl FnOnce(usize, &mut Rng) -> Result<C, E>,
+    stop: impl Fn() -> bool,
+) -> Ran<E>
+where
+    C: Chain,
+{
+    let mut rng = Rng::stream(cfg.seed, i as u64);
+    let mut c = match make(i, &mut rng) {
+        Ok(c) => c,
+        Err(e) => return Some(Err(e)),
+    };
+    let mut counts = vec![0u64; n];
+    for s in 0..cfg.burn_in + cfg.samples {
+        if stop() {
+            return None;
+        }
+        c.step(&mut rng);
+        if s >= cfg.burn_in {
+            c.tally(&mut counts);
+        }
+    }
+    Some(Ok(counts))
+}
+
+/// The marginals of a run in one piece from its chains' counts (in chain order, as the batched
+/// schedule adds them).
+fn whole_marginals(cfg: &GibbsConfig, n: usize, all: &[Vec<u64>]) -> Marginals {
+    let k = all.len();
+    let denom = (cfg.samples * k).max(1) as f64;
+    let mut probs = vec![0.0; n];
+    for counts in all {
+        for (p, &c) in probs.iter_mut().zip(counts) {
+            *p += c as f64;
+        }
+    }
+    for p in &mut probs {
+        *p /= denom;
+    }
+    let rhat = (k >= 2 && cfg.samples > 0)
+        .then(|| gelman_rubin(all.iter().map(|c| c.as_slice()), cfg.samples));
+    Marginals {
+        probs,
+        samples: cfg.samples,
+        chains: k,
+        burn_in: cfg.burn_in,
+        rhat,
+    }
+}
+
+/// Pool threads that help a run of `k` chains besides the calling thread.
+fn helpers(k: usize) -> usize {
+    k.min(rayon::current_num_threads()).saturating_sub(1)
+}
+
+/// [`run_chains`] when [`in_one_piece`]: every chain made, burnt in and tallied in one task. The
+/// calling thread runs chains itself and pool threads help, taking chains by index as they
+/// come. Chain `k` draws from its own stream whoever runs it, and the marginals add the
+/// chains' counts in index order: the same bytes as the batched schedule.
+fn run_whole<C, E, F>(cfg: &GibbsConfig, n: usize, make: &F) -> Result<Marginals, E>
+where
+    C: Chain,
+    E: Send,
+    F: Fn(usize, &mut Rng) -> Result<C, E> + Sync,
+{
+    use std::sync::Mutex;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let k = cfg.chains.max(1);
+    let slots: Vec<Mutex<Ran<E>>> = (0..k).map(|_| Mutex::new(None)).collect();
+    let next = AtomicUsize::new(0);
+    let work = || {
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            if i >= k {
+                break;
+            }
+            let r = run_one(cfg, n, i, make, || false);
+            *slots[i].lock().unwrap_or_else(|p| p.into_inner()) = r;
+        }
+    };
+    // The scope waits for its helpers, even one that has not started yet (on a loaded
+    // machine, a thread's wake-up): `run_chains_owned` does not.
+    rayon::in_place_scope(|s| {
+        for _ in 0..helpers(k) {
+            s.spawn(|_| work());
+        }
+        work();
+    });
+    let mut all = Vec::with_capacity(k);
+    for slot in slots {
+        let r = slot.into_inner().unwrap_or_else(|p| p.into_inner());
+        all.push(r.expect("every chain index is taken and run")?);
+    }
+    Ok(whole_marginals(cfg, n, &all))
+}
+
+/// What the threads of [`run_chains_owned`] share: the source (weakly: a helper holds it only
+/// while it runs a chain), the next chain index, and each chain's result, stored by whoever
+/// runs the chain to its end first (a panic kept to be raised on the calling thread).
+struct Detached<T, E> {
+    source: std::sync::Weak<T>,
+    next: std::sync::atomic::AtomicUsize,
+    /// Per chain: its result is stored (another thread running it stops at its next sweep).
+    stored: Vec<std::sync::atomic::AtomicBool>,
+    slots: std::sync::Mutex<Vec<Option<ChainResult<E>>>>,
+}
+
+/// A chain's counts or its refusal; `None` if it stopped before its end (or has not run).
+type Ran<E> = Option<Result<Vec<u64>, E>>;
+
+/// A chain's counts, its refusal, or its panic.
+type ChainResult<E> = std::thread::Result<Result<Vec<u64>, E>>;
+
+impl<T, E> Detached<T, E> {
+    /// Runs chain `i` with the source `s` (stopping if its result is stored meanwhile) and
+    /// stores the result unless one is stored already.
+    fn run(&self, s: &T, i: usize, run: &impl Fn(&T, usize, &dyn Fn() -> bool) -> Ran<E>) {
+        use std::sync::atomic::Ordering;
+        let stop = || self.stored[i].load(Ordering::Acquire);
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run(s, i, &stop)));
+        let r = match r {
+            Ok(None) => return,
+            Ok(Some(r)) => Ok(r),
+            Err(p) => Err(p),
+        };
+        let mut slots = self.slots.lock().unwrap_or_else(|p| p.into_inner());
+        if slots[i].is_none() {
+            slots[i] = Some(r);
+            self.stored[i].store(true, Ordering::Release);
+        }
+    }
+
+    /// A helper: takes chains by index and runs them until none is left (or the run is over
+    /// and the source dropped).
+    fn help(&self, k: usize, run: impl Fn(&T, usize, &dyn Fn() -> bool) -> Ran<E>) {
+        use std::sync::atomic::Ordering;
+        loop {
+            let i = self.next.fetch_add(1, Ordering::Relaxed);
+            if i >= k {
+                return;
+            }
+            let Some(s) = self.source.upgrade() else {
+                return;
+            };
+            self.run(&s, i, &run);
+        }
+    }
+}
+
+/// What [`run_chains_owned`] makes its chains from: data that a run can own and share with
+/// threads that outlive the call (a prepared model and its evidence).
+pub trait ChainSource: Send + Sync + 'static {
+    /// A chain, which may borrow the source.
+    type Chain<'a>: Chain
+    where
+        Self: 'a;
+    /// Why a chain could not be made.
+    type Error: Send + 'static;
+    /// Chain `k`, drawing from `rng` (its stream) to start.
+    fn make(&self, k: usize, rng: &mut Rng) -> Result<Self::Chain<'_>, Self::Error>;
+}
+
+/// [`run_chains`] for chains made from `source`, which the run takes into shared ownership
+/// and gives back with the marginals.
+///
+/// Where the run goes in one piece (no progress, no convergence test, no time limit), the
+/// calling thread runs chains itself while pool threads help, each taking the next chain as
+/// it comes free; once no chain is left to take, the calling thread also runs every chain a
+/// helper is still running (chain `k` is a function of the source, the seed and `k`, so
+/// whoever ends it first gives the same bytes; the other stops at its next sweep). The caller
+/// never waits for another thread: on a busy machine a pool thread may wake, or get a core
+/// back, milliseconds later, past a small model's whole run; the run costs at most its chains
+/// one after the other. Otherwise this is [`run_chains`]. The same seed gives the same bytes
+/// as [`run_chains`], on any number of threads.
+pub fn run_chains_owned<S: ChainSource>(
+    cfg: &GibbsConfig,
+    n: usize,
+    source: S,
+) -> (std::sync::Arc<S>, Result<Marginals, S::Error>) {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::{Arc, Mutex};
+    let source = Arc::new(source);
+    if !in_one_piece(cfg, None) {
+        let r = run_chains(cfg, n, |k, rng| source.make(k, rng), None);
+        return (source, r);
+    }
+    let k = cfg.chains.max(1);
+    let shared = Arc::new(Detached {
+        source: Arc::downgrade(&source),
+        next: 0.into(),
+        stored: (0..k).map(|_| AtomicBool::new(false)).collect(),
+        slots: Mutex::new((0..k).map(|_| None).collect()),
+    });
+    for _ in 0..helpers(k) {
+        let shared = Arc::clone(&shared);
+        let cfg = cfg.clone();
+        rayon::spawn(move || {
+            shared.help(k, |s: &S, i, stop: &dyn Fn() -> bool| {
+                run_one(&cfg, n, i, |i, rng| s.make(i, rng), stop)
+            })
+        });
+    }
+    let run = |s: &S, i, stop: &dyn Fn() -> bool| run_one(cfg, n, i, |i, rng| s.make(i, rng), stop);
+    loop {
+        let i = shared.next.fetch_add(1, Ordering::Relaxed);
+        if i >= k {
+            break;
+        }
+        shared.run(&source, i, &run);
+    }
+    // The chains helpers took and have not ended: run them here too.
+    for i in 0..k {
+        if !shared.stored[i].load(Ordering::Acquire) {
+            shared.run(&source, i, &run);
+        }
+    }
+    let results: Vec<_> = {
+        let mut slots = shared.slots.lock().unwrap_or_else(|p| p.into_inner());
+        slots
+            .iter_mut()
+            .map(|r| r.take().expect("every chain's result is stored"))
+            .collect()
+    };
+    // A panic (a bug) is raised before any chain's refusal is returned.
+    let mut made = Vec::with_capacity(k);
+    for r in results {
+        made.push(r.unwrap_or_else(|panic| std::panic::resume_unwind(panic)));
+    }
+    match made.into_iter().collect::<Result<Vec<_>, _>>() {
+        Ok(all) => {
+            let m = whole_marginals(cfg, n, &all);
+            (source, Ok(m))
+        }
+        Err(e) => (source, Err(e)),
+    }
+}
+
 /// The largest Gelman-Rubin potential scale reduction over the variables, from per-chain counts
 /// of true samples out of `n` (the within-chain variance is that of a Bernoulli variable).
 pub fn gelman_rubin<'a>(chains: impl Iterator<Item = &'a [u64]> + Clone, n: usize) -> f64 {
@@ -323,6 +579,120 @@ mod tests {
         fn tally(&self, counts: &mut [u64]) {
             counts[0] += self.0 as u64;
         }
+    }
+
+    /// A chain of `n` coins with different biases and memory: each step redraws every coin
+    /// that shows heads, so every count depends on the whole random stream of the chain.
+    struct Coins(Vec<bool>);
+
+    impl Chain for Coins {
+        fn step(&mut self, rng: &mut Rng) {
+            for (i, c) in self.0.iter_mut().enumerate() {
+                if *c || rng.below(3) == 0 {
+                    *c = rng.below(i as u32 + 2) == 0;
+                }
+            }
+        }
+        fn tally(&self, counts: &mut [u64]) {
+            for (n, &c) in counts.iter_mut().zip(&self.0) {
+                *n += c as u64;
+            }
+        }
+    }
+
+    /// [`Coins`] chains of `self.0` coins, made as the tests' `make` makes them; chain 14
+    /// cannot be made, and chain 16 panics.
+    struct CoinSource(usize);
+
+    impl ChainSource for CoinSource {
+        type Chain<'a> = Coins;
+        type Error = usize;
+        fn make(&self, i: usize, rng: &mut Rng) -> Result<Coins, usize> {
+            match i {
+                14 => Err(i),
+                16 => panic!("chain 16"),
+                _ => Ok(Coins(
+                    (0..self.0)
+                        .map(|j| (rng.below(2) as usize + i + j) % 2 == 0)
+                        .collect(),
+                )),
+            }
+        }
+    }
+
+    #[test]
+    fn owned_runs_refuse_and_panic_on_the_calling_thread() {
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let cfg = GibbsConfig {
+                chains: 16,
+                ..Default::default()
+            };
+            let (back, r) = pool.install(|| run_chains_owned(&cfg, 5, CoinSource(5)));
+            assert_eq!((back.0, r.unwrap_err()), (5, 14));
+            let cfg = GibbsConfig { chains: 17, ..cfg };
+            let p = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                pool.install(|| run_chains_owned(&cfg, 5, CoinSource(5)))
+            }));
+            assert!(p.is_err());
+        }
+    }
+
+    #[test]
+    fn one_piece_runs_give_the_batched_bytes_on_any_number_of_threads() {
+        let make = |i: usize, rng: &mut Rng| -> Result<Coins, ()> {
+            Ok(Coins(
+                (0..5)
+                    .map(|j| (rng.below(2) as usize + i + j) % 2 == 0)
+                    .collect(),
+            ))
+        };
+        for chains in [1, 2, 3, 5] {
+            let cfg = GibbsConfig {
+                samples: 250,
+                burn_in: 30,
+                check_every: 7,
+                chains,
+                seed: 11,
+                ..Default::default()
+            };
+            assert!(in_one_piece(&cfg, None));
+            let whole = run_chains(&cfg, 5, make, None).unwrap();
+            // A progress callback makes the run batched (one hand-over per 7 sweeps).
+            let quiet = |_: u64, _: u64| {};
+            assert!(!in_one_piece(&cfg, Some(&quiet)));
+            let batched = run_chains(&cfg, 5, make, Some(&quiet)).unwrap();
+            let bits = |m: &Marginals| {
+                let p: Vec<u64> = m.probs.iter().map(|p| p.to_bits()).collect();
+                (p, m.rhat.map(f64::to_bits), m.samples, m.chains, m.burn_in)
+            };
+            assert_eq!(bits(&whole), bits(&batched), "{chains} chains");
+            let (back, owned) = run_chains_owned(&cfg, 5, CoinSource(5));
+            assert_eq!((back.0, bits(&owned.unwrap())), (5, bits(&whole)));
+            assert_eq!(whole.rhat.is_some(), chains >= 2);
+            for threads in [1, 3] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let m = pool.install(|| run_chains(&cfg, 5, make, None).unwrap());
+                assert_eq!(bits(&m), bits(&whole), "{chains} chains, {threads} threads");
+                let (_, m) = pool.install(|| run_chains_owned(&cfg, 5, CoinSource(5)));
+                assert_eq!(bits(&m.unwrap()), bits(&whole), "owned, {threads} threads");
+            }
+            // The chains differ (each its own stream), so the counts are not one chain's
+            // repeated.
+            assert!(whole.probs.iter().any(|&p| p > 0.0 && p < 1.0));
+        }
+        // A chain that cannot be made is the run's error, in one piece as batched.
+        let fail = |i: usize, _: &mut Rng| if i == 1 { Err(i) } else { Ok(Flip(false)) };
+        let cfg = GibbsConfig::default();
+        assert_eq!(run_chains(&cfg, 1, fail, None).unwrap_err(), 1);
+        let quiet = |_: u64, _: u64| {};
+        assert_eq!(run_chains(&cfg, 1, fail, Some(&quiet)).unwrap_err(), 1);
     }
 
     #[test]

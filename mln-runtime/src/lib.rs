@@ -42,7 +42,9 @@ mod search;
 pub mod state;
 pub mod structure;
 
-pub use chains::{Chain, GibbsConfig, Marginals, Progress, run_chains};
+pub use chains::{
+    Chain, ChainSource, GibbsConfig, Marginals, Progress, run_chains, run_chains_owned,
+};
 pub use error::InferenceError;
 pub use exact::{DEFAULT_EXACT_LIMIT, ExactResult, exact};
 pub use gibbs::{GibbsChain, gibbs, gibbs_with_progress};

@@ -19,7 +19,7 @@ impl Gen<'_> {
         quote! {
             /// Marginal probabilities given the evidence: one accessor per predicate.
             pub struct Marginals {
-                g: __Ground,
+                g: ::std::sync::Arc<__Ground>,
                 raw: ::mln_runtime::Marginals,
                 store: __rt::EvidenceStore,
             }

@@ -401,8 +401,7 @@ impl Gen<'_> {
 
             /// [`Model::gibbs`], returning evidence problems as errors.
             pub fn try_gibbs(&self, ev: &Evidence, cfg: &GibbsConfig) -> Result<Marginals, __rt::PrepareError> {
-                let g = __prepare(ev)?;
-                let raw = __rt::marginals(&g, cfg);
+                let (g, raw) = __rt::marginals_owned(__prepare(ev)?, cfg);
                 Ok(Marginals { g, raw, store: ev.store.clone() })
             }
 

@@ -3,7 +3,7 @@
 //! prepared evidence (`__Ground`) and keeps only what depends on the model (the sweep, ICM, the
 //! MAP start, the tally, the typed `Model`, `Marginals` and `World`).
 
-use crate::{Chain, GibbsConfig, Marginals, Rng, run_chains};
+use crate::{Chain, ChainSource, GibbsConfig, Marginals, Rng, run_chains, run_chains_owned};
 
 /// What a generated model's prepared evidence can do: the model-shaped part of a Gibbs chain.
 ///
@@ -52,8 +52,8 @@ fn buffers<G: CompiledSampler>(g: &G) -> (Vec<f64>, Vec<[f64; 2]>) {
     (scratch, memo)
 }
 
-/// One Gibbs chain of a compiled model, for [`run_chains`].
-struct CompiledChain<'g, G: CompiledSampler> {
+/// One Gibbs chain of a compiled model, for [`run_chains`] and [`run_chains_owned`].
+pub struct CompiledChain<'g, G: CompiledSampler> {
     g: &'g G,
     st: G::State,
     scratch: Vec<f64>,
@@ -153,6 +153,30 @@ pub fn marginals<G: CompiledSampler>(g: &G, cfg: &GibbsConfig) -> Marginals {
     match r {
         Ok(m) => m,
         Err(e) => match e {},
+    }
+}
+
+/// A generated model's prepared evidence is what a run can own and make its chains from.
+impl<G: CompiledSampler + Send + 'static> ChainSource for G {
+    type Chain<'a> = CompiledChain<'a, G>;
+    type Error = std::convert::Infallible;
+    fn make(&self, _: usize, rng: &mut Rng) -> Result<CompiledChain<'_, G>, Self::Error> {
+        Ok(CompiledChain::new(self, rng))
+    }
+}
+
+/// [`marginals`] of prepared evidence that the run takes into shared ownership, given back
+/// with them: the same bytes, but the calling thread never waits for a pool thread
+/// ([`run_chains_owned`]), so a small model's run costs at most its chains one after the other
+/// on a busy machine (what a generated model's `Model::gibbs` runs).
+pub fn marginals_owned<G: CompiledSampler + Send + 'static>(
+    g: G,
+    cfg: &GibbsConfig,
+) -> (std::sync::Arc<G>, Marginals) {
+    let n = g.unknown_atoms();
+    match run_chains_owned(cfg, n, g) {
+        (g, Ok(m)) => (g, m),
+        (_, Err(e)) => match e {},
     }
 }
 
@@ -262,8 +286,15 @@ mod tests {
             let exact = 1.0 / (1.0 + (-w).exp());
             assert!((p - exact).abs() < 0.015, "{p} vs {exact}");
         }
-        // The same seed gives the same bits.
+        // The same seed gives the same bits, owned or borrowed, batched or in one piece.
         assert_eq!(marginals(&g, &cfg), m);
+        let (_, owned) = marginals_owned(toy(), &cfg);
+        assert_eq!(owned, m);
+        let batched = GibbsConfig {
+            max_seconds: Some(1e9),
+            ..cfg.clone()
+        };
+        assert_eq!(marginals_owned(toy(), &batched).1, m);
     }
 
     #[test]

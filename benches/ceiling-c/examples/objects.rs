@@ -1,0 +1,122 @@
+//! The `!`-block workloads without the root package's build (a quick loop while working on the
+//! code generator or the chain schedule): objects20 (300 clusters, 3 random neighbours each),
+//! the generated sampler against the hand-written ceiling `benches/ceiling/objects20.rs`,
+//! interleaved in thread CPU time; and the robot's latency (15 clusters, typed evidence to
+//! marginals with 1,000 samples, wall clock). `cargo run --profile bench -p ceiling-c
+//! --example objects [ROUNDS]`.
+use mln_runtime::{GibbsConfig, Rng};
+use std::hint::black_box;
+use std::time::Instant;
+
+mln_runtime::mln!(mod objects = "../models/objects20.mln", query = [object]);
+
+#[path = "../../ceiling/objects20.rs"]
+mod ceiling_objects;
+
+#[path = "../../ceiling/scene.rs"]
+mod scene;
+
+const OBJECTS20: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/objects20.mln");
+
+/// This thread's CPU time in seconds (see `ratio.rs`).
+fn cpu() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec through a valid pointer.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 + 1e-9 * ts.tv_nsec as f64
+}
+
+/// Median and best of `n` wall-clock timings of `f`, in ms.
+fn wall(n: usize, mut f: impl FnMut()) -> (f64, f64) {
+    let mut t: Vec<f64> = (0..n)
+        .map(|_| {
+            let t0 = Instant::now();
+            f();
+            t0.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    (t[n / 2], t[0])
+}
+
+fn ratio(rounds: usize) {
+    let sc = scene::scene(300, 3, 9);
+    let text = std::fs::read_to_string(OBJECTS20).unwrap();
+    let mut generated = objects::Model::new().sampler(&sc.ev, 1);
+    let mut ceiling = ceiling_objects::Objects20::new(&text, &sc.shapes, &sc.next, 3);
+    assert_eq!(generated.unknown_atoms(), ceiling.unknown_atoms());
+    let atoms = ceiling.unknown_atoms();
+    let mut rng = Rng::new(3);
+    let sweeps = 50;
+    let (mut tg, mut tc) = (Vec::new(), Vec::new());
+    for _ in 0..rounds {
+        let t = cpu();
+        for _ in 0..sweeps {
+            generated.sweep();
+        }
+        tg.push(cpu() - t);
+        let t = cpu();
+        for _ in 0..sweeps {
+            ceiling.sweep(&mut rng);
+        }
+        tc.push(cpu() - t);
+    }
+    tg.sort_by(f64::total_cmp);
+    tc.sort_by(f64::total_cmp);
+    let rate = |t: f64| (sweeps * atoms) as f64 / t / 1e6;
+    println!(
+        "objects20_300: generated {:.1} / {:.1} M/s, ceiling {:.1} / {:.1} M/s (best / median); generated/ceiling {:.3} / {:.3}",
+        rate(tg[0]),
+        rate(tg[rounds / 2]),
+        rate(tc[0]),
+        rate(tc[rounds / 2]),
+        tc[0] / tg[0],
+        tc[rounds / 2] / tg[rounds / 2]
+    );
+    let worst = scene::worst_marginal_gap(&text, 40_000);
+    println!(
+        "  4-cluster scene, 40,000 sweeps each: largest difference of a marginal, generated vs ceiling {worst:.4}"
+    );
+}
+
+fn latency() {
+    let sc = scene::scene(15, 2, 21);
+    let (m, b) = wall(50, || {
+        black_box(objects::Model::new().sampler(black_box(&sc.ev), 1));
+    });
+    println!(
+        "robot_scene_15: prepare + 3 sweeps (Model::sampler) median {m:.3} ms, best {b:.3} ms"
+    );
+    for chains in [1, 2] {
+        let cfg = GibbsConfig {
+            samples: 1000,
+            chains,
+            ..Default::default()
+        };
+        let mut cpu_ms = Vec::new();
+        let (m, b) = wall(50, || {
+            let t = cpu();
+            black_box(objects::Model::new().gibbs(black_box(&sc.ev), &cfg));
+            cpu_ms.push((cpu() - t) * 1e3);
+        });
+        cpu_ms.sort_by(f64::total_cmp);
+        println!(
+            "robot_scene_15: evidence -> marginals, 1,000 samples, {chains} chain(s): median {m:.3} ms, best {b:.3} ms (wall, 50 calls); this thread's CPU median {:.3} ms",
+            cpu_ms[25]
+        );
+    }
+}
+
+fn main() {
+    let rounds: usize = std::env::args()
+        .nth(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(20);
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!("load {}", load.trim());
+    ratio(rounds);
+    latency();
+}
