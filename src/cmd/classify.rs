@@ -45,6 +45,8 @@ pub struct ItemReport<'a> {
     pub classified: &'a Classified,
     /// The shape predicates vision gave it.
     pub shapes: &'a [&'static str],
+    /// The size predicates vision gave it.
+    pub sizes: &'a [&'static str],
     /// `(relation, other item)` for every relation it is the subject of.
     pub relations: Vec<(&'static str, String)>,
     /// Its points and their centroid (metres, camera frame).
@@ -74,9 +76,18 @@ pub fn item_reports<'a>(
                     }
                 }
             }
+            // samePart is symmetric: listed from both sides.
+            for &(a, b) in &ev.same_part {
+                if a == k {
+                    relations.push(("samePart", item_name(b)));
+                } else if b == k {
+                    relations.push(("samePart", item_name(a)));
+                }
+            }
             ItemReport {
                 classified: c,
                 shapes: ev.shapes.get(k).map_or(&[], |s| s.as_slice()),
+                sizes: ev.sizes.get(k).map_or(&[], |s| s.as_slice()),
                 relations,
                 segment: segments.get(k).copied().unwrap_or((0, [f64::NAN; 3])),
             }
@@ -85,7 +96,7 @@ pub fn item_reports<'a>(
 }
 
 /// The report as text: one line per item (the most probable class, the next ones, the
-/// shapes and the relations the model saw).
+/// shapes, sizes and relations the model saw).
 pub fn text(
     which: Which,
     capture: &str,
@@ -106,11 +117,14 @@ pub fn text(
             .take(TOP - 1)
             .map(|(k, p)| format!("{k} {p:.2}"))
             .collect();
-        let shapes = if it.shapes.is_empty() {
-            "-".to_string()
-        } else {
-            it.shapes.join(" ")
+        let list = |preds: &[&str]| {
+            if preds.is_empty() {
+                "-".to_string()
+            } else {
+                preds.join(" ")
+            }
         };
+        let (shapes, sizes) = (list(it.shapes), list(it.sizes));
         let rels = if it.relations.is_empty() {
             "-".to_string()
         } else {
@@ -122,7 +136,7 @@ pub fn text(
         };
         let _ = writeln!(
             s,
-            "  {:7} {best:8} {p:.2}   then {:28} shapes: {shapes}; relations: {rels}",
+            "  {:7} {best:8} {p:.2}   then {:28} shapes: {shapes}; sizes: {sizes}; relations: {rels}",
             it.classified.item,
             others.join(", ")
         );
@@ -131,7 +145,7 @@ pub fn text(
 }
 
 /// The report as JSON (for machines): the capture, the model, and per item its classes (most
-/// probable first, all of them), shapes and relations.
+/// probable first, all of them), shapes, sizes and relations.
 pub fn json(
     which: Which,
     capture: &str,
@@ -154,6 +168,7 @@ pub fn json(
             .map(|(k, p)| format!("{{\"class\":\"{k}\",\"probability\":{p:.4}}}"))
             .collect();
         let shapes: Vec<String> = it.shapes.iter().map(|p| format!("\"{p}\"")).collect();
+        let sizes: Vec<String> = it.sizes.iter().map(|p| format!("\"{p}\"")).collect();
         let rels: Vec<String> = it
             .relations
             .iter()
@@ -162,7 +177,7 @@ pub fn json(
         let (points, c) = it.segment;
         let _ = write!(
             s,
-            "{}{{\"item\":\"{}\",\"points\":{points},\"centroid\":[{:.4},{:.4},{:.4}],\"class\":\"{best}\",\"probability\":{p:.4},\"classes\":[{}],\"shapes\":[{}],\"relations\":[{}]}}",
+            "{}{{\"item\":\"{}\",\"points\":{points},\"centroid\":[{:.4},{:.4},{:.4}],\"class\":\"{best}\",\"probability\":{p:.4},\"classes\":[{}],\"shapes\":[{}],\"sizes\":[{}],\"relations\":[{}]}}",
             if n == 0 { "" } else { "," },
             it.classified.item,
             c[0],
@@ -170,6 +185,7 @@ pub fn json(
             c[2],
             classes.join(","),
             shapes.join(","),
+            sizes.join(","),
             rels.join(",")
         );
     }
@@ -219,6 +235,8 @@ mod tests {
         let ev = Evidence {
             items: 3,
             shapes: vec![vec!["hasPlane"], vec![], vec!["hasCircle"]],
+            sizes: vec![vec!["isLarge"]],
+            same_part: vec![(1, 2)],
             left_of: vec![(0, 1)],
             above: vec![(2, 1)],
             scene: None,
@@ -231,8 +249,22 @@ mod tests {
             .collect();
         let r = item_reports(&ev, &cls, &[]);
         assert_eq!(r[0].relations, vec![("isLeftTo", "item2".to_string())]);
-        assert_eq!(r[1].relations, vec![("isRightTo", "item1".to_string())]);
-        assert_eq!(r[2].relations, vec![("isAbove", "item2".to_string())]);
+        assert_eq!(
+            r[1].relations,
+            vec![
+                ("isRightTo", "item1".to_string()),
+                ("samePart", "item3".to_string())
+            ]
+        );
+        assert_eq!(
+            r[2].relations,
+            vec![
+                ("isAbove", "item2".to_string()),
+                ("samePart", "item2".to_string())
+            ]
+        );
         assert!(r[1].shapes.is_empty());
+        // Items past the sizes listed have none.
+        assert_eq!((r[0].sizes, r[2].sizes), (&["isLarge"][..], &[][..]));
     }
 }

@@ -24,7 +24,12 @@ The evidence (`mlnc perceive --print-declarations` prints the declarations):
                                    not mean a stands on b
   hasCylinder, hasCircle, hasSphere, hasPlane (cyl, circ, sph, pln in the summary and the
   picture): a fit's inlier share passes its threshold (the shape options below); the summary
-  prints the rule with the values in force.";
+  prints the rule with the values in force.
+  isLong, isLarge, isTall          the segment's footprint on the table is --long-ratio times
+                                   longer than wide, --large-width wide, its top --tall-height
+                                   above the table (the summary prints the sizes)
+  samePart(a, b), samePart(b, a)   a and b touch: points within --touch-distance (pieces of
+                                   one object, or objects resting on each other)";
 
 /// Arguments of `mlnc perceive`.
 #[derive(clap::Args, Debug)]
@@ -80,6 +85,22 @@ pub struct PerceiveArgs {
     /// share) [default: 0.006].
     #[arg(long, value_name = "METRES", value_parser = distance, help_heading = SHAPES)]
     pub shape_threshold: Option<f64>,
+    /// isLong holds when a segment's footprint (its points projected onto the table) is this
+    /// many times longer than wide: cutlery, pens, spatulas [default: 3.0].
+    #[arg(long, value_name = "RATIO", value_parser = ratio, help_heading = SIZES)]
+    pub long_ratio: Option<f64>,
+    /// isLarge holds when the footprint is at least this wide across its narrow direction, in
+    /// metres: plates, books, pots [default: 0.10].
+    #[arg(long, value_name = "METRES", value_parser = size, help_heading = SIZES)]
+    pub large_width: Option<f64>,
+    /// isTall holds when the segment's top is at least this high above the table, in metres:
+    /// cups, pots, boxes [default: 0.06].
+    #[arg(long, value_name = "METRES", value_parser = size, help_heading = SIZES)]
+    pub tall_height: Option<f64>,
+    /// samePart(a, b) holds when a point of a lies within this distance of a point of b, in
+    /// metres [default: 0.015].
+    #[arg(long, value_name = "METRES", value_parser = touch, help_heading = SIZES)]
+    pub touch_distance: Option<f64>,
     /// Inlier distance of the support plane, in metres [default: 0.01].
     #[arg(long, value_name = "METRES", value_parser = distance, help_heading = SEGMENTS)]
     pub plane_threshold: Option<f64>,
@@ -135,6 +156,10 @@ impl PerceiveArgs {
             plane_share: None,
             shape_margin: None,
             shape_threshold: None,
+            long_ratio: None,
+            large_width: None,
+            tall_height: None,
+            touch_distance: None,
             plane_threshold: None,
             min_height: None,
             min_segment: None,
@@ -156,6 +181,40 @@ const SEGMENTS: &str = "Segmentation";
 
 /// The help heading of the shape-predicate options.
 const SHAPES: &str = "Shape predicates (the summary and the picture print the rule)";
+
+/// The help heading of the size options.
+const SIZES: &str = "Size predicates and samePart (the summary prints each segment's size)";
+
+/// A length-to-width ratio: above 1 (every footprint is at least as long as wide), at most 100.
+fn ratio(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v > 1.0 && v <= 100.0 => Ok(v),
+        _ => Err(format!(
+            "`{s}` is not a length-to-width ratio (above 1, at most 100)"
+        )),
+    }
+}
+
+/// An object's size in metres: above 0, at most 2.
+fn size(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= 2.0 => Ok(v),
+        _ => Err(format!(
+            "`{s}` is not a size (metres, above 0 and at most 2)"
+        )),
+    }
+}
+
+/// A touching distance in metres: above 0, at most 0.1 (segments farther apart are separate
+/// objects).
+fn touch(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= 0.1 => Ok(v),
+        _ => Err(format!(
+            "`{s}` is not a touching distance (metres, above 0 and at most 0.1)"
+        )),
+    }
+}
 
 /// A share: a number from 0 to 1.
 fn share(s: &str) -> Result<f64, String> {
@@ -201,6 +260,24 @@ fn shape_params(args: &PerceiveArgs) -> vision::shapes::ShapeParams {
         }
     }
     p
+}
+
+/// The size thresholds and the touching distance: the defaults, with each option given
+/// replacing its value.
+fn size_params(args: &PerceiveArgs) -> (vision::size::SizeParams, vision::parts::PartParams) {
+    let mut p = vision::size::SizeParams::default();
+    let mut t = vision::parts::PartParams::default();
+    for (arg, field) in [
+        (args.long_ratio, &mut p.long_ratio),
+        (args.large_width, &mut p.large_width),
+        (args.tall_height, &mut p.tall_height),
+        (args.touch_distance, &mut t.max_distance),
+    ] {
+        if let Some(v) = arg {
+            *field = v;
+        }
+    }
+    (p, t)
 }
 
 /// The `--method` values.
@@ -348,6 +425,7 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
         params.intrinsics = parse_intrinsics(s)?;
     }
     params.shapes = shape_params(args);
+    (params.size, params.parts) = size_params(args);
     if let Some(v) = args.plane_threshold {
         params.segment.plane.threshold = v;
     }
@@ -492,10 +570,12 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
     for (k, sg) in seg.segments.iter().enumerate() {
         let c = sg.centroid;
         let sh = &p.shapes[k];
+        let z = &p.sizes[k];
         let share = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.2}"));
+        let preds: Vec<&str> = sh.predicates.iter().chain(&z.predicates).copied().collect();
         let _ = writeln!(
             s,
-            "  {:7} {:6} points at ({:.2}, {:.2}, {:.2})  shares cyl {} circ {} sph {} pln {}  {}",
+            "  {:7} {:6} points at ({:.2}, {:.2}, {:.2})  shares cyl {} circ {} sph {} pln {}  size {:.1} x {:.1} x {:.1} cm  {}",
             item_name(k),
             sg.points.len(),
             c.x,
@@ -505,10 +585,13 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
             share(sh.circle.map(|x| x.1)),
             share(sh.sphere.map(|x| x.1)),
             share(sh.plane.map(|x| x.1)),
-            if sh.predicates.is_empty() {
+            z.length * 100.0,
+            z.width * 100.0,
+            z.height * 100.0,
+            if preds.is_empty() {
                 "-".to_string()
             } else {
-                sh.predicates.join(" ")
+                preds.join(" ")
             }
         );
     }
@@ -525,19 +608,38 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
             rules.join("; "),
             params.shapes.share_meaning()
         );
+        let sizes: Vec<String> = params
+            .size
+            .rules()
+            .iter()
+            .map(|(pred, cond)| format!("{pred} if {cond}"))
+            .collect();
+        let _ = writeln!(
+            s,
+            "size rules: {}; size = length x width of the footprint on the table x height above it",
+            sizes.join("; ")
+        );
     }
     match &p.relations {
         Ok(r) => {
             let _ = writeln!(
                 s,
                 "relations: {} isLeftTo (+ as many isRightTo), {} isAbove (farther back across \
-                 the table, higher in the image; not stacking)",
+                 the table, higher in the image; not stacking), {} samePart (touching within {:.0} \
+                 mm, written both ways)",
                 r.left_of.len(),
-                r.above.len()
+                r.above.len(),
+                p.same_part.len(),
+                params.parts.max_distance * 1e3
             );
         }
         Err(e) => {
-            let _ = writeln!(s, "relations: none ({e})");
+            let _ = writeln!(
+                s,
+                "relations: none ({e}); {} samePart (touching within {:.0} mm, written both ways)",
+                p.same_part.len(),
+                params.parts.max_distance * 1e3
+            );
         }
     }
     let t = &p.timings;

@@ -359,6 +359,64 @@ fn shape_thresholds_are_options_whose_defaults_change_nothing() {
 }
 
 #[test]
+fn size_thresholds_are_options_and_the_mug_is_tall() {
+    let cap = data("table_scene_mug_stereo_textured.pcd");
+    let cap = cap.to_str().unwrap();
+    let plain = perceive_str(&[cap]);
+    assert!(plain.ok(), "{plain}");
+    let explicit = perceive_str(&[
+        cap,
+        "--long-ratio",
+        "3",
+        "--large-width",
+        "0.1",
+        "--tall-height",
+        "0.06",
+        "--touch-distance",
+        "0.015",
+    ]);
+    assert_eq!(
+        plain.stdout, explicit.stdout,
+        "the defaults are the options' values"
+    );
+    assert!(
+        plain.stderr.contains(
+            "size rules: isLong if length >= 3.0 x width; isLarge if width >= 10 cm; isTall if \
+             height >= 6 cm"
+        ),
+        "{plain}"
+    );
+    // The mug (item1, about 10 cm high) is tall; no segment is 50 cm high.
+    assert!(plain.stdout.contains("isTall(item1)"), "{plain}");
+    let high = perceive_str(&[cap, "--tall-height", "0.5"]);
+    assert!(high.ok(), "{high}");
+    assert!(!high.stdout.contains("isTall("), "{high}");
+    // Only the isTall atoms differ.
+    let others = |db: &str| -> Vec<String> {
+        db.lines()
+            .filter(|l| !l.starts_with("isTall(") && !l.starts_with("//"))
+            .map(str::to_string)
+            .collect()
+    };
+    assert_eq!(others(&high.stdout), others(&plain.stdout));
+    // Every segment is at least as long as wide: a ratio of just over 1 makes most long.
+    let loose = perceive_str(&[cap, "--long-ratio", "1.0001"]);
+    assert!(loose.stdout.matches("isLong(").count() >= plain.stdout.matches("isLong(").count());
+    for (flag, value, says) in [
+        ("--long-ratio", "1", "is not a length-to-width ratio"),
+        ("--long-ratio", "nan", "is not a length-to-width ratio"),
+        ("--large-width", "0", "is not a size"),
+        ("--tall-height", "-0.1", "is not a size"),
+        ("--tall-height", "inf", "is not a size"),
+        ("--touch-distance", "0.5", "is not a touching distance"),
+    ] {
+        let r = perceive_str(&[cap, flag, value]);
+        assert_eq!(r.code, Some(2), "{flag} {value}: {r}");
+        assert!(r.stderr.contains(says), "{flag} {value}: {r}");
+    }
+}
+
+#[test]
 fn bad_shape_thresholds_are_refused() {
     let cap = data("table_scene_mug_stereo_textured.pcd");
     let cap = cap.to_str().unwrap();
@@ -387,6 +445,9 @@ fn help_says_what_is_above_means() {
         "--print-declarations",
         "--shape-threshold",
         "--cylinder-share",
+        "--long-ratio",
+        "--touch-distance",
+        "samePart(a, b)",
     ] {
         assert!(r.stdout.contains(text), "{text}: {r}");
     }

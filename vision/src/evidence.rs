@@ -19,6 +19,15 @@ hasCylinder(item)
 hasCircle(item)
 hasSphere(item)
 hasPlane(item)
+// Size predicates, in the support plane's frame: the footprint is at least 3 times longer
+// than wide (isLong), at least 10 cm wide (isLarge), the top at least 6 cm above the table
+// (isTall); the thresholds are perceive's size options.
+isLong(item)
+isLarge(item)
+isTall(item)
+// a and b touch (points within 1.5 cm): pieces of one object, or objects resting on each
+// other; written both ways.
+samePart(item, item)
 // a lies left of b in the image (isRightTo(b, a) is written with each).
 isLeftTo(item, item)
 isRightTo(item, item)
@@ -33,6 +42,10 @@ pub struct Evidence {
     pub items: usize,
     /// Shape predicates per item (0-based).
     pub shapes: Vec<Vec<&'static str>>,
+    /// Size predicates per item (0-based); may be shorter than `items` (none hold).
+    pub sizes: Vec<Vec<&'static str>>,
+    /// `samePart(a, b)` pairs, `a < b` (0-based); both orders are written.
+    pub same_part: Vec<(usize, usize)>,
     /// `isLeftTo(a, b)` pairs (0-based).
     pub left_of: Vec<(usize, usize)>,
     /// `isAbove(a, b)` pairs (0-based).
@@ -63,6 +76,11 @@ impl Evidence {
                 let _ = writeln!(s, "{p}({})", item_name(k));
             }
         }
+        for (k, preds) in self.sizes.iter().enumerate() {
+            for p in preds {
+                let _ = writeln!(s, "{p}({})", item_name(k));
+            }
+        }
         for &(a, b) in &self.left_of {
             let _ = writeln!(s, "isLeftTo({}, {})", item_name(a), item_name(b));
         }
@@ -71,6 +89,10 @@ impl Evidence {
         }
         for &(a, b) in &self.above {
             let _ = writeln!(s, "isAbove({}, {})", item_name(a), item_name(b));
+        }
+        for &(a, b) in &self.same_part {
+            let _ = writeln!(s, "samePart({}, {})", item_name(a), item_name(b));
+            let _ = writeln!(s, "samePart({}, {})", item_name(b), item_name(a));
         }
         s
     }
@@ -96,6 +118,8 @@ mod tests {
         let e = Evidence {
             items: 2,
             shapes: vec![vec!["hasCylinder"], vec![]],
+            sizes: vec![vec![], vec!["isLong", "isTall"]],
+            same_part: vec![(0, 1)],
             left_of: vec![(0, 1)],
             above: vec![(1, 0)],
             scene: Some("table".into()),
@@ -107,9 +131,13 @@ mod tests {
             [
                 "scene(table)",
                 "hasCylinder(item1)",
+                "isLong(item2)",
+                "isTall(item2)",
                 "isLeftTo(item1, item2)",
                 "isRightTo(item2, item1)",
-                "isAbove(item2, item1)"
+                "isAbove(item2, item1)",
+                "samePart(item1, item2)",
+                "samePart(item2, item1)"
             ]
         );
         assert!(is_constant("table") && !is_constant("a b") && !is_constant(""));

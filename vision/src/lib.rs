@@ -1,5 +1,5 @@
-//! Point-cloud I/O, RANSAC shape fitting, segmentation and spatial-relation extraction: turns a
-//! sensor capture into MLN evidence.
+//! Point-cloud I/O, RANSAC shape fitting, segmentation, size measures and spatial-relation
+//! extraction: turns a sensor capture into MLN evidence.
 //!
 //! Architecture invariant: vision depends on no MLN crate; it writes evidence as text.
 
@@ -16,6 +16,7 @@ pub mod geom;
 pub mod grid;
 pub mod lzf;
 pub mod normals;
+pub mod parts;
 pub mod pcd;
 pub mod pipeline;
 pub mod ransac;
@@ -23,6 +24,7 @@ pub mod relations;
 pub mod render;
 pub mod segment;
 pub mod shapes;
+pub mod size;
 
 pub use cloud::PointCloud;
 pub use pcd::{PcdError, PcdFormat, read_pcd, write_pcd};

@@ -1,14 +1,16 @@
-//! The whole perception pipeline: cloud -> support plane -> segments -> shapes -> relations
-//! -> evidence, picture and labelled cloud.
+//! The whole perception pipeline: cloud -> support plane -> segments -> shapes, sizes ->
+//! relations, touching segments -> evidence, picture and labelled cloud.
 
 use crate::cloud::{PointCloud, is_finite};
 use crate::depth::Intrinsics;
 use crate::evidence::{Evidence, item_name};
 use crate::grid::{EMPTY, Grid};
+use crate::parts::{PartParams, touching};
 use crate::relations::{RelationParams, Relations, relations};
 use crate::render::{Arrow, Canvas, Overlay, SegmentMark, draw_scene};
 use crate::segment::{SegmentError, SegmentParams, Segmentation, segment};
 use crate::shapes::{ShapeParams, Shapes, fit_shapes};
+use crate::size::{Size, SizeParams, measure};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -23,6 +25,10 @@ pub struct PerceiveParams {
     pub shapes: ShapeParams,
     /// Spatial relations.
     pub relations: RelationParams,
+    /// Size predicates.
+    pub size: SizeParams,
+    /// Touching segments (`samePart`).
+    pub parts: PartParams,
 }
 
 /// Seconds per stage.
@@ -34,9 +40,9 @@ pub struct Timings {
     pub plane: f64,
     /// Object segmentation (normals, growing, merging, labels).
     pub segments: f64,
-    /// Shape fits.
+    /// Shape fits and size measures.
     pub shapes: f64,
-    /// Sequence listing and relations.
+    /// Sequence listing, relations and touching segments.
     pub relations: f64,
 }
 
@@ -54,12 +60,18 @@ pub struct Perception {
     pub segmentation: Segmentation,
     /// Shapes per segment (item order).
     pub shapes: Vec<Shapes>,
+    /// Sizes per segment (item order).
+    pub sizes: Vec<Size>,
+    /// Touching segments `(a, b)`, `a < b` (0-based, item order): `samePart`.
+    pub same_part: Vec<(usize, usize)>,
     /// Relations between segments; `None` with a reason when there is no image grid.
     pub relations: Result<Relations, String>,
     /// Stage timings.
     pub timings: Timings,
     /// The thresholds the shape predicates were decided with (the picture's key shows them).
     pub shape_params: ShapeParams,
+    /// The thresholds the size predicates were decided with.
+    pub size_params: SizeParams,
 }
 
 /// Runs the pipeline on a cloud.
@@ -83,6 +95,14 @@ pub fn perceive(cloud: &PointCloud, params: &PerceiveParams) -> Result<Perceptio
             )
         })
         .collect();
+    let sizes: Vec<Size> = seg
+        .segments
+        .iter()
+        .map(|s| {
+            let (u, v) = (&seg.plane.u, &seg.plane.v);
+            measure(&cloud.points, &s.points, &support, u, v, &params.size)
+        })
+        .collect();
     let t2 = Instant::now();
     let rel = match (&seg.grid, &seg.label_image) {
         (Some(g), Some(img)) => {
@@ -92,6 +112,8 @@ pub fn perceive(cloud: &PointCloud, params: &PerceiveParams) -> Result<Perceptio
         }
         _ => Err("the cloud has no image grid (unorganised and not in a camera frame)".into()),
     };
+    let parts: Vec<&[u32]> = seg.segments.iter().map(|s| s.points.as_slice()).collect();
+    let same_part = touching(&cloud.points, &parts, &params.parts);
     let t3 = Instant::now();
     let timings = Timings {
         grid: tg,
@@ -103,9 +125,12 @@ pub fn perceive(cloud: &PointCloud, params: &PerceiveParams) -> Result<Perceptio
     Ok(Perception {
         segmentation: seg,
         shapes,
+        sizes,
+        same_part,
         relations: rel,
         timings,
         shape_params: params.shapes.clone(),
+        size_params: params.size.clone(),
     })
 }
 
@@ -116,6 +141,8 @@ impl Perception {
         Evidence {
             items: self.shapes.len(),
             shapes: self.shapes.iter().map(|s| s.predicates.clone()).collect(),
+            sizes: self.sizes.iter().map(|s| s.predicates.clone()).collect(),
+            same_part: self.same_part.clone(),
             left_of: rel.map_or(Vec::new(), |r| {
                 r.left_of.iter().map(|x| (x.0, x.1)).collect()
             }),

@@ -1,0 +1,325 @@
+//! Size predicates per segment: `isLong`, `isLarge`, `isTall`, from the segment's points in the
+//! support plane's frame.
+//!
+//! The points are projected onto the support plane (its in-plane axes `u`, `v`); the
+//! footprint's principal axis (2D PCA of the projected points) is its length direction, the
+//! perpendicular its width direction. Extents are trimmed ranges (from the `trim` to the
+//! `1 - trim` quantile along each axis) so that a few stray points at a depth edge do not make
+//! a segment longer; the height is the `1 - trim` quantile of the points' distances above the
+//! plane. Each predicate is one threshold on these measures, named after what it separates
+//! among objects on a table (sizes in metres):
+//!
+//! - `isLong`: length at least `long_ratio` times the width (cutlery, pens and spatulas are
+//!   four to ten times longer than wide; plates and bowls are round, a book at most twice as
+//!   long as wide);
+//! - `isLarge`: at least `large_width` across in the width direction (plates, books, pots,
+//!   pans and most bowls are more than a hand wide; cups, cutlery and pens are not);
+//! - `isTall`: its top at least `tall_height` above the plane (cups, pots, glasses and
+//!   standing boxes; plates, cutlery, pens and books lying flat stay lower).
+//!
+//! What the camera does not see is not measured: a segment is the visible part of an object,
+//! so a pot split into two segments has two smaller footprints.
+
+use crate::geom::{V3, v3};
+use crate::ransac::Plane;
+
+/// Thresholds of the size predicates (metres, except the ratio).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SizeParams {
+    /// `isLong` holds when length >= `long_ratio` x width.
+    pub long_ratio: f64,
+    /// `isLarge` holds when the width (the footprint's narrow extent) is at least this.
+    pub large_width: f64,
+    /// `isTall` holds when the segment's top is at least this high above the support plane.
+    pub tall_height: f64,
+    /// The share of points trimmed at each end of every extent and at the top (robustness to
+    /// stray points).
+    pub trim: f64,
+}
+
+impl Default for SizeParams {
+    fn default() -> Self {
+        SizeParams {
+            // Between a book (at most 2:1) and a spatula (4:1) or a knife (8:1).
+            long_ratio: 3.0,
+            // A hand's width: wider than a cup (7-9 cm) or a spatula's blade, narrower than a
+            // plate, a book or a pot.
+            large_width: 0.10,
+            // Above a lying book (up to 4.5 cm) or a plate's rim, below a cup (8 cm and more).
+            tall_height: 0.06,
+            trim: 0.02,
+        }
+    }
+}
+
+impl SizeParams {
+    /// When each predicate holds, one `(predicate, condition)` per predicate in the order of
+    /// [`Size::predicates`], e.g. `("isLong", "length >= 3.0 x width")`.
+    pub fn rules(&self) -> [(&'static str, String); 3] {
+        [
+            (
+                "isLong",
+                format!("length >= {:.1} x width", self.long_ratio),
+            ),
+            (
+                "isLarge",
+                format!("width >= {:.0} cm", self.large_width * 100.0),
+            ),
+            (
+                "isTall",
+                format!("height >= {:.0} cm", self.tall_height * 100.0),
+            ),
+        ]
+    }
+}
+
+/// The measured size of one segment and the predicates that hold.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Size {
+    /// Extent along the footprint's principal axis (metres).
+    pub length: f64,
+    /// Extent across it, in the support plane (metres).
+    pub width: f64,
+    /// Height of the segment's top above the support plane (metres).
+    pub height: f64,
+    /// The predicates that hold, in the order isLong, isLarge, isTall.
+    pub predicates: Vec<&'static str>,
+}
+
+/// Measures the segment `segment` (indices into `points`) in the frame of the support plane
+/// (`plane`, with in-plane axes `u` and `v`). Fewer than three finite points measure zero and
+/// no predicate holds.
+pub fn measure(
+    points: &[[f32; 3]],
+    segment: &[u32],
+    plane: &Plane,
+    u: &V3,
+    v: &V3,
+    params: &SizeParams,
+) -> Size {
+    let pts: Vec<V3> = segment
+        .iter()
+        .filter_map(|&i| points.get(i as usize))
+        .map(v3)
+        .filter(|p| p.iter().all(|x| x.is_finite()))
+        .collect();
+    if pts.len() < 3 {
+        return Size::default();
+    }
+    let flat: Vec<[f64; 2]> = pts.iter().map(|p| [p.dot(u), p.dot(v)]).collect();
+    let trim = params.trim.clamp(0.0, 0.49);
+    let (a, b) = principal_axes(&core(&flat, trim));
+    let along: Vec<f64> = flat.iter().map(|q| q[0] * a[0] + q[1] * a[1]).collect();
+    let across: Vec<f64> = flat.iter().map(|q| q[0] * b[0] + q[1] * b[1]).collect();
+    let heights: Vec<f64> = pts.iter().map(|p| plane.signed_distance(p)).collect();
+    let length = trimmed_range(along, trim);
+    let width = trimmed_range(across, trim);
+    let height = quantile(heights, 1.0 - trim).max(0.0);
+    let mut predicates = Vec::new();
+    if length >= params.long_ratio * width && length > 0.0 {
+        predicates.push("isLong");
+    }
+    if width >= params.large_width {
+        predicates.push("isLarge");
+    }
+    if height >= params.tall_height {
+        predicates.push("isTall");
+    }
+    Size {
+        length,
+        width,
+        height,
+        predicates,
+    }
+}
+
+/// The points nearest the median: all but the `trim` share farthest from it (the axes of a
+/// covariance follow a few far strays).
+fn core(q: &[[f64; 2]], trim: f64) -> Vec<[f64; 2]> {
+    let median = [0, 1].map(|k| quantile(q.iter().map(|p| p[k]).collect(), 0.5));
+    let dist = |p: &[f64; 2]| (p[0] - median[0]).hypot(p[1] - median[1]);
+    let limit = quantile(q.iter().map(dist).collect(), 1.0 - trim);
+    q.iter().filter(|p| dist(p) <= limit).copied().collect()
+}
+
+/// The unit principal axis of 2D points and its perpendicular (the larger eigenvector of their
+/// covariance first); for a round footprint any direction.
+fn principal_axes(q: &[[f64; 2]]) -> ([f64; 2], [f64; 2]) {
+    let n = q.len() as f64;
+    let (mx, my) = q
+        .iter()
+        .fold((0.0, 0.0), |(x, y), p| (x + p[0] / n, y + p[1] / n));
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for p in q {
+        let (dx, dy) = (p[0] - mx, p[1] - my);
+        sxx += dx * dx;
+        sxy += dx * dy;
+        syy += dy * dy;
+    }
+    // The angle of the major axis of a 2x2 symmetric matrix, in closed form.
+    let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    let a = [theta.cos(), theta.sin()];
+    (a, [-a[1], a[0]])
+}
+
+/// The `p` quantile of `xs` (nearest rank; `xs` not empty).
+fn quantile(mut xs: Vec<f64>, p: f64) -> f64 {
+    let k = ((xs.len() - 1) as f64 * p.clamp(0.0, 1.0)).round() as usize;
+    let (_, x, _) = xs.select_nth_unstable_by(k, f64::total_cmp);
+    *x
+}
+
+/// The range from the `trim` to the `1 - trim` quantile of `xs` (not empty).
+fn trimmed_range(xs: Vec<f64>, trim: f64) -> f64 {
+    let lo = quantile(xs.clone(), trim);
+    let hi = quantile(xs, 1.0 - trim);
+    (hi - lo).max(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_pcg::Pcg64Mcg;
+
+    /// A table plane z = 0.7 (normal up) with its axes, and points sampled on a body.
+    fn table() -> (Plane, V3, V3) {
+        let plane = Plane {
+            normal: V3::z(),
+            d: -0.7,
+        };
+        (plane, V3::x(), V3::y())
+    }
+
+    fn measure_all(pts: &[[f32; 3]], params: &SizeParams) -> Size {
+        let (plane, u, v) = table();
+        let idx: Vec<u32> = (0..pts.len() as u32).collect();
+        measure(pts, &idx, &plane, &u, &v, params)
+    }
+
+    /// Points filling a box of `l x w x h` on the table, rotated by `yaw` about the vertical.
+    fn boxed(l: f64, w: f64, h: f64, yaw: f64, n: usize, rng: &mut Pcg64Mcg) -> Vec<[f32; 3]> {
+        let (c, s) = (yaw.cos(), yaw.sin());
+        (0..n)
+            .map(|_| {
+                let x = (rng.random::<f64>() - 0.5) * l;
+                let y = (rng.random::<f64>() - 0.5) * w;
+                let z = rng.random::<f64>() * h;
+                [
+                    (0.3 + c * x - s * y) as f32,
+                    (-0.1 + s * x + c * y) as f32,
+                    (0.7 + z) as f32,
+                ]
+            })
+            .collect()
+    }
+
+    /// Points on the top of a disc of radius `r` at height `h` (a plate seen from above).
+    fn disc(r: f64, h: f64, n: usize, rng: &mut Pcg64Mcg) -> Vec<[f32; 3]> {
+        (0..n)
+            .map(|_| {
+                let rr = r * rng.random::<f64>().sqrt();
+                let t = rng.random::<f64>() * std::f64::consts::TAU;
+                [
+                    (rr * t.cos()) as f32,
+                    (rr * t.sin()) as f32,
+                    (0.7 + h * rng.random::<f64>()) as f32,
+                ]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn known_shapes_have_their_sizes_and_predicates() {
+        let p = SizeParams::default();
+        let mut rng = Pcg64Mcg::seed_from_u64(7);
+        // A knife: 20 x 2 x 1.5 cm at any yaw is long, not large, not tall.
+        for yaw in [0.0, 0.4, 1.3, 2.9] {
+            let s = measure_all(&boxed(0.20, 0.02, 0.015, yaw, 2000, &mut rng), &p);
+            assert!((s.length - 0.20).abs() < 0.012, "{yaw}: {s:?}");
+            assert!((s.width - 0.02).abs() < 0.003, "{yaw}: {s:?}");
+            assert_eq!(s.predicates, ["isLong"], "{yaw}");
+        }
+        // A plate: a disc of radius 13 cm, 2.5 cm high: large only.
+        let s = measure_all(&disc(0.13, 0.025, 4000, &mut rng), &p);
+        assert!(
+            s.length > 0.22 && s.length < 0.27 && s.width > 0.22,
+            "{s:?}"
+        );
+        assert_eq!(s.predicates, ["isLarge"]);
+        // A book: 21 x 28 x 3 cm: large, not long (4:3).
+        let s = measure_all(&boxed(0.28, 0.21, 0.03, 0.7, 4000, &mut rng), &p);
+        assert_eq!(s.predicates, ["isLarge"], "{s:?}");
+        // A cup: 8 cm across, 9.5 cm high: tall only.
+        let s = measure_all(&boxed(0.08, 0.08, 0.095, 0.2, 3000, &mut rng), &p);
+        assert!((s.height - 0.095).abs() < 0.005, "{s:?}");
+        assert_eq!(s.predicates, ["isTall"]);
+        // A pot: 22 cm across, 13 cm high: large and tall.
+        let s = measure_all(&disc(0.11, 0.13, 4000, &mut rng), &p);
+        assert_eq!(s.predicates, ["isLarge", "isTall"], "{s:?}");
+        // A spatula 30 x 7 cm, flat: long; a standing box 20 x 7 x 25 cm: tall, not long.
+        let s = measure_all(&boxed(0.30, 0.07, 0.02, 0.0, 2000, &mut rng), &p);
+        assert_eq!(s.predicates, ["isLong"], "{s:?}");
+        let s = measure_all(&boxed(0.20, 0.07, 0.25, 0.0, 2000, &mut rng), &p);
+        assert_eq!(s.predicates, ["isTall"], "{s:?}");
+    }
+
+    #[test]
+    fn thresholds_move_the_predicates_and_stray_points_do_not() {
+        let mut rng = Pcg64Mcg::seed_from_u64(3);
+        let mut pts = boxed(0.12, 0.05, 0.05, 0.0, 2000, &mut rng);
+        let p = SizeParams::default();
+        // 12 x 5 cm is 2.4:1, not long at 3, long at 2.
+        assert!(measure_all(&pts, &p).predicates.is_empty());
+        let loose = SizeParams {
+            long_ratio: 2.0,
+            large_width: 0.04,
+            tall_height: 0.04,
+            ..p.clone()
+        };
+        assert_eq!(
+            measure_all(&pts, &loose).predicates,
+            ["isLong", "isLarge", "isTall"]
+        );
+        // Ten flyers half a metre away and above (1 in 200) move nothing past the trim.
+        let before = measure_all(&pts, &p);
+        pts.extend((0..10).map(|k| [0.8 + 0.01 * k as f32, 0.5, 1.2]));
+        let after = measure_all(&pts, &p);
+        assert!(
+            (after.length - before.length).abs() < 0.01,
+            "{before:?} {after:?}"
+        );
+        assert!(
+            (after.height - before.height).abs() < 0.01,
+            "{before:?} {after:?}"
+        );
+        assert_eq!(after.predicates, before.predicates);
+    }
+
+    #[test]
+    fn degenerate_segments_measure_without_panicking() {
+        let p = SizeParams::default();
+        let (plane, u, v) = table();
+        let one = [[0.0f32, 0.0, 0.8]];
+        for (pts, idx) in [
+            (&one[..], &[][..]),
+            (&one[..], &[0][..]),
+            // Out-of-range indices and non-finite points are skipped.
+            (&one[..], &[0, 5, 9][..]),
+            (&[[f32::NAN, 0.0, 0.8]; 5][..], &[0, 1, 2, 3, 4][..]),
+        ] {
+            assert_eq!(measure(pts, idx, &plane, &u, &v, &p), Size::default());
+        }
+        // All points at one spot: zero extents; one above the plane: tall, not long.
+        let same = [[0.1f32, 0.1, 0.8]; 50];
+        let idx: Vec<u32> = (0..50).collect();
+        let s = measure(&same, &idx, &plane, &u, &v, &p);
+        assert_eq!((s.length, s.width), (0.0, 0.0));
+        assert_eq!(s.predicates, ["isTall"]);
+        // Points on a line: zero width, long.
+        let line: Vec<[f32; 3]> = (0..50).map(|k| [0.002 * k as f32, 0.0, 0.71]).collect();
+        let s = measure(&line, &idx, &plane, &u, &v, &p);
+        assert!(s.width < 1e-6 && s.length > 0.09, "{s:?}");
+        assert_eq!(s.predicates, ["isLong"]);
+    }
+}
