@@ -1,5 +1,6 @@
 //! Records the scene corpus: `cargo run --release -p models --example record -- --out
-//! models/data --seed 1 [--scenes 60] [--clouds 1] [--by-predicate] [--png]`.
+//! models/data --seed 1 [--scenes 60] [--clouds 1] [--by-predicate] [--png]` (and, for
+//! experiments, `--min-height`, `--plane-threshold`, `--min-segment`, `--touch-distance`).
 //!
 //! Writes `decls.mln`, `scenes/<context>_<nnn>.db` (`--scenes` per context), `index.tsv` (one
 //! line per scene), `summary.md` (what vision made of the scenes) and, for the first
@@ -64,6 +65,12 @@ fn parse_args() -> Result<Args, String> {
             "--min-segment" => {
                 a.params.segment.min_segment =
                     number(value("--min-segment")?, "--min-segment")? as usize;
+            }
+            "--touch-distance" => {
+                let v = value("--touch-distance")?;
+                a.params.parts.max_distance = v
+                    .parse()
+                    .map_err(|_| format!("--touch-distance takes metres, not `{v}`"))?;
             }
             _ => return Err(format!("unknown argument `{flag}`")),
         }
@@ -222,8 +229,71 @@ fn summary(all: &[Recording]) -> String {
             pct(f[4])
         );
     }
+    sizes_summary(all, &mut s);
     relations_summary(all, &mut s);
     s
+}
+
+/// Per class the median measured size and how often each size predicate fires, and how often
+/// `samePart` joins two segments of one object.
+fn sizes_summary(all: &[Recording], s: &mut String) {
+    let preds = ["isLong", "isLarge", "isTall"];
+    let mut by: BTreeMap<Kind, Vec<&vision::size::Size>> = BTreeMap::new();
+    let (mut same, mut other, mut pairs) = (0usize, 0usize, 0usize);
+    for r in all {
+        let Ok(p) = &r.perception else { continue };
+        for o in 0..r.scene.objects.len() {
+            let n = r.segments.iter().filter(|t| t.object == Some(o)).count();
+            pairs += n * n.saturating_sub(1) / 2;
+        }
+        for (t, z) in r.segments.iter().zip(&p.sizes) {
+            by.entry(t.kind).or_default().push(z);
+        }
+        for &(a, b) in &p.same_part {
+            let (ta, tb) = (&r.segments[a], &r.segments[b]);
+            if ta.object.is_some() && ta.object == tb.object {
+                same += 1;
+            } else {
+                other += 1;
+            }
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\nPer class: the median length, width and height (cm) of its segments in the support plane's frame, and the share of them on which each size predicate fires.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| class | segments | length | width | height | {} |\n|---|---|---|---|---|---|---|---|",
+        preds.join(" | ")
+    );
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).map_or(f64::NAN, |x| 100.0 * x)
+    };
+    for (k, zs) in &by {
+        let m = zs.len();
+        let pct = |name: &str| {
+            let n = zs.iter().filter(|z| z.predicates.contains(&name)).count();
+            format!("{:.0}%", 100.0 * n as f64 / m as f64)
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {m} | {:.1} | {:.1} | {:.1} | {} | {} | {} |",
+            k.name(),
+            median(zs.iter().map(|z| z.length).collect()),
+            median(zs.iter().map(|z| z.width).collect()),
+            median(zs.iter().map(|z| z.height).collect()),
+            pct(preds[0]),
+            pct(preds[1]),
+            pct(preds[2])
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nsamePart (touching segments): {} pairs, {same} of them two segments of one object (of {pairs} such pairs), {other} of different objects.",
+        same + other
+    );
 }
 
 /// How often the relations the conventions imply come out of vision.
