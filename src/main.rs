@@ -29,9 +29,9 @@ enum Command {
     Learnstruct(Box<cmd::learnstruct::LearnstructArgs>),
     /// Cross-validate a classifier MLN over scenes, against a Naive Bayes baseline.
     Eval(Box<cmd::eval::EvalArgs>),
-    /// Segment an RGB-D capture and write shape and spatial-relation evidence.
+    /// Segment an RGB-D capture and write shape, size and spatial-relation evidence.
     #[command(after_help = cmd::perceive::AFTER_HELP)]
-    Perceive(cmd::perceive::PerceiveArgs),
+    Perceive(Box<cmd::perceive::PerceiveArgs>),
     /// Infer query probabilities or the MAP state (Alchemy's `infer` flags are accepted).
     Infer(Box<cmd::infer::InferArgs>),
     /// Print this message or the help of the given subcommand.

@@ -1,5 +1,5 @@
 //! `mlnc perceive capture.pcd [--scene table] [-o scene.db] [--png scene.png] [--labels seg.pcd]`:
-//! segment an RGB-D capture and write the shape and spatial-relation evidence.
+//! segment an RGB-D capture and write the shape, size and spatial-relation evidence.
 //!
 //! Also reads a 16-bit depth PNG (millimetres) with `--rgb colour.png` and `--intrinsics`.
 
