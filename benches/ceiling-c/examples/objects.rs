@@ -90,6 +90,21 @@ fn latency() {
     println!(
         "robot_scene_15: prepare + 3 sweeps (Model::sampler) median {m:.3} ms, best {b:.3} ms"
     );
+    // Of one chain's run: its 1,100 sweeps, and its 1,000 tallies.
+    let mut s = objects::Model::new().sampler(&sc.ev, 1);
+    let mut counts = vec![0u64; s.unknown_atoms()];
+    let (m, b) = wall(50, || {
+        for _ in 0..1100 {
+            s.sweep();
+        }
+    });
+    println!("robot_scene_15: 1,100 sweeps median {m:.3} ms, best {b:.3} ms");
+    let (m, b) = wall(50, || {
+        for _ in 0..1000 {
+            s.tally(&mut counts);
+        }
+    });
+    println!("robot_scene_15: 1,000 tallies median {m:.3} ms, best {b:.3} ms");
     for chains in [1, 2] {
         let cfg = GibbsConfig {
             samples: 1000,
@@ -111,6 +126,26 @@ fn latency() {
 }
 
 fn main() {
+    if std::env::args().nth(1).as_deref() == Some("prepare") {
+        // A loop for profiles: the robot scene's evidence prepared (and 3 sweeps) 5,000 times.
+        let sc = scene::scene(15, 2, 21);
+        for _ in 0..5000 {
+            black_box(objects::Model::new().sampler(black_box(&sc.ev), 1));
+        }
+        return;
+    }
+    if std::env::args().nth(1).as_deref() == Some("sweep") {
+        // Another: 200,000 sweeps of the robot scene.
+        let sc = scene::scene(15, 2, 21);
+        let mut s = objects::Model::new().sampler(&sc.ev, 1);
+        for _ in 0..200_000 {
+            s.sweep();
+        }
+        let mut counts = vec![0; s.unknown_atoms()];
+        s.tally(&mut counts);
+        println!("{}", counts.iter().sum::<u64>());
+        return;
+    }
     let rounds: usize = std::env::args()
         .nth(1)
         .and_then(|a| a.parse().ok())

@@ -73,6 +73,8 @@ pub(super) struct PredIdents {
     pub(super) pairs: Ident,
     /// `pt_p` (block): the pool of pair tables.
     pub(super) pt: Ident,
+    /// `xp_p` (block): the product form of the block updates (`__rt::BlockProducts`).
+    pub(super) xp: Ident,
     /// `sing_p` (single): the records of the atoms outside hard clusters.
     pub(super) sing: Ident,
     /// `th_p` (single): the threshold tables.
@@ -181,6 +183,7 @@ impl PredIdents {
             pr: f("pr_"),
             pairs: f("pairs_"),
             pt: f("pt_"),
+            xp: f("xp_"),
             sing: f("sing_"),
             th: f("th_"),
             fast0: f("fast0_"),

@@ -230,13 +230,14 @@ impl Gen<'_> {
             let pr = &self.ids.preds[pi].pr;
             let pairs = &self.ids.preds[pi].pairs;
             let pt = &self.ids.preds[pi].pt;
+            let xp = &self.ids.preds[pi].xp;
             fields.extend(quote! {
                 #agen: Vec<u8>, #bgen: Vec<u8>, #pr: [Vec<u32>; #nb],
-                #pairs: [Vec<[u32; 3]>; #nb], #pt: Vec<f64>,
+                #pairs: [Vec<[u32; 3]>; #nb], #pt: Vec<f64>, #xp: __rt::BlockProducts,
             });
             prep_fill.extend(quote! {
                 #agen: Vec::new(), #bgen: Vec::new(), #pr: Default::default(),
-                #pairs: Default::default(), #pt: Vec::new(),
+                #pairs: Default::default(), #pt: Vec::new(), #xp: Default::default(),
             });
         }
         if p.block.is_none() {

@@ -20,14 +20,28 @@ impl Gen<'_> {
             let unk = &self.ids.preds[pi].unk;
             let off = &self.ids.preds[pi].off;
             let s = &self.ids.preds[pi].s;
-            tally.extend(quote! {
-                {
-                    let c = &mut counts[g.#off..g.#off + g.#unk.len()];
-                    for (c, &a) in c.iter_mut().zip(&g.#unk) {
-                        *c += st.#s[a as usize] as u64;
+            if p.block.is_some() {
+                // One true atom per block, which the block's state names: one addition per
+                // block instead of one per atom.
+                let bt = &self.ids.preds[pi].bt;
+                tally.extend(quote! {
+                    {
+                        let c = &mut counts[g.#off..g.#off + g.#unk.len()];
+                        for &on in &st.#bt {
+                            c[on as usize] += 1;
+                        }
                     }
-                }
-            });
+                });
+            } else {
+                tally.extend(quote! {
+                    {
+                        let c = &mut counts[g.#off..g.#off + g.#unk.len()];
+                        for (c, &a) in c.iter_mut().zip(&g.#unk) {
+                            *c += st.#s[a as usize] as u64;
+                        }
+                    }
+                });
+            }
             let (s, i) = if p.block.is_some() {
                 let blk = &self.ids.preds[pi].blk;
                 max_block = quote! { #max_block.max(g.#blk.iter().map(|b| b.1 as usize).max().unwrap_or(0)) };
@@ -71,12 +85,22 @@ impl Gen<'_> {
         let s = &self.ids.preds[pi].s;
         let blk = &self.ids.preds[pi].blk;
         let bt = &self.ids.preds[pi].bt;
+        let xp = &self.ids.preds[pi].xp;
         let energy = self.block_energy(pi, false);
+        let product = self.block_product(pi);
         let block_update = |greedy: bool| {
             let pick = if greedy {
-                quote! { __rt::argmax_feasible(e) }
+                quote! { #energy __rt::argmax_feasible(e) }
             } else {
-                quote! { __rt::draw_block_memo(rng, e, memo.get_mut(g.#off + s0..g.#off + s0 + l).unwrap_or_default()) }
+                quote! {
+                    if g.#xp.ok[b] != 0 {
+                        #product
+                        __rt::draw_product(&mut w, e)
+                    } else {
+                        #energy
+                        __rt::draw_block_memo(rng, e, memo.get_mut(g.#off + s0..g.#off + s0 + l).unwrap_or_default())
+                    }
+                }
             };
             quote! {
                 for b in 0..g.#blk.len() {
@@ -85,7 +109,6 @@ impl Gen<'_> {
                     let cur = st.#bt[b] as usize;
                     st.#s[g.#unk[cur] as usize] = 0;
                     let e = &mut scratch[..l];
-                    #energy
                     let pick: Option<usize> = { #pick };
                     let on = match pick { Some(j) => s0 + j, None => cur };
                     st.#s[g.#unk[on] as usize] = 1;
@@ -103,6 +126,34 @@ impl Gen<'_> {
             }
         };
         (sweep, icm)
+    }
+
+    /// The weights `e` of the values of block `b` of `!` predicate `pi` in product form
+    /// (`__rt::BlockProducts`, for a block whose `ok` is set): `exp` of its constants times one
+    /// row of `exp` factors per neighbour block.
+    fn block_product(&self, pi: usize) -> TokenStream {
+        let xp = &self.ids.preds[pi].xp;
+        let pr = &self.ids.preds[pi].pr;
+        let pairs = &self.ids.preds[pi].pairs;
+        let loops: TokenStream = self
+            .lin_partners(pi)
+            .into_iter()
+            .enumerate()
+            .map(|(qk, q)| {
+                let btq = &self.ids.preds[q].bt;
+                quote! {
+                    for p in &g.#pairs[#qk][g.#pr[#qk][b] as usize..g.#pr[#qk][b + 1] as usize] {
+                        let row = (st.#btq[p[0] as usize] - p[1]) as usize;
+                        let t = &g.#xp.pt[p[2] as usize + row * l..][..l];
+                        for (x, y) in e.iter_mut().zip(t) { *x *= *y; }
+                    }
+                }
+            })
+            .collect();
+        quote! {
+            e.copy_from_slice(&g.#xp.base[s0..s0 + l]);
+            #loops
+        }
     }
 
     /// The energies `e` of the values of block `b` of `!` predicate `pi` (`s0`, `l`: its first

@@ -402,6 +402,16 @@ impl Gen<'_> {
         let lty = &self.ids.preds[pi].lty;
         let ng = groups.len();
         let ng1 = ng + 1;
+        let xp = &self.ids.preds[pi].xp;
+        let lbase = &self.ids.preds[pi].lbase;
+        let xp_pairs = self
+            .lin_partners(pi)
+            .into_iter()
+            .enumerate()
+            .map(|(qk, q)| {
+                let blkq = &self.ids.preds[q].blk;
+                quote! { (&g.#pr[#qk][..], &g.#pairs[#qk][..], &g.#blkq[..]) }
+            });
         (
             quote! {
                 let mut __lp = __rt::LinearPacker::default();
@@ -445,6 +455,9 @@ impl Gen<'_> {
                 g.#pr = __pr;
                 g.#pairs = __pairs;
                 g.#pt = __pt.pool;
+                g.#xp = __rt::BlockProducts::new(
+                    &g.#blk, &g.#lbase, &g.#lany, &g.#bgen, &[#(#xp_pairs),*], &g.#pt,
+                );
                 let _ = &g.#bof;
             },
         )

@@ -171,21 +171,38 @@ pub fn block_groups(block_sizes: &[usize], n_atoms: usize, links: &[(u32, u32)])
         }
         x
     }
-    let mut pairs = std::collections::BTreeSet::new();
-    for &(a, b) in links {
-        if a == b {
-            continue;
-        }
-        pairs.insert((a.min(b), a.max(b)));
+    // A component holding a linked pair has at least the pair's joint states: where every
+    // pair has more than a group may, there is no group (the 20-value blocks of an object
+    // model, whose every grounding links two of them).
+    let small =
+        |&(a, b): &(u32, u32)| a != b && group_states(block_sizes, &[a, b]) <= MAX_GROUP_STATES;
+    if !links.iter().any(small) {
+        return Vec::new();
+    }
+    // The distinct linked pairs, in order (a sorted vector: a set's insertions cost more than
+    // the rest of a small scene's preparation, with one link per grounding).
+    let mut pairs: Vec<(u32, u32)> = links
+        .iter()
+        .filter(|&&(a, b)| a != b)
+        .map(|&(a, b)| (a.min(b), a.max(b)))
+        .collect();
+    pairs.sort_unstable();
+    pairs.dedup();
+    for &(a, b) in &pairs {
         let (x, y) = (find(&mut parent, a as usize), find(&mut parent, b as usize));
         if x != y {
             parent[x] = y;
         }
     }
+    // Only linked units can share a component (the others are left alone): gathered in
+    // increasing order, as a pass over every unit would.
+    let mut linked: Vec<u32> = pairs.iter().flat_map(|&(a, b)| [a, b]).collect();
+    linked.sort_unstable();
+    linked.dedup();
     let mut comps: std::collections::BTreeMap<usize, Vec<u32>> = Default::default();
-    for u in 0..nu {
-        let r = find(&mut parent, u);
-        comps.entry(r).or_default().push(u as u32);
+    for &u in &linked {
+        let r = find(&mut parent, u as usize);
+        comps.entry(r).or_default().push(u);
     }
     let many = |u: &u32| unit_radix(block_sizes, *u) > 1;
     let mut out = Vec::new();
@@ -199,7 +216,8 @@ pub fn block_groups(block_sizes: &[usize], n_atoms: usize, links: &[(u32, u32)])
                 out.push(comp);
             }
         } else {
-            for &(x, y) in pairs.range((comp[0], 0)..) {
+            let from = pairs.partition_point(|&p| p < (comp[0], 0));
+            for &(x, y) in &pairs[from..] {
                 if comp.binary_search(&x).is_ok()
                     && many(&x)
                     && many(&y)
@@ -334,6 +352,25 @@ mod tests {
         fn feasible(&self, _: &[u32]) -> bool {
             !self.v[0] || self.v[1]
         }
+    }
+
+    #[test]
+    fn groups_are_small_components_or_their_small_pairs() {
+        // Blocks 0..4 of 2, 2, 40 and 2 values; atoms 0..3 are units 4..7.
+        let sizes = [2, 2, 40, 2];
+        let groups = |links: &[(u32, u32)]| block_groups(&sizes, 3, links);
+        // A component of 8 states is one group (self-links and repeats are harmless).
+        assert_eq!(groups(&[(0, 1), (1, 0), (1, 1), (4, 0)]), [vec![0, 1, 4]]);
+        // One of 160: its pairs of at most 64 states.
+        assert_eq!(groups(&[(0, 1), (1, 2), (3, 3)]), [vec![0, 1]]);
+        assert_eq!(
+            groups(&[(1, 2), (0, 1), (2, 3), (5, 3)]),
+            [vec![0, 1], vec![3, 5]]
+        );
+        // Only pairs of more than 64 states, or no block: no group.
+        assert!(groups(&[(2, 0), (3, 2)]).is_empty());
+        assert!(groups(&[(5, 6)]).is_empty());
+        assert!(groups(&[]).is_empty());
     }
 
     #[test]

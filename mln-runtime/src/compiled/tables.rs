@@ -227,7 +227,9 @@ impl LinearPacker {
 pub struct PairTables {
     /// The tables, row-major (`row` = the neighbour block's true value).
     pub pool: Vec<f64>,
-    index: HashMap<Vec<u64>, u32>,
+    /// A fingerprint of each table's shape and bits -> the tables `(offset, rows, cols)` with
+    /// it (compared in full before one is shared).
+    index: HashMap<u64, Vec<(u32, u32, u32)>>,
     /// The current block's tables being filled: `(slot, neighbour block) -> (neighbour's
     /// first unknown atom, rows, table)`.
     pending: std::collections::BTreeMap<(u32, u32), (u32, u32, Vec<f64>)>,
@@ -263,15 +265,122 @@ impl PairTables {
             if t.iter().all(|&x| x == 0.0) {
                 continue;
             }
-            let mut key: Vec<u64> = vec![rows as u64, cols as u64];
-            key.extend(t.iter().map(|x| x.to_bits()));
-            let pool = &mut self.pool;
-            let tid = *self.index.entry(key).or_insert_with(|| {
-                let at = pool.len() as u32;
-                pool.extend_from_slice(&t);
-                at
+            // Hashing the whole table with the map's hasher cost more than the rest of a
+            // small scene's preparation: a sum of the entries' bits, each rotated by its
+            // position (independent additions), mixed once; equal keys are compared in full.
+            let sum = t.iter().enumerate().fold(0u64, |h, (i, x)| {
+                h.wrapping_add(x.to_bits().rotate_left(i as u32 % 64) ^ i as u64)
             });
+            let key =
+                (sum ^ ((rows as u64) << 32 | cols as u64)).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+            let same = self.index.entry(key).or_default();
+            let pool = &mut self.pool;
+            let found = same.iter().find(|&&(at, r, c)| {
+                (r, c) == (rows, cols)
+                    && pool[at as usize..at as usize + t.len()]
+                        .iter()
+                        .zip(&t)
+                        .all(|(a, b)| a.to_bits() == b.to_bits())
+            });
+            let tid = match found {
+                Some(&(at, _, _)) => at,
+                None => {
+                    let at = pool.len() as u32;
+                    pool.extend_from_slice(&t);
+                    same.push((at, rows, cols));
+                    at
+                }
+            };
             out[qk as usize].push([d, s0, tid]);
+        }
+    }
+}
+
+/// The largest absolute energy a block update in product form may meet: the products of
+/// `exp` factors then stay within `f64`'s normal range (`e^±708`), whatever their order.
+pub const PRODUCT_RANGE: f64 = 600.0;
+
+/// One pair-table partner of a `!` predicate for [`BlockProducts::new`]: each block's range of
+/// its pairs, the pairs (neighbour block, its first atom, table offset), and the partner's
+/// blocks (first record, length).
+pub type PairPartner<'a> = (&'a [u32], &'a [[u32; 3]], &'a [(u32, u32)]);
+
+/// The product form of a `!` predicate's block updates: `exp` of the constant energies and of
+/// the pair tables, so that an update multiplies one row of factors per neighbour block and
+/// draws against their sum, with no `exp` at all (instead of adding energies and taking an
+/// `exp` of each value whose energy changed).
+///
+/// Only blocks whose energies are their constants and pair tables alone take it (no log-odds
+/// group, no generic grounding or hard flag), and only where the largest energy they can
+/// reach, `max |constant| + sum over neighbours of max |table entry|`, lies within
+/// [`PRODUCT_RANGE`]; the others keep the additive form.
+#[derive(Clone, Debug, Default)]
+pub struct BlockProducts {
+    /// `exp` of each record's constant energy (`lbase`, in sweep order).
+    pub base: Vec<f64>,
+    /// `exp` of every pair table entry (the pool of [`PairTables`], same layout).
+    pub pt: Vec<f64>,
+    /// Per block: 1 if its update takes the product form.
+    pub ok: Vec<u8>,
+}
+
+impl BlockProducts {
+    /// The product form of a `!` predicate's blocks: `blk` (each block's first record and
+    /// length), the records' constant energies `lbase`, per block whether it has log-odds
+    /// groups (`lany`) or generic groundings (`bgen`); per pair-table partner `qk`, each
+    /// block's range `pr[qk]` of `pairs[qk]` (neighbour block, its first atom, table offset in
+    /// `pt`) and the partner's blocks `rows[qk]` (whose lengths are the tables' rows).
+    pub fn new(
+        blk: &[(u32, u32)],
+        lbase: &[f64],
+        lany: &[u8],
+        bgen: &[u8],
+        pairs: &[PairPartner<'_>],
+        pt: &[f64],
+    ) -> Self {
+        // The largest |entry| of each table (tables are shared: computed once per offset).
+        let mut table_max: HashMap<(u32, u32), f64> = HashMap::new();
+        let ok = blk
+            .iter()
+            .enumerate()
+            .map(|(b, &(s0, l))| {
+                if lany.get(b) != Some(&0) || bgen.get(b) != Some(&0) {
+                    return 0;
+                }
+                let (s0, l) = (s0 as usize, l as usize);
+                let mut bound = 0.0f64;
+                for &e in &lbase[s0..s0 + l] {
+                    if e.is_nan() || e == f64::INFINITY {
+                        return 0;
+                    }
+                    if e.is_finite() {
+                        bound = bound.max(e.abs());
+                    }
+                }
+                for &(pr, pairs, rows) in pairs {
+                    for p in &pairs[pr[b] as usize..pr[b + 1] as usize] {
+                        let len = rows[p[0] as usize].1 as usize * l;
+                        let m = *table_max.entry((p[2], len as u32)).or_insert_with(|| {
+                            pt[p[2] as usize..p[2] as usize + len]
+                                .iter()
+                                .fold(0.0f64, |m, &x| {
+                                    if x.is_finite() {
+                                        m.max(x.abs())
+                                    } else {
+                                        f64::INFINITY
+                                    }
+                                })
+                        });
+                        bound += m;
+                    }
+                }
+                (bound <= PRODUCT_RANGE) as u8
+            })
+            .collect();
+        BlockProducts {
+            base: lbase.iter().map(|e| e.exp()).collect(),
+            pt: pt.iter().map(|e| e.exp()).collect(),
+            ok,
         }
     }
 }
@@ -370,5 +479,49 @@ mod tests {
         assert_eq!(t.pool.len(), 12);
         assert_eq!(t.pool[5], 0.5);
         assert_eq!(t.pool[6], -1.0);
+        // The same six entries as the second table, in another shape (3 x 2): a table of its
+        // own; one entry apart: another.
+        let mut again = Vec::new();
+        t.add(0, 1, 0, 3, 2, 0, 0, -1.0);
+        t.flush(2, std::slice::from_mut(&mut again));
+        t.add(0, 1, 0, 2, 3, 0, 0, -1.0);
+        t.add(0, 1, 0, 2, 3, 1, 1, 1e-300);
+        t.flush(3, std::slice::from_mut(&mut again));
+        t.add(0, 1, 0, 2, 3, 0, 0, -1.0);
+        t.flush(3, std::slice::from_mut(&mut again));
+        assert_eq!(again, [[1, 0, 12], [1, 0, 18], [1, 0, 6]]);
+        assert_eq!(t.pool.len(), 24);
+    }
+
+    #[test]
+    fn blocks_take_the_product_form_within_its_range() {
+        // Four blocks of two values, each with one neighbour block (of block 0, two rows).
+        let blk = [(0, 2), (2, 2), (4, 2), (6, 2)];
+        let lbase = [0.5, -1.0, f64::NEG_INFINITY, 2.0, 1.0, 0.0, 3.0, -3.0];
+        // Block 1 has a log-odds group; block 3's table reaches 598 + 3 > 600.
+        let lany = [0, 1, 0, 0];
+        let bgen = [0, 0, 0, 0];
+        let pt = [1.0, -2.0, 0.0, 0.5, 598.0, 0.0, 0.0, 0.0];
+        let pr = [0, 1, 2, 3, 4];
+        let pairs = [[0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 4]];
+        let p = BlockProducts::new(&blk, &lbase, &lany, &bgen, &[(&pr, &pairs, &blk)], &pt);
+        assert_eq!(p.ok, [1, 0, 1, 0]);
+        assert_eq!(p.base[2], 0.0);
+        assert_eq!(p.base[0], 0.5f64.exp());
+        assert_eq!(p.pt[1], (-2.0f64).exp());
+        // Generic groundings, or a table entry that is not finite, keep the additive form.
+        let p = BlockProducts::new(
+            &blk,
+            &lbase,
+            &[0; 4],
+            &[0, 0, 1, 0],
+            &[(&pr, &pairs, &blk)],
+            &pt,
+        );
+        assert_eq!(p.ok, [1, 1, 0, 0]);
+        let mut inf = pt;
+        inf[3] = f64::NEG_INFINITY;
+        let p = BlockProducts::new(&blk, &lbase, &[0; 4], &[0; 4], &[(&pr, &pairs, &blk)], &inf);
+        assert_eq!(p.ok, [0, 0, 0, 0]);
     }
 }
