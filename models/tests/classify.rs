@@ -18,7 +18,7 @@ const HELD_OUT_SEED: u64 = 20_261_215;
 const SCENES: usize = 12;
 /// The least accuracy over every held-out segment, for the context models and the model over
 /// all contexts.
-const FLOOR: f64 = 0.5;
+const FLOOR: f64 = 0.7;
 
 fn held_out(context: Context) -> Vec<Recording> {
     (0..SCENES)
@@ -117,10 +117,10 @@ fn held_out_scenes_are_classified_at_least_as_well_as_by_naive_bayes() {
             acc(bayes)
         ));
         assert!(total >= 10, "{}: only {total} segments", context.name());
-        // Every context model at least as good as the baseline (measured: table 0.500
-        // against 0.417, kitchen 0.568 against 0.545, study 0.818 against 0.818). With
-        // clauses linking two items' classes, weighted by pseudo-likelihood, the kitchen
-        // model scored 0.375.
+        // Every context model at least as good as the baseline (measured: table 0.700
+        // against 0.650, kitchen 0.807 against 0.682, study 0.909 against 0.879). With
+        // clauses linking two items' classes, weighted by pseudo-likelihood, and before the
+        // size predicates, the kitchen model scored 0.375.
         context_beats.push((context, mln, bayes));
         bayes_right += bayes;
         by_all_right += all;
@@ -144,8 +144,8 @@ fn held_out_scenes_are_classified_at_least_as_well_as_by_naive_bayes() {
         acc(by_all_right) >= FLOOR,
         "held-out accuracy under {FLOOR}:\n{report}"
     );
-    // Over every context, the model over all contexts beats the baseline (measured: 0.663
-    // against 0.552 on 181 segments; the context models 0.591).
+    // Over every context, the model over all contexts beats the baseline (measured: 0.801
+    // against 0.707 on 181 segments; the context models 0.790).
     assert!(by_all_right >= bayes_right, "{report}");
     for (context, mln, bayes) in context_beats {
         assert!(mln >= bayes, "{context:?}: {mln} < {bayes}\n{report}");
