@@ -176,6 +176,10 @@ fn config(args: &LearnstructArgs) -> report::Result<StructConfig> {
         );
     }
     let focused = !args.non_evidence.is_empty();
+    if args.unlinked && !focused {
+        // Without query predicates there are no query atoms to keep apart.
+        return Err("--unlinked needs the query predicates (-ne)".into());
+    }
     let default = if focused {
         Prior::DISCRIMINATIVE
     } else {

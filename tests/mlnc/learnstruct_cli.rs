@@ -95,3 +95,40 @@ fn refuses_to_overwrite_an_input_and_names_broken_files() {
     assert_error(&r, "--method busl");
     assert!(!dir.path("out.mln").exists());
 }
+
+#[test]
+fn unlinked_learns_no_clause_of_two_query_atoms_and_needs_the_query() {
+    let dir = TempDir::new("learnstruct-unlinked");
+    let decls = dir.write("decls.mln", DECLS);
+    let train = dir.write("train.db", scenes(12));
+    let out = dir.path("out.mln");
+    let args = |query: bool| {
+        let mut a: Vec<std::ffi::OsString> = vec![
+            "learnstruct".into(),
+            "-i".into(),
+            decls.clone().into_os_string(),
+            "-o".into(),
+            out.clone().into_os_string(),
+            "-t".into(),
+            train.clone().into_os_string(),
+            "--unlinked".into(),
+        ];
+        if query {
+            a.extend(["-ne".into(), "object".into()]);
+        }
+        a
+    };
+    let r = mlnc(args(false));
+    assert_error(&r, "--unlinked needs the query predicates (-ne)");
+    assert!(!out.exists());
+    let r = mlnc(args(true));
+    assert!(r.ok(), "{r}");
+    let learned = std::fs::read_to_string(&out).unwrap();
+    assert!(learned.contains("object("), "{learned}");
+    for line in learned.lines() {
+        assert!(
+            line.matches("object(").count() <= 1,
+            "a linked clause: {line}\n{learned}"
+        );
+    }
+}

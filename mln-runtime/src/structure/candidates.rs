@@ -1,6 +1,7 @@
 //! Where the search starts and how it moves: seed clauses (the query's unit clause,
-//! `evidence ^ query` unit templates, templates linking two query atoms) and the refinements of
-//! a clause (add a literal, flip a sign, remove a literal).
+//! `evidence ^ query` unit templates, and either templates linking two query atoms or, with
+//! links off, templates reading a neighbour's evidence) and the refinements of a clause (add a
+//! literal, flip a sign, remove a literal).
 
 use super::clause::{Clause, Lit, Var};
 use mln_syntax::{DomainId, Model, PredicateId};
@@ -114,7 +115,8 @@ impl Space {
     /// The first beam. Focused: `evidence ^ query` unit templates for every evidence predicate
     /// and every way of sharing the query's variables, and unless links are off, the query's
     /// co-occurrence template `q(a, +x) ^ q(b, +y)` and `e(a, b) ^ q(a, +x) ^ q(b, +y)` for
-    /// every evidence predicate relating two of the query's arguments. Unfocused: the unit clause of every predicate.
+    /// every evidence predicate relating two of the query's arguments; with links off, the
+    /// neighbour-evidence seeds instead. Unfocused: the unit clause of every predicate.
     pub fn seeds(&self) -> Vec<Clause> {
         let mut out = Vec::new();
         if !self.focused {

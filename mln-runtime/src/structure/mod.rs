@@ -6,6 +6,7 @@
 //! learn_structure(decls, dbs, cfg)
 //!   ├─ candidates::Space::base      the query's unit clause (its prior): always in the model
 //!   ├─ candidates::Space::seeds     evidence ^ query unit templates, query-query links
+//!   │                                (links off: a neighbour's evidence instead)
 //!   ├─ search::Search::round        beam search for the one clause that gains most
 //!   │    └─ score (in parallel)      clone the learner, add the clause's expansions, a few
 //!   │                                L-BFGS iterations warm from the current weights
