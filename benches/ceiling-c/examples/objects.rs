@@ -3,7 +3,8 @@
 //! the generated sampler against the hand-written ceiling `benches/ceiling/objects20.rs`,
 //! interleaved in thread CPU time; and the robot's latency (15 clusters, typed evidence to
 //! marginals with 1,000 samples, wall clock). `cargo run --profile bench -p ceiling-c
-//! --example objects [ROUNDS]`.
+//! --example objects [ROUNDS]`; `.. -- latency` runs the latency part alone, `.. -- prepare`
+//! and `.. -- sweep` loop over the robot scene's preparation or its sweeps (for profiles).
 use mln_runtime::{GibbsConfig, Rng};
 use std::hint::black_box;
 use std::time::Instant;
@@ -105,6 +106,23 @@ fn latency() {
         }
     });
     println!("robot_scene_15: 1,000 tallies median {m:.3} ms, best {b:.3} ms");
+    if let Some(samples) = std::env::var("SAMPLES")
+        .ok()
+        .and_then(|s| s.parse::<usize>().ok())
+    {
+        // How the chains share the cores on a longer run.
+        let cfg = GibbsConfig {
+            samples,
+            ..Default::default()
+        };
+        let (t, w) = (cpu(), Instant::now());
+        black_box(objects::Model::new().gibbs(&sc.ev, &cfg));
+        println!(
+            "{samples} samples, 2 chains: wall {:.3} ms, this thread's CPU {:.3} ms",
+            w.elapsed().as_secs_f64() * 1e3,
+            (cpu() - t) * 1e3
+        );
+    }
     for chains in [1, 2] {
         let cfg = GibbsConfig {
             samples: 1000,
@@ -145,6 +163,9 @@ fn main() {
         s.tally(&mut counts);
         println!("{}", counts.iter().sum::<u64>());
         return;
+    }
+    if std::env::args().nth(1).as_deref() == Some("latency") {
+        return latency();
     }
     let rounds: usize = std::env::args()
         .nth(1)

@@ -94,6 +94,7 @@ impl Gen<'_> {
             } else {
                 quote! {
                     if g.#xp.ok[b] != 0 {
+                        let e = &mut xe[..l.div_ceil(4)];
                         #product
                         __rt::draw_product(&mut w, e)
                     } else {
@@ -102,7 +103,13 @@ impl Gen<'_> {
                     }
                 }
             };
+            let buffer = if greedy {
+                quote! {}
+            } else {
+                quote! { let mut xe = [[0f32; 4]; __rt::MAX_PRODUCT_VALUES / 4]; }
+            };
             quote! {
+                #buffer
                 for b in 0..g.#blk.len() {
                     let (s0, l) = g.#blk[b];
                     let (s0, l) = (s0 as usize, l as usize);
@@ -142,16 +149,19 @@ impl Gen<'_> {
             .map(|(qk, q)| {
                 let btq = &self.ids.preds[q].bt;
                 quote! {
-                    for p in &g.#pairs[#qk][g.#pr[#qk][b] as usize..g.#pr[#qk][b + 1] as usize] {
+                    let r = g.#pr[#qk][b] as usize..g.#pr[#qk][b + 1] as usize;
+                    for (p, &o) in g.#pairs[#qk][r.clone()].iter().zip(&g.#xp.poff[#qk][r]) {
                         let row = (st.#btq[p[0] as usize] - p[1]) as usize;
-                        let t = &g.#xp.pt[p[2] as usize + row * l..][..l];
-                        for (x, y) in e.iter_mut().zip(t) { *x *= *y; }
+                        let t = &g.#xp.pt[o as usize + row * e.len()..][..e.len()];
+                        for (x, y) in e.iter_mut().zip(t) {
+                            for (x, y) in x.iter_mut().zip(y) { *x *= *y; }
+                        }
                     }
                 }
             })
             .collect();
         quote! {
-            e.copy_from_slice(&g.#xp.base[s0..s0 + l]);
+            e.copy_from_slice(&g.#xp.base[g.#xp.boff[b] as usize..][..e.len()]);
             #loops
         }
     }

@@ -130,42 +130,32 @@ pub fn draw_block_memo(rng: &mut Rng, energy: &mut [f64], memo: &mut [[f64; 2]])
     pick_weighted(rng, energy, z)
 }
 
-/// Picks one value of a block from per-value weights (products of `exp` factors, see
-/// [`BlockProducts`](super::BlockProducts); 0 = infeasible), drawing from the sweep's
-/// generator; `None` when every weight is 0.
+/// Picks one value of a block from per-value weights by chunks of four (products of `exp`
+/// factors, see [`BlockProducts`](super::BlockProducts); 0 = infeasible, as the padding of the
+/// last chunk), drawing from the sweep's generator; `None` when every weight is 0. A chunk's
+/// sum is taken in `f32`, the rest of the draw in `f64`.
 #[inline]
-pub fn draw_product(w: &mut SweepRng, weights: &[f64]) -> Option<usize> {
-    // Four running sums: the additions do not wait for each other.
-    let mut acc = [0.0f64; 4];
-    let mut chunks = weights.chunks_exact(4);
-    for c in &mut chunks {
-        for (a, &x) in acc.iter_mut().zip(c) {
-            *a += x;
-        }
-    }
-    let z = chunks.remainder().iter().sum::<f64>() + (acc[0] + acc[1]) + (acc[2] + acc[3]);
+pub fn draw_product(w: &mut SweepRng, weights: &[[f32; 4]]) -> Option<usize> {
+    let sum4 = |c: &[f32; 4]| ((c[0] + c[1]) + (c[2] + c[3])) as f64;
+    let z: f64 = weights.iter().map(sum4).sum();
     if z.is_nan() || z <= 0.0 {
         return None;
     }
     let u = (w.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
     let mut u = u * z;
-    // Four values at a time, then within the four: half the dependent subtractions of a
+    // Chunk by chunk, then within the chunk: a quarter of the dependent subtractions of a
     // value-by-value walk (each chunk's sum does not wait for `u`).
-    for (ci, c) in weights.chunks(4).enumerate() {
-        let s = if let [a, b, c, d] = c[..] {
-            (a + b) + (c + d)
-        } else {
-            c.iter().sum()
-        };
+    for (ci, c) in weights.iter().enumerate() {
+        let s = sum4(c);
         if u < s {
             let mut pick = None;
             for (k, &p) in c.iter().enumerate() {
                 if p > 0.0 {
                     pick = Some(4 * ci + k);
-                    if u < p {
+                    if u < p as f64 {
                         break;
                     }
-                    u -= p;
+                    u -= p as f64;
                 }
             }
             return pick;
@@ -173,7 +163,7 @@ pub fn draw_product(w: &mut SweepRng, weights: &[f64]) -> Option<usize> {
         u -= s;
     }
     // Rounding carried `u` past the end: the last value that can be drawn.
-    weights.iter().rposition(|&p| p > 0.0)
+    weights.as_flattened().iter().rposition(|&p| p > 0.0)
 }
 
 /// Draws index `i` with probability `weights[i] / z` (`z` the sum of the weights); `None` if
@@ -232,23 +222,28 @@ mod tests {
         let mut w = SweepRng::new(&mut Rng::new(8));
         // Odd lengths (the running sums' remainder), a zero weight never drawn.
         for weights in [
-            vec![1.0, 3.0, 0.0, 0.5, 2.0],
+            vec![1.0f32, 3.0, 0.0, 0.5, 2.0],
             vec![0.25, 0.0, 0.0, 0.25, 0.5, 1.0, 1e-3, 2.0, 4.0],
         ] {
-            let z: f64 = weights.iter().sum();
+            let z: f32 = weights.iter().sum();
             let mut hits = vec![0u32; weights.len()];
             for _ in 0..100_000 {
-                hits[draw_product(&mut w, &weights).unwrap()] += 1;
+                let mut chunks = vec![[0f32; 4]; weights.len().div_ceil(4)];
+                chunks.as_flattened_mut()[..weights.len()].copy_from_slice(&weights);
+                hits[draw_product(&mut w, &chunks).unwrap()] += 1;
             }
             for (h, p) in hits.iter().zip(&weights) {
                 let f = *h as f64 / 100_000.0;
-                assert!((f - p / z).abs() < 0.006, "{hits:?} {weights:?}");
+                assert!((f - (p / z) as f64).abs() < 0.006, "{hits:?} {weights:?}");
                 assert_eq!(*p == 0.0, *h == 0);
             }
         }
-        assert_eq!(draw_product(&mut w, &[0.0, 0.0]), None);
+        assert_eq!(draw_product(&mut w, &[[0.0; 4]]), None);
         assert_eq!(draw_product(&mut w, &[]), None);
-        assert_eq!(draw_product(&mut w, &[0.0, 7.0]), Some(1));
+        assert_eq!(
+            draw_product(&mut w, &[[0.0; 4], [0.0, 7.0, 0.0, 0.0]]),
+            Some(5)
+        );
     }
 
     #[test]

@@ -297,8 +297,12 @@ impl PairTables {
 }
 
 /// The largest absolute energy a block update in product form may meet: the products of
-/// `exp` factors then stay within `f64`'s normal range (`e^±708`), whatever their order.
-pub const PRODUCT_RANGE: f64 = 600.0;
+/// `exp` factors then stay within `f32`'s normal range (`e^±87`), whatever their order.
+pub const PRODUCT_RANGE: f64 = 80.0;
+
+/// The most values a block in product form may have (its weights sit in a buffer of this
+/// many `f32` on the stack).
+pub const MAX_PRODUCT_VALUES: usize = 64;
 
 /// One pair-table partner of a `!` predicate for [`BlockProducts::new`]: each block's range of
 /// its pairs, the pairs (neighbour block, its first atom, table offset), and the partner's
@@ -313,23 +317,42 @@ pub type PairPartner<'a> = (&'a [u32], &'a [[u32; 3]], &'a [(u32, u32)]);
 /// Only blocks whose energies are their constants and pair tables alone take it (no log-odds
 /// group, no generic grounding or hard flag), and only where the largest energy they can
 /// reach, `max |constant| + sum over neighbours of max |table entry|`, lies within
-/// [`PRODUCT_RANGE`]; the others keep the additive form.
+/// [`PRODUCT_RANGE`], and with at most [`MAX_PRODUCT_VALUES`] values; the others keep the
+/// additive form. The factors are `f32` (half the multiplications of `f64` per vector, half
+/// the table memory): each weight carries a relative rounding error of about `1e-7` per
+/// factor, far below what any number of samples can resolve; the draw itself is in `f64`.
 #[derive(Clone, Debug, Default)]
 pub struct BlockProducts {
-    /// `exp` of each record's constant energy (`lbase`, in sweep order).
-    pub base: Vec<f64>,
-    /// `exp` of every pair table entry (the pool of [`PairTables`], same layout).
-    pub pt: Vec<f64>,
+    /// `exp` of each block's constant energies, by chunks of four values from `boff[b]` (the
+    /// last chunk padded with weight 0: never drawn).
+    pub base: Vec<[f32; 4]>,
+    /// Each block's first chunk in `base`.
+    pub boff: Vec<u32>,
+    /// `exp` of the pair tables, each row padded to whole chunks (with factor 1).
+    pub pt: Vec<[f32; 4]>,
+    /// Per pair-table partner, beside each of its pairs: the pair's table's first chunk in `pt`.
+    pub poff: Vec<Vec<u32>>,
     /// Per block: 1 if its update takes the product form.
     pub ok: Vec<u8>,
+}
+
+/// `xs` as chunks of four, the last padded with `pad`.
+fn chunks4(xs: &[f64], pad: f32, out: &mut Vec<[f32; 4]>) {
+    for c in xs.chunks(4) {
+        let mut v = [pad; 4];
+        for (v, &x) in v.iter_mut().zip(c) {
+            *v = x.exp() as f32;
+        }
+        out.push(v);
+    }
 }
 
 impl BlockProducts {
     /// The product form of a `!` predicate's blocks: `blk` (each block's first record and
     /// length), the records' constant energies `lbase`, per block whether it has log-odds
-    /// groups (`lany`) or generic groundings (`bgen`); per pair-table partner `qk`, each
-    /// block's range `pr[qk]` of `pairs[qk]` (neighbour block, its first atom, table offset in
-    /// `pt`) and the partner's blocks `rows[qk]` (whose lengths are the tables' rows).
+    /// groups (`lany`) or generic groundings (`bgen`); per pair-table partner, each block's
+    /// range of its pairs, the pairs (neighbour block, its first atom, table offset in `pt`)
+    /// and the partner's blocks (whose lengths are the tables' rows).
     pub fn new(
         blk: &[(u32, u32)],
         lbase: &[f64],
@@ -338,50 +361,53 @@ impl BlockProducts {
         pairs: &[PairPartner<'_>],
         pt: &[f64],
     ) -> Self {
-        // The largest |entry| of each table (tables are shared: computed once per offset).
-        let mut table_max: HashMap<(u32, u32), f64> = HashMap::new();
-        let ok = blk
-            .iter()
-            .enumerate()
-            .map(|(b, &(s0, l))| {
-                if lany.get(b) != Some(&0) || bgen.get(b) != Some(&0) {
-                    return 0;
+        let mut x = BlockProducts {
+            poff: pairs.iter().map(|p| vec![0; p.1.len()]).collect(),
+            ..Default::default()
+        };
+        // Each table (shared: by offset and shape) padded once: its first chunk and its
+        // largest |entry|.
+        let mut tables: HashMap<(u32, u32, u32), (u32, f64)> = HashMap::new();
+        for (b, &(s0, l)) in blk.iter().enumerate() {
+            let (s0, l) = (s0 as usize, l as usize);
+            x.boff.push(x.base.len() as u32);
+            chunks4(&lbase[s0..s0 + l], 0.0, &mut x.base);
+            let plain = lany.get(b) == Some(&0) && bgen.get(b) == Some(&0);
+            let mut bound = 0.0f64;
+            for &e in &lbase[s0..s0 + l] {
+                if e.is_nan() || e == f64::INFINITY {
+                    bound = f64::INFINITY;
+                } else if e.is_finite() {
+                    bound = bound.max(e.abs());
                 }
-                let (s0, l) = (s0 as usize, l as usize);
-                let mut bound = 0.0f64;
-                for &e in &lbase[s0..s0 + l] {
-                    if e.is_nan() || e == f64::INFINITY {
-                        return 0;
-                    }
-                    if e.is_finite() {
-                        bound = bound.max(e.abs());
-                    }
-                }
-                for &(pr, pairs, rows) in pairs {
-                    for p in &pairs[pr[b] as usize..pr[b + 1] as usize] {
-                        let len = rows[p[0] as usize].1 as usize * l;
-                        let m = *table_max.entry((p[2], len as u32)).or_insert_with(|| {
-                            pt[p[2] as usize..p[2] as usize + len]
-                                .iter()
-                                .fold(0.0f64, |m, &x| {
-                                    if x.is_finite() {
-                                        m.max(x.abs())
-                                    } else {
-                                        f64::INFINITY
-                                    }
-                                })
+            }
+            for (qk, &(pr, prs, rows)) in pairs.iter().enumerate() {
+                let range = pr[b] as usize..pr[b + 1] as usize;
+                for (p, off) in prs[range.clone()].iter().zip(&mut x.poff[qk][range]) {
+                    let r = rows[p[0] as usize].1;
+                    let (at, m) = *tables.entry((p[2], r, l as u32)).or_insert_with(|| {
+                        let t = &pt[p[2] as usize..p[2] as usize + r as usize * l];
+                        let at = x.pt.len() as u32;
+                        for row in t.chunks(l.max(1)) {
+                            chunks4(row, 1.0, &mut x.pt);
+                        }
+                        let m = t.iter().fold(0.0f64, |m, &e| {
+                            if e.is_finite() {
+                                m.max(e.abs())
+                            } else {
+                                f64::INFINITY
+                            }
                         });
-                        bound += m;
-                    }
+                        (at, m)
+                    });
+                    *off = at;
+                    bound += m;
                 }
-                (bound <= PRODUCT_RANGE) as u8
-            })
-            .collect();
-        BlockProducts {
-            base: lbase.iter().map(|e| e.exp()).collect(),
-            pt: pt.iter().map(|e| e.exp()).collect(),
-            ok,
+            }
+            let fits = plain && l <= MAX_PRODUCT_VALUES && bound <= PRODUCT_RANGE;
+            x.ok.push(fits as u8);
         }
+        x
     }
 }
 
@@ -498,17 +524,23 @@ mod tests {
         // Four blocks of two values, each with one neighbour block (of block 0, two rows).
         let blk = [(0, 2), (2, 2), (4, 2), (6, 2)];
         let lbase = [0.5, -1.0, f64::NEG_INFINITY, 2.0, 1.0, 0.0, 3.0, -3.0];
-        // Block 1 has a log-odds group; block 3's table reaches 598 + 3 > 600.
+        // Block 1 has a log-odds group; block 3's table reaches 78 + 3 > 80.
         let lany = [0, 1, 0, 0];
         let bgen = [0, 0, 0, 0];
-        let pt = [1.0, -2.0, 0.0, 0.5, 598.0, 0.0, 0.0, 0.0];
+        let pt = [1.0, -2.0, 0.0, 0.5, 78.0, 0.0, 0.0, 0.0];
         let pr = [0, 1, 2, 3, 4];
         let pairs = [[0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 4]];
         let p = BlockProducts::new(&blk, &lbase, &lany, &bgen, &[(&pr, &pairs, &blk)], &pt);
         assert_eq!(p.ok, [1, 0, 1, 0]);
-        assert_eq!(p.base[2], 0.0);
-        assert_eq!(p.base[0], 0.5f64.exp());
-        assert_eq!(p.pt[1], (-2.0f64).exp());
+        // Each block's two values, padded with weight 0; the table's rows with factor 1.
+        assert_eq!(p.boff, [0, 1, 2, 3]);
+        assert_eq!(p.base[1], [0.0, (2.0f64).exp() as f32, 0.0, 0.0]);
+        assert_eq!(
+            p.base[0],
+            [0.5f64.exp() as f32, (-1f64).exp() as f32, 0.0, 0.0]
+        );
+        assert_eq!(p.pt[0], [1f64.exp() as f32, (-2f64).exp() as f32, 1.0, 1.0]);
+        assert_eq!(p.poff[0], [0, 0, 0, 2]);
         // Generic groundings, or a table entry that is not finite, keep the additive form.
         let p = BlockProducts::new(
             &blk,
@@ -523,5 +555,13 @@ mod tests {
         inf[3] = f64::NEG_INFINITY;
         let p = BlockProducts::new(&blk, &lbase, &[0; 4], &[0; 4], &[(&pr, &pairs, &blk)], &inf);
         assert_eq!(p.ok, [0, 0, 0, 0]);
+        // A block of more values than the buffer holds keeps the additive form.
+        let big: Vec<f64> = vec![0.0; MAX_PRODUCT_VALUES + 1];
+        let one = [(0, big.len() as u32)];
+        let p = BlockProducts::new(&one, &big, &[0], &[0], &[], &[]);
+        assert_eq!(p.ok, [0]);
+        let fits = [(0, MAX_PRODUCT_VALUES as u32)];
+        let p = BlockProducts::new(&fits, &big, &[0], &[0], &[], &[]);
+        assert_eq!(p.ok, [1]);
     }
 }
