@@ -158,6 +158,21 @@ fn same_seed_same_bits() {
             .collect::<Vec<_>>()
     };
     assert_eq!(bits(&a), bits(&b));
+    // On any number of threads (whichever thread runs a chain, or runs it twice), and through
+    // the batched schedule (a time limit it does not reach): the same bits.
+    for threads in [1, 3] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let m = pool.install(|| smokers::Model::new().gibbs(&ev, &c));
+        assert_eq!(bits(&m), bits(&a), "{threads} threads");
+    }
+    let limited = GibbsConfig {
+        max_seconds: Some(1e6),
+        ..c.clone()
+    };
+    assert_eq!(bits(&smokers::Model::new().gibbs(&ev, &limited)), bits(&a));
     let other = smokers::Model::new().gibbs(&ev, &GibbsConfig { seed: 6, ..c });
     assert_ne!(bits(&a), bits(&other));
 }
