@@ -167,17 +167,9 @@ fn bench_latency(c: &mut Criterion) {
 /// sweep.
 type Engine<'a> = (&'static str, usize, &'a mut dyn FnMut());
 
-/// This thread's CPU time in seconds: on a shared machine the other processes take turns on
-/// the cores, and the time they run is not counted (wall time would be).
-fn cpu() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: clock_gettime writes one timespec through a valid pointer.
-    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    ts.tv_sec as f64 + 1e-9 * ts.tv_nsec as f64
-}
+#[path = "ceiling/clock.rs"]
+mod clock;
+use clock::cpu;
 
 /// `rounds` timings (thread CPU time) of each engine, the engines interleaved within every
 /// round so that the load of a shared machine hits all of them alike: atom updates per second

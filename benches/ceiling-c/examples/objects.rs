@@ -19,16 +19,9 @@ mod scene;
 
 const OBJECTS20: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/objects20.mln");
 
-/// This thread's CPU time in seconds (see `ratio.rs`).
-fn cpu() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: clock_gettime writes one timespec through a valid pointer.
-    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    ts.tv_sec as f64 + 1e-9 * ts.tv_nsec as f64
-}
+#[path = "../../ceiling/clock.rs"]
+mod clock;
+use clock::cpu;
 
 /// Median and best of `n` wall-clock timings of `f`, in ms.
 fn wall(n: usize, mut f: impl FnMut()) -> (f64, f64) {
@@ -170,7 +163,8 @@ fn main() {
     let rounds: usize = std::env::args()
         .nth(1)
         .and_then(|a| a.parse().ok())
-        .unwrap_or(20);
+        .unwrap_or(20)
+        .max(1);
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!("load {}", load.trim());
     ratio(rounds);

@@ -11,17 +11,9 @@ const DIR: &str = concat!(
     "/../../../shared/data/bench/smokers/"
 );
 
-/// This thread's CPU time in seconds: a shared machine's other processes take turns on the
-/// cores, and the time they run is not this thread's.
-fn cpu() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: clock_gettime writes one timespec through a valid pointer.
-    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    ts.tv_sec as f64 + 1e-9 * ts.tv_nsec as f64
-}
+#[path = "../../ceiling/clock.rs"]
+mod clock;
+use clock::cpu;
 
 fn main() {
     let only = std::env::args().nth(2);

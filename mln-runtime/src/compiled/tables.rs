@@ -315,9 +315,9 @@ pub type PairPartner<'a> = (&'a [u32], &'a [[u32; 3]], &'a [(u32, u32)]);
 /// `exp` of each value whose energy changed).
 ///
 /// Only blocks whose energies are their constants and pair tables alone take it (no log-odds
-/// group, no generic grounding or hard flag), and only where the largest energy they can
-/// reach, `max |constant| + sum over neighbours of max |table entry|`, lies within
-/// [`PRODUCT_RANGE`], and with at most [`MAX_PRODUCT_VALUES`] values; the others keep the
+/// group, no generic grounding, no hard flag other than a value's constant of -inf, which
+/// is a factor of 0), and only where the largest energy they can reach, `max |constant| +
+/// sum over neighbours of max |table entry|`, lies within [`PRODUCT_RANGE`], and with at most [`MAX_PRODUCT_VALUES`] values; the others keep the
 /// additive form. The factors are `f32` (half the multiplications of `f64` per vector, half
 /// the table memory): each weight carries a relative rounding error of about `1e-7` per
 /// factor, far below what any number of samples can resolve; the draw itself is in `f64`.
