@@ -70,7 +70,11 @@ fn parse_args() -> Result<Args, String> {
                 let v = value("--touch-distance")?;
                 a.params.parts.max_distance = v
                     .parse()
-                    .map_err(|_| format!("--touch-distance takes metres, not `{v}`"))?;
+                    .ok()
+                    .filter(|d: &f64| *d > 0.0 && *d <= 0.1)
+                    .ok_or_else(|| {
+                        format!("--touch-distance takes metres above 0 and at most 0.1, not `{v}`")
+                    })?;
             }
             _ => return Err(format!("unknown argument `{flag}`")),
         }

@@ -86,11 +86,11 @@ pub struct PerceiveArgs {
     #[arg(long, value_name = "METRES", value_parser = distance, help_heading = SHAPES)]
     pub shape_threshold: Option<f64>,
     /// isLong holds when a segment's footprint (its points projected onto the table) is this
-    /// many times longer than wide: cutlery, pens, spatulas [default: 3.0].
+    /// many times longer than wide: pens, spatulas, cutlery seen whole [default: 3].
     #[arg(long, value_name = "RATIO", value_parser = ratio, help_heading = SIZES)]
     pub long_ratio: Option<f64>,
     /// isLarge holds when the footprint is at least this wide across its narrow direction, in
-    /// metres: plates, books, pots [default: 0.10].
+    /// metres: plates, books, pots [default: 0.1].
     #[arg(long, value_name = "METRES", value_parser = size, help_heading = SIZES)]
     pub large_width: Option<f64>,
     /// isTall holds when the segment's top is at least this high above the table, in metres:
@@ -185,63 +185,68 @@ const SHAPES: &str = "Shape predicates (the summary and the picture print the ru
 /// The help heading of the size options.
 const SIZES: &str = "Size predicates and samePart (the summary prints each segment's size)";
 
+/// A number typed for an option, within `lo` to `hi` (`lo` itself only when `lo_included`);
+/// otherwise `` `s` is not WHAT``. Non-finite values are never within.
+fn bounded(s: &str, lo: f64, lo_included: bool, hi: f64, what: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if (v > lo || (lo_included && v == lo)) && v <= hi => Ok(v),
+        _ => Err(format!("`{s}` is not {what}")),
+    }
+}
+
 /// A length-to-width ratio: above 1 (every footprint is at least as long as wide), at most 100.
 fn ratio(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if v > 1.0 && v <= 100.0 => Ok(v),
-        _ => Err(format!(
-            "`{s}` is not a length-to-width ratio (above 1, at most 100)"
-        )),
-    }
+    bounded(
+        s,
+        1.0,
+        false,
+        100.0,
+        "a length-to-width ratio (above 1, at most 100)",
+    )
 }
 
 /// An object's size in metres: above 0, at most 2.
 fn size(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if v > 0.0 && v <= 2.0 => Ok(v),
-        _ => Err(format!(
-            "`{s}` is not a size (metres, above 0 and at most 2)"
-        )),
-    }
+    bounded(s, 0.0, false, 2.0, "a size (metres, above 0 and at most 2)")
 }
 
 /// A touching distance in metres: above 0, at most 0.1 (segments farther apart are separate
 /// objects).
 fn touch(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if v > 0.0 && v <= 0.1 => Ok(v),
-        _ => Err(format!(
-            "`{s}` is not a touching distance (metres, above 0 and at most 0.1)"
-        )),
-    }
+    bounded(
+        s,
+        0.0,
+        false,
+        0.1,
+        "a touching distance (metres, above 0 and at most 0.1)",
+    )
 }
 
 /// A share: a number from 0 to 1.
 fn share(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
-        _ => Err(format!("`{s}` is not a share (a number from 0 to 1)")),
-    }
+    bounded(s, 0.0, true, 1.0, "a share (a number from 0 to 1)")
 }
 
 /// An inlier distance in metres: above 0, at most 0.1 (10 cm).
 fn distance(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if v > 0.0 && v <= 0.1 => Ok(v),
-        _ => Err(format!(
-            "`{s}` is not an inlier distance (metres, above 0 and at most 0.1)"
-        )),
-    }
+    bounded(
+        s,
+        0.0,
+        false,
+        0.1,
+        "an inlier distance (metres, above 0 and at most 0.1)",
+    )
 }
 
 /// Parses `--edge-margin`: metres, 0 (the whole outline) up to 0.2.
 fn edge_margin(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if (0.0..=0.2).contains(&v) => Ok(v),
-        _ => Err(format!(
-            "`{s}` is not a margin inside the table's outline (metres, 0 to 0.2)"
-        )),
-    }
+    bounded(
+        s,
+        0.0,
+        true,
+        0.2,
+        "a margin inside the table's outline (metres, 0 to 0.2)",
+    )
 }
 
 /// The shape thresholds: the defaults, with each option given replacing its value.
@@ -262,22 +267,19 @@ fn shape_params(args: &PerceiveArgs) -> vision::shapes::ShapeParams {
     p
 }
 
-/// The size thresholds and the touching distance: the defaults, with each option given
-/// replacing its value.
-fn size_params(args: &PerceiveArgs) -> (vision::size::SizeParams, vision::parts::PartParams) {
-    let mut p = vision::size::SizeParams::default();
-    let mut t = vision::parts::PartParams::default();
+/// Each size option given replaces its value in `params` (vision's defaults, or the
+/// recording's under `--model`).
+fn apply_size_options(args: &PerceiveArgs, params: &mut PerceiveParams) {
     for (arg, field) in [
-        (args.long_ratio, &mut p.long_ratio),
-        (args.large_width, &mut p.large_width),
-        (args.tall_height, &mut p.tall_height),
-        (args.touch_distance, &mut t.max_distance),
+        (args.long_ratio, &mut params.size.long_ratio),
+        (args.large_width, &mut params.size.large_width),
+        (args.tall_height, &mut params.size.tall_height),
+        (args.touch_distance, &mut params.parts.max_distance),
     ] {
         if let Some(v) = arg {
             *field = v;
         }
     }
-    (p, t)
 }
 
 /// The `--method` values.
@@ -425,7 +427,7 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
         params.intrinsics = parse_intrinsics(s)?;
     }
     params.shapes = shape_params(args);
-    (params.size, params.parts) = size_params(args);
+    apply_size_options(args, &mut params);
     if let Some(v) = args.plane_threshold {
         params.segment.plane.threshold = v;
     }
@@ -544,6 +546,43 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
     }
     let t_out = t1.elapsed().as_secs_f64();
     // The summary goes to stderr when the evidence itself goes to stdout.
+    let mut s = describe(&name, &cloud, &p, &params);
+    let t = &p.timings;
+    let _ = writeln!(
+        s,
+        "timings ms: read {:.1}, grid {:.1}, plane {:.1}, segments {:.1}, shapes {:.1}, relations {:.1}, png {:.1}, labels {:.1}; perceive {:.1}, total {:.1}",
+        t_read * 1e3,
+        t.grid * 1e3,
+        t.plane * 1e3,
+        t.segments * 1e3,
+        t.shapes * 1e3,
+        t.relations * 1e3,
+        t_png * 1e3,
+        t_labels * 1e3,
+        t.total() * 1e3,
+        (t_read + t.total() + t_out) * 1e3
+    );
+    for (flag, path) in [("--png", &args.png), ("-o", &args.output)] {
+        if let Some(path) = path {
+            let _ = writeln!(s, "wrote {} ({flag})", path.display());
+        }
+    }
+    if args.output.is_some() && classified.is_none() {
+        report::stdout(&s)?;
+    } else {
+        report::summary(s.trim_end())?;
+    }
+    Ok(())
+}
+
+/// The summary's description of what was perceived: the cloud and its support plane, each
+/// segment's shares, size and predicates, the rules in force and the relations.
+fn describe(
+    name: &str,
+    cloud: &PointCloud,
+    p: &vision::Perception,
+    params: &PerceiveParams,
+) -> String {
     let seg = &p.segmentation;
     let mut s = String::new();
     let _ = writeln!(
@@ -620,54 +659,22 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
             sizes.join("; ")
         );
     }
-    match &p.relations {
-        Ok(r) => {
-            let _ = writeln!(
-                s,
-                "relations: {} isLeftTo (+ as many isRightTo), {} isAbove (farther back across \
-                 the table, higher in the image; not stacking), {} samePart (touching within {:.0} \
-                 mm, written both ways)",
-                r.left_of.len(),
-                r.above.len(),
-                p.same_part.len(),
-                params.parts.max_distance * 1e3
-            );
-        }
-        Err(e) => {
-            let _ = writeln!(
-                s,
-                "relations: none ({e}); {} samePart (touching within {:.0} mm, written both ways)",
-                p.same_part.len(),
-                params.parts.max_distance * 1e3
-            );
-        }
-    }
-    let t = &p.timings;
-    let _ = writeln!(
-        s,
-        "timings ms: read {:.1}, grid {:.1}, plane {:.1}, segments {:.1}, shapes {:.1}, relations {:.1}, png {:.1}, labels {:.1}; perceive {:.1}, total {:.1}",
-        t_read * 1e3,
-        t.grid * 1e3,
-        t.plane * 1e3,
-        t.segments * 1e3,
-        t.shapes * 1e3,
-        t.relations * 1e3,
-        t_png * 1e3,
-        t_labels * 1e3,
-        t.total() * 1e3,
-        (t_read + t.total() + t_out) * 1e3
+    let touching = format!(
+        "{} samePart (touching within {} m, written both ways)",
+        p.same_part.len(),
+        params.parts.max_distance
     );
-    for (flag, path) in [("--png", &args.png), ("-o", &args.output)] {
-        if let Some(path) = path {
-            let _ = writeln!(s, "wrote {} ({flag})", path.display());
-        }
-    }
-    if args.output.is_some() && classified.is_none() {
-        report::stdout(&s)?;
-    } else {
-        report::summary(s.trim_end())?;
-    }
-    Ok(())
+    let _ = match &p.relations {
+        Ok(r) => writeln!(
+            s,
+            "relations: {} isLeftTo (+ as many isRightTo), {} isAbove (farther back across the \
+             table, higher in the image; not stacking), {touching}",
+            r.left_of.len(),
+            r.above.len()
+        ),
+        Err(e) => writeln!(s, "relations: none ({e}); {touching}"),
+    };
+    s
 }
 
 #[cfg(test)]

@@ -381,8 +381,8 @@ fn size_thresholds_are_options_and_the_mug_is_tall() {
     );
     assert!(
         plain.stderr.contains(
-            "size rules: isLong if length >= 3.0 x width; isLarge if width >= 10 cm; isTall if \
-             height >= 6 cm"
+            "size rules: isLong if length >= 3 x width; isLarge if width >= 0.1 m; isTall if \
+             height >= 0.06 m"
         ),
         "{plain}"
     );
@@ -399,9 +399,24 @@ fn size_thresholds_are_options_and_the_mug_is_tall() {
             .collect()
     };
     assert_eq!(others(&high.stdout), others(&plain.stdout));
-    // Every segment is at least as long as wide: a ratio of just over 1 makes most long.
-    let loose = perceive_str(&[cap, "--long-ratio", "1.0001"]);
-    assert!(loose.stdout.matches("isLong(").count() >= plain.stdout.matches("isLong(").count());
+    // No segment is a hundred times longer than wide; at a ratio of just over 1 more segments
+    // are long than at 3. The values print as given.
+    let long = |db: &str| db.matches("isLong(").count();
+    let strict = perceive_str(&[cap, "--long-ratio", "100", "--large-width", "0.125"]);
+    assert!(strict.ok() && long(&strict.stdout) == 0, "{strict}");
+    assert!(
+        strict
+            .stderr
+            .contains("isLong if length >= 100 x width; isLarge if width >= 0.125 m"),
+        "{strict}"
+    );
+    let loose = perceive_str(&[cap, "--long-ratio", "1.0001", "--touch-distance", "0.0004"]);
+    assert!(loose.ok(), "{loose}");
+    assert!(
+        long(&loose.stdout) > long(&plain.stdout),
+        "{plain}\n{loose}"
+    );
+    assert!(loose.stderr.contains("touching within 0.0004 m"), "{loose}");
     for (flag, value, says) in [
         ("--long-ratio", "1", "is not a length-to-width ratio"),
         ("--long-ratio", "nan", "is not a length-to-width ratio"),

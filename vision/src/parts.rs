@@ -71,7 +71,9 @@ pub fn touching(
         })
         .collect();
     let d2 = d * d;
-    let mut found: Vec<(usize, usize)> = Vec::new();
+    // found[a][b], a < b: whether segments a and b were found touching (a k x k table, so
+    // that the inner loops look a pair up in constant time).
+    let mut found = Found::new(segments.len());
     for (c, here) in &cells {
         let segs_here = &present[c];
         for dx in -1..=1 {
@@ -82,11 +84,9 @@ pub fn touching(
                         continue;
                     };
                     // Only pairs (a, b) with a here, b there and a < b are looked for.
-                    let new_pair = segs_here.iter().any(|&a| {
-                        segs_there
-                            .iter()
-                            .any(|&b| a < b && !found.contains(&(a as usize, b as usize)))
-                    });
+                    let new_pair = segs_here
+                        .iter()
+                        .any(|&a| segs_there.iter().any(|&b| a < b && !found.get(a, b)));
                     if !new_pair {
                         continue;
                     }
@@ -95,26 +95,51 @@ pub fn touching(
             }
         }
     }
-    found.sort_unstable();
-    found
+    found.pairs()
+}
+
+/// Which pairs of `k` segments touch.
+struct Found {
+    k: usize,
+    touch: Vec<bool>,
+}
+
+impl Found {
+    fn new(k: usize) -> Found {
+        Found {
+            k,
+            touch: vec![false; k * k],
+        }
+    }
+
+    fn get(&self, a: u32, b: u32) -> bool {
+        self.touch[a as usize * self.k + b as usize]
+    }
+
+    fn set(&mut self, a: u32, b: u32) {
+        self.touch[a as usize * self.k + b as usize] = true;
+    }
+
+    /// The pairs found, `(a, b)` with `a < b`, sorted.
+    fn pairs(&self) -> Vec<(usize, usize)> {
+        (0..self.k)
+            .flat_map(|a| (a + 1..self.k).map(move |b| (a, b)))
+            .filter(|&(a, b)| self.touch[a * self.k + b])
+            .collect()
+    }
 }
 
 /// Adds every pair (a, b), a < b, not yet found with a point of `a` in `here` within
 /// `sqrt(d2)` of a point of `b` in `there`.
-fn compare(
-    here: &[(u32, [f32; 3])],
-    there: &[(u32, [f32; 3])],
-    d2: f64,
-    found: &mut Vec<(usize, usize)>,
-) {
+fn compare(here: &[(u32, [f32; 3])], there: &[(u32, [f32; 3])], d2: f64, found: &mut Found) {
     for &(a, p) in here {
         for &(b, q) in there {
-            if a >= b || found.contains(&(a as usize, b as usize)) {
+            if a >= b || found.get(a, b) {
                 continue;
             }
             let dist2: f64 = (0..3).map(|k| (p[k] as f64 - q[k] as f64).powi(2)).sum();
             if dist2 <= d2 {
-                found.push((a as usize, b as usize));
+                found.set(a, b);
             }
         }
     }

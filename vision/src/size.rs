@@ -9,9 +9,10 @@
 //! plane. Each predicate is one threshold on these measures, named after what it separates
 //! among objects on a table (sizes in metres):
 //!
-//! - `isLong`: length at least `long_ratio` times the width (cutlery, pens and spatulas are
-//!   four to ten times longer than wide; plates and bowls are round, a book at most twice as
-//!   long as wide);
+//! - `isLong`: length at least `long_ratio` times the width (pens, spatulas and cutlery seen
+//!   whole are four to ten times longer than wide; plates and bowls are round, a book at most
+//!   twice as long as wide). A segment that shows only part of an object measures that part:
+//!   the handle end of a fork lying flat is a short blob, not long;
 //! - `isLarge`: at least `large_width` across in the width direction (plates, books, pots,
 //!   pans and most bowls are more than a hand wide; cups, cutlery and pens are not);
 //! - `isTall`: its top at least `tall_height` above the plane (cups, pots, glasses and
@@ -54,21 +55,13 @@ impl Default for SizeParams {
 
 impl SizeParams {
     /// When each predicate holds, one `(predicate, condition)` per predicate in the order of
-    /// [`Size::predicates`], e.g. `("isLong", "length >= 3.0 x width")`.
+    /// [`Size::predicates`], e.g. `("isLong", "length >= 3 x width")`.
     pub fn rules(&self) -> [(&'static str, String); 3] {
+        // The values as given (metres), not rounded: 0.125 m must not read as 12 cm.
         [
-            (
-                "isLong",
-                format!("length >= {:.1} x width", self.long_ratio),
-            ),
-            (
-                "isLarge",
-                format!("width >= {:.0} cm", self.large_width * 100.0),
-            ),
-            (
-                "isTall",
-                format!("height >= {:.0} cm", self.tall_height * 100.0),
-            ),
+            ("isLong", format!("length >= {} x width", self.long_ratio)),
+            ("isLarge", format!("width >= {} m", self.large_width)),
+            ("isTall", format!("height >= {} m", self.tall_height)),
         ]
     }
 }
