@@ -267,6 +267,37 @@ fn shape_params(args: &PerceiveArgs) -> vision::shapes::ShapeParams {
     p
 }
 
+/// The settings of every stage: vision's defaults, or the recording's under `--model` (a
+/// model meets the evidence it was learned from), with each option given replacing its value.
+fn settings(args: &PerceiveArgs) -> Result<PerceiveParams, String> {
+    let mut params = match args.model {
+        Some(_) => models::record::perception(),
+        None => PerceiveParams::default(),
+    };
+    if let Some(s) = &args.intrinsics {
+        params.intrinsics = parse_intrinsics(s)?;
+    }
+    params.shapes = shape_params(args);
+    apply_size_options(args, &mut params);
+    if let Some(v) = args.plane_threshold {
+        params.segment.plane.threshold = v;
+    }
+    if let Some(v) = args.min_height {
+        params.segment.min_height = v;
+    }
+    if let Some(v) = args.min_segment {
+        params.segment.min_segment = v as usize;
+    }
+    if let Some(v) = args.edge_margin {
+        params.segment.edge_margin = v;
+    }
+    params.segment.method = match args.method {
+        MethodArg::RegionGrowing => vision::segment::Method::RegionGrowing,
+        MethodArg::Euclidean => vision::segment::Method::Euclidean,
+    };
+    Ok(params)
+}
+
 /// Each size option given replaces its value in `params` (vision's defaults, or the
 /// recording's under `--model`).
 fn apply_size_options(args: &PerceiveArgs, params: &mut PerceiveParams) {
@@ -418,32 +449,7 @@ fn run_inner(args: &PerceiveArgs) -> report::Result<()> {
             );
         }
     }
-    // A model meets the evidence it was learned from: the recording's settings.
-    let mut params = match args.model {
-        Some(_) => models::record::perception(),
-        None => PerceiveParams::default(),
-    };
-    if let Some(s) = &args.intrinsics {
-        params.intrinsics = parse_intrinsics(s)?;
-    }
-    params.shapes = shape_params(args);
-    apply_size_options(args, &mut params);
-    if let Some(v) = args.plane_threshold {
-        params.segment.plane.threshold = v;
-    }
-    if let Some(v) = args.min_height {
-        params.segment.min_height = v;
-    }
-    if let Some(v) = args.min_segment {
-        params.segment.min_segment = v as usize;
-    }
-    if let Some(v) = args.edge_margin {
-        params.segment.edge_margin = v;
-    }
-    params.segment.method = match args.method {
-        MethodArg::RegionGrowing => vision::segment::Method::RegionGrowing,
-        MethodArg::Euclidean => vision::segment::Method::Euclidean,
-    };
+    let params = settings(args)?;
     let t0 = Instant::now();
     let cloud = if args.bundled {
         vision::pcd::parse_pcd(models::BUNDLED_CAPTURE.1, models::BUNDLED_CAPTURE.0)
