@@ -431,8 +431,8 @@ impl<T, E> Detached<T, E> {
         }
     }
 
-    /// A helper: takes chains by index and runs them until none is left (or the run is over
-    /// and the source dropped).
+    /// Takes chains by index and runs them until none is left (or, on a helper thread, until
+    /// the run is over and the source dropped).
     fn help(&self, k: usize, run: impl Fn(&T, usize, &dyn Fn() -> bool) -> Ran<E>) {
         use std::sync::atomic::Ordering;
         loop {
@@ -502,13 +502,9 @@ pub fn run_chains_owned<S: ChainSource>(
         });
     }
     let run = |s: &S, i, stop: &dyn Fn() -> bool| run_one(cfg, n, i, |i, rng| s.make(i, rng), stop);
-    loop {
-        let i = shared.next.fetch_add(1, Ordering::Relaxed);
-        if i >= k {
-            break;
-        }
-        shared.run(&source, i, &run);
-    }
+    // The calling thread takes chains as a helper does (it holds the source, so the weak
+    // reference always upgrades here).
+    shared.help(k, run);
     // The chains helpers took and have not ended: run them here too.
     for i in 0..k {
         if !shared.stored[i].load(Ordering::Acquire) {
