@@ -163,36 +163,9 @@ fn bench_latency(c: &mut Criterion) {
     g.finish();
 }
 
-/// One engine of an interleaved comparison: its name, the sweeps it runs per round, and one
-/// sweep.
-type Engine<'a> = (&'static str, usize, &'a mut dyn FnMut());
-
 #[path = "ceiling/clock.rs"]
 mod clock;
-use clock::cpu;
-
-/// `rounds` timings (thread CPU time) of each engine, the engines interleaved within every
-/// round so that the load of a shared machine hits all of them alike: atom updates per second
-/// of each, from the best round and from the median round.
-fn interleaved(rounds: usize, updates: usize, engines: &mut [Engine]) -> Vec<(f64, f64)> {
-    let mut times = vec![Vec::with_capacity(rounds); engines.len()];
-    for _ in 0..rounds {
-        for (i, (_, sweeps, f)) in engines.iter_mut().enumerate() {
-            let t = cpu();
-            for _ in 0..*sweeps {
-                f();
-            }
-            times[i].push((cpu() - t) / *sweeps as f64);
-        }
-    }
-    times
-        .iter_mut()
-        .map(|t| {
-            t.sort_by(f64::total_cmp);
-            (updates as f64 / t[0], updates as f64 / t[t.len() / 2])
-        })
-        .collect()
-}
+use clock::{Engine, interleaved};
 
 /// Prints one interleaved comparison: every engine's rate (best round, median round) and
 /// every engine's ratio to the last one named in `base`.

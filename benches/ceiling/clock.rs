@@ -1,5 +1,5 @@
-//! The benches' clock, shared by `benches/compiled_gibbs.rs` and the `ceiling-c` examples
-//! (each includes this file with `#[path]`).
+//! The benches' clock and their interleaved comparison, shared by `benches/compiled_gibbs.rs`
+//! and the `ceiling-c` examples (each includes this file with `#[path]`).
 
 /// This thread's CPU time in seconds: on a shared machine the other processes take turns on
 /// the cores, and the time they run is not counted (wall time would be).
@@ -11,4 +11,31 @@ pub fn cpu() -> f64 {
     // SAFETY: clock_gettime writes one timespec through a valid pointer.
     unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
     ts.tv_sec as f64 + 1e-9 * ts.tv_nsec as f64
+}
+
+/// One engine of an interleaved comparison: its name, the sweeps it runs per round, and one
+/// sweep.
+pub type Engine<'a> = (&'static str, usize, &'a mut dyn FnMut());
+
+/// `rounds` timings (thread CPU time) of each engine, the engines interleaved within every
+/// round so that the load of a shared machine hits all of them alike: atom updates per second
+/// of each, from the best round and from the median round.
+pub fn interleaved(rounds: usize, updates: usize, engines: &mut [Engine]) -> Vec<(f64, f64)> {
+    let mut times = vec![Vec::with_capacity(rounds); engines.len()];
+    for _ in 0..rounds {
+        for (i, (_, sweeps, f)) in engines.iter_mut().enumerate() {
+            let t = cpu();
+            for _ in 0..*sweeps {
+                f();
+            }
+            times[i].push((cpu() - t) / *sweeps as f64);
+        }
+    }
+    times
+        .iter_mut()
+        .map(|t| {
+            t.sort_by(f64::total_cmp);
+            (updates as f64 / t[0], updates as f64 / t[t.len() / 2])
+        })
+        .collect()
 }

@@ -25,6 +25,15 @@ pub fn chains(s: &str) -> Result<usize, String> {
     }
 }
 
+/// A number typed for an option, within `lo` to `hi` (`lo` itself only when `lo_included`);
+/// otherwise `` `s` is not WHAT``. Non-finite values are never within.
+pub fn bounded(s: &str, lo: f64, lo_included: bool, hi: f64, what: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if (v > lo || (lo_included && v == lo)) && v <= hi => Ok(v),
+        _ => Err(format!("`{s}` is not {what}")),
+    }
+}
+
 fn number(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
         Ok(x) if x.is_finite() => Ok(x),

@@ -185,18 +185,9 @@ const SHAPES: &str = "Shape predicates (the summary and the picture print the ru
 /// The help heading of the size options.
 const SIZES: &str = "Size predicates and samePart (the summary prints each segment's size)";
 
-/// A number typed for an option, within `lo` to `hi` (`lo` itself only when `lo_included`);
-/// otherwise `` `s` is not WHAT``. Non-finite values are never within.
-fn bounded(s: &str, lo: f64, lo_included: bool, hi: f64, what: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if (v > lo || (lo_included && v == lo)) && v <= hi => Ok(v),
-        _ => Err(format!("`{s}` is not {what}")),
-    }
-}
-
 /// A length-to-width ratio: above 1 (every footprint is at least as long as wide), at most 100.
 fn ratio(s: &str) -> Result<f64, String> {
-    bounded(
+    super::numbers::bounded(
         s,
         1.0,
         false,
@@ -207,13 +198,13 @@ fn ratio(s: &str) -> Result<f64, String> {
 
 /// An object's size in metres: above 0, at most 2.
 fn size(s: &str) -> Result<f64, String> {
-    bounded(s, 0.0, false, 2.0, "a size (metres, above 0 and at most 2)")
+    super::numbers::bounded(s, 0.0, false, 2.0, "a size (metres, above 0 and at most 2)")
 }
 
 /// A touching distance in metres: above 0, at most 0.1 (segments farther apart are separate
 /// objects).
 fn touch(s: &str) -> Result<f64, String> {
-    bounded(
+    super::numbers::bounded(
         s,
         0.0,
         false,
@@ -224,12 +215,12 @@ fn touch(s: &str) -> Result<f64, String> {
 
 /// A share: a number from 0 to 1.
 fn share(s: &str) -> Result<f64, String> {
-    bounded(s, 0.0, true, 1.0, "a share (a number from 0 to 1)")
+    super::numbers::bounded(s, 0.0, true, 1.0, "a share (a number from 0 to 1)")
 }
 
 /// An inlier distance in metres: above 0, at most 0.1 (10 cm).
 fn distance(s: &str) -> Result<f64, String> {
-    bounded(
+    super::numbers::bounded(
         s,
         0.0,
         false,
@@ -240,7 +231,7 @@ fn distance(s: &str) -> Result<f64, String> {
 
 /// Parses `--edge-margin`: metres, 0 (the whole outline) up to 0.2.
 fn edge_margin(s: &str) -> Result<f64, String> {
-    bounded(
+    super::numbers::bounded(
         s,
         0.0,
         true,

@@ -21,7 +21,7 @@ const OBJECTS20: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/objects2
 
 #[path = "../../ceiling/clock.rs"]
 mod clock;
-use clock::cpu;
+use clock::{cpu, interleaved};
 
 /// Median and best of `n` wall-clock timings of `f`, in ms.
 fn wall(n: usize, mut f: impl FnMut()) -> (f64, f64) {
@@ -45,30 +45,24 @@ fn ratio(rounds: usize) {
     let atoms = ceiling.unknown_atoms();
     let mut rng = Rng::new(3);
     let sweeps = 50;
-    let (mut tg, mut tc) = (Vec::new(), Vec::new());
-    for _ in 0..rounds {
-        let t = cpu();
-        for _ in 0..sweeps {
-            generated.sweep();
-        }
-        tg.push(cpu() - t);
-        let t = cpu();
-        for _ in 0..sweeps {
-            ceiling.sweep(&mut rng);
-        }
-        tc.push(cpu() - t);
-    }
-    tg.sort_by(f64::total_cmp);
-    tc.sort_by(f64::total_cmp);
-    let rate = |t: f64| (sweeps * atoms) as f64 / t / 1e6;
+    let (mut gen_sweep, mut ceiling_sweep) = (|| generated.sweep(), || ceiling.sweep(&mut rng));
+    let r = interleaved(
+        rounds,
+        atoms,
+        &mut [
+            ("generated", sweeps, &mut gen_sweep),
+            ("ceiling", sweeps, &mut ceiling_sweep),
+        ],
+    );
+    let ((gb, gm), (cb, cm)) = (r[0], r[1]);
     println!(
         "objects20_300: generated {:.1} / {:.1} M/s, ceiling {:.1} / {:.1} M/s (best / median); generated/ceiling {:.3} / {:.3}",
-        rate(tg[0]),
-        rate(tg[rounds / 2]),
-        rate(tc[0]),
-        rate(tc[rounds / 2]),
-        tc[0] / tg[0],
-        tc[rounds / 2] / tg[rounds / 2]
+        gb / 1e6,
+        gm / 1e6,
+        cb / 1e6,
+        cm / 1e6,
+        gb / cb,
+        gm / cm
     );
     let worst = scene::worst_marginal_gap(&text, 40_000);
     println!(

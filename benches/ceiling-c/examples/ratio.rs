@@ -13,7 +13,7 @@ const DIR: &str = concat!(
 
 #[path = "../../ceiling/clock.rs"]
 mod clock;
-use clock::cpu;
+use clock::interleaved;
 
 fn main() {
     let only = std::env::args().nth(2);
@@ -25,7 +25,8 @@ fn main() {
     let rounds: usize = std::env::args()
         .nth(1)
         .and_then(|a| a.parse().ok())
-        .unwrap_or(20);
+        .unwrap_or(20)
+        .max(1);
     for n in [1000, 10000] {
         let text = std::fs::read_to_string(format!("{DIR}smokers.mln")).unwrap();
         let model = parse_model(&text, "smokers.mln", &ParseOptions::default()).unwrap();
@@ -50,30 +51,24 @@ fn main() {
         };
         assert_eq!(c.updates_per_sweep(), atoms);
         let sweeps = 2_000_000 / atoms;
-        let (mut tg, mut tc) = (Vec::new(), Vec::new());
-        for _ in 0..rounds {
-            let t = cpu();
-            for _ in 0..sweeps {
-                generated.sweep();
-            }
-            tg.push(cpu() - t);
-            let t = cpu();
-            for _ in 0..sweeps {
-                c.sweep_nocount(1);
-            }
-            tc.push(cpu() - t);
-        }
-        tg.sort_by(f64::total_cmp);
-        tc.sort_by(f64::total_cmp);
-        let rate = |t: f64| (sweeps * atoms) as f64 / t / 1e6;
+        let (mut gen_sweep, mut c_sweep) = (|| generated.sweep(), || c.sweep_nocount(1));
+        let r = interleaved(
+            rounds,
+            atoms,
+            &mut [
+                ("generated", sweeps, &mut gen_sweep),
+                ("c", sweeps, &mut c_sweep),
+            ],
+        );
+        let ((gb, gm), (cb, cm)) = (r[0], r[1]);
         println!(
             "N={n}: generated {:.1} / {:.1} M/s, C {:.1} / {:.1} M/s (best / median); generated/C {:.3} / {:.3}",
-            rate(tg[0]),
-            rate(tg[rounds / 2]),
-            rate(tc[0]),
-            rate(tc[rounds / 2]),
-            tc[0] / tg[0],
-            tc[rounds / 2] / tg[rounds / 2]
+            gb / 1e6,
+            gm / 1e6,
+            cb / 1e6,
+            cm / 1e6,
+            gb / cb,
+            gm / cm
         );
     }
 }
