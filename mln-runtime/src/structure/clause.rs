@@ -114,7 +114,11 @@ impl Clause {
     /// Whether the literals are linked through shared variables other than `+` ones (a
     /// literal of `+` variables only, `scene(+s)`, links to any, and the query literals are
     /// linked to each other, as atoms of one world): a clause of two unrelated parts counts
-    /// pairs of unrelated things.
+    /// pairs of unrelated things. The links run through positive literals: a negated one
+    /// only constrains variables the others reached. `isLong(d) ^ !above(d, c) ^ object(c,
+    /// +o)` would count every long item in the scene that is not above `c`, a number that
+    /// grows with the scene rather than saying anything about `c`'s neighbours, and it is
+    /// what a sign flip of `isLong(d) ^ above(d, c) ^ object(c, +o)` gives.
     fn is_connected(&self, query: &[bool]) -> bool {
         let free = |l: &Lit| -> Vec<usize> {
             l.args
@@ -129,6 +133,7 @@ impl Clause {
             .lits
             .iter()
             .position(|l| query[l.pred.index()] && has_free(l))
+            .or_else(|| self.lits.iter().position(|l| l.positive && has_free(l)))
             .or_else(|| self.lits.iter().position(has_free));
         let Some(first) = first else {
             return true;
@@ -148,14 +153,19 @@ impl Clause {
             grew = false;
             for (i, l) in self.lits.iter().enumerate() {
                 let f = free(l);
-                if !reached[i] && (f.is_empty() || f.iter().any(|v| vars.contains(v))) {
+                if !reached[i] && l.positive && f.iter().any(|v| vars.contains(v)) {
                     reached[i] = true;
                     vars.extend(f);
                     grew = true;
                 }
             }
         }
-        reached.iter().all(|&r| r)
+        // What is left: literals without free variables, and negated literals over reached
+        // variables only.
+        self.lits
+            .iter()
+            .zip(&reached)
+            .all(|(l, &r)| r || free(l).iter().all(|v| vars.contains(v)))
     }
 
     /// Number of literals.
@@ -337,4 +347,122 @@ fn next_permutation(v: &mut [usize]) -> bool {
     v.swap(i - 1, j);
     v[i..].reverse();
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mln_syntax::{ParseOptions, parse_model};
+
+    /// `object(c, k!)` queried; `isLong(c)` and `above(c, c)` evidence.
+    fn model() -> (Model, Vec<bool>) {
+        let text = "kind = {A, B}\nobject(item, kind!)\nisLong(item)\nabove(item, item)\n";
+        let m = parse_model(text, "decls.mln", &ParseOptions::default()).unwrap();
+        let query = m.predicates().iter().map(|p| p.name == "object").collect();
+        (m, query)
+    }
+
+    /// The `+` class variable in [`clause`]'s arguments.
+    const K: usize = usize::MAX;
+
+    /// A clause over items `0..items` and the `+` class [`K`] from `(predicate, positive,
+    /// args)`.
+    fn clause(m: &Model, items: usize, lits: &[(&str, bool, &[usize])]) -> Clause {
+        let item = m.predicate(m.predicate_id("isLong").unwrap()).args[0];
+        let object = m.predicate(m.predicate_id("object").unwrap());
+        let mut vars = vec![
+            Var {
+                domain: item,
+                plus: false
+            };
+            items
+        ];
+        vars.push(Var {
+            domain: object.args[1],
+            plus: true,
+        });
+        let lits = lits
+            .iter()
+            .map(|&(name, positive, args)| Lit {
+                pred: m.predicate_id(name).unwrap(),
+                positive,
+                args: args
+                    .iter()
+                    .map(|&a| if a == K { items } else { a })
+                    .collect(),
+            })
+            .collect();
+        Clause::new(vars, lits)
+    }
+
+    #[test]
+    fn neighbours_are_reached_through_positive_literals_only() {
+        let (m, q) = model();
+        // The long item above c: a neighbour's evidence.
+        let above = clause(
+            &m,
+            2,
+            &[
+                ("isLong", true, &[1]),
+                ("above", true, &[1, 0]),
+                ("object", true, &[0, K]),
+            ],
+        );
+        assert!(above.is_meaningful(&q));
+        // The same, not above: every long item in the scene that is not above c.
+        let not_above = clause(
+            &m,
+            2,
+            &[
+                ("isLong", true, &[1]),
+                ("above", false, &[1, 0]),
+                ("object", true, &[0, K]),
+            ],
+        );
+        assert!(!not_above.is_meaningful(&q));
+        // A negated literal over reached variables constrains them: c's neighbour above it
+        // that is not long, and c not above that neighbour.
+        let short = clause(
+            &m,
+            2,
+            &[
+                ("isLong", false, &[1]),
+                ("above", true, &[1, 0]),
+                ("object", true, &[0, K]),
+            ],
+        );
+        assert!(short.is_meaningful(&q));
+        let one_way = clause(
+            &m,
+            2,
+            &[
+                ("above", true, &[1, 0]),
+                ("above", false, &[0, 1]),
+                ("object", true, &[0, K]),
+            ],
+        );
+        assert!(one_way.is_meaningful(&q));
+        // Two items touching nothing of c's, joined to it only by a negation.
+        let apart = clause(
+            &m,
+            3,
+            &[
+                ("above", false, &[0, 1]),
+                ("above", true, &[1, 2]),
+                ("object", true, &[0, K]),
+            ],
+        );
+        assert!(!apart.is_meaningful(&q));
+        // Without the query literal, linked through the positive relation.
+        let plain = clause(
+            &m,
+            2,
+            &[
+                ("isLong", true, &[0]),
+                ("above", true, &[0, 1]),
+                ("isLong", false, &[1]),
+            ],
+        );
+        assert!(plain.is_meaningful(&vec![false; q.len()]));
+    }
 }
