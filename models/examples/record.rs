@@ -241,7 +241,7 @@ fn summary(all: &[Recording]) -> String {
 /// Per class the median measured size and how often each size predicate fires, and how often
 /// `samePart` joins two segments of one object.
 fn sizes_summary(all: &[Recording], s: &mut String) {
-    let preds = ["isLong", "isLarge", "isTall"];
+    let preds = ["isLong", "isLarge", "isTall", "isWide"];
     let mut by: BTreeMap<Kind, Vec<&vision::size::Size>> = BTreeMap::new();
     let (mut same, mut other, mut pairs) = (0usize, 0usize, 0usize);
     for r in all {
@@ -264,11 +264,11 @@ fn sizes_summary(all: &[Recording], s: &mut String) {
     }
     let _ = writeln!(
         s,
-        "\nPer class: the median length, width and height (cm) of its segments in the support plane's frame, and the share of them on which each size predicate fires.\n"
+        "\nPer class: the median length, width and height (cm) of its segments in the support plane's frame, the median radius (cm) of the circle fitted to those with hasCircle, and the share of them on which each size predicate fires.\n"
     );
     let _ = writeln!(
         s,
-        "| class | segments | length | width | height | {} |\n|---|---|---|---|---|---|---|---|",
+        "| class | segments | length | width | height | circle radius | {} |\n|---|---|---|---|---|---|---|---|---|---|",
         preds.join(" | ")
     );
     let median = |mut v: Vec<f64>| {
@@ -283,14 +283,16 @@ fn sizes_summary(all: &[Recording], s: &mut String) {
         };
         let _ = writeln!(
             s,
-            "| {} | {m} | {:.1} | {:.1} | {:.1} | {} | {} | {} |",
+            "| {} | {m} | {:.1} | {:.1} | {:.1} | {:.1} | {} | {} | {} | {} |",
             k.name(),
             median(zs.iter().map(|z| z.length).collect()),
             median(zs.iter().map(|z| z.width).collect()),
             median(zs.iter().map(|z| z.height).collect()),
+            median(zs.iter().filter_map(|z| z.circle_radius).collect()),
             pct(preds[0]),
             pct(preds[1]),
-            pct(preds[2])
+            pct(preds[2]),
+            pct(preds[3])
         );
     }
     let _ = writeln!(

@@ -117,10 +117,11 @@ fn held_out_scenes_are_classified_at_least_as_well_as_by_naive_bayes() {
             acc(bayes)
         ));
         assert!(total >= 10, "{}: only {total} segments", context.name());
-        // Every context model at least as good as the baseline (measured: table 0.700
-        // against 0.650, kitchen 0.807 against 0.682, study 0.909 against 0.879). With
-        // clauses linking two items' classes, weighted by pseudo-likelihood, and before the
-        // size predicates, the kitchen model scored 0.375.
+        // Every context model at least as good as the baseline (measured with isWide:
+        // table 0.717 against 0.717, kitchen 0.909 against 0.761, study 0.939 against
+        // 0.909; the table's misses are mostly other contexts' objects, pots and pens, that
+        // its 60 scenes rarely show). With clauses linking two items' classes, weighted by
+        // pseudo-likelihood, and before the size predicates, the kitchen model scored 0.375.
         context_beats.push((context, mln, bayes));
         bayes_right += bayes;
         by_all_right += all;
@@ -144,8 +145,8 @@ fn held_out_scenes_are_classified_at_least_as_well_as_by_naive_bayes() {
         acc(by_all_right) >= FLOOR,
         "held-out accuracy under {FLOOR}:\n{report}"
     );
-    // Over every context, the model over all contexts beats the baseline (measured: 0.801
-    // against 0.707 on 181 segments; the context models 0.790).
+    // Over every context, the model over all contexts beats the baseline (measured: 0.906
+    // against 0.773 on 181 segments; the context models 0.851).
     assert!(by_all_right >= bayes_right, "{report}");
     for (context, mln, bayes) in context_beats {
         assert!(mln >= bayes, "{context:?}: {mln} < {bayes}\n{report}");

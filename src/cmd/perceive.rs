@@ -28,6 +28,8 @@ The evidence (`mlnc perceive --print-declarations` prints the declarations):
   isLong, isLarge, isTall          the segment's footprint on the table is --long-ratio times
                                    longer than wide, --large-width wide, its top --tall-height
                                    above the table (the summary prints the sizes)
+  isWide                           the circle fitted for hasCircle has at least --wide-radius
+                                   (a pot's or pan's wall seen as an arc measures its vessel)
   samePart(a, b), samePart(b, a)   a and b touch: points within --touch-distance (pieces of
                                    one object, or objects resting on each other)";
 
@@ -94,9 +96,13 @@ pub struct PerceiveArgs {
     #[arg(long, value_name = "METRES", value_parser = size, help_heading = SIZES)]
     pub large_width: Option<f64>,
     /// isTall holds when the segment's top is at least this high above the table, in metres:
-    /// cups, pots, boxes [default: 0.06].
+    /// cups, pots, boxes; not the rim of a bowl or a pan [default: 0.08].
     #[arg(long, value_name = "METRES", value_parser = size, help_heading = SIZES)]
     pub tall_height: Option<f64>,
+    /// isWide holds when the circle fitted to a segment's outline (hasCircle) has at least
+    /// this radius, in metres: pots, pans, plates; not bowls or cups [default: 0.09].
+    #[arg(long, value_name = "METRES", value_parser = size, help_heading = SIZES)]
+    pub wide_radius: Option<f64>,
     /// samePart(a, b) holds when a point of a lies within this distance of a point of b, in
     /// metres [default: 0.015].
     #[arg(long, value_name = "METRES", value_parser = touch, help_heading = SIZES)]
@@ -159,6 +165,7 @@ impl PerceiveArgs {
             long_ratio: None,
             large_width: None,
             tall_height: None,
+            wide_radius: None,
             touch_distance: None,
             plane_threshold: None,
             min_height: None,
@@ -296,6 +303,7 @@ fn apply_size_options(args: &PerceiveArgs, params: &mut PerceiveParams) {
         (args.long_ratio, &mut params.size.long_ratio),
         (args.large_width, &mut params.size.large_width),
         (args.tall_height, &mut params.size.tall_height),
+        (args.wide_radius, &mut params.size.wide_radius),
         (args.touch_distance, &mut params.parts.max_distance),
     ] {
         if let Some(v) = arg {
@@ -611,7 +619,7 @@ fn describe(
         let preds: Vec<&str> = sh.predicates.iter().chain(&z.predicates).copied().collect();
         let _ = writeln!(
             s,
-            "  {:7} {:6} points at ({:.2}, {:.2}, {:.2})  shares cyl {} circ {} sph {} pln {}  size {:.1} x {:.1} x {:.1} cm  {}",
+            "  {:7} {:6} points at ({:.2}, {:.2}, {:.2})  shares cyl {} circ {} sph {} pln {}  size {:.1} x {:.1} x {:.1} cm{}  {}",
             item_name(k),
             sg.points.len(),
             c.x,
@@ -624,6 +632,8 @@ fn describe(
             z.length * 100.0,
             z.width * 100.0,
             z.height * 100.0,
+            z.circle_radius
+                .map_or(String::new(), |r| format!(" circle r {:.1} cm", r * 100.0)),
             if preds.is_empty() {
                 "-".to_string()
             } else {

@@ -371,7 +371,9 @@ fn size_thresholds_are_options_and_the_mug_is_tall() {
         "--large-width",
         "0.1",
         "--tall-height",
-        "0.06",
+        "0.08",
+        "--wide-radius",
+        "0.09",
         "--touch-distance",
         "0.015",
     ]);
@@ -382,7 +384,7 @@ fn size_thresholds_are_options_and_the_mug_is_tall() {
     assert!(
         plain.stderr.contains(
             "size rules: isLong if length >= 3 x width; isLarge if width >= 0.1 m; isTall if \
-             height >= 0.06 m"
+             height >= 0.08 m; isWide if circle radius >= 0.09 m"
         ),
         "{plain}"
     );
@@ -399,6 +401,11 @@ fn size_thresholds_are_options_and_the_mug_is_tall() {
             .collect()
     };
     assert_eq!(others(&high.stdout), others(&plain.stdout));
+    // The mug's rim is a circle of about 4.3 cm radius: a cup's, not wide; at 4 cm it is.
+    assert!(plain.stderr.contains("circle r 4."), "{plain}");
+    assert!(!plain.stdout.contains("isWide("), "{plain}");
+    let wide = perceive_str(&[cap, "--wide-radius", "0.04"]);
+    assert!(wide.stdout.contains("isWide(item1)"), "{wide}");
     // No segment is a hundred times longer than wide; at a ratio of just over 1 more segments
     // are long than at 3. The values print as given.
     let long = |db: &str| db.matches("isLong(").count();
@@ -423,6 +430,7 @@ fn size_thresholds_are_options_and_the_mug_is_tall() {
         ("--large-width", "0", "is not a size"),
         ("--tall-height", "-0.1", "is not a size"),
         ("--tall-height", "inf", "is not a size"),
+        ("--wide-radius", "0", "is not a size"),
         ("--touch-distance", "0.5", "is not a touching distance"),
     ] {
         let r = perceive_str(&[cap, flag, value]);

@@ -20,11 +20,13 @@ hasCircle(item)
 hasSphere(item)
 hasPlane(item)
 // Size predicates, in the support plane's frame: the footprint is at least 3 times longer
-// than wide (isLong), at least 10 cm wide (isLarge), the top at least 6 cm above the table
-// (isTall); the thresholds are perceive's size options.
+// than wide (isLong), at least 10 cm wide (isLarge), the top at least 8 cm above the table
+// (isTall), the circle fitted to the outline (hasCircle) at least 9 cm in radius (isWide);
+// the thresholds are perceive's size options.
 isLong(item)
 isLarge(item)
 isTall(item)
+isWide(item)
 // a and b touch (points within 1.5 cm): pieces of one object, or objects resting on each
 // other; written both ways.
 samePart(item, item)

@@ -98,9 +98,11 @@ pub fn perceive(cloud: &PointCloud, params: &PerceiveParams) -> Result<Perceptio
     let sizes: Vec<Size> = seg
         .segments
         .iter()
-        .map(|s| {
+        .zip(&shapes)
+        .map(|(s, fit)| {
             let (u, v) = (&seg.plane.u, &seg.plane.v);
-            measure(&cloud.points, &s.points, &support, u, v, &params.size)
+            let r = fit.circle_radius();
+            measure(&cloud.points, &s.points, &support, u, v, r, &params.size)
         })
         .collect();
     let t2 = Instant::now();

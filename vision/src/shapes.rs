@@ -115,6 +115,16 @@ impl Shapes {
     pub fn any(&self) -> bool {
         !self.predicates.is_empty()
     }
+
+    /// The radius of the circle fitted to the outline, when `hasCircle` holds (the measure
+    /// behind `isWide`).
+    pub fn circle_radius(&self) -> Option<f64> {
+        let holds = self.predicates.contains(&"hasCircle");
+        self.circle
+            .as_ref()
+            .filter(|_| holds)
+            .map(|(c, _)| c.radius)
+    }
 }
 
 /// Fits the shapes of one segment. `normals` are per point of `points` (NaN where unknown);

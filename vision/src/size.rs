@@ -1,5 +1,5 @@
 //! Size predicates per segment: `isLong`, `isLarge`, `isTall`, from the segment's points in the
-//! support plane's frame.
+//! support plane's frame, and `isWide`, from the circle fitted to its outline for `hasCircle`.
 //!
 //! The points are projected onto the support plane (its in-plane axes `u`, `v`); the
 //! footprint's principal axis (2D PCA of the projected points) is its length direction, the
@@ -16,7 +16,13 @@
 //! - `isLarge`: at least `large_width` across in the width direction (plates, books, pots,
 //!   pans and most bowls are more than a hand wide; cups, cutlery and pens are not);
 //! - `isTall`: its top at least `tall_height` above the plane (cups, pots, glasses and
-//!   standing boxes; plates, cutlery, pens and books lying flat stay lower).
+//!   standing boxes; plates, cutlery, pens and books lying flat stay lower, and so do the
+//!   rims of bowls and pans, 4-7 cm high);
+//! - `isWide`: the segment's round outline (the circle `hasCircle` fitted, when it holds) has
+//!   a radius of at least `wide_radius`: pots, pans and plates, not bowls or cups. A vessel
+//!   seen from the front often becomes two segments, its near wall and its far inner wall,
+//!   each an arc: the arc's footprint is narrower than the vessel (not `isLarge`), but the
+//!   circle through it has the vessel's radius.
 //!
 //! What the camera does not see is not measured: a segment is the visible part of an object,
 //! so a pot split into two segments has two smaller footprints.
@@ -33,6 +39,9 @@ pub struct SizeParams {
     pub large_width: f64,
     /// `isTall` holds when the segment's top is at least this high above the support plane.
     pub tall_height: f64,
+    /// `isWide` holds when the circle fitted to the segment's outline (`hasCircle`) has at
+    /// least this radius.
+    pub wide_radius: f64,
     /// The share of points trimmed at each end of every extent and at the top (robustness to
     /// stray points).
     pub trim: f64,
@@ -46,8 +55,12 @@ impl Default for SizeParams {
             // A hand's width: wider than a cup (7-9 cm) or a spatula's blade, narrower than a
             // plate, a book or a pot.
             large_width: 0.10,
-            // Above a lying book (up to 4.5 cm) or a plate's rim, below a cup (8 cm and more).
-            tall_height: 0.06,
+            // Above a lying book (up to 4.5 cm), a plate's rim and the rim of a bowl or a pan
+            // (mostly 4-7 cm); a cup (8 cm and more), a pot or a standing box reach it.
+            tall_height: 0.08,
+            // 18 cm across: a saucepan (18-24 cm), a frying pan or a plate is wider, a bowl
+            // (12-18 cm) or a cup narrower.
+            wide_radius: 0.09,
             trim: 0.02,
         }
     }
@@ -56,12 +69,13 @@ impl Default for SizeParams {
 impl SizeParams {
     /// When each predicate holds, one `(predicate, condition)` per predicate in the order of
     /// [`Size::predicates`], e.g. `("isLong", "length >= 3 x width")`.
-    pub fn rules(&self) -> [(&'static str, String); 3] {
+    pub fn rules(&self) -> [(&'static str, String); 4] {
         // The values as given (metres), not rounded: 0.125 m must not read as 12 cm.
         [
             ("isLong", format!("length >= {} x width", self.long_ratio)),
             ("isLarge", format!("width >= {} m", self.large_width)),
             ("isTall", format!("height >= {} m", self.tall_height)),
+            ("isWide", format!("circle radius >= {} m", self.wide_radius)),
         ]
     }
 }
@@ -75,19 +89,23 @@ pub struct Size {
     pub width: f64,
     /// Height of the segment's top above the support plane (metres).
     pub height: f64,
-    /// The predicates that hold, in the order isLong, isLarge, isTall.
+    /// Radius of the circle fitted to its outline, when `hasCircle` holds (metres).
+    pub circle_radius: Option<f64>,
+    /// The predicates that hold, in the order isLong, isLarge, isTall, isWide.
     pub predicates: Vec<&'static str>,
 }
 
 /// Measures the segment `segment` (indices into `points`) in the frame of the support plane
-/// (`plane`, with in-plane axes `u` and `v`). Fewer than three finite points measure zero and
-/// no predicate holds.
+/// (`plane`, with in-plane axes `u` and `v`). `circle_radius` is the radius of the circle
+/// fitted to its outline when `hasCircle` holds ([`crate::shapes::Shapes::circle_radius`]).
+/// Fewer than three finite points measure zero and no predicate holds.
 pub fn measure(
     points: &[[f32; 3]],
     segment: &[u32],
     plane: &Plane,
     u: &V3,
     v: &V3,
+    circle_radius: Option<f64>,
     params: &SizeParams,
 ) -> Size {
     let pts: Vec<V3> = segment
@@ -118,10 +136,14 @@ pub fn measure(
     if height >= params.tall_height {
         predicates.push("isTall");
     }
+    if circle_radius.is_some_and(|r| r >= params.wide_radius) {
+        predicates.push("isWide");
+    }
     Size {
         length,
         width,
         height,
+        circle_radius,
         predicates,
     }
 }
@@ -187,7 +209,7 @@ mod tests {
     fn measure_all(pts: &[[f32; 3]], params: &SizeParams) -> Size {
         let (plane, u, v) = table();
         let idx: Vec<u32> = (0..pts.len() as u32).collect();
-        measure(pts, &idx, &plane, &u, &v, params)
+        measure(pts, &idx, &plane, &u, &v, None, params)
     }
 
     /// Points filling a box of `l x w x h` on the table, rotated by `yaw` about the vertical.
@@ -257,6 +279,70 @@ mod tests {
         assert_eq!(s.predicates, ["isTall"], "{s:?}");
     }
 
+    /// Points on a quarter of a vertical cylinder's wall (radius `r`, `h` high, standing on
+    /// the table, facing `yaw`), 1 mm of noise, with their radial normals: the near wall of a
+    /// vessel that the camera sees as a segment of its own.
+    fn arc_wall(
+        r: f64,
+        h: f64,
+        yaw: f64,
+        n: usize,
+        rng: &mut Pcg64Mcg,
+    ) -> Vec<([f32; 3], [f32; 3])> {
+        (0..n)
+            .map(|_| {
+                let t = yaw + (rng.random::<f64>() - 0.5) * std::f64::consts::FRAC_PI_2;
+                let rr = r + (rng.random::<f64>() - 0.5) * 0.002;
+                let z = 0.7 + h * rng.random::<f64>();
+                let p = [(0.2 + rr * t.cos()) as f32, (rr * t.sin()) as f32, z as f32];
+                (p, [t.cos() as f32, t.sin() as f32, 0.0])
+            })
+            .collect()
+    }
+
+    #[test]
+    fn wide_follows_the_circle_through_an_arc_not_its_footprint() {
+        use crate::shapes::{ShapeParams, fit_shapes};
+        let p = SizeParams::default();
+        let (plane, u, v) = table();
+        let mut rng = Pcg64Mcg::seed_from_u64(11);
+        // Cups, bowls, pots and pans: their radius decides, whatever the side seen.
+        for (r, wide) in [(0.04, false), (0.075, false), (0.11, true), (0.13, true)] {
+            for _ in 0..4 {
+                let yaw = rng.random::<f64>() * std::f64::consts::TAU;
+                let wall = arc_wall(r, 0.05, yaw, 1500, &mut rng);
+                let (pts, nrm): (Vec<_>, Vec<_>) = wall.into_iter().unzip();
+                let idx: Vec<u32> = (0..pts.len() as u32).collect();
+                let fit = fit_shapes(&pts, Some(&nrm), &idx, &plane, &ShapeParams::default());
+                let radius = fit.circle_radius().expect("an arc has a circle");
+                assert!((radius - r).abs() < 0.1 * r, "{r} at {yaw}: {radius}");
+                let s = measure(&pts, &idx, &plane, &u, &v, fit.circle_radius(), &p);
+                assert_eq!(
+                    s.predicates.contains(&"isWide"),
+                    wide,
+                    "{r} at {yaw}: {s:?}"
+                );
+                // A quarter arc is at most r (1 - cos 45) across: never large by its footprint.
+                assert!(!s.predicates.contains(&"isLarge"), "{r}: {s:?}");
+            }
+        }
+        // No circle (hasCircle does not hold), no isWide; the threshold moves it.
+        let pts = arc_wall(0.11, 0.05, 0.0, 500, &mut rng);
+        let pts: Vec<[f32; 3]> = pts.into_iter().map(|(q, _)| q).collect();
+        let idx: Vec<u32> = (0..pts.len() as u32).collect();
+        let wide = |circle: Option<f64>, params: &SizeParams| {
+            let s = measure(&pts, &idx, &plane, &u, &v, circle, params);
+            s.predicates.contains(&"isWide")
+        };
+        let narrow = SizeParams {
+            wide_radius: 0.12,
+            ..p.clone()
+        };
+        assert!(wide(Some(0.11), &p));
+        assert!(!wide(None, &p));
+        assert!(!wide(Some(0.11), &narrow));
+    }
+
     #[test]
     fn thresholds_move_the_predicates_and_stray_points_do_not() {
         let mut rng = Pcg64Mcg::seed_from_u64(3);
@@ -301,17 +387,20 @@ mod tests {
             (&one[..], &[0, 5, 9][..]),
             (&[[f32::NAN, 0.0, 0.8]; 5][..], &[0, 1, 2, 3, 4][..]),
         ] {
-            assert_eq!(measure(pts, idx, &plane, &u, &v, &p), Size::default());
+            assert_eq!(
+                measure(pts, idx, &plane, &u, &v, Some(0.2), &p),
+                Size::default()
+            );
         }
         // All points at one spot: zero extents; one above the plane: tall, not long.
         let same = [[0.1f32, 0.1, 0.8]; 50];
         let idx: Vec<u32> = (0..50).collect();
-        let s = measure(&same, &idx, &plane, &u, &v, &p);
+        let s = measure(&same, &idx, &plane, &u, &v, None, &p);
         assert_eq!((s.length, s.width), (0.0, 0.0));
         assert_eq!(s.predicates, ["isTall"]);
         // Points on a line: zero width, long.
         let line: Vec<[f32; 3]> = (0..50).map(|k| [0.002 * k as f32, 0.0, 0.71]).collect();
-        let s = measure(&line, &idx, &plane, &u, &v, &p);
+        let s = measure(&line, &idx, &plane, &u, &v, None, &p);
         assert!(s.width < 1e-6 && s.length > 0.09, "{s:?}");
         assert_eq!(s.predicates, ["isLong"]);
     }
