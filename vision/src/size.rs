@@ -22,7 +22,9 @@
 //!   a radius of at least `wide_radius`: pots, pans and plates, not bowls or cups. A vessel
 //!   seen from the front often becomes two segments, its near wall and its far inner wall,
 //!   each an arc: the arc's footprint is narrower than the vessel (not `isLarge`), but the
-//!   circle through it has the vessel's radius.
+//!   circle through it has the vessel's radius. A thin straight segment (a pen) fits a large
+//!   circle too, as a nearly straight arc, so `isWide` fires on most pens; `isLong` tells
+//!   them apart.
 //!
 //! What the camera does not see is not measured: a segment is the visible part of an object,
 //! so a pot split into two segments has two smaller footprints.
