@@ -268,8 +268,9 @@ fn sizes_summary(all: &[Recording], s: &mut String) {
     );
     let _ = writeln!(
         s,
-        "| class | segments | length | width | height | circle radius | {} |\n|---|---|---|---|---|---|---|---|---|---|",
-        preds.join(" | ")
+        "| class | segments | length | width | height | circle radius | {} |\n|---|---|---|---|---|---|{}",
+        preds.join(" | "),
+        "---|".repeat(preds.len())
     );
     let median = |mut v: Vec<f64>| {
         v.sort_by(f64::total_cmp);
@@ -283,16 +284,13 @@ fn sizes_summary(all: &[Recording], s: &mut String) {
         };
         let _ = writeln!(
             s,
-            "| {} | {m} | {:.1} | {:.1} | {:.1} | {:.1} | {} | {} | {} | {} |",
+            "| {} | {m} | {:.1} | {:.1} | {:.1} | {:.1} | {} |",
             k.name(),
             median(zs.iter().map(|z| z.length).collect()),
             median(zs.iter().map(|z| z.width).collect()),
             median(zs.iter().map(|z| z.height).collect()),
             median(zs.iter().filter_map(|z| z.circle_radius).collect()),
-            pct(preds[0]),
-            pct(preds[1]),
-            pct(preds[2]),
-            pct(preds[3])
+            preds.map(pct).join(" | ")
         );
     }
     let _ = writeln!(

@@ -28,8 +28,10 @@ The evidence (`mlnc perceive --print-declarations` prints the declarations):
   isLong, isLarge, isTall          the segment's footprint on the table is --long-ratio times
                                    longer than wide, --large-width wide, its top --tall-height
                                    above the table (the summary prints the sizes)
-  isWide                           the circle fitted for hasCircle has at least --wide-radius
-                                   (a pot's or pan's wall seen as an arc measures its vessel)
+  isWide                           the circle fitted for hasCircle has a radius of at least
+                                   --wide-radius (a pot's or pan's wall seen as an arc
+                                   measures its vessel; a pen's straight outline fits a large
+                                   circle too)
   samePart(a, b), samePart(b, a)   a and b touch: points within --touch-distance (pieces of
                                    one object, or objects resting on each other)";
 
@@ -100,7 +102,8 @@ pub struct PerceiveArgs {
     #[arg(long, value_name = "METRES", value_parser = size, help_heading = SIZES)]
     pub tall_height: Option<f64>,
     /// isWide holds when the circle fitted to a segment's outline (hasCircle) has at least
-    /// this radius, in metres: pots, pans, plates; not bowls or cups [default: 0.09].
+    /// this radius, in metres: pots, pans, plates, and most pens (a straight outline fits a
+    /// large circle); not bowls or cups [default: 0.09].
     #[arg(long, value_name = "METRES", value_parser = size, help_heading = SIZES)]
     pub wide_radius: Option<f64>,
     /// samePart(a, b) holds when a point of a lies within this distance of a point of b, in

@@ -21,7 +21,8 @@ hasSphere(item)
 hasPlane(item)
 // Size predicates, in the support plane's frame: the footprint is at least 3 times longer
 // than wide (isLong), at least 10 cm wide (isLarge), the top at least 8 cm above the table
-// (isTall), the circle fitted to the outline (hasCircle) at least 9 cm in radius (isWide);
+// (isTall), the circle fitted to the outline (hasCircle) at least 9 cm in radius (isWide: a
+// pot's, a pan's or a plate's rim, and a pen's nearly straight outline);
 // the thresholds are perceive's size options.
 isLong(item)
 isLarge(item)

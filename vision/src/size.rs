@@ -42,7 +42,7 @@ pub struct SizeParams {
     /// `isTall` holds when the segment's top is at least this high above the support plane.
     pub tall_height: f64,
     /// `isWide` holds when the circle fitted to the segment's outline (`hasCircle`) has at
-    /// least this radius.
+    /// least this radius (a thin straight outline, a pen's, fits a large circle too).
     pub wide_radius: f64,
     /// The share of points trimmed at each end of every extent and at the top (robustness to
     /// stray points).
@@ -343,6 +343,19 @@ mod tests {
         assert!(wide(Some(0.11), &p));
         assert!(!wide(None, &p));
         assert!(!wide(Some(0.11), &narrow));
+        // A circle fitted below hasCircle's share gives no radius to measure.
+        let circle = crate::ransac::Circle {
+            center: V3::zeros(),
+            normal: V3::z(),
+            radius: 0.11,
+        };
+        let mut fit = crate::shapes::Shapes {
+            circle: Some((circle, 0.4)),
+            ..Default::default()
+        };
+        assert_eq!(fit.circle_radius(), None);
+        fit.predicates.push("hasCircle");
+        assert_eq!(fit.circle_radius(), Some(0.11));
     }
 
     #[test]

@@ -114,8 +114,9 @@ impl Clause {
     /// Whether the literals are linked through shared variables other than `+` ones (a
     /// literal of `+` variables only, `scene(+s)`, links to any, and the query literals are
     /// linked to each other, as atoms of one world): a clause of two unrelated parts counts
-    /// pairs of unrelated things. The links run through positive literals: a negated one
-    /// only constrains variables the others reached. `isLong(d) ^ !above(d, c) ^ object(c,
+    /// pairs of unrelated things. The links run through positive literals (and between the
+    /// query literals, of either sign): a negated one only constrains variables the others
+    /// reached. `isLong(d) ^ !above(d, c) ^ object(c,
     /// +o)` would count every long item in the scene that is not above `c`, a number that
     /// grows with the scene rather than saying anything about `c`'s neighbours, and it is
     /// what a sign flip of `isLong(d) ^ above(d, c) ^ object(c, +o)` gives.
@@ -453,6 +454,19 @@ mod tests {
             ],
         );
         assert!(!apart.is_meaningful(&q));
+        // Unfocused: the links start from a positive literal, so a negated one that sorts
+        // first does not join what nothing positive joins.
+        let none = vec![false; q.len()];
+        let split = clause(
+            &m,
+            4,
+            &[
+                ("above", false, &[0, 1]),
+                ("above", true, &[0, 2]),
+                ("above", true, &[1, 3]),
+            ],
+        );
+        assert!(!split.is_meaningful(&none));
         // Without the query literal, linked through the positive relation.
         let plain = clause(
             &m,
