@@ -89,6 +89,13 @@ pub(super) struct PredIdents {
     pub(super) fastn: Ident,
     /// `fent_p` (single): per partner, the neighbours of the `fastn_p` rows, row after row.
     pub(super) fent: Ident,
+    /// `fastc_p` (single, two partners or more): per partner `k`, atoms whose neighbours are
+    /// all linear, any number of them (one group) from partner `k` and at most one from each
+    /// other partner: (state index, table zero, end of its `k` entries in `fcent_p[k]`, their
+    /// index effect, then per other partner its neighbour (`u32::MAX`: none) and index effect).
+    pub(super) fastc: Ident,
+    /// `fcent_p` (single): per partner `k`, the neighbours of the `fastc_p[k]` rows.
+    pub(super) fcent: Ident,
     /// `rest_p` (single): the other records.
     pub(super) rest: Ident,
     /// `__fast_p` (single): function, the sweep's fast classes of the predicate.
@@ -190,6 +197,8 @@ impl PredIdents {
             fast1: f("fast1_"),
             fastn: f("fastn_"),
             fent: f("fent_"),
+            fastc: f("fastc_"),
+            fcent: f("fcent_"),
             rest: f("rest_"),
             fast: f("__fast_"),
             mty: f("__M"),

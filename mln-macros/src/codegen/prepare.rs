@@ -252,14 +252,18 @@ impl Gen<'_> {
             let rest = &self.ids.preds[pi].rest;
             let fastn = &self.ids.preds[pi].fastn;
             let fent = &self.ids.preds[pi].fent;
+            let fastc = &self.ids.preds[pi].fastc;
+            let fcent = &self.ids.preds[pi].fcent;
             let w = 2 + 2 * nq;
             fields.extend(quote! {
                 #fast0: Vec<(u32, u32)>, #fast1: [Vec<[u32; 3]>; #nq], #rest: Vec<u32>,
                 #fastn: Vec<[u32; #w]>, #fent: [Vec<u32>; #nq],
+                #fastc: [Vec<[u32; #w]>; #nq], #fcent: [Vec<u32>; #nq],
             });
             prep_fill.extend(quote! {
                 #fast0: Vec::new(), #fast1: Default::default(), #rest: Vec::new(),
                 #fastn: Vec::new(), #fent: Default::default(),
+                #fastc: Default::default(), #fcent: Default::default(),
             });
         }
     }

@@ -284,6 +284,7 @@ impl Gen<'_> {
                 }
             })
             .collect();
+        let fastc_loops = self.fastc_loops(pi);
         // The fast classes read and write the predicate's state and read its partners':
         // one slice each, passed as parameters so that the loops keep them (and the
         // generator) in registers, and the state's byte stores cannot alias them.
@@ -303,13 +304,15 @@ impl Gen<'_> {
         let item = quote! {
             /// The sweep's fast classes of the predicate's free atoms (see `__prepare`), drawn
             /// with the sweep's generator `w`: a constant conditional, one linear neighbour,
-            /// CSR rows of linear neighbours.
+            /// rows of many neighbours from one partner and single ones from the others, CSR
+            /// rows of linear neighbours.
             #[inline(never)]
             fn #fast(g: &__Ground, #s: &mut [u8], #(#other_params,)* mut w: __rt::SweepRng) -> __rt::SweepRng {
                 for &(a, t) in &g.#fast0 {
                     #s[a as usize] = w.draw32(t) as u8;
                 }
                 #(#fast1_loops)*
+                #fastc_loops
                 let mut e = [0usize; #nq];
                 for r in &g.#fastn {
                     let mut t = r[1];
@@ -341,6 +344,55 @@ impl Gen<'_> {
             }
         };
         (sweep, icm, item)
+    }
+
+    /// The sweep's loops over the `fastc` rows of single predicate `pi` (two partners or
+    /// more): per partner `k0`, its many neighbours summed over a CSR range, the single
+    /// neighbour of each other partner read directly (`u32::MAX`, none, reads as false).
+    fn fastc_loops(&self, pi: usize) -> TokenStream {
+        let s = &self.ids.preds[pi].s;
+        let th = &self.ids.preds[pi].th;
+        let partners = self.lin_partners(pi);
+        let nq = partners.len();
+        let fastc = &self.ids.preds[pi].fastc;
+        let fcent = &self.ids.preds[pi].fcent;
+        if nq >= 2 {
+            partners
+                .iter()
+                .enumerate()
+                .map(|(k0, &q0)| {
+                    let sq0 = &self.ids.preds[q0].s;
+                    let singles = partners
+                        .iter()
+                        .enumerate()
+                        .filter(|&(k, _)| k != k0)
+                        .enumerate()
+                        .map(|(j, (_, &q))| {
+                            let sq = &self.ids.preds[q].s;
+                            let (u, ie) = (4 + 2 * j, 5 + 2 * j);
+                            quote! {
+                                t += r[#ie] * #sq.get(r[#u] as usize).map_or(0, |&v| v as u32);
+                            }
+                        });
+                    quote! {
+                        let mut e = 0usize;
+                        for r in &g.#fastc[#k0] {
+                            let end = r[2] as usize;
+                            let mut n = 0u32;
+                            for &u in &g.#fcent[#k0][e..end] {
+                                n += #sq0[u as usize] as u32;
+                            }
+                            e = end;
+                            let mut t = r[1] + r[3] * n;
+                            #(#singles)*
+                            #s[r[0] as usize] = w.draw32(g.#th.table[t as usize]) as u8;
+                        }
+                    }
+                })
+                .collect()
+        } else {
+            TokenStream::new()
+        }
     }
 
     /// The MAP start of query predicate `pi` from marginals: each block's most probable atom,

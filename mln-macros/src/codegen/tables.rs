@@ -283,7 +283,10 @@ impl Gen<'_> {
         let rest = &self.ids.preds[pi].rest;
         let fastn = &self.ids.preds[pi].fastn;
         let fent = &self.ids.preds[pi].fent;
+        let fastc = &self.ids.preds[pi].fastc;
+        let fcent = &self.ids.preds[pi].fcent;
         let w = 2 + 2 * nq;
+        let class_c = self.fastc_class(pi);
         quote! {
             let mut sing: Vec<u32> = g.#sing.iter().map(|&i| g.#mpos[i as usize]).collect();
             sing.sort_unstable();
@@ -294,6 +297,8 @@ impl Gen<'_> {
             let mut fast1: [Vec<[u32; 3]>; #nq] = Default::default();
             let mut fastn: Vec<[u32; #w]> = Vec::new();
             let mut fent: [Vec<u32>; #nq] = Default::default();
+            let mut fastc: [Vec<[u32; #w]>; #nq] = Default::default();
+            let mut fcent: [Vec<u32>; #nq] = Default::default();
             let mut rest: Vec<u32> = Vec::new();
             for &mi in &sing {
                 let l = &g.#lin[mi as usize];
@@ -310,6 +315,7 @@ impl Gen<'_> {
                         continue;
                     }
                 }
+                #class_c
                 // A compact table's index effects are its strides (positive), so the row's
                 // index is `zero + sum_k ie_k * (true neighbours of partner k)`.
                 if l.generic == 0 && l.zero != u32::MAX && (0..#nq).all(|k| l.lr[k + 1] - l.lr[k] <= 1) {
@@ -335,8 +341,57 @@ impl Gen<'_> {
             g.#fast1 = fast1;
             g.#fastn = fastn;
             g.#fent = fent;
+            g.#fastc = fastc;
+            g.#fcent = fcent;
             g.#rest = rest;
             g.#sing = sing;
+        }
+    }
+
+    /// The `fastc` class in the sweep's classes of single predicate `pi` (two partners or
+    /// more; inside the loop over the records `l`): rows whose neighbours are many from one
+    /// partner and at most one from each other one, which the sweep reads directly (no loop,
+    /// no CSR range).
+    fn fastc_class(&self, pi: usize) -> TokenStream {
+        let nq = self.lin_partners(pi).len();
+        let lgrp = &self.ids.preds[pi].lgrp;
+        let lent = &self.ids.preds[pi].lent;
+        let w = 2 + 2 * nq;
+        if nq >= 2 {
+            quote! {
+                if l.generic == 0 && l.zero != u32::MAX && (0..#nq).all(|k| l.lr[k + 1] - l.lr[k] <= 1) {
+                    // Per partner: its group's entries and index effect.
+                    let mut span = [(0usize, 0usize, 0u32); #nq];
+                    let mut e = l.le0 as usize;
+                    for (k, sp) in span.iter_mut().enumerate() {
+                        if l.lr[k + 1] > l.lr[k] {
+                            let grp = g.#lgrp[l.lr[k] as usize];
+                            *sp = (e, grp.end as usize, grp.ie as u32);
+                            e = grp.end as usize;
+                        }
+                    }
+                    let len = |k: usize| span[k].1 - span[k].0;
+                    let k0 = (0..#nq).fold(0, |b, k| if len(k) > len(b) { k } else { b });
+                    if (0..#nq).all(|k| k == k0 || len(k) <= 1) {
+                        let (a, b, ie) = span[k0];
+                        fcent[k0].extend_from_slice(&g.#lent[a..b]);
+                        let mut row = [0u32; #w];
+                        row[0] = l.idx;
+                        row[1] = l.zero;
+                        row[2] = fcent[k0].len() as u32;
+                        row[3] = ie;
+                        for (j, k) in (0..#nq).filter(|&k| k != k0).enumerate() {
+                            let (a, b, ie) = span[k];
+                            row[4 + 2 * j] = if b > a { g.#lent[a] } else { u32::MAX };
+                            row[5 + 2 * j] = ie;
+                        }
+                        fastc[k0].push(row);
+                        continue;
+                    }
+                }
+            }
+        } else {
+            quote! {}
         }
     }
 

@@ -338,6 +338,82 @@ fn linear_pair_and_generic_paths_agree_with_exact() {
     );
 }
 
+// Single atoms whose neighbours come many from one partner and one from each other partner
+// (the sweep's `fastc` rows), beside the other classes: `Smokes` reads its friends' `Smokes`
+// and its own `Cancer` and `Stress`; `Stress` its friends' `Stress` (the second partner) and
+// its own `Smokes`; `Cancer` only its own `Smokes`.
+mln_runtime::mln!(mod stressed {
+    Friends(person, person)
+    Smokes(person)
+    Cancer(person)
+    Stress(person)
+    0.65 Smokes(x) => Cancer(x)
+    1.2 Friends(x, y) => (Smokes(x) <=> Smokes(y))
+    -0.8 Stress(x) ^ Smokes(x)
+    0.9 Friends(x, y) ^ Stress(x) => Stress(y)
+    0.3 Cancer(x)
+}, query = [Smokes, Cancer, Stress]);
+
+/// Random evidence and friendships on six people around a planted core, against exact
+/// enumeration. The core puts rows in every shape of the class: `Smokes(P0)` (two friends
+/// both ways: one group of two, `Cancer` and `Stress` single), `Smokes(P3)` (`Cancer(P3)` is
+/// evidence: no `Cancer` neighbour), `Stress(P3)` (two friends one way: many from the second
+/// partner, `Smokes` single from the first). Friendships one way and both ways give other
+/// atoms two groups per partner (the CSR and generic classes).
+#[test]
+fn many_from_one_partner_single_from_the_others_agree_with_exact() {
+    use stressed::{Cancer, Evidence, Friends, Smokes, Stress};
+    for seed in 0..4u64 {
+        let mut rng = mln_runtime::Rng::new(seed);
+        let mut ev = Evidence::new();
+        let p: Vec<stressed::Person> = (0..6).map(|i| ev.person(&format!("P{i}"))).collect();
+        for (x, y) in [(0, 1), (1, 0), (0, 2), (2, 0), (3, 4), (3, 1)] {
+            ev.assert(Friends(p[x], p[y]));
+        }
+        ev.assert(Cancer(p[3]));
+        // Random friendships and evidence away from the planted rows.
+        let free = [1, 2, 4, 5];
+        for &x in &free {
+            for &y in &free {
+                if x != y && rng.chance(0.3) {
+                    ev.assert(Friends(p[x], p[y]));
+                }
+            }
+        }
+        for &x in &[4, 5] {
+            match rng.below(4) {
+                0 => {
+                    ev.assert(Smokes(p[x]));
+                }
+                1 => {
+                    ev.deny(Stress(p[x]));
+                }
+                2 => {
+                    ev.deny(Cancer(p[x]));
+                }
+                _ => {}
+            }
+        }
+        let model =
+            parse_model(stressed::SOURCE, "stressed.mln", &ParseOptions::default()).unwrap();
+        let db = ev.to_database(&model).unwrap();
+        let opts = GroundOptions {
+            queries: vec!["Smokes".into(), "Cancer".into(), "Stress".into()],
+            ..Default::default()
+        };
+        let grounding = ground(&model, &db, &opts).unwrap();
+        let compiled = stressed::Model::new().gibbs(&ev, &cfg(31 + seed));
+        let (oracle, worst) = assert_exact(&grounding, |p, a| compiled.by_name(p, a));
+        assert!(oracle.len() >= 14, "{} atoms", oracle.len());
+        let spread = oracle.iter().fold(0.0f64, |m, p| m.max((p - 0.5).abs()));
+        assert!(spread > 0.1, "{oracle:?}");
+        eprintln!(
+            "stressed seed {seed}: {} atoms, worst |generated - exact| = {worst:.4}",
+            oracle.len()
+        );
+    }
+}
+
 // Two `!` predicates: pair tables between blocks of different predicates (the same cluster and
 // neighbours), next to a single atom that reads both.
 mln_runtime::mln!(mod two_blocks {
