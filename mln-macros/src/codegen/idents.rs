@@ -81,7 +81,8 @@ pub(super) struct PredIdents {
     pub(super) th: Ident,
     /// `fast0_p` (single): atoms with a constant conditional: (state index, threshold).
     pub(super) fast0: Ident,
-    /// `fast1_p` (single): per partner, atoms with one linear neighbour.
+    /// `fast1_p` (single): per partner, atoms with one linear neighbour: (state index,
+    /// neighbour, threshold with the neighbour false, true).
     pub(super) fast1: Ident,
     /// `fastn_p` (single): atoms whose neighbours are all linear with at most one group per
     /// partner, as CSR rows: (state index, table zero, per partner the end of its entries in
@@ -90,12 +91,15 @@ pub(super) struct PredIdents {
     /// `fent_p` (single): per partner, the neighbours of the `fastn_p` rows, row after row.
     pub(super) fent: Ident,
     /// `fastc_p` (single, two partners or more): per partner `k`, atoms whose neighbours are
-    /// all linear, any number of them (one group) from partner `k` and at most one from each
-    /// other partner: (state index, table zero, end of its `k` entries in `fcent_p[k]`, their
-    /// index effect, then per other partner its neighbour (`u32::MAX`: none) and index effect).
+    /// all linear, one or more of them (one group) from partner `k` and at most one from each
+    /// other partner: (state index, table zero, its number of `k` neighbours (degree), their
+    /// index effect, then per other partner its neighbour (`u32::MAX`: none) and index
+    /// effect), by degree (most first).
     pub(super) fastc: Ident,
     /// `fcent_p` (single): per partner `k`, the neighbours of the `fastc_p[k]` rows.
     pub(super) fcent: Ident,
+    /// `fcrun_p` (single): per partner `k`, the runs of `fastc_p[k]`: (degree, rows).
+    pub(super) fcrun: Ident,
     /// `rest_p` (single): the other records.
     pub(super) rest: Ident,
     /// `__fast_p` (single): function, the sweep's fast classes of the predicate.
@@ -199,6 +203,7 @@ impl PredIdents {
             fent: f("fent_"),
             fastc: f("fastc_"),
             fcent: f("fcent_"),
+            fcrun: f("fcrun_"),
             rest: f("rest_"),
             fast: f("__fast_"),
             mty: f("__M"),

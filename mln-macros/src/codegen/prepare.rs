@@ -254,16 +254,19 @@ impl Gen<'_> {
             let fent = &self.ids.preds[pi].fent;
             let fastc = &self.ids.preds[pi].fastc;
             let fcent = &self.ids.preds[pi].fcent;
+            let fcrun = &self.ids.preds[pi].fcrun;
             let w = 2 + 2 * nq;
             fields.extend(quote! {
-                #fast0: Vec<(u32, u32)>, #fast1: [Vec<[u32; 3]>; #nq], #rest: Vec<u32>,
+                #fast0: Vec<(u32, u32)>, #fast1: [Vec<[u32; 4]>; #nq], #rest: Vec<u32>,
                 #fastn: Vec<[u32; #w]>, #fent: [Vec<u32>; #nq],
                 #fastc: [Vec<[u32; #w]>; #nq], #fcent: [Vec<u32>; #nq],
+                #fcrun: [Vec<(u32, u32)>; #nq],
             });
             prep_fill.extend(quote! {
                 #fast0: Vec::new(), #fast1: Default::default(), #rest: Vec::new(),
                 #fastn: Vec::new(), #fent: Default::default(),
                 #fastc: Default::default(), #fcent: Default::default(),
+                #fcrun: Default::default(),
             });
         }
     }

@@ -258,8 +258,8 @@ impl Gen<'_> {
         let fast1_loops = partners.iter().enumerate().map(|(qk, &q)| {
             let sq = &self.ids.preds[q].s;
             quote! {
-                for &[a, zero, u] in &g.#fast1[#qk] {
-                    let t = g.#th.table[(zero + #sq[u as usize] as u32) as usize];
+                for &[a, u, t0, t1] in &g.#fast1[#qk] {
+                    let t = if #sq[u as usize] != 0 { t1 } else { t0 };
                     #s[a as usize] = w.draw32(t) as u8;
                 }
             }
@@ -350,12 +350,23 @@ impl Gen<'_> {
     /// more): per partner `k0`, its many neighbours summed over a CSR range, the single
     /// neighbour of each other partner read directly (`u32::MAX`, none, reads as false).
     fn fastc_loops(&self, pi: usize) -> TokenStream {
+        /// Degrees up to this one get a loop of their own, unrolled.
+        const FASTC_UNROLLED: usize = 16;
         let s = &self.ids.preds[pi].s;
         let th = &self.ids.preds[pi].th;
         let partners = self.lin_partners(pi);
         let nq = partners.len();
         let fastc = &self.ids.preds[pi].fastc;
         let fcent = &self.ids.preds[pi].fcent;
+        let fcrun = &self.ids.preds[pi].fcrun;
+        let w = 2 + 2 * nq;
+        let others: Vec<&Ident> = {
+            let mut o: Vec<usize> = partners.iter().copied().filter(|&q| q != pi).collect();
+            o.dedup();
+            o.into_iter().map(|q| &self.ids.preds[q].s).collect()
+        };
+        let other_params: Vec<TokenStream> =
+            others.iter().map(|sq| quote! { #sq: &[u8] }).collect();
         if nq >= 2 {
             partners
                 .iter()
@@ -374,18 +385,46 @@ impl Gen<'_> {
                                 t += r[#ie] * #sq.get(r[#u] as usize).map_or(0, |&v| v as u32);
                             }
                         });
+                    let other_params = other_params.clone();
+                    let others = &others;
+                    let body = quote! {
+                        let mut n = 0u32;
+                        for &u in nb {
+                            n += #sq0[u as usize] as u32;
+                        }
+                        let mut t = r[1] + r[3] * n;
+                        #(#singles)*
+                        #s[r[0] as usize] = w.draw32(g.#th.table[t as usize]) as u8;
+                    };
+                    let arms = (1..=FASTC_UNROLLED).map(|d| {
+                        quote! { #d => run::<#d>(g, rows, ents, #s, #(#others,)* w), }
+                    });
                     quote! {
-                        let mut e = 0usize;
-                        for r in &g.#fastc[#k0] {
-                            let end = r[2] as usize;
-                            let mut n = 0u32;
-                            for &u in &g.#fcent[#k0][e..end] {
-                                n += #sq0[u as usize] as u32;
+                        {
+                        // A run of rows of degree `D`: the neighbour loop unrolled.
+                        #[inline(always)]
+                        fn run<const D: usize>(g: &__Ground, rows: &[[u32; #w]], ents: &[u32], #s: &mut [u8], #(#other_params,)* mut w: __rt::SweepRng) -> __rt::SweepRng {
+                            for (r, nb) in rows.iter().zip(ents.as_chunks::<D>().0) {
+                                #body
                             }
-                            e = end;
-                            let mut t = r[1] + r[3] * n;
-                            #(#singles)*
-                            #s[r[0] as usize] = w.draw32(g.#th.table[t as usize]) as u8;
+                            w
+                        }
+                        let (mut r0, mut e0) = (0usize, 0usize);
+                        for &(d, n) in &g.#fcrun[#k0] {
+                            let (d, n) = (d as usize, n as usize);
+                            let rows = &g.#fastc[#k0][r0..r0 + n];
+                            let ents = &g.#fcent[#k0][e0..e0 + d * n];
+                            (r0, e0) = (r0 + n, e0 + d * n);
+                            w = match d {
+                                #(#arms)*
+                                _ => {
+                                    for (r, nb) in rows.iter().zip(ents.chunks_exact(d)) {
+                                        #body
+                                    }
+                                    w
+                                }
+                            };
+                        }
                         }
                     }
                 })

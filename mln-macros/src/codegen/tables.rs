@@ -286,7 +286,8 @@ impl Gen<'_> {
         let fastc = &self.ids.preds[pi].fastc;
         let fcent = &self.ids.preds[pi].fcent;
         let w = 2 + 2 * nq;
-        let class_c = self.fastc_class(pi);
+        let (class_c, layout_c) = self.fastc_class(pi);
+        let fcrun = &self.ids.preds[pi].fcrun;
         quote! {
             let mut sing: Vec<u32> = g.#sing.iter().map(|&i| g.#mpos[i as usize]).collect();
             sing.sort_unstable();
@@ -294,11 +295,13 @@ impl Gen<'_> {
             // threshold), one linear neighbour (a two-entry table), linear neighbours in at
             // most one group per partner (a CSR row), and the rest.
             let mut fast0: Vec<(u32, u32)> = Vec::new();
-            let mut fast1: [Vec<[u32; 3]>; #nq] = Default::default();
+            let mut fast1: [Vec<[u32; 4]>; #nq] = Default::default();
             let mut fastn: Vec<[u32; #w]> = Vec::new();
             let mut fent: [Vec<u32>; #nq] = Default::default();
             let mut fastc: [Vec<[u32; #w]>; #nq] = Default::default();
             let mut fcent: [Vec<u32>; #nq] = Default::default();
+            let mut fcrun: [Vec<(u32, u32)>; #nq] = Default::default();
+            let mut fcrows: [Vec<([u32; #w], usize)>; #nq] = Default::default();
             let mut rest: Vec<u32> = Vec::new();
             for &mi in &sing {
                 let l = &g.#lin[mi as usize];
@@ -311,7 +314,9 @@ impl Gen<'_> {
                     let grp = g.#lgrp[l.lr[0] as usize];
                     if grp.end == l.le0 + 1 && grp.ie == 1 {
                         let qk = (0..#nq).find(|&k| l.lr[k + 1] > l.lr[k]).unwrap_or(0);
-                        fast1[qk].push([l.idx, l.zero, g.#lent[l.le0 as usize]]);
+                        let z = l.zero as usize;
+                        let t = &g.#th.table[z..z + 2];
+                        fast1[qk].push([l.idx, g.#lent[l.le0 as usize], t[0], t[1]]);
                         continue;
                     }
                 }
@@ -341,7 +346,9 @@ impl Gen<'_> {
             g.#fast1 = fast1;
             g.#fastn = fastn;
             g.#fent = fent;
+            #layout_c
             g.#fastc = fastc;
+            g.#fcrun = fcrun;
             g.#fcent = fcent;
             g.#rest = rest;
             g.#sing = sing;
@@ -352,47 +359,62 @@ impl Gen<'_> {
     /// more; inside the loop over the records `l`): rows whose neighbours are many from one
     /// partner and at most one from each other one, which the sweep reads directly (no loop,
     /// no CSR range).
-    fn fastc_class(&self, pi: usize) -> TokenStream {
+    fn fastc_class(&self, pi: usize) -> (TokenStream, TokenStream) {
         let nq = self.lin_partners(pi).len();
         let lgrp = &self.ids.preds[pi].lgrp;
         let lent = &self.ids.preds[pi].lent;
         let w = 2 + 2 * nq;
-        if nq >= 2 {
-            quote! {
-                if l.generic == 0 && l.zero != u32::MAX && (0..#nq).all(|k| l.lr[k + 1] - l.lr[k] <= 1) {
-                    // Per partner: its group's entries and index effect.
-                    let mut span = [(0usize, 0usize, 0u32); #nq];
-                    let mut e = l.le0 as usize;
-                    for (k, sp) in span.iter_mut().enumerate() {
-                        if l.lr[k + 1] > l.lr[k] {
-                            let grp = g.#lgrp[l.lr[k] as usize];
-                            *sp = (e, grp.end as usize, grp.ie as u32);
-                            e = grp.end as usize;
-                        }
+        if nq < 2 {
+            return (quote! {}, quote! {});
+        }
+        let record = quote! {
+            if l.generic == 0 && l.zero != u32::MAX && (0..#nq).all(|k| l.lr[k + 1] - l.lr[k] <= 1) {
+                // Per partner: its group's entries and index effect.
+                let mut span = [(0usize, 0usize, 0u32); #nq];
+                let mut e = l.le0 as usize;
+                for (k, sp) in span.iter_mut().enumerate() {
+                    if l.lr[k + 1] > l.lr[k] {
+                        let grp = g.#lgrp[l.lr[k] as usize];
+                        *sp = (e, grp.end as usize, grp.ie as u32);
+                        e = grp.end as usize;
                     }
-                    let len = |k: usize| span[k].1 - span[k].0;
-                    let k0 = (0..#nq).fold(0, |b, k| if len(k) > len(b) { k } else { b });
-                    if (0..#nq).all(|k| k == k0 || len(k) <= 1) {
-                        let (a, b, ie) = span[k0];
-                        fcent[k0].extend_from_slice(&g.#lent[a..b]);
-                        let mut row = [0u32; #w];
-                        row[0] = l.idx;
-                        row[1] = l.zero;
-                        row[2] = fcent[k0].len() as u32;
-                        row[3] = ie;
-                        for (j, k) in (0..#nq).filter(|&k| k != k0).enumerate() {
-                            let (a, b, ie) = span[k];
-                            row[4 + 2 * j] = if b > a { g.#lent[a] } else { u32::MAX };
-                            row[5 + 2 * j] = ie;
-                        }
-                        fastc[k0].push(row);
-                        continue;
+                }
+                let len = |k: usize| span[k].1 - span[k].0;
+                let k0 = (0..#nq).fold(0, |b, k| if len(k) > len(b) { k } else { b });
+                if len(k0) >= 1 && (0..#nq).all(|k| k == k0 || len(k) <= 1) {
+                    let (a, b, ie) = span[k0];
+                    let mut row = [0u32; #w];
+                    row[0] = l.idx;
+                    row[1] = l.zero;
+                    row[2] = (b - a) as u32;
+                    row[3] = ie;
+                    for (j, k) in (0..#nq).filter(|&k| k != k0).enumerate() {
+                        let (a, b, ie) = span[k];
+                        row[4 + 2 * j] = if b > a { g.#lent[a] } else { u32::MAX };
+                        row[5 + 2 * j] = ie;
+                    }
+                    fcrows[k0].push((row, a));
+                    continue;
+                }
+            }
+        };
+        // Rows of equal degree next to each other (most first, in sweep order within a
+        // degree), in runs of (degree, rows): a run's inner loops have one trip count.
+        let layout = quote! {
+            for k0 in 0..#nq {
+                fcrows[k0].sort_by_key(|r| ::std::cmp::Reverse(r.0[2]));
+                for &(row, a) in &fcrows[k0] {
+                    let d = row[2];
+                    fcent[k0].extend_from_slice(&g.#lent[a..a + d as usize]);
+                    fastc[k0].push(row);
+                    match fcrun[k0].last_mut() {
+                        Some(run) if run.0 == d => run.1 += 1,
+                        _ => fcrun[k0].push((d, 1)),
                     }
                 }
             }
-        } else {
-            quote! {}
-        }
+        };
+        (record, layout)
     }
 
     /// The full threshold table of an atom of `pi` (single atoms whose families have one

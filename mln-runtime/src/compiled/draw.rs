@@ -73,10 +73,12 @@ impl SweepRng {
     }
 
     /// True with the probability that `t` encodes (see [`threshold32`]), like
-    /// [`draw_threshold32`].
+    /// [`draw_threshold32`], against the draw's low half: the output is the two halves of
+    /// the product xored, so the low half is the xor of the high and low words' low halves
+    /// (one `xor` of 32-bit registers, no shifts).
     #[inline(always)]
     pub fn draw32(&mut self, t: u32) -> bool {
-        ((self.next_u64() >> 32) as u32) < t
+        (self.next_u64() as u32) < t
     }
 }
 
