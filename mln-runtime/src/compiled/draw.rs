@@ -134,12 +134,28 @@ pub fn draw_block_memo(rng: &mut Rng, energy: &mut [f64], memo: &mut [[f64; 2]])
 
 /// Picks one value of a block from per-value weights by chunks of four (products of `exp`
 /// factors, see [`BlockProducts`](super::BlockProducts); 0 = infeasible, as the padding of the
-/// last chunk), drawing from the sweep's generator; `None` when every weight is 0. A chunk's
-/// sum is taken in `f32`, the rest of the draw in `f64`.
+/// last chunk), drawing from the sweep's generator; `None` when every weight is 0. The total
+/// and a chunk's sum are taken in `f32` (the total lane by lane, in two accumulators: whole
+/// vector additions, two short chains instead of one scalar chain through every chunk), the
+/// walk in `f64`.
 #[inline]
 pub fn draw_product(w: &mut SweepRng, weights: &[[f32; 4]]) -> Option<usize> {
     let sum4 = |c: &[f32; 4]| ((c[0] + c[1]) + (c[2] + c[3])) as f64;
-    let z: f64 = weights.iter().map(sum4).sum();
+    let (mut a, mut b) = ([0f32; 4], [0f32; 4]);
+    let pairs = weights.chunks_exact(2);
+    let last = pairs.remainder();
+    for p in pairs {
+        for k in 0..4 {
+            a[k] += p[0][k];
+            b[k] += p[1][k];
+        }
+    }
+    if let [x] = last {
+        for k in 0..4 {
+            a[k] += x[k];
+        }
+    }
+    let z = (((a[0] + b[0]) + (a[1] + b[1])) + ((a[2] + b[2]) + (a[3] + b[3]))) as f64;
     if z.is_nan() || z <= 0.0 {
         return None;
     }
