@@ -401,10 +401,10 @@ impl Gen<'_> {
                     });
                     quote! {
                         {
-                        // A run of rows of degree `D`: the neighbour loop unrolled.
+                        // A run of rows of degree `D`: the neighbour loop unrolled (`D` is a constant).
                         #[inline(always)]
                         fn run<const D: usize>(g: &__Ground, rows: &[[u32; #w]], ents: &[u32], #s: &mut [u8], #(#other_params,)* mut w: __rt::SweepRng) -> __rt::SweepRng {
-                            for (r, nb) in rows.iter().zip(ents.as_chunks::<D>().0) {
+                            for (r, nb) in rows.iter().zip(ents.chunks_exact(D)) {
                                 #body
                             }
                             w
