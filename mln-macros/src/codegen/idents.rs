@@ -96,7 +96,8 @@ pub(super) struct PredIdents {
     /// index effect, then per other partner its neighbour (`u32::MAX`: none) and index
     /// effect), by degree (most first).
     pub(super) fastc: Ident,
-    /// `fcent_p` (single): per partner `k`, the neighbours of the `fastc_p[k]` rows.
+    /// `fcent_p` (single): per partner `k`, the neighbours of the `fastc_p[k]` rows, in row
+    /// order, each row's degree of them.
     pub(super) fcent: Ident,
     /// `fcrun_p` (single): per partner `k`, the runs of `fastc_p[k]`: (degree, rows).
     pub(super) fcrun: Ident,

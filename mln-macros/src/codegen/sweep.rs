@@ -347,8 +347,9 @@ impl Gen<'_> {
     }
 
     /// The sweep's loops over the `fastc` rows of single predicate `pi` (two partners or
-    /// more): per partner `k0`, its many neighbours summed over a CSR range, the single
-    /// neighbour of each other partner read directly (`u32::MAX`, none, reads as false).
+    /// more): per partner `k0`, its many neighbours summed in runs of rows of one degree
+    /// (`chunks_exact(d)`, unrolled up to `FASTC_UNROLLED`), the single neighbour of each
+    /// other partner read directly (`u32::MAX`, none, reads as false).
     fn fastc_loops(&self, pi: usize) -> TokenStream {
         /// Degrees up to this one get a loop of their own, unrolled.
         const FASTC_UNROLLED: usize = 16;

@@ -292,8 +292,9 @@ impl Gen<'_> {
             let mut sing: Vec<u32> = g.#sing.iter().map(|&i| g.#mpos[i as usize]).collect();
             sing.sort_unstable();
             // The sweep's classes of free atoms: a constant conditional (one
-            // threshold), one linear neighbour (a two-entry table), linear neighbours in at
-            // most one group per partner (a CSR row), and the rest.
+            // threshold), one linear neighbour (a two-entry table), many neighbours from one
+            // partner and at most one from each other (`fastc`, in runs of one degree),
+            // linear neighbours in at most one group per partner (a CSR row), and the rest.
             let mut fast0: Vec<(u32, u32)> = Vec::new();
             let mut fast1: [Vec<[u32; 4]>; #nq] = Default::default();
             let mut fastn: Vec<[u32; #w]> = Vec::new();
@@ -357,8 +358,8 @@ impl Gen<'_> {
 
     /// The `fastc` class in the sweep's classes of single predicate `pi` (two partners or
     /// more; inside the loop over the records `l`): rows whose neighbours are many from one
-    /// partner and at most one from each other one, which the sweep reads directly (no loop,
-    /// no CSR range).
+    /// partner and at most one from each other one: the sweep reads the single ones directly
+    /// (no loop, no CSR range) and the many in runs of rows of one degree.
     fn fastc_class(&self, pi: usize) -> (TokenStream, TokenStream) {
         let nq = self.lin_partners(pi).len();
         let lgrp = &self.ids.preds[pi].lgrp;

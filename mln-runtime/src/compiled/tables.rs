@@ -301,7 +301,9 @@ impl PairTables {
 pub const PRODUCT_RANGE: f64 = 80.0;
 
 /// The most values a block in product form may have (its weights sit in a buffer of this
-/// many `f32` on the stack).
+/// many `f32` on the stack). With [`PRODUCT_RANGE`] it bounds the total `draw_product` sums
+/// in `f32`: 64 e^80 is about 3.6e36, below `f32::MAX` (3.4e38); raising either must keep it
+/// so (tested), or the total would overflow to infinity and every draw pick the last value.
 pub const MAX_PRODUCT_VALUES: usize = 64;
 
 /// One pair-table partner of a `!` predicate for [`BlockProducts::new`]: each block's range of
@@ -414,6 +416,13 @@ impl BlockProducts {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_largest_product_total_stays_finite_in_f32() {
+        // Every weight of a block in product form is at most e^PRODUCT_RANGE.
+        let total = MAX_PRODUCT_VALUES as f64 * PRODUCT_RANGE.exp();
+        assert!(total < f32::MAX as f64, "{total:e}");
+    }
 
     #[test]
     fn linear_terms_merge_and_group_by_effect() {

@@ -414,36 +414,40 @@ fn many_from_one_partner_single_from_the_others_agree_with_exact() {
     }
 }
 
-/// A hub with 17 friends (one way: one group), more than the sweep's unrolled runs take
-/// (16): its row is drawn by the loop of any degree. The friends' `Cancer` and `Stress` are
-/// evidence, so the query is the 18 `Smokes` atoms and the hub's `Cancer` and `Stress`; the
+/// A hub with 16 friends (one way: one group), the sweep's last unrolled run, and with 17,
+/// more than the unrolled runs take: its row is drawn by the loop of any degree. The friends'
+/// `Cancer` and `Stress` are evidence, so the query is the `Smokes` atoms and the hub's
+/// `Cancer` and `Stress`; the
 /// evidence pulls most friends away from smoking more strongly than the hub pulls them
 /// towards it, so that the hub does not hold a mode of its own (the chains mix).
 #[test]
 fn a_hub_of_more_neighbours_than_the_unrolled_runs_agrees_with_exact() {
     use stressed::{Cancer, Evidence, Friends, Stress};
-    let mut ev = Evidence::new();
-    let hub = ev.person("H");
-    for i in 0..17 {
-        let f = ev.person(&format!("F{i}"));
-        ev.assert(Friends(hub, f)).deny(Cancer(f));
-        if i % 4 == 0 {
-            ev.deny(Stress(f));
-        } else {
-            ev.assert(Stress(f));
+    for friends in [16, 17] {
+        let mut ev = Evidence::new();
+        let hub = ev.person("H");
+        for i in 0..friends {
+            let f = ev.person(&format!("F{i}"));
+            ev.assert(Friends(hub, f)).deny(Cancer(f));
+            if i % 4 == 0 {
+                ev.deny(Stress(f));
+            } else {
+                ev.assert(Stress(f));
+            }
         }
+        let model =
+            parse_model(stressed::SOURCE, "stressed.mln", &ParseOptions::default()).unwrap();
+        let db = ev.to_database(&model).unwrap();
+        let opts = GroundOptions {
+            queries: vec!["Smokes".into(), "Cancer".into(), "Stress".into()],
+            ..Default::default()
+        };
+        let grounding = ground(&model, &db, &opts).unwrap();
+        let compiled = stressed::Model::new().gibbs(&ev, &cfg(41));
+        let (oracle, worst) = assert_exact(&grounding, |p, a| compiled.by_name(p, a));
+        assert_eq!(oracle.len(), friends + 3);
+        eprintln!("stressed hub of {friends}: worst |generated - exact| = {worst:.4}");
     }
-    let model = parse_model(stressed::SOURCE, "stressed.mln", &ParseOptions::default()).unwrap();
-    let db = ev.to_database(&model).unwrap();
-    let opts = GroundOptions {
-        queries: vec!["Smokes".into(), "Cancer".into(), "Stress".into()],
-        ..Default::default()
-    };
-    let grounding = ground(&model, &db, &opts).unwrap();
-    let compiled = stressed::Model::new().gibbs(&ev, &cfg(41));
-    let (oracle, worst) = assert_exact(&grounding, |p, a| compiled.by_name(p, a));
-    assert_eq!(oracle.len(), 20);
-    eprintln!("stressed hub: 20 atoms, worst |generated - exact| = {worst:.4}");
 }
 
 // Two `!` predicates: pair tables between blocks of different predicates (the same cluster and
