@@ -74,6 +74,18 @@ impl Gen<'_> {
         self.partners_where(pi, |q| !block || self.preds[q].block.is_some())
     }
 
+    /// The partners of `pi` other than itself, each once: the predicates whose state slices
+    /// its fast sweep classes read beside its own.
+    pub(super) fn other_partners(&self, pi: usize) -> Vec<usize> {
+        let mut o: Vec<usize> = self
+            .lin_partners(pi)
+            .into_iter()
+            .filter(|&q| q != pi)
+            .collect();
+        o.dedup();
+        o
+    }
+
     /// The partners of query predicate `pi` whose atoms its linear groups read bit by bit:
     /// every partner of a single atom's predicate; the non-`!` partners of a `!` predicate
     /// (its `!` partners go to pair tables).

@@ -288,11 +288,7 @@ impl Gen<'_> {
         // The fast classes read and write the predicate's state and read its partners':
         // one slice each, passed as parameters so that the loops keep them (and the
         // generator) in registers, and the state's byte stores cannot alias them.
-        let others: Vec<usize> = {
-            let mut o: Vec<usize> = partners.iter().copied().filter(|&q| q != pi).collect();
-            o.dedup();
-            o
-        };
+        let others = self.other_partners(pi);
         let other_params = others.iter().map(|&q| {
             let sq = &self.ids.preds[q].s;
             quote! { #sq: &[u8] }
@@ -361,11 +357,11 @@ impl Gen<'_> {
         let fcent = &self.ids.preds[pi].fcent;
         let fcrun = &self.ids.preds[pi].fcrun;
         let w = 2 + 2 * nq;
-        let others: Vec<&Ident> = {
-            let mut o: Vec<usize> = partners.iter().copied().filter(|&q| q != pi).collect();
-            o.dedup();
-            o.into_iter().map(|q| &self.ids.preds[q].s).collect()
-        };
+        let others: Vec<&Ident> = self
+            .other_partners(pi)
+            .into_iter()
+            .map(|q| &self.ids.preds[q].s)
+            .collect();
         let other_params: Vec<TokenStream> =
             others.iter().map(|sq| quote! { #sq: &[u8] }).collect();
         if nq >= 2 {

@@ -321,21 +321,27 @@ impl Gen<'_> {
                         continue;
                     }
                 }
-                #class_c
-                // A compact table's index effects are its strides (positive), so the row's
-                // index is `zero + sum_k ie_k * (true neighbours of partner k)`.
+                // At most one group per partner: a compact table, whose index effects are its
+                // strides (positive), so the row's index is `zero + sum_k ie_k * (true
+                // neighbours of partner k)`.
                 if l.generic == 0 && l.zero != u32::MAX && (0..#nq).all(|k| l.lr[k + 1] - l.lr[k] <= 1) {
+                    // Per partner: its group's entries and index effect (none: empty, 0).
+                    let mut span = [(0usize, 0usize, 0u32); #nq];
+                    let mut e = l.le0 as usize;
+                    for (k, sp) in span.iter_mut().enumerate() {
+                        if l.lr[k + 1] > l.lr[k] {
+                            let grp = g.#lgrp[l.lr[k] as usize];
+                            *sp = (e, grp.end as usize, grp.ie as u32);
+                            e = grp.end as usize;
+                        }
+                    }
+                    #class_c
                     let mut row = [0u32; #w];
                     row[0] = l.idx;
                     row[1] = l.zero;
-                    let mut e = l.le0 as usize;
-                    for k in 0..#nq {
-                        if l.lr[k + 1] > l.lr[k] {
-                            let grp = g.#lgrp[l.lr[k] as usize];
-                            fent[k].extend_from_slice(&g.#lent[e..grp.end as usize]);
-                            row[2 + #nq + k] = grp.ie as u32;
-                            e = grp.end as usize;
-                        }
+                    for (k, &(a, b, ie)) in span.iter().enumerate() {
+                        fent[k].extend_from_slice(&g.#lent[a..b]);
+                        row[2 + #nq + k] = ie;
                         row[2 + k] = fent[k].len() as u32;
                     }
                     fastn.push(row);
@@ -357,46 +363,34 @@ impl Gen<'_> {
     }
 
     /// The `fastc` class in the sweep's classes of single predicate `pi` (two partners or
-    /// more; inside the loop over the records `l`): rows whose neighbours are many from one
+    /// more; inside the loop over the records `l`, for a compact one, its groups' `span`
+    /// computed): rows whose neighbours are many from one
     /// partner and at most one from each other one: the sweep reads the single ones directly
     /// (no loop, no CSR range) and the many in runs of rows of one degree.
     fn fastc_class(&self, pi: usize) -> (TokenStream, TokenStream) {
         let nq = self.lin_partners(pi).len();
-        let lgrp = &self.ids.preds[pi].lgrp;
         let lent = &self.ids.preds[pi].lent;
         let w = 2 + 2 * nq;
         if nq < 2 {
             return (quote! {}, quote! {});
         }
         let record = quote! {
-            if l.generic == 0 && l.zero != u32::MAX && (0..#nq).all(|k| l.lr[k + 1] - l.lr[k] <= 1) {
-                // Per partner: its group's entries and index effect.
-                let mut span = [(0usize, 0usize, 0u32); #nq];
-                let mut e = l.le0 as usize;
-                for (k, sp) in span.iter_mut().enumerate() {
-                    if l.lr[k + 1] > l.lr[k] {
-                        let grp = g.#lgrp[l.lr[k] as usize];
-                        *sp = (e, grp.end as usize, grp.ie as u32);
-                        e = grp.end as usize;
-                    }
+            let len = |k: usize| span[k].1 - span[k].0;
+            let k0 = (0..#nq).fold(0, |b, k| if len(k) > len(b) { k } else { b });
+            if len(k0) >= 1 && (0..#nq).all(|k| k == k0 || len(k) <= 1) {
+                let (a, b, ie) = span[k0];
+                let mut row = [0u32; #w];
+                row[0] = l.idx;
+                row[1] = l.zero;
+                row[2] = (b - a) as u32;
+                row[3] = ie;
+                for (j, k) in (0..#nq).filter(|&k| k != k0).enumerate() {
+                    let (a, b, ie) = span[k];
+                    row[4 + 2 * j] = if b > a { g.#lent[a] } else { u32::MAX };
+                    row[5 + 2 * j] = ie;
                 }
-                let len = |k: usize| span[k].1 - span[k].0;
-                let k0 = (0..#nq).fold(0, |b, k| if len(k) > len(b) { k } else { b });
-                if len(k0) >= 1 && (0..#nq).all(|k| k == k0 || len(k) <= 1) {
-                    let (a, b, ie) = span[k0];
-                    let mut row = [0u32; #w];
-                    row[0] = l.idx;
-                    row[1] = l.zero;
-                    row[2] = (b - a) as u32;
-                    row[3] = ie;
-                    for (j, k) in (0..#nq).filter(|&k| k != k0).enumerate() {
-                        let (a, b, ie) = span[k];
-                        row[4 + 2 * j] = if b > a { g.#lent[a] } else { u32::MAX };
-                        row[5 + 2 * j] = ie;
-                    }
-                    fcrows[k0].push((row, a));
-                    continue;
-                }
+                fcrows[k0].push((row, a));
+                continue;
             }
         };
         // Rows of equal degree next to each other (most first, in sweep order within a
