@@ -354,6 +354,18 @@ mln_runtime::mln!(mod stressed {
     0.3 Cancer(x)
 }, query = [Smokes, Cancer, Stress]);
 
+/// The interpreter's grounding of `stressed` on `ev`, every predicate queried: what
+/// [`assert_exact`] enumerates.
+fn stressed_grounding(ev: &stressed::Evidence) -> mln_runtime::ground::Grounding {
+    let model = parse_model(stressed::SOURCE, "stressed.mln", &ParseOptions::default()).unwrap();
+    let db = ev.to_database(&model).unwrap();
+    let opts = GroundOptions {
+        queries: vec!["Smokes".into(), "Cancer".into(), "Stress".into()],
+        ..Default::default()
+    };
+    ground(&model, &db, &opts).unwrap()
+}
+
 /// Random evidence and friendships on six people around a planted core, against exact
 /// enumeration. The core puts rows in every shape of the class: `Smokes(P0)` (two friends
 /// both ways: one group of two, `Cancer` and `Stress` single), `Smokes(P3)` (`Cancer(P3)` is
@@ -394,14 +406,7 @@ fn many_from_one_partner_single_from_the_others_agree_with_exact() {
                 _ => {}
             }
         }
-        let model =
-            parse_model(stressed::SOURCE, "stressed.mln", &ParseOptions::default()).unwrap();
-        let db = ev.to_database(&model).unwrap();
-        let opts = GroundOptions {
-            queries: vec!["Smokes".into(), "Cancer".into(), "Stress".into()],
-            ..Default::default()
-        };
-        let grounding = ground(&model, &db, &opts).unwrap();
+        let grounding = stressed_grounding(&ev);
         let compiled = stressed::Model::new().gibbs(&ev, &cfg(31 + seed));
         let (oracle, worst) = assert_exact(&grounding, |p, a| compiled.by_name(p, a));
         assert!(oracle.len() >= 14, "{} atoms", oracle.len());
@@ -417,9 +422,9 @@ fn many_from_one_partner_single_from_the_others_agree_with_exact() {
 /// A hub with 16 friends (one way: one group), the sweep's last unrolled run, and with 17,
 /// more than the unrolled runs take: its row is drawn by the loop of any degree. The friends'
 /// `Cancer` and `Stress` are evidence, so the query is the `Smokes` atoms and the hub's
-/// `Cancer` and `Stress`; the
-/// evidence pulls most friends away from smoking more strongly than the hub pulls them
-/// towards it, so that the hub does not hold a mode of its own (the chains mix).
+/// `Cancer` and `Stress`; the evidence pulls most friends away from smoking more strongly
+/// than the hub pulls them towards it, so that the hub does not hold a mode of its own (the
+/// chains mix).
 #[test]
 fn a_hub_of_more_neighbours_than_the_unrolled_runs_agrees_with_exact() {
     use stressed::{Cancer, Evidence, Friends, Stress};
@@ -435,14 +440,7 @@ fn a_hub_of_more_neighbours_than_the_unrolled_runs_agrees_with_exact() {
                 ev.assert(Stress(f));
             }
         }
-        let model =
-            parse_model(stressed::SOURCE, "stressed.mln", &ParseOptions::default()).unwrap();
-        let db = ev.to_database(&model).unwrap();
-        let opts = GroundOptions {
-            queries: vec!["Smokes".into(), "Cancer".into(), "Stress".into()],
-            ..Default::default()
-        };
-        let grounding = ground(&model, &db, &opts).unwrap();
+        let grounding = stressed_grounding(&ev);
         let compiled = stressed::Model::new().gibbs(&ev, &cfg(41));
         let (oracle, worst) = assert_exact(&grounding, |p, a| compiled.by_name(p, a));
         assert_eq!(oracle.len(), friends + 3);
