@@ -242,7 +242,8 @@ fn summary(all: &[Recording]) -> String {
 /// `samePart` joins two segments of one object.
 fn sizes_summary(all: &[Recording], s: &mut String) {
     let preds = ["isLong", "isLarge", "isTall", "isWide"];
-    let mut by: BTreeMap<Kind, Vec<&vision::size::Size>> = BTreeMap::new();
+    // Per class: each segment's size and the radius of its circle (when hasCircle holds).
+    let mut by: BTreeMap<Kind, Vec<(&vision::size::Size, Option<f64>)>> = BTreeMap::new();
     let (mut same, mut other, mut pairs) = (0usize, 0usize, 0usize);
     for r in all {
         let Ok(p) = &r.perception else { continue };
@@ -250,8 +251,8 @@ fn sizes_summary(all: &[Recording], s: &mut String) {
             let n = r.segments.iter().filter(|t| t.object == Some(o)).count();
             pairs += n * n.saturating_sub(1) / 2;
         }
-        for (t, z) in r.segments.iter().zip(&p.sizes) {
-            by.entry(t.kind).or_default().push(z);
+        for ((t, z), fit) in r.segments.iter().zip(&p.sizes).zip(&p.shapes) {
+            by.entry(t.kind).or_default().push((z, fit.circle_radius()));
         }
         for &(a, b) in &p.same_part {
             let (ta, tb) = (&r.segments[a], &r.segments[b]);
@@ -279,17 +280,20 @@ fn sizes_summary(all: &[Recording], s: &mut String) {
     for (k, zs) in &by {
         let m = zs.len();
         let pct = |name: &str| {
-            let n = zs.iter().filter(|z| z.predicates.contains(&name)).count();
+            let n = zs
+                .iter()
+                .filter(|(z, _)| z.predicates.contains(&name))
+                .count();
             format!("{:.0}%", 100.0 * n as f64 / m as f64)
         };
         let _ = writeln!(
             s,
             "| {} | {m} | {:.1} | {:.1} | {:.1} | {:.1} | {} |",
             k.name(),
-            median(zs.iter().map(|z| z.length).collect()),
-            median(zs.iter().map(|z| z.width).collect()),
-            median(zs.iter().map(|z| z.height).collect()),
-            median(zs.iter().filter_map(|z| z.circle_radius).collect()),
+            median(zs.iter().map(|(z, _)| z.length).collect()),
+            median(zs.iter().map(|(z, _)| z.width).collect()),
+            median(zs.iter().map(|(z, _)| z.height).collect()),
+            median(zs.iter().filter_map(|&(_, r)| r).collect()),
             preds.map(pct).join(" | ")
         );
     }

@@ -635,7 +635,7 @@ fn describe(
             z.length * 100.0,
             z.width * 100.0,
             z.height * 100.0,
-            z.circle_radius
+            sh.circle_radius()
                 .map_or(String::new(), |r| format!(" circle r {:.1} cm", r * 100.0)),
             if preds.is_empty() {
                 "-".to_string()

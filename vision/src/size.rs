@@ -91,8 +91,6 @@ pub struct Size {
     pub width: f64,
     /// Height of the segment's top above the support plane (metres).
     pub height: f64,
-    /// Radius of the circle fitted to its outline, when `hasCircle` holds (metres).
-    pub circle_radius: Option<f64>,
     /// The predicates that hold, in the order isLong, isLarge, isTall, isWide.
     pub predicates: Vec<&'static str>,
 }
@@ -145,7 +143,6 @@ pub fn measure(
         length,
         width,
         height,
-        circle_radius,
         predicates,
     }
 }
