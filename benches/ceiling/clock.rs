@@ -39,3 +39,20 @@ pub fn interleaved(rounds: usize, updates: usize, engines: &mut [Engine]) -> Vec
         })
         .collect()
 }
+
+/// Two engines' rates from [`interleaved`] on one line: each one's best / median round in M
+/// atom updates/s and their ratios, e.g. `N=1000: generated 200.0 / 190.0 M/s, C 210.0 /
+/// 200.0 M/s (best / median); generated/C 0.952 / 0.950`.
+#[allow(dead_code)] // The ceiling-c examples' line; the bench prints its own table.
+pub fn versus(label: &str, a: &str, b: &str, r: &[(f64, f64)]) -> String {
+    let ((ab, am), (bb, bm)) = (r[0], r[1]);
+    format!(
+        "{label}: {a} {:.1} / {:.1} M/s, {b} {:.1} / {:.1} M/s (best / median); {a}/{b} {:.3} / {:.3}",
+        ab / 1e6,
+        am / 1e6,
+        bb / 1e6,
+        bm / 1e6,
+        ab / bb,
+        am / bm
+    )
+}

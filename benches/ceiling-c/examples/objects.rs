@@ -21,7 +21,7 @@ const OBJECTS20: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/objects2
 
 #[path = "../../ceiling/clock.rs"]
 mod clock;
-use clock::{cpu, interleaved};
+use clock::{cpu, interleaved, versus};
 
 /// Median and best of `n` wall-clock timings of `f`, in ms.
 fn wall(n: usize, mut f: impl FnMut()) -> (f64, f64) {
@@ -54,16 +54,7 @@ fn ratio(rounds: usize) {
             ("ceiling", sweeps, &mut ceiling_sweep),
         ],
     );
-    let ((gb, gm), (cb, cm)) = (r[0], r[1]);
-    println!(
-        "objects20_300: generated {:.1} / {:.1} M/s, ceiling {:.1} / {:.1} M/s (best / median); generated/ceiling {:.3} / {:.3}",
-        gb / 1e6,
-        gm / 1e6,
-        cb / 1e6,
-        cm / 1e6,
-        gb / cb,
-        gm / cm
-    );
+    println!("{}", versus("objects20_300", "generated", "ceiling", &r));
     let worst = scene::worst_marginal_gap(&text, 40_000);
     println!(
         "  4-cluster scene, 40,000 sweeps each: largest difference of a marginal, generated vs ceiling {worst:.4}"

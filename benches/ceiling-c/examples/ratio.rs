@@ -13,7 +13,7 @@ const DIR: &str = concat!(
 
 #[path = "../../ceiling/clock.rs"]
 mod clock;
-use clock::interleaved;
+use clock::{interleaved, versus};
 
 fn main() {
     let only = std::env::args().nth(2);
@@ -60,16 +60,7 @@ fn main() {
                 ("c", sweeps, &mut c_sweep),
             ],
         );
-        let ((gb, gm), (cb, cm)) = (r[0], r[1]);
-        println!(
-            "N={n}: generated {:.1} / {:.1} M/s, C {:.1} / {:.1} M/s (best / median); generated/C {:.3} / {:.3}",
-            gb / 1e6,
-            gm / 1e6,
-            cb / 1e6,
-            cm / 1e6,
-            gb / cb,
-            gm / cm
-        );
+        println!("{}", versus(&format!("N={n}"), "generated", "C", &r));
     }
 }
 
