@@ -102,7 +102,7 @@ fn unlinked_learns_no_clause_of_two_query_atoms_and_needs_the_query() {
     let decls = dir.write("decls.mln", DECLS);
     let train = dir.write("train.db", scenes(12));
     let out = dir.path("out.mln");
-    let args = |query: bool| {
+    let args = |query: bool, unlinked: bool| {
         let mut a: Vec<std::ffi::OsString> = vec![
             "learnstruct".into(),
             "-i".into(),
@@ -111,24 +111,28 @@ fn unlinked_learns_no_clause_of_two_query_atoms_and_needs_the_query() {
             out.clone().into_os_string(),
             "-t".into(),
             train.clone().into_os_string(),
-            "--unlinked".into(),
         ];
+        if unlinked {
+            a.push("--unlinked".into());
+        }
         if query {
             a.extend(["-ne".into(), "object".into()]);
         }
         a
     };
-    let r = mlnc(args(false));
+    let r = mlnc(args(false, true));
     assert_error(&r, "--unlinked needs the query predicates (-ne)");
     assert!(!out.exists());
-    let r = mlnc(args(true));
+    let linked = |learned: &str| learned.lines().any(|l| l.matches("object(").count() > 1);
+    // The control: on these scenes (neighbouring clusters alternate classes) the linked
+    // search does learn a clause of two query atoms.
+    let r = mlnc(args(true, false));
+    assert!(r.ok(), "{r}");
+    let learned = std::fs::read_to_string(&out).unwrap();
+    assert!(linked(&learned), "{learned}");
+    let r = mlnc(args(true, true));
     assert!(r.ok(), "{r}");
     let learned = std::fs::read_to_string(&out).unwrap();
     assert!(learned.contains("object("), "{learned}");
-    for line in learned.lines() {
-        assert!(
-            line.matches("object(").count() <= 1,
-            "a linked clause: {line}\n{learned}"
-        );
-    }
+    assert!(!linked(&learned), "a linked clause:\n{learned}");
 }
