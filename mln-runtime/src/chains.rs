@@ -264,18 +264,8 @@ where
             break;
         }
     }
-    let denom = (sampled * k).max(1) as f64;
-    let mut probs = vec![0.0; n];
-    for (_, _, counts) in &chains {
-        for (p, &c) in probs.iter_mut().zip(counts) {
-            *p += c as f64;
-        }
-    }
-    for p in &mut probs {
-        *p /= denom;
-    }
     Ok(Marginals {
-        probs,
+        probs: pooled(n, chains.iter().map(|c| c.2.as_slice()), sampled),
         samples: sampled,
         chains: k,
         burn_in: done,
@@ -328,25 +318,34 @@ where
 /// schedule adds them).
 fn whole_marginals(cfg: &GibbsConfig, n: usize, all: &[Vec<u64>]) -> Marginals {
     let k = all.len();
-    let denom = (cfg.samples * k).max(1) as f64;
-    let mut probs = vec![0.0; n];
-    for counts in all {
-        for (p, &c) in probs.iter_mut().zip(counts) {
-            *p += c as f64;
-        }
-    }
-    for p in &mut probs {
-        *p /= denom;
-    }
     let rhat = (k >= 2 && cfg.samples > 0)
         .then(|| gelman_rubin(all.iter().map(|c| c.as_slice()), cfg.samples));
     Marginals {
-        probs,
+        probs: pooled(n, all.iter().map(|c| c.as_slice()), cfg.samples),
         samples: cfg.samples,
         chains: k,
         burn_in: cfg.burn_in,
         rhat,
     }
+}
+
+/// The marginals of `n` variables from each chain's counts over `samples` tallied sweeps:
+/// the counts added in chain order (so every schedule gives the same bytes), over all chains'
+/// samples.
+fn pooled<'a>(n: usize, chains: impl Iterator<Item = &'a [u64]>, samples: usize) -> Vec<f64> {
+    let mut probs = vec![0.0; n];
+    let mut k = 0;
+    for counts in chains {
+        for (p, &c) in probs.iter_mut().zip(counts) {
+            *p += c as f64;
+        }
+        k += 1;
+    }
+    let denom = (samples * k).max(1) as f64;
+    for p in &mut probs {
+        *p /= denom;
+    }
+    probs
 }
 
 /// Pool threads that help a run of `k` chains besides the calling thread.
