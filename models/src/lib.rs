@@ -31,6 +31,8 @@
 
 pub mod classify;
 pub mod objects;
+pub mod real;
+pub mod recipe;
 pub mod record;
 pub mod render;
 pub mod rng;
