@@ -241,7 +241,7 @@ fn summary(all: &[Recording]) -> String {
 /// Per class the median measured size and how often each size predicate fires, and how often
 /// `samePart` joins two segments of one object.
 fn sizes_summary(all: &[Recording], s: &mut String) {
-    let preds = ["isLong", "isLarge", "isTall", "isWide"];
+    let preds = vision::size::SizeParams::default().rules().map(|(name, _)| name);
     // Per class: each segment's size and the radius of its circle (when hasCircle holds).
     let mut by: BTreeMap<Kind, Vec<(&vision::size::Size, Option<f64>)>> = BTreeMap::new();
     let (mut same, mut other, mut pairs) = (0usize, 0usize, 0usize);

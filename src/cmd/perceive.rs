@@ -25,6 +25,8 @@ The evidence (`mlnc perceive --print-declarations` prints the declarations):
   hasCylinder, hasCircle, hasSphere, hasPlane (cyl, circ, sph, pln in the summary and the
   picture): a fit's inlier share passes its threshold (the shape options below); the summary
   prints the rule with the values in force.
+  hasRightAngle                    two planar faces meet at a right angle (a box's front and
+                                   top; not a can's lid and wall, not a book's single face)
   isLong, isLarge, isTall          the segment's footprint on the table is --long-ratio times
                                    longer than wide, --large-width wide, its top --tall-height
                                    above the table (the summary prints the sizes)
@@ -32,6 +34,11 @@ The evidence (`mlnc perceive --print-declarations` prints the declarations):
                                    --wide-radius (a pot's or pan's wall seen as an arc
                                    measures its vessel; a pen's straight outline fits a large
                                    circle too)
+  isVeryTall, isThin, isNarrow     the top at least --very-tall-height above the table
+                                   (packaging standing upright), the segment thinner than
+                                   --thin-thickness from its own bottom to its top (a book
+                                   lying flat, not a box), the hasCircle circle's radius under
+                                   --narrow-radius (a cup or a can, not a bowl or a tub)
   samePart(a, b), samePart(b, a)   a and b touch: points within --touch-distance (pieces of
                                    one object, or objects resting on each other)";
 
@@ -106,6 +113,19 @@ pub struct PerceiveArgs {
     /// large circle); not bowls or cups [default: 0.09].
     #[arg(long, value_name = "METRES", value_parser = size, help_heading = SIZES)]
     pub wide_radius: Option<f64>,
+    /// isVeryTall holds when the segment's top is at least this high above the table, in
+    /// metres: packaging standing upright, tall tins and bottles; not a cup or a bowl
+    /// [default: 0.13].
+    #[arg(long, value_name = "METRES", value_parser = size, help_heading = SIZES)]
+    pub very_tall_height: Option<f64>,
+    /// isThin holds when the segment is thinner than this from its own bottom to its top, in
+    /// metres: a book or a plate lying flat; not a box lying flat [default: 0.038].
+    #[arg(long, value_name = "METRES", value_parser = size, help_heading = SIZES)]
+    pub thin_thickness: Option<f64>,
+    /// isNarrow holds when the circle fitted to a segment's outline (hasCircle) has a radius
+    /// under this, in metres: cups, cans, bottles; not bowls or tubs [default: 0.06].
+    #[arg(long, value_name = "METRES", value_parser = size, help_heading = SIZES)]
+    pub narrow_radius: Option<f64>,
     /// samePart(a, b) holds when a point of a lies within this distance of a point of b, in
     /// metres [default: 0.015].
     #[arg(long, value_name = "METRES", value_parser = touch, help_heading = SIZES)]
@@ -169,6 +189,9 @@ impl PerceiveArgs {
             large_width: None,
             tall_height: None,
             wide_radius: None,
+            very_tall_height: None,
+            thin_thickness: None,
+            narrow_radius: None,
             touch_distance: None,
             plane_threshold: None,
             min_height: None,
@@ -307,6 +330,9 @@ fn apply_size_options(args: &PerceiveArgs, params: &mut PerceiveParams) {
         (args.large_width, &mut params.size.large_width),
         (args.tall_height, &mut params.size.tall_height),
         (args.wide_radius, &mut params.size.wide_radius),
+        (args.very_tall_height, &mut params.size.very_tall_height),
+        (args.thin_thickness, &mut params.size.thin_thickness),
+        (args.narrow_radius, &mut params.size.narrow_radius),
         (args.touch_distance, &mut params.parts.max_distance),
     ] {
         if let Some(v) = arg {

@@ -8,7 +8,14 @@
 //! - circle: the outline of the segment's top view (its points projected onto the support
 //!   plane, the farthest point from the centre in each of 32 directions), where an upright
 //!   cylinder or a bowl shows a circle and a box a rectangle: a circle of radius within
-//!   `radius` holds >= `circle_share` of the outline points within `circle_threshold`.
+//!   `radius` holds >= `circle_share` of the outline points within `circle_threshold`;
+//! - right angle: two planar faces meet at a right angle, as a box's front and top do. The
+//!   best plane, then the best plane among the points off it whose normal is within
+//!   `right_angle_tolerance` of perpendicular to the first: together they hold >=
+//!   `faces_share` of the points (within `face_threshold`, tighter than the other fits so that
+//!   a curved wall does not pass as a face) and the second at least `second_face_share`. A
+//!   can's lid and a strip of its wall, or a bowl's rim, leave too much of the segment off
+//!   both faces; a book lying flat shows one face (its edges are a few points).
 
 use crate::geom::{V3, v3};
 use crate::normals::{has_normal, knn_normals};
@@ -33,6 +40,14 @@ pub struct ShapeParams {
     pub circle_threshold: f64,
     /// Cylinder and sphere shares must beat the plane share by this much.
     pub margin: f64,
+    /// Inlier distance of the two faces of hasRightAngle.
+    pub face_threshold: f64,
+    /// Minimum share of the points on the two faces for hasRightAngle.
+    pub faces_share: f64,
+    /// Minimum share of the points on the second face for hasRightAngle.
+    pub second_face_share: f64,
+    /// The largest |cos| between the two faces' normals (0 = exactly perpendicular).
+    pub right_angle_tolerance: f64,
     /// Segments are subsampled to at most this many points for fitting.
     pub max_points: usize,
     /// RANSAC hypotheses cap and seed.
@@ -50,6 +65,13 @@ impl Default for ShapeParams {
             circle_share: 0.7,
             circle_threshold: 0.008,
             margin: 0.1,
+            // Real boxes at 0.5-1.7 m: faces within 4 mm (the Kinect's depth steps are
+            // 1-9 mm over that range, and a face's own noise is within them).
+            face_threshold: 0.004,
+            faces_share: 0.8,
+            second_face_share: 0.08,
+            // 90 +- 15 degrees: a box face seen at a slant, with normals from a noisy fit.
+            right_angle_tolerance: 0.26,
             max_points: 1200,
             ransac: RansacParams {
                 threshold: 0.006,
@@ -68,7 +90,7 @@ impl ShapeParams {
     /// the order of [`Shapes::predicates`]: the condition on the inlier shares under the
     /// abbreviations the summary and the picture print (`cyl`, `circ`, `sph`, `pln`), e.g.
     /// `("cyl", "hasCylinder", "cyl >= 0.50 and cyl >= pln + 0.10")`.
-    pub fn rules(&self) -> [(&'static str, &'static str, String); 4] {
+    pub fn rules(&self) -> [(&'static str, &'static str, String); 5] {
         let beats =
             |k: &str, share: f64| format!("{k} >= {share:.2} and {k} >= pln + {:.2}", self.margin);
         [
@@ -80,6 +102,16 @@ impl ShapeParams {
             ),
             ("sph", "hasSphere", beats("sph", self.sphere_share)),
             ("pln", "hasPlane", format!("pln >= {:.2}", self.plane_share)),
+            (
+                "faces",
+                "hasRightAngle",
+                format!(
+                    "two faces at 90 deg hold >= {:.2} (the second >= {:.2}) within {:.0} mm",
+                    self.faces_share,
+                    self.second_face_share,
+                    self.face_threshold * 1e3
+                ),
+            ),
         ]
     }
 
@@ -106,7 +138,11 @@ pub struct Shapes {
     pub sphere: Option<(Sphere, f64)>,
     /// Best circle in the support plane and its inlier share.
     pub circle: Option<(Circle, f64)>,
-    /// The predicates that hold, in the order hasCylinder, hasCircle, hasSphere, hasPlane.
+    /// The two faces of hasRightAngle: the shares of the points on the first and on the
+    /// second (perpendicular) face.
+    pub faces: Option<(f64, f64)>,
+    /// The predicates that hold, in the order hasCylinder, hasCircle, hasSphere, hasPlane,
+    /// hasRightAngle.
     pub predicates: Vec<&'static str>,
 }
 
@@ -172,6 +208,7 @@ pub fn fit_shapes(
     if let Some(f) = ransac::<Plane>(&data, &rp) {
         out.plane = Some((f.model, f.inliers.len() as f64 / n));
     }
+    out.faces = two_faces(&pts, &local, params);
     let ndata = Data {
         points: &pts,
         normals: Some(&nrm),
@@ -226,7 +263,49 @@ pub fn fit_shapes(
     if share(out.plane.map(|c| c.1)) >= params.plane_share {
         out.predicates.push("hasPlane");
     }
+    if out.faces.is_some_and(|(a, b)| {
+        a + b >= params.faces_share && b >= params.second_face_share
+    }) {
+        out.predicates.push("hasRightAngle");
+    }
     out
+}
+
+/// The shares of `local`'s points on the best plane and on the best plane at a right angle to
+/// it among the rest (both within `face_threshold`); `None` when not even one plane fits.
+fn two_faces(pts: &[[f32; 3]], local: &[u32], params: &ShapeParams) -> Option<(f64, f64)> {
+    let mut rp = params.ransac;
+    rp.threshold = params.face_threshold;
+    let n = local.len() as f64;
+    let data = Data {
+        points: pts,
+        normals: None,
+        indices: local,
+    };
+    let first = ransac::<Plane>(&data, &rp)?;
+    let mut on_first = vec![false; pts.len()];
+    for &i in &first.inliers {
+        on_first[i as usize] = true;
+    }
+    let rest: Vec<u32> = local
+        .iter()
+        .copied()
+        .filter(|&i| !on_first[i as usize])
+        .collect();
+    let n1 = first.model.normal;
+    let second = ransac_with::<Plane>(
+        &Data {
+            points: pts,
+            normals: None,
+            indices: &rest,
+        },
+        &rp,
+        |p| p.normal.dot(&n1).abs() <= params.right_angle_tolerance,
+    )
+    // The refit may tilt the second face; it must still meet the first at a right angle.
+    .filter(|g| g.model.normal.dot(&n1).abs() <= params.right_angle_tolerance);
+    let a = first.inliers.len() as f64 / n;
+    Some((a, second.map_or(0.0, |g| g.inliers.len() as f64 / n)))
 }
 
 /// The outline of points lying in a plane with normal `n`: the farthest point from their mean
@@ -252,4 +331,110 @@ fn top_outline(flat: &[V3], n: &V3, bins: usize) -> Vec<[f32; 3]> {
         .flatten()
         .map(|(_, i)| [flat[i].x as f32, flat[i].y as f32, flat[i].z as f32])
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_pcg::Pcg64Mcg;
+
+    /// The table: z = 0, normal up.
+    fn table() -> Plane {
+        Plane {
+            normal: V3::z(),
+            d: 0.0,
+        }
+    }
+
+    /// 1.5 mm of noise along each axis (the Kinect's at about a metre).
+    fn noisy(p: V3, rng: &mut Pcg64Mcg) -> [f32; 3] {
+        let mut e = || (rng.random::<f64>() - 0.5) * 0.003;
+        [(p.x + e()) as f32, (p.y + e()) as f32, (p.z + e()) as f32]
+    }
+
+    /// What a camera above and in front sees of a box `l x w x h` turned by `yaw`: its top and
+    /// the face towards the camera, sampled in proportion to their areas.
+    fn box_faces(l: f64, w: f64, h: f64, yaw: f64, rng: &mut Pcg64Mcg) -> Vec<[f32; 3]> {
+        let (c, s) = (yaw.cos(), yaw.sin());
+        let turn = |x: f64, y: f64, z: f64| V3::new(c * x - s * y, s * x + c * y, z);
+        let (top, front) = (l * w, l * h);
+        (0..1500)
+            .map(|_| {
+                let a = rng.random::<f64>() - 0.5;
+                let b = rng.random::<f64>();
+                let p = if rng.random::<f64>() < top / (top + front) {
+                    turn(a * l, (b - 0.5) * w, h)
+                } else {
+                    turn(a * l, -0.5 * w, b * h)
+                };
+                noisy(p, rng)
+            })
+            .collect()
+    }
+
+    /// The near half of a can's wall (radius `r`, `h` high) and its lid.
+    fn can(r: f64, h: f64, rng: &mut Pcg64Mcg) -> Vec<[f32; 3]> {
+        (0..1500)
+            .map(|_| {
+                let p = if rng.random::<f64>() < 0.35 {
+                    let (rr, t) = (r * rng.random::<f64>().sqrt(), rng.random::<f64>() * 6.3);
+                    V3::new(rr * t.cos(), rr * t.sin(), h)
+                } else {
+                    let t = -std::f64::consts::PI * rng.random::<f64>();
+                    V3::new(r * t.cos(), r * t.sin(), h * rng.random::<f64>())
+                };
+                noisy(p, rng)
+            })
+            .collect()
+    }
+
+    /// The inside of a bowl (a spherical cap of radius `r` cut at its rim) seen from above.
+    fn bowl(r: f64, rng: &mut Pcg64Mcg) -> Vec<[f32; 3]> {
+        (0..1500)
+            .map(|_| {
+                let (t, f) = (rng.random::<f64>() * 6.3, rng.random::<f64>() * 1.2);
+                let p = V3::new(r * f.sin() * t.cos(), r * f.sin() * t.sin(), r - r * f.cos());
+                noisy(p, rng)
+            })
+            .collect()
+    }
+
+    fn right_angle(pts: &[[f32; 3]]) -> (bool, Option<(f64, f64)>) {
+        let idx: Vec<u32> = (0..pts.len() as u32).collect();
+        let fit = fit_shapes(pts, None, &idx, &table(), &ShapeParams::default());
+        (fit.predicates.contains(&"hasRightAngle"), fit.faces)
+    }
+
+    #[test]
+    fn boxes_show_a_right_angle_and_cans_bowls_and_single_faces_do_not() {
+        let mut rng = Pcg64Mcg::seed_from_u64(5);
+        for _ in 0..12 {
+            // Packaging over real sizes: cereal, tea and muesli boxes, standing or lying.
+            let (l, w, h) = (
+                rng.random_range(0.07..0.30),
+                rng.random_range(0.05..0.20),
+                rng.random_range(0.05..0.30),
+            );
+            let yaw = rng.random_range(-0.6..0.6);
+            let (holds, faces) = right_angle(&box_faces(l, w, h, yaw, &mut rng));
+            assert!(holds, "box {l:.2} x {w:.2} x {h:.2}: {faces:?}");
+            let (r, h) = (rng.random_range(0.03..0.06), rng.random_range(0.08..0.2));
+            let (holds, faces) = right_angle(&can(r, h, &mut rng));
+            assert!(!holds, "can r {r:.3} h {h:.2}: {faces:?}");
+            let r = rng.random_range(0.06..0.1);
+            let (holds, faces) = right_angle(&bowl(r, &mut rng));
+            assert!(!holds, "bowl r {r:.3}: {faces:?}");
+        }
+        // A book's top alone: one face, no second.
+        let top: Vec<[f32; 3]> = (0..800)
+            .map(|_| {
+                let p = V3::new(rng.random::<f64>() * 0.2, rng.random::<f64>() * 0.28, 0.03);
+                noisy(p, &mut rng)
+            })
+            .collect();
+        let (holds, faces) = right_angle(&top);
+        assert!(!holds, "{faces:?}");
+        assert!(faces.is_some_and(|(a, b)| a > 0.95 && b < 0.05), "{faces:?}");
+    }
 }
