@@ -4,12 +4,12 @@
 //!
 //! Writes `decls.mln`, `scenes/<context>_<nnn>.db` (`--scenes` per context), `index.tsv` (one
 //! line per scene), `summary.md` (what vision made of the scenes) and, for the first
-//! `--clouds` scenes of each context, `clouds/<context>_<nnn>.pcd` (binary_compressed, truth in
+//! `--clouds` scenes of each context and of the tabletop scenes, `clouds/<name>.pcd` (binary_compressed, truth in
 //! the `label` field; with `--png` also vision's picture of it). The same arguments give the
 //! same bytes.
 
 use models::record::{Recording, declarations};
-use models::{Context, Encoding, Kind, generate, record};
+use models::{Context, Encoding, Kind, Setting, generate, record};
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -19,6 +19,7 @@ struct Args {
     out: PathBuf,
     seed: u64,
     scenes: usize,
+    tabletop: usize,
     clouds: usize,
     encoding: Encoding,
     png: bool,
@@ -30,6 +31,7 @@ fn parse_args() -> Result<Args, String> {
         out: PathBuf::from("models/data"),
         seed: 1,
         scenes: 60,
+        tabletop: 120,
         clouds: 1,
         encoding: Encoding::Object,
         png: false,
@@ -46,6 +48,7 @@ fn parse_args() -> Result<Args, String> {
             "--out" => a.out = PathBuf::from(value("--out")?),
             "--seed" => a.seed = number(value("--seed")?, "--seed")?,
             "--scenes" => a.scenes = number(value("--scenes")?, "--scenes")? as usize,
+            "--tabletop" => a.tabletop = number(value("--tabletop")?, "--tabletop")? as usize,
             "--clouds" => a.clouds = number(value("--clouds")?, "--clouds")? as usize,
             "--by-predicate" => a.encoding = Encoding::ByPredicate,
             "--png" => a.png = true,
@@ -102,11 +105,25 @@ fn run() -> Result<(), String> {
     let mut index =
         String::from("scene\tcontext\tdistance_m\tpitch_deg\tobjects\tsegments\tsegment_truth\n");
     let mut all: Vec<Recording> = Vec::new();
-    for (c, context) in Context::ALL.iter().enumerate() {
-        for i in 0..a.scenes {
-            let name = format!("{}_{i:03}", context.name().to_lowercase());
-            let seed = models::scene::scene_seed(a.seed, *context, i);
-            let scene = generate(*context, seed);
+    // Each context's scenes, then the tabletop scenes: (group, name, setting, count).
+    let mut jobs: Vec<(String, Option<Context>, usize)> = Context::ALL
+        .iter()
+        .map(|c| (c.name().to_lowercase(), Some(*c), a.scenes))
+        .collect();
+    jobs.push(("tabletop".into(), None, a.tabletop));
+    for (group, context, count) in jobs {
+        for i in 0..count {
+            let name = format!("{group}_{i:03}");
+            let (seed, scene) = match context {
+                Some(c) => {
+                    let seed = models::scene::scene_seed(a.seed, c, i);
+                    (seed, generate(c, seed))
+                }
+                None => {
+                    let seed = models::tabletop::scene_seed(a.seed, i);
+                    (seed, models::tabletop::generate(seed))
+                }
+            };
             let rec = record(&scene, seed, &format!("{name}.pcd"), a.encoding, &a.params);
             let db = scenes_dir.join(format!("{name}.db"));
             std::fs::write(&db, &rec.db).map_err(|e| io(&db, e))?;
@@ -119,21 +136,20 @@ fn run() -> Result<(), String> {
                         .save_png(clouds_dir.join(format!("{name}.png")))?;
                 }
             }
-            let kinds = |ks: Vec<Kind>| ks.iter().map(|k| k.name()).collect::<Vec<_>>().join(",");
+            let names = |ks: Vec<&str>| ks.join(",");
             let _ = writeln!(
                 index,
                 "{name}\t{}\t{:.3}\t{:.1}\t{}\t{}\t{}",
-                context.name(),
+                scene.context.name(),
                 scene.view[0],
                 scene.view[1],
-                kinds(scene.objects.iter().map(|o| o.kind).collect()),
+                names(scene.objects.iter().map(|o| o.name()).collect()),
                 rec.segments.len(),
-                kinds(rec.segments.iter().map(|s| s.kind).collect()),
+                names(rec.segments.iter().map(|t| truth_name(&rec, t)).collect()),
             );
-            eprint!("\r{} {}/{}", context.name(), i + 1, a.scenes);
+            eprint!("\r{group} {}/{count}", i + 1);
             all.push(rec);
         }
-        let _ = c;
         eprintln!();
     }
     let idx = a.out.join("index.tsv");
@@ -143,11 +159,25 @@ fn run() -> Result<(), String> {
     Ok(())
 }
 
+/// What a segment is: its object's name (`Cup`, `Can`), or `Other` when no object has most of
+/// its points.
+fn truth_name(r: &Recording, t: &models::record::SegmentTruth) -> &'static str {
+    t.object
+        .map_or(Kind::Other.name(), |o| r.scene.objects[o].name())
+}
+
+/// The group of a recording in the summary: its context, or `Tabletop`.
+fn group(r: &Recording) -> &'static str {
+    match r.scene.setting {
+        Setting::Conventions => r.scene.context.name(),
+        Setting::Tabletop => "Tabletop",
+    }
+}
+
 /// What vision made of the scenes: segments against objects, per-class detection and how often
 /// each shape predicate fires.
 fn summary(all: &[Recording]) -> String {
     let mut s = String::new();
-    let preds = ["hasCylinder", "hasCircle", "hasSphere", "hasPlane"];
     let _ = writeln!(
         s,
         "# What vision makes of the recorded scenes\n\nGenerated by the record example; {} scenes.\n",
@@ -157,8 +187,12 @@ fn summary(all: &[Recording]) -> String {
         s,
         "| context | scenes | objects | segmented objects | segments | Other segments | objects split in several segments |\n|---|---|---|---|---|---|---|"
     );
-    for c in Context::ALL {
-        let rs: Vec<&Recording> = all.iter().filter(|r| r.scene.context == c).collect();
+    let groups = Context::ALL.iter().map(|c| c.name()).chain(["Tabletop"]);
+    for g in groups {
+        let rs: Vec<&Recording> = all.iter().filter(|r| group(r) == g).collect();
+        if rs.is_empty() {
+            continue;
+        }
         let objects: usize = rs.iter().map(|r| r.scene.objects.len()).sum();
         let mut found = 0;
         let mut split = 0;
@@ -177,11 +211,36 @@ fn summary(all: &[Recording]) -> String {
             .count();
         let _ = writeln!(
             s,
-            "| {} | {} | {objects} | {found} | {segs} | {other} | {split} |",
-            c.name(),
+            "| {g} | {} | {objects} | {found} | {segs} | {other} | {split} |",
             rs.len()
         );
     }
+    let (conventions, tabletop): (Vec<&Recording>, Vec<&Recording>) = all
+        .iter()
+        .partition(|r| r.scene.setting == Setting::Conventions);
+    if !conventions.is_empty() {
+        shapes_summary(&conventions, &mut s);
+        sizes_summary(&conventions, &mut s);
+    }
+    if !tabletop.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n## The tabletop scenes\n\nThe same tables for the {} tabletop scenes alone (objects without a class by what they are: Can, Bottle, Jar, Tin, Tube; their truth is `Other`).",
+            tabletop.len()
+        );
+        shapes_summary(&tabletop, &mut s);
+        sizes_summary(&tabletop, &mut s);
+    }
+    relations_summary(all, &mut s);
+    s
+}
+
+/// A class row's key: the kind (the order of the rows), and the object's name.
+type ClassKey = (Kind, &'static str);
+
+/// Per class: objects placed, segmented, and how often each shape predicate fires.
+fn shapes_summary(all: &[&Recording], s: &mut String) {
+    let preds = ["hasCylinder", "hasCircle", "hasSphere", "hasPlane"];
     let _ = writeln!(
         s,
         "\nPer class: objects placed, segmented (some segment has a majority of its points), and the share of its segments on which each shape predicate fires.\n"
@@ -191,17 +250,17 @@ fn summary(all: &[Recording]) -> String {
         "| class | objects | segmented | segments | {} | none |\n|---|---|---|---|---|---|---|---|---|",
         preds.join(" | ")
     );
-    let mut placed: BTreeMap<Kind, (usize, usize)> = BTreeMap::new();
-    let mut fired: BTreeMap<Kind, (usize, [usize; 5])> = BTreeMap::new();
+    let mut placed: BTreeMap<ClassKey, (usize, usize)> = BTreeMap::new();
+    let mut fired: BTreeMap<ClassKey, (usize, [usize; 5])> = BTreeMap::new();
     for r in all {
         for (o, obj) in r.scene.objects.iter().enumerate() {
-            let e = placed.entry(obj.kind).or_default();
+            let e = placed.entry((obj.kind, obj.name())).or_default();
             e.0 += 1;
             e.1 += usize::from(r.segments.iter().any(|t| t.object == Some(o)));
         }
         let Ok(p) = &r.perception else { continue };
         for (t, sh) in r.segments.iter().zip(&p.shapes) {
-            let e = fired.entry(t.kind).or_default();
+            let e = fired.entry((t.kind, truth_name(r, t))).or_default();
             e.0 += 1;
             for (k, name) in preds.iter().enumerate() {
                 e.1[k] += usize::from(sh.predicates.contains(name));
@@ -209,12 +268,11 @@ fn summary(all: &[Recording]) -> String {
             e.1[4] += usize::from(sh.predicates.is_empty());
         }
     }
-    for k in Kind::ALL {
-        let (n, seg) = placed.get(&k).copied().unwrap_or_default();
-        let (m, f) = fired.get(&k).copied().unwrap_or_default();
-        if n == 0 && m == 0 {
-            continue;
-        }
+    let keys: std::collections::BTreeSet<ClassKey> =
+        placed.keys().chain(fired.keys()).copied().collect();
+    for key in keys {
+        let (n, seg) = placed.get(&key).copied().unwrap_or_default();
+        let (m, f) = fired.get(&key).copied().unwrap_or_default();
         let pct = |x: usize| {
             if m == 0 {
                 "-".to_string()
@@ -225,7 +283,7 @@ fn summary(all: &[Recording]) -> String {
         let _ = writeln!(
             s,
             "| {} | {n} | {seg} | {m} | {} | {} | {} | {} | {} |",
-            k.name(),
+            key.1,
             pct(f[0]),
             pct(f[1]),
             pct(f[2]),
@@ -233,17 +291,14 @@ fn summary(all: &[Recording]) -> String {
             pct(f[4])
         );
     }
-    sizes_summary(all, &mut s);
-    relations_summary(all, &mut s);
-    s
 }
 
 /// Per class the median measured size and how often each size predicate fires, and how often
 /// `samePart` joins two segments of one object.
-fn sizes_summary(all: &[Recording], s: &mut String) {
+fn sizes_summary(all: &[&Recording], s: &mut String) {
     let preds = ["isLong", "isLarge", "isTall", "isWide"];
     // Per class: each segment's size and the radius of its circle (when hasCircle holds).
-    let mut by: BTreeMap<Kind, Vec<(&vision::size::Size, Option<f64>)>> = BTreeMap::new();
+    let mut by: BTreeMap<ClassKey, Vec<(&vision::size::Size, Option<f64>)>> = BTreeMap::new();
     let (mut same, mut other, mut pairs) = (0usize, 0usize, 0usize);
     for r in all {
         let Ok(p) = &r.perception else { continue };
@@ -252,7 +307,9 @@ fn sizes_summary(all: &[Recording], s: &mut String) {
             pairs += n * n.saturating_sub(1) / 2;
         }
         for ((t, z), fit) in r.segments.iter().zip(&p.sizes).zip(&p.shapes) {
-            by.entry(t.kind).or_default().push((z, fit.circle_radius()));
+            by.entry((t.kind, truth_name(r, t)))
+                .or_default()
+                .push((z, fit.circle_radius()));
         }
         for &(a, b) in &p.same_part {
             let (ta, tb) = (&r.segments[a], &r.segments[b]);
@@ -289,7 +346,7 @@ fn sizes_summary(all: &[Recording], s: &mut String) {
         let _ = writeln!(
             s,
             "| {} | {m} | {:.1} | {:.1} | {:.1} | {:.1} | {} |",
-            k.name(),
+            k.1,
             median(zs.iter().map(|(z, _)| z.length).collect()),
             median(zs.iter().map(|(z, _)| z.width).collect()),
             median(zs.iter().map(|(z, _)| z.height).collect()),

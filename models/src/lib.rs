@@ -5,6 +5,10 @@
 //! context's conventions, with variation and clutter), [`mod@render`] turns one into an organised
 //! coloured point cloud through a Kinect-like sensor model, and [`mod@record`] runs `vision` on it
 //! and writes the evidence database with the truth attached (`object(item1, Fork)`).
+//! [`mod@tabletop`] draws a second kind of table scene, what real Kinect tabletop captures show
+//! (packaging boxes, books, cups, bowls, tubs, cans and tins, side by side, occluding each
+//! other and stacked, seen by a robot's or a handheld sensor with flying pixels), recorded as
+//! `tabletop_<nnn>.db` with `scene(Table)`.
 //! `cargo run --release -p models --example record -- --out models/data --seed 1` regenerates
 //! `models/data/` byte for byte (see models/README.md).
 //!
@@ -36,6 +40,7 @@ pub mod render;
 pub mod rng;
 pub mod scene;
 pub mod sdf;
+pub mod tabletop;
 
 /// A recorded table scene bundled with mlnc (`data/clouds/table_000.pcd`: a plate, a bowl, a
 /// cup and a knife; `data/index.tsv` lists each scene's objects and segments), as `(name, PCD
@@ -48,7 +53,7 @@ pub const BUNDLED_CAPTURE: (&str, &[u8]) = (
 pub use objects::{Kind, Material, Object, Shape};
 pub use record::{Encoding, Recording, record};
 pub use render::{Sensor, render};
-pub use scene::{Camera, Context, Scene, generate};
+pub use scene::{Camera, Context, Scene, Setting, generate};
 
 mln_runtime::mln!(
     /// The table model (plates, bowls, cups, glasses, cutlery), learned from the table scenes.

@@ -4,11 +4,13 @@
 //! Local frame: z up from the table, the object standing (or lying) on `z = 0`; long objects
 //! (cutlery, pen, spatula) lie along x with their head or blade at `+x`.
 
-use crate::sdf::{boxed, capsule, cylinder, segment2, torus_y, vessel};
+use crate::sdf::{boxed, capsule, cylinder, revolved, segment2, torus_y, vessel};
 use vision::geom::V3;
 
 /// What an object is: the classes the recorded scenes know. `Other` is the truth of a segment
-/// that is no single object (a piece of the table, two objects without a majority).
+/// that is no single object (a piece of the table, two objects without a majority), and of an
+/// object no class fits (a can, a bottle, a tin of the tabletop scenes: [`Object::name`] keeps
+/// what it is).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Kind {
     /// A flat dinner plate.
@@ -129,10 +131,90 @@ pub enum Shape {
     Spatula { len: f64 },
     /// Length, radius (lying).
     Pen { len: f64, r: f64 },
-    /// Size along x, y and thickness (lying flat).
+    /// Size along x, y and z (lying flat, `h` is the thickness; a standing book has a small `w`).
     Book { w: f64, d: f64, h: f64 },
-    /// Size along x, y and height (standing).
+    /// Size along x, y and z (standing, or lying when `h` is its smallest side).
     Box { w: f64, d: f64, h: f64 },
+    /// A closed can: radius, height.
+    Can { r: f64, h: f64 },
+    /// A bottle: body radius, height, neck radius (shoulder from 0.62 h, neck from 0.85 h).
+    Bottle { r: f64, h: f64, neck: f64 },
+    /// A jar: radius, height, a lid a little narrower than the body over its top 14%.
+    Jar { r: f64, h: f64 },
+    /// A round tin: body radius, height; its lid overhangs the body by 3 mm over the top 1.5 cm.
+    Tin { r: f64, h: f64 },
+    /// A tube (Pringles): radius, length; standing, or lying along x.
+    Tube { r: f64, h: f64, lying: bool },
+    /// A deep bowl: rim radius, height, foot radius, a 3 mm wall flaring from the foot;
+    /// sometimes upside down (rim on the table).
+    DeepBowl {
+        r: f64,
+        h: f64,
+        foot: f64,
+        upside_down: bool,
+    },
+    /// A plastic tub (cream, margarine): rim radius, height, base radius 0.85 r, a 5 mm flange
+    /// and two 12 mm tabs at the rim, sometimes a lid, sometimes upside down.
+    Tub {
+        r: f64,
+        h: f64,
+        lid: bool,
+        upside_down: bool,
+    },
+}
+
+/// The outline of a deep bowl in the meridian half-plane (distance from the axis, z), upright.
+fn deep_bowl_profile(r: f64, h: f64, foot: f64) -> [[f64; 2]; 16] {
+    const N: usize = 7;
+    let wall = 0.003;
+    let mut pts = [[0.0; 2]; 16];
+    // Outer wall from the foot to the rim: steep near the rim, flaring near the foot.
+    for i in 0..N {
+        let s = i as f64 / (N - 1) as f64;
+        pts[1 + i] = [foot + (r - foot) * (1.0 - (1.0 - s).powi(2)), s * h];
+    }
+    // Inner wall back down, the bottom 6 mm thick.
+    for i in 0..N {
+        let s = 1.0 - i as f64 / (N - 1) as f64;
+        let z = (s * h).max(0.006);
+        pts[1 + N + i] = [foot + (r - foot) * (1.0 - (1.0 - s).powi(2)) - wall, z];
+    }
+    pts[15] = [0.0, 0.006];
+    pts
+}
+
+/// The outline of a tub in the meridian half-plane, upright and open.
+fn tub_profile(r: f64, h: f64) -> [[f64; 2]; 8] {
+    let base = 0.85 * r;
+    [
+        [0.0, 0.0],
+        [base, 0.0],
+        [r, h - 0.003],
+        [r + 0.005, h - 0.003],
+        [r + 0.005, h],
+        [r - 0.0025, h],
+        [base - 0.0025, 0.003],
+        [0.0, 0.003],
+    ]
+}
+
+impl Shape {
+    /// A local point in the frame of the upright shape (z from the top for one upside down).
+    fn flip(&self, p: &V3) -> V3 {
+        match *self {
+            Shape::DeepBowl {
+                h,
+                upside_down: true,
+                ..
+            }
+            | Shape::Tub {
+                h,
+                upside_down: true,
+                ..
+            } => V3::new(p.x, p.y, h - p.z),
+            _ => *p,
+        }
+    }
 }
 
 impl Shape {
@@ -218,6 +300,65 @@ impl Shape {
                 let half = V3::new(0.5 * w - 0.002, 0.5 * d - 0.002, 0.5 * h - 0.002);
                 boxed(p, &V3::new(0.0, 0.0, 0.5 * h), &half) - 0.002
             }
+            Shape::Can { r, h } => cylinder(p, r - 0.002, 0.002, h - 0.002) - 0.002,
+            Shape::Bottle { r, h, neck } => revolved(
+                p,
+                &[
+                    [0.0, 0.0],
+                    [r, 0.0],
+                    [r, 0.62 * h],
+                    [neck, 0.85 * h],
+                    [neck, h],
+                    [0.0, h],
+                ],
+            ),
+            Shape::Jar { r, h } => revolved(
+                p,
+                &[
+                    [0.0, 0.0],
+                    [r, 0.0],
+                    [r, 0.8 * h],
+                    [0.85 * r, 0.86 * h],
+                    [0.9 * r, 0.86 * h],
+                    [0.9 * r, h],
+                    [0.0, h],
+                ],
+            ),
+            Shape::Tin { r, h } => revolved(
+                p,
+                &[
+                    [0.0, 0.0],
+                    [r, 0.0],
+                    [r, h - 0.015],
+                    [r + 0.003, h - 0.015],
+                    [r + 0.003, h],
+                    [0.0, h],
+                ],
+            ),
+            Shape::Tube { r, h, lying } => {
+                if lying {
+                    let q = V3::new(p.z - r, p.y, p.x + 0.5 * h);
+                    cylinder(&q, r, 0.0, h)
+                } else {
+                    cylinder(p, r, 0.0, h)
+                }
+            }
+            Shape::DeepBowl { r, h, foot, .. } => {
+                revolved(&self.flip(p), &deep_bowl_profile(r, h, foot))
+            }
+            Shape::Tub { r, h, lid, .. } => {
+                let q = self.flip(p);
+                let mut d = revolved(&q, &tub_profile(r, h));
+                let half = V3::new(0.006, 0.012, 0.0015);
+                for s in [-1.0, 1.0] {
+                    let c = V3::new(s * (r + 0.011), 0.0, h - 0.0015);
+                    d = d.min(boxed(&q, &c, &half));
+                }
+                if lid {
+                    d = d.min(cylinder(&q, r + 0.004, h - 0.004, h));
+                }
+                d
+            }
         }
     }
 
@@ -244,6 +385,17 @@ impl Shape {
             Shape::Spatula { len } => [0.5 * len, 0.036],
             Shape::Pen { len, r } => [0.5 * len, r],
             Shape::Book { w, d, .. } | Shape::Box { w, d, .. } => [0.5 * w, 0.5 * d],
+            Shape::Can { r, .. } | Shape::Bottle { r, .. } | Shape::Jar { r, .. } => [r, r],
+            Shape::Tin { r, .. } => [r + 0.003, r + 0.003],
+            Shape::Tube { r, h, lying } => {
+                if lying {
+                    [0.5 * h, r]
+                } else {
+                    [r, r]
+                }
+            }
+            Shape::DeepBowl { r, .. } => [r, r],
+            Shape::Tub { r, .. } => [r + 0.017, r + 0.005],
         }
     }
 
@@ -278,6 +430,44 @@ impl Shape {
             Shape::Spatula { .. } => 0.022,
             Shape::Pen { r, .. } => 2.0 * r,
             Shape::Book { h, .. } | Shape::Box { h, .. } => h,
+            Shape::Can { h, .. }
+            | Shape::Bottle { h, .. }
+            | Shape::Jar { h, .. }
+            | Shape::Tin { h, .. }
+            | Shape::DeepBowl { h, .. }
+            | Shape::Tub { h, .. } => h,
+            Shape::Tube { r, h, lying } => {
+                if lying {
+                    2.0 * r
+                } else {
+                    h
+                }
+            }
+        }
+    }
+
+    /// Half extents of the flat top another object can stand on (centred on the local
+    /// origin), if it has one: boxes, books, and the lids of cans, jars and tins.
+    pub fn flat_top(&self) -> Option<[f64; 2]> {
+        match *self {
+            Shape::Book { w, d, .. } | Shape::Box { w, d, .. } => {
+                Some([0.5 * w - 0.002, 0.5 * d - 0.002])
+            }
+            Shape::Can { r, .. } | Shape::Tin { r, .. } => Some([0.7 * r, 0.7 * r]),
+            Shape::Jar { r, .. } => Some([0.6 * r, 0.6 * r]),
+            _ => None,
+        }
+    }
+
+    /// What the object is when no class fits it (`Can`, `Bottle`, `Jar`, `Tin`, `Tube`).
+    pub fn fine_name(&self) -> Option<&'static str> {
+        match self {
+            Shape::Can { .. } => Some("Can"),
+            Shape::Bottle { .. } => Some("Bottle"),
+            Shape::Jar { .. } => Some("Jar"),
+            Shape::Tin { .. } => Some("Tin"),
+            Shape::Tube { .. } => Some("Tube"),
+            _ => None,
         }
     }
 
@@ -386,6 +576,15 @@ impl Object {
     pub fn to_world_dir(&self, v: &V3) -> V3 {
         let (s, c) = self.yaw.sin_cos();
         V3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
+    }
+
+    /// What it is: its kind's name, or for an object of kind `Other` what it is (`Can`,
+    /// `Tin`): the name in the databases' comments, the index and the summary.
+    pub fn name(&self) -> &'static str {
+        match (self.kind, self.shape.fine_name()) {
+            (Kind::Other, Some(n)) => n,
+            (k, _) => k.name(),
+        }
     }
 
     /// Signed distance from a table-frame point.

@@ -2,7 +2,7 @@
 //! its points came from, and the evidence database written with the truth attached.
 
 use crate::objects::Kind;
-use crate::render::{Sensor, render, truth_object};
+use crate::render::{render, truth_object};
 use crate::scene::{Context, Scene};
 use std::fmt::Write;
 use vision::{PerceiveParams, Perception, PointCloud, perceive};
@@ -100,7 +100,7 @@ pub fn match_truth(
         .collect()
 }
 
-/// Renders `scene` (sensor noise from `seed`), runs vision with `params` (the corpus uses
+/// Renders `scene` through its setting's sensor (noise from `seed`), runs vision with `params` (the corpus uses
 /// vision's defaults, as `mlnc perceive` does) and writes the database; `name` goes into its
 /// header.
 pub fn record(
@@ -110,7 +110,7 @@ pub fn record(
     encoding: Encoding,
     params: &PerceiveParams,
 ) -> Recording {
-    let cloud = render(scene, &Sensor::default(), seed);
+    let cloud = render(scene, &scene.setting.sensor(), seed);
     let labels = cloud.labels.clone().unwrap_or_default();
     let mut visible = vec![0usize; scene.objects.len()];
     for &l in &labels {
@@ -197,7 +197,7 @@ fn database(
         let _ = writeln!(
             s,
             "// object {o}: {} at ({:.2}, {:.2}), {:.2} m from the camera, {} points measured: {seen}",
-            obj.kind.name(),
+            obj.name(),
             obj.pos.x,
             obj.pos.y,
             (mid - scene.camera.position).norm(),

@@ -37,7 +37,20 @@ pub struct Sensor {
     pub subpixel: f64,
     /// Whether shadows, grazing angles, materials and thin parts lose depth.
     pub dropouts: bool,
+    /// Flying pixels: the share of the pixels at a depth step (a 4-neighbour over
+    /// [`FLYING_STEP`] nearer or farther) that take a depth between the two surfaces, as the
+    /// correlation window mixes them (0 = none).
+    pub flying: f64,
+    /// Dark surfaces: the chance that a pixel of a black surface loses its depth, falling to 0
+    /// at a base colour of luminance [`DARK`] (0 = none; needs `dropouts`).
+    pub dark: f64,
 }
+
+/// The depth step (metres) at which flying pixels occur.
+pub const FLYING_STEP: f64 = 0.015;
+
+/// The luminance (0-255) below which a surface is dark enough to lose depth.
+pub const DARK: f64 = 80.0;
 
 impl Default for Sensor {
     fn default() -> Self {
@@ -47,6 +60,8 @@ impl Default for Sensor {
             noise: [0.0012, 0.0019],
             subpixel: 8.0,
             dropouts: true,
+            flying: 0.0,
+            dark: 0.0,
         }
     }
 }
@@ -58,6 +73,19 @@ impl Sensor {
             noise: [0.0, 0.0],
             subpixel: 0.0,
             dropouts: false,
+            ..Sensor::default()
+        }
+    }
+
+    /// The sensor of the tabletop scenes: the default's noise, quantisation and dropouts, a
+    /// range of 0.5 to 1.7 m (the real captures' depths; nothing beyond, as the mOSD captures
+    /// have their floor and walls removed), flying pixels on 30% of the pixels at depth steps
+    /// and dark surfaces losing depth.
+    pub fn tabletop() -> Self {
+        Sensor {
+            range: [0.5, 1.7],
+            flying: 0.3,
+            dark: 0.6,
             ..Sensor::default()
         }
     }
@@ -365,10 +393,40 @@ fn pixel(
             }
             missing |= same < 11 && rng.chance(0.6);
             missing |= edge && rng.chance(0.25);
+            if sensor.dark > 0.0 {
+                let [r, g, b] = obj.color.map(f64::from);
+                let lum = 0.299 * r + 0.587 * g + 0.114 * b;
+                missing |= lum < DARK && rng.chance(sensor.dark * (1.0 - lum / DARK));
+            }
         }
     }
     if missing {
         return (nan, color, 0);
+    }
+    let mut z = z;
+    if sensor.flying > 0.0 {
+        // The 4-neighbour across the largest depth step, if any is over FLYING_STEP.
+        let mut other: Option<f64> = None;
+        for (du, dv) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
+            let (uu, vv) = (u as i64 + du, v as i64 + dv);
+            if uu < 0 || vv < 0 || uu >= w as i64 || vv >= h as i64 {
+                continue;
+            }
+            let n = samples[vv as usize * w + uu as usize];
+            if n.hit.id == 0 {
+                continue;
+            }
+            let zn = n.hit.t * n.dz;
+            if (zn - z).abs() > FLYING_STEP && other.is_none_or(|o| (zn - z).abs() > (o - z).abs())
+            {
+                other = Some(zn);
+            }
+        }
+        if let Some(zn) = other {
+            if rng.chance(sensor.flying) {
+                z += (zn - z) * rng.range(0.15, 0.85);
+            }
+        }
     }
     let mut zm = z + sensor.sigma(z) * rng.normal();
     if sensor.subpixel > 0.0 {

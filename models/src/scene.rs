@@ -8,6 +8,7 @@
 //! pen lies right of the book (or on it), the cup above left.
 
 use crate::objects::{Cutlery, Kind, Material, Object, Shape};
+use crate::render::Sensor;
 use crate::rng::Rng;
 use vision::depth::Intrinsics;
 use vision::geom::V3;
@@ -70,6 +71,34 @@ impl Context {
     }
 }
 
+/// How a scene was composed and sensed.
+///
+/// The [`Context`] says where a scene is set, and so which `scene(..)` constant it carries and
+/// which model learns from it; the setting says how it was made, which no model sees. It is a
+/// separate enum, not a fourth context, because the contexts are the databases' `context =
+/// {Table, Kitchen, Study}` and the per-context models: a tabletop scene is a table scene to
+/// every learner, and only its composition and its sensor differ.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Setting {
+    /// A context's objects placed by its conventions ([`generate`]), seen through
+    /// [`Sensor::default`].
+    Conventions,
+    /// What real Kinect tabletop captures show (mOSD, OSD): packaging boxes, books, cups,
+    /// bowls, tubs, cans, tins, bottles, side by side, in front of each other and stacked
+    /// ([`crate::tabletop::generate`]), seen through [`Sensor::tabletop`]; context Table.
+    Tabletop,
+}
+
+impl Setting {
+    /// The sensor the scenes of this setting are rendered through.
+    pub fn sensor(self) -> Sensor {
+        match self {
+            Setting::Conventions => Sensor::default(),
+            Setting::Tabletop => Sensor::tabletop(),
+        }
+    }
+}
+
 /// The table top: a rectangle of the `z = 0` plane.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
@@ -123,6 +152,8 @@ impl Camera {
 pub struct Scene {
     /// Where it is set.
     pub context: Context,
+    /// How it was composed, and so which sensor sees it.
+    pub setting: Setting,
     /// The table top.
     pub table: Table,
     /// The objects (their index is their ground-truth id, see [`mod@crate::render`]).
@@ -134,10 +165,10 @@ pub struct Scene {
 }
 
 /// A rectangle on the table: centre, half extents, yaw.
-type Rect = ([f64; 2], [f64; 2], f64);
+pub(crate) type Rect = ([f64; 2], [f64; 2], f64);
 
 /// Whether two oriented rectangles overlap (separating axis test).
-fn overlap(a: &Rect, b: &Rect) -> bool {
+pub(crate) fn overlap(a: &Rect, b: &Rect) -> bool {
     let axes = |r: &Rect| {
         let (s, c) = r.2.sin_cos();
         [[c, s], [-s, c]]
@@ -153,7 +184,7 @@ fn overlap(a: &Rect, b: &Rect) -> bool {
         .all(|n| (d[0] * n[0] + d[1] * n[1]).abs() <= radius(a, n) + radius(b, n))
 }
 
-fn pick<T: Copy>(rng: &mut Rng, xs: &[T]) -> T {
+pub(crate) fn pick<T: Copy>(rng: &mut Rng, xs: &[T]) -> T {
     xs[rng.below(xs.len())]
 }
 
@@ -464,6 +495,7 @@ pub fn generate(context: Context, seed: u64) -> Scene {
     );
     Scene {
         context,
+        setting: Setting::Conventions,
         table,
         objects,
         camera,

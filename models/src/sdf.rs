@@ -45,6 +45,26 @@ pub fn vessel(p: &V3, r: f64, h: f64, wall: f64, bottom: f64) -> f64 {
     cylinder(p, r, 0.0, h).max(-cylinder(p, r - wall, bottom, h + 1.0))
 }
 
+/// A solid of revolution about the z axis: `profile` is a closed polygon in the half-plane
+/// (distance from the axis, z), listed around its outline and closed back to its first point
+/// (it may run along the axis). Exact: the distance to a surface of revolution is the distance
+/// to its outline in the meridian half-plane.
+pub fn revolved(p: &V3, profile: &[[f64; 2]]) -> f64 {
+    let q = [(p.x * p.x + p.y * p.y).sqrt(), p.z];
+    let mut d = f64::MAX;
+    let mut inside = false;
+    for (k, a) in profile.iter().enumerate() {
+        let b = profile[(k + 1) % profile.len()];
+        d = d.min(segment2(q, *a, b));
+        // Even-odd rule: count the edges a ray towards +q crosses.
+        if (a[1] > q[1]) != (b[1] > q[1]) {
+            let at = a[0] + (q[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]);
+            inside ^= q[0] < at;
+        }
+    }
+    if inside { -d } else { d }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -62,5 +82,16 @@ mod tests {
         assert!((segment2([0.5, 1.0], [0.0, 0.0], [1.0, 0.0]) - 1.0).abs() < 1e-12);
         // Inside the vessel's cavity, half way down: the inner wall is 0.1 away.
         assert!((vessel(&V3::new(0.0, 0.0, 0.5), 0.2, 1.0, 0.1, 0.1) - 0.1).abs() < 1e-12);
+        // A revolved rectangle is the cylinder.
+        let rect = [[0.0, 0.0], [1.0, 0.0], [1.0, 2.0], [0.0, 2.0]];
+        for q in [
+            [0.5, 0.0, 1.0],
+            [0.0, 0.3, 3.0],
+            [2.0, 0.0, 1.0],
+            [0.6, 0.6, 2.5],
+        ] {
+            let q = V3::new(q[0], q[1], q[2]);
+            assert!((revolved(&q, &rect) - cylinder(&q, 1.0, 0.0, 2.0)).abs() < 1e-12);
+        }
     }
 }

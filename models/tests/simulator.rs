@@ -3,7 +3,7 @@
 
 use models::record::{declarations, match_truth};
 use models::render::truth_object;
-use models::scene::{Camera, Table, scene_seed};
+use models::scene::{Camera, Setting, Table, scene_seed};
 use models::{
     Context, Encoding, Kind, Material, Object, Scene, Sensor, Shape, generate, record, render,
 };
@@ -18,6 +18,7 @@ use vision::{PerceiveParams, PointCloud};
 fn staged(objects: Vec<Object>, distance: f64, pitch: f64) -> Scene {
     Scene {
         context: Context::Table,
+        setting: Setting::Conventions,
         table: Table {
             x: [-3.0, 3.0],
             y: [-3.0, 3.0],
