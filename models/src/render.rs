@@ -44,6 +44,10 @@ pub struct Sensor {
     /// Dark surfaces: the chance that a pixel of a black surface loses its depth, falling to 0
     /// at a base colour of luminance [`DARK`] (0 = none; needs `dropouts`).
     pub dark: f64,
+    /// The size (metres) of the patches in which metal and dark surfaces lose their depth
+    /// (0 = pixel by pixel). Real sensors lose whole specular or dark areas, and pixel-by-pixel
+    /// losses over a large surface cut it into many small segments.
+    pub patches: f64,
 }
 
 /// The depth step (metres) at which flying pixels occur.
@@ -62,6 +66,7 @@ impl Default for Sensor {
             dropouts: true,
             flying: 0.0,
             dark: 0.0,
+            patches: 0.0,
         }
     }
 }
@@ -79,13 +84,14 @@ impl Sensor {
 
     /// The sensor of the tabletop scenes: the default's noise, quantisation and dropouts, a
     /// range of 0.5 to 1.7 m (the real captures' depths; nothing beyond, as the mOSD captures
-    /// have their floor and walls removed), flying pixels on 30% of the pixels at depth steps
-    /// and dark surfaces losing depth.
+    /// have their floor and walls removed), flying pixels on 30% of the pixels at depth steps,
+    /// dark surfaces losing depth, and metal and dark surfaces losing it in 2 cm patches.
     pub fn tabletop() -> Self {
         Sensor {
             range: [0.5, 1.7],
             flying: 0.3,
             dark: 0.6,
+            patches: 0.02,
             ..Sensor::default()
         }
     }
@@ -306,7 +312,7 @@ pub fn render(scene: &Scene, sensor: &Sensor, seed: u64) -> PointCloud {
                     let i = v * w + u;
                     // A separate stream from the geometry pass: the same pixel, new draws.
                     let mut rng = Rng::stream(seed ^ 0x5e75_0a11, i as u64);
-                    pixel(scene, sensor, &samples, &ids, u, v, fx, &mut rng)
+                    pixel(scene, sensor, &samples, &ids, u, v, fx, seed, &mut rng)
                 })
                 .collect()
         })
@@ -345,6 +351,7 @@ fn pixel(
     u: usize,
     v: usize,
     fx: f64,
+    seed: u64,
     rng: &mut Rng,
 ) -> Reading {
     let intr = scene.camera.intrinsics;
@@ -371,8 +378,15 @@ fn pixel(
         missing = cos < 0.12 || (cos < 0.3 && rng.chance((0.3 - cos) / 0.18));
         if id >= 2 {
             let obj = &scene.objects[id as usize - 2];
+            // Smooth noise in [0, 1) over the surface, one field per object.
+            let patch = |p: &V3| value_noise(seed ^ (id as u64) << 48, &(p / sensor.patches));
             if obj.material == Material::Shiny {
-                missing |= rng.chance(0.3 + 0.5 * cos.powi(16));
+                if sensor.patches > 0.0 {
+                    // Specular where it faces the camera, and patches elsewhere.
+                    missing |= rng.chance(0.8 * cos.powi(16)) || patch(&p_world) < 0.3;
+                } else {
+                    missing |= rng.chance(0.3 + 0.5 * cos.powi(16));
+                }
             }
             // The correlation window loses thin parts and depth edges.
             let mut same = 0;
@@ -396,7 +410,13 @@ fn pixel(
             if sensor.dark > 0.0 {
                 let [r, g, b] = obj.color.map(f64::from);
                 let lum = 0.299 * r + 0.587 * g + 0.114 * b;
-                missing |= lum < DARK && rng.chance(sensor.dark * (1.0 - lum / DARK));
+                let p = sensor.dark * (1.0 - lum / DARK);
+                missing |= lum < DARK
+                    && if sensor.patches > 0.0 {
+                        patch(&(p_world + V3::new(7.3, 1.1, 3.7))) < p
+                    } else {
+                        rng.chance(p)
+                    };
             }
         }
     }
@@ -438,6 +458,27 @@ fn pixel(
     let y = (v as f64 - intr.cy) * zm / intr.fy;
     let label = if id == 1 { 1 } else { 10 * id };
     ([x as f32, y as f32, zm as f32], color, label)
+}
+
+/// Value noise: smooth in `p` (lattice spacing 1), in `[0, 1)`, one field per `seed`.
+fn value_noise(seed: u64, p: &V3) -> f64 {
+    let f = [p.x.floor(), p.y.floor(), p.z.floor()];
+    let t = [p.x - f[0], p.y - f[1], p.z - f[2]].map(|t| t * t * (3.0 - 2.0 * t));
+    let at = |dx: i64, dy: i64, dz: i64| {
+        let i = [f[0] as i64 + dx, f[1] as i64 + dy, f[2] as i64 + dz];
+        let key = (i[0].wrapping_mul(73_856_093) ^ i[1].wrapping_mul(19_349_663))
+            ^ i[2].wrapping_mul(83_492_791);
+        Rng::stream(seed, key as u64).uniform()
+    };
+    let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
+    let plane = |dz: i64| {
+        lerp(
+            lerp(at(0, 0, dz), at(1, 0, dz), t[0]),
+            lerp(at(0, 1, dz), at(1, 1, dz), t[0]),
+            t[1],
+        )
+    };
+    lerp(plane(0), plane(1), t[2])
 }
 
 /// The object index of a truth label (`None` for no depth and the table).

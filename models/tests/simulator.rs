@@ -271,3 +271,318 @@ fn the_committed_corpus_is_reproduced() {
         "clouds/table_000.pcd is stale: {REGENERATE}"
     );
 }
+
+use models::tabletop::{self, Item};
+
+/// The stated size ranges (metres) of the tabletop items: a box's three sides in any order
+/// (its pose permutes them), a round object's radius and height.
+fn box_sides(item: Item) -> Option<[[f64; 2]; 3]> {
+    Some(match item {
+        Item::Cereal => [[0.19, 0.3], [0.05, 0.09], [0.25, 0.35]],
+        Item::Muesli => [[0.12, 0.16], [0.05, 0.07], [0.2, 0.25]],
+        Item::Tea => [[0.06, 0.12], [0.05, 0.08], [0.12, 0.18]],
+        Item::Cookies => [[0.14, 0.25], [0.09, 0.17], [0.035, 0.07]],
+        Item::Dvd => [[0.19, 0.23], [0.04, 0.07], [0.135, 0.16]],
+        Item::Carton => [[0.06, 0.09], [0.04, 0.09], [0.1, 0.25]],
+        Item::Book => [[0.15, 0.25], [0.2, 0.3], [0.015, 0.05]],
+        _ => return None,
+    })
+}
+
+fn within(x: f64, [lo, hi]: [f64; 2]) -> bool {
+    x >= lo - 1e-12 && x <= hi + 1e-12
+}
+
+#[test]
+fn tabletop_objects_have_their_stated_sizes() {
+    let perms = [
+        [0, 1, 2],
+        [0, 2, 1],
+        [1, 0, 2],
+        [1, 2, 0],
+        [2, 0, 1],
+        [2, 1, 0],
+    ];
+    for &(item, _) in &Item::WEIGHTS {
+        let mut rng = models::rng::Rng::new(item as u64);
+        let (mut lying, mut upside_down, mut standing) = (0, 0, 0);
+        for _ in 0..300 {
+            let o = tabletop::make(item, &mut rng);
+            assert_eq!(o.kind, item.kind());
+            let ok = match (o.shape, box_sides(item)) {
+                (Shape::Box { w, d, h } | Shape::Book { w, d, h }, Some(r)) => {
+                    let s = [w, d, h];
+                    standing += usize::from(h == w.max(d).max(h));
+                    lying += usize::from(h == w.min(d).min(h));
+                    perms.iter().any(|p| (0..3).all(|k| within(s[p[k]], r[k])))
+                }
+                (Shape::Cup { r, h }, _) => within(r, [0.035, 0.048]) && within(h, [0.08, 0.11]),
+                (
+                    Shape::DeepBowl {
+                        r,
+                        h,
+                        upside_down: u,
+                        ..
+                    },
+                    _,
+                ) => {
+                    upside_down += usize::from(u);
+                    within(r, [0.06, 0.1]) && within(h, [0.05, 0.11])
+                }
+                (
+                    Shape::Tub {
+                        r,
+                        h,
+                        upside_down: u,
+                        ..
+                    },
+                    _,
+                ) => {
+                    upside_down += usize::from(u);
+                    within(r, [0.08, 0.12]) && within(h, [0.07, 0.14])
+                }
+                (Shape::Can { r, h }, _) => within(r, [0.032, 0.05]) && within(h, [0.1, 0.16]),
+                (Shape::Bottle { r, h, neck }, _) => {
+                    within(r, [0.03, 0.045])
+                        && within(h, [0.18, 0.3])
+                        && within(neck, [0.012, 0.018])
+                }
+                (Shape::Jar { r, h }, _) => within(r, [0.035, 0.055]) && within(h, [0.08, 0.15]),
+                (Shape::Tin { r, h }, _) => {
+                    (within(r, [0.09, 0.13]) && within(h, [0.05, 0.1]))
+                        || (within(r, [0.05, 0.06]) && within(h, [0.15, 0.22]))
+                }
+                (Shape::Tube { r, h, lying: l }, _) => {
+                    lying += usize::from(l);
+                    (r - 0.037).abs() < 1e-12 && within(h, [0.23, 0.26])
+                }
+                _ => false,
+            };
+            assert!(ok, "{item:?}: {:?}", o.shape);
+            if o.kind == Kind::Other {
+                assert!(o.shape.fine_name().is_some() && o.name() != "Other");
+            }
+            // The surface spans the stated height: inside just under the top, outside over it.
+            let top = o.shape.top();
+            let probe = |z: f64| {
+                (0..40).any(|k| {
+                    let a = k as f64 * 0.157;
+                    (1..100).any(|j| {
+                        let [hx, hy] = o.shape.footprint();
+                        let (x, y) = (
+                            a.cos() * hx * j as f64 / 100.0,
+                            a.sin() * hy * j as f64 / 100.0,
+                        );
+                        o.shape.sdf(&V3::new(x, y, z)) < 0.0
+                    })
+                })
+            };
+            assert!(
+                probe(top - 0.002) && !probe(top + 0.002),
+                "{item:?} top {top}"
+            );
+            assert!(probe(0.002) && !probe(-0.002), "{item:?} on the table");
+        }
+        // The poses occur, and not only one of them.
+        match item {
+            Item::Cereal | Item::Tea | Item::Cookies | Item::Carton | Item::Book => {
+                assert!(
+                    lying > 15 && standing > 15,
+                    "{item:?}: {lying} lying, {standing} standing"
+                )
+            }
+            Item::Bowl | Item::Tub => assert!(upside_down > 20, "{item:?}"),
+            Item::Tube => assert!(lying > 30 && lying < 270, "{lying}"),
+            _ => {}
+        }
+    }
+}
+
+/// Stacked objects stand on what is below them, at its top, and no two objects share space.
+#[test]
+fn tabletop_stacks_rest_on_their_support_and_nothing_interpenetrates() {
+    let (mut stacked, mut on_box, mut on_book, mut on_tin) = (0, 0, 0, 0);
+    for seed in 0..300 {
+        let s = tabletop::generate(seed);
+        assert!((1..=6).contains(&s.objects.len()), "seed {seed}");
+        for (i, o) in s.objects.iter().enumerate() {
+            if o.pos.z == 0.0 {
+                continue;
+            }
+            stacked += 1;
+            // Some object below whose top is exactly this one's bottom and whose footprint holds
+            // this one's centre.
+            let base = s.objects.iter().enumerate().find(|(j, b)| {
+                let ([cx, cy], [hx, hy], yaw) = b.footprint();
+                let (sn, cs) = yaw.sin_cos();
+                let (dx, dy) = (o.pos.x - cx, o.pos.y - cy);
+                *j != i
+                    && (b.pos.z + b.shape.top() - o.pos.z).abs() < 1e-9
+                    && (cs * dx + sn * dy).abs() <= hx
+                    && (-sn * dx + cs * dy).abs() <= hy
+            });
+            let (_, b) = base.unwrap_or_else(|| panic!("seed {seed}: object {i} floats"));
+            match b.kind {
+                Kind::Box => on_box += 1,
+                Kind::Book => on_book += 1,
+                _ => on_tin += usize::from(b.shape.fine_name() == Some("Tin")),
+            }
+            // It touches its support: just under its bottom centre is the support's inside.
+            let below = o.pos - V3::new(0.0, 0.0, 0.003);
+            assert!(
+                b.sdf(&below) < 0.0,
+                "seed {seed}: object {i} off its support"
+            );
+        }
+        // No point lies inside two objects (a grid over each pair's common bounds).
+        for (i, a) in s.objects.iter().enumerate() {
+            for b in &s.objects[i + 1..] {
+                let ((ca, ra), (cb, rb)) = (a.bound(), b.bound());
+                if (ca - cb).norm() > ra + rb {
+                    continue;
+                }
+                let n = 14;
+                for k in 0..n * n * n {
+                    let g = |m: usize| (m as f64 + 0.5) / n as f64 * 2.0 - 1.0;
+                    let p = ca + V3::new(g(k % n), g(k / n % n), g(k / n / n)) * ra;
+                    assert!(
+                        a.sdf(&p) > -0.002 || b.sdf(&p) > -0.002,
+                        "seed {seed}: {} and {} overlap at {p:?}",
+                        a.name(),
+                        b.name()
+                    );
+                }
+            }
+        }
+    }
+    assert!(
+        stacked > 40 && on_box > 5 && on_book > 5 && on_tin > 2,
+        "{stacked} stacked: {on_box} on boxes, {on_book} on books, {on_tin} on tins"
+    );
+}
+
+#[test]
+fn the_tabletop_mix_of_kinds_is_close_to_its_weights() {
+    let mut count = std::collections::BTreeMap::<&str, f64>::new();
+    for seed in 0..1500 {
+        for o in tabletop::generate(seed).objects {
+            *count.entry(o.kind.name()).or_default() += 1.0;
+        }
+    }
+    let classed: f64 = ["Box", "Book", "Cup", "Bowl", "Pot"]
+        .iter()
+        .map(|k| count.get(k).copied().unwrap_or(0.0))
+        .sum();
+    let share = |k: &str| count.get(k).copied().unwrap_or(0.0) / classed;
+    for (k, want) in [
+        ("Box", 0.65),
+        ("Book", 0.10),
+        ("Cup", 0.07),
+        ("Bowl", 0.07),
+        ("Pot", 0.07),
+    ] {
+        assert!(
+            (share(k) - want).abs() < 0.2 * want + 0.01,
+            "{k}: {} for {want}",
+            share(k)
+        );
+    }
+    // About half as many again without a class.
+    assert!(
+        (share("Other") - 0.5).abs() < 0.1,
+        "Other: {}",
+        share("Other")
+    );
+    assert!(
+        count
+            .keys()
+            .all(|k| ["Box", "Book", "Cup", "Bowl", "Pot", "Other"].contains(k))
+    );
+}
+
+#[test]
+fn tabletop_scenes_are_deterministic_and_record_table_scenes() {
+    let seed = tabletop::scene_seed(1, 3);
+    let a = tabletop::generate(seed);
+    assert_eq!(a, tabletop::generate(seed));
+    assert_ne!(a, tabletop::generate(tabletop::scene_seed(1, 4)));
+    assert_ne!(seed, scene_seed(1, Context::Table, 3));
+    assert_eq!((a.context, a.setting), (Context::Table, Setting::Tabletop));
+    let p = models::record::perception();
+    let r1 = record(&a, seed, "t.pcd", Encoding::Object, &p);
+    let r2 = record(&a, seed, "t.pcd", Encoding::Object, &p);
+    assert_eq!(
+        pcd_bytes(&r1.cloud, PcdFormat::BinaryCompressed),
+        pcd_bytes(&r2.cloud, PcdFormat::BinaryCompressed)
+    );
+    assert_eq!(r1.db, r2.db);
+    assert!(r1.db.contains("scene(Table)"));
+    let decls = mln_syntax::parse_model(
+        &declarations(Encoding::Object),
+        "decls.mln",
+        &Default::default(),
+    )
+    .expect("declarations");
+    mln_syntax::parse_databases(&decls, &r1.db, "t.db").expect("the database checks");
+    // Nothing measured beyond the tabletop sensor's 1.7 m.
+    assert!(r1.cloud.points.iter().all(|p| !(p[2] > 1.7005)));
+    // The camera of a robot or a hand: 0.5 to 1.5 m, 20 to 70 degrees down.
+    for s in 0..200 {
+        let v = tabletop::generate(s).view;
+        assert!(
+            (0.5..=1.5).contains(&v[0]) && (20.0..=70.0).contains(&v[1]),
+            "{v:?}"
+        );
+    }
+}
+
+/// Flying pixels: with only them on, every pixel whose depth moved has a 4-neighbour across
+/// a depth step, many of those pixels moved, and a flat table has none.
+#[test]
+fn flying_pixels_occur_at_depth_steps_and_nowhere_else() {
+    let only_flying = Sensor {
+        flying: 0.5,
+        ..Sensor::ideal()
+    };
+    let block = Object {
+        kind: Kind::Box,
+        shape: Shape::Box {
+            w: 0.2,
+            d: 0.15,
+            h: 0.12,
+        },
+        pos: V3::zeros(),
+        yaw: 0.4,
+        color: [200, 60, 50],
+        material: Material::Matte,
+    };
+    let flat = staged(Vec::new(), 1.0, 50.0);
+    let a = render(&flat, &Sensor::ideal(), 4);
+    let b = render(&flat, &only_flying, 4);
+    assert_eq!(a.points, b.points, "no flying pixel on a flat table");
+    let scene = staged(vec![block], 1.0, 50.0);
+    let ideal = render(&scene, &Sensor::ideal(), 4);
+    let fly = render(&scene, &only_flying, 4);
+    let (w, h) = (640usize, 480usize);
+    let z = |c: &PointCloud, i: usize| c.points[i][2] as f64;
+    let (mut moved, mut at_steps) = (0, 0);
+    for v in 1..h - 1 {
+        for u in 1..w - 1 {
+            let i = v * w + u;
+            if !ideal.is_valid(i) {
+                continue;
+            }
+            let step = [i - 1, i + 1, i - w, i + w]
+                .iter()
+                .any(|&j| ideal.is_valid(j) && (z(&ideal, j) - z(&ideal, i)).abs() > 0.015);
+            at_steps += usize::from(step);
+            if (z(&fly, i) - z(&ideal, i)).abs() > 1e-4 {
+                moved += 1;
+                assert!(step, "pixel ({u}, {v}) moved off any depth step");
+            }
+        }
+    }
+    assert!(at_steps > 300, "{at_steps} pixels at steps");
+    let share = moved as f64 / at_steps as f64;
+    assert!((share - 0.5).abs() < 0.1, "{moved} of {at_steps} moved");
+}
