@@ -525,7 +525,12 @@ fn tabletop_scenes_are_deterministic_and_record_table_scenes() {
     .expect("declarations");
     mln_syntax::parse_databases(&decls, &r1.db, "t.db").expect("the database checks");
     // Nothing measured beyond the tabletop sensor's 1.7 m.
-    assert!(r1.cloud.points.iter().all(|p| !(p[2] > 1.7005)));
+    assert!(
+        r1.cloud
+            .points
+            .iter()
+            .all(|p| p[2].is_nan() || p[2] <= 1.7005)
+    );
     // The camera of a robot or a hand: 0.5 to 1.5 m, 20 to 70 degrees down.
     for s in 0..200 {
         let v = tabletop::generate(s).view;
