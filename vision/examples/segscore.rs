@@ -48,6 +48,60 @@ fn segment_sizes(p: &vision::Perception) -> Vec<usize> {
         .collect()
 }
 
+/// The ground truth as a picture: colour where there is depth, objects tinted and numbered.
+fn gt_picture(cloud: &PointCloud, g: &vision::grid::Grid, gt: &[u32]) -> vision::render::Canvas {
+    let mut c = vision::render::Canvas::new(g.width, g.height, [0, 0, 0]);
+    let mut centres: std::collections::BTreeMap<u32, [f64; 3]> = Default::default();
+    for (px, &i) in g.index.iter().enumerate() {
+        if i == vision::grid::EMPTY {
+            continue;
+        }
+        let col = cloud.colors.as_ref().map_or([128; 3], |cs| cs[i as usize]);
+        c.blend(px, col, 1.0);
+        if let Some(o) = vision::eval::gt_object(gt[i as usize]) {
+            c.blend(px, vision::render::segment_color(o as usize), 0.6);
+            let e = centres.entry(o).or_default();
+            e[0] += (px % g.width) as f64;
+            e[1] += (px / g.width) as f64;
+            e[2] += 1.0;
+        }
+    }
+    for (o, e) in centres {
+        let (x, y) = (e[0] / e[2], e[1] / e[2]);
+        c.label(x as isize, y as isize, &o.to_string(), 2, [255, 255, 255]);
+    }
+    c
+}
+
+/// Per segment (label >= 2): its points and how they split over the ground-truth objects.
+fn composition(gt: &[u32], ours: &[u32]) {
+    let mut m: std::collections::BTreeMap<u32, std::collections::BTreeMap<u32, usize>> =
+        Default::default();
+    for (&g, &o) in gt.iter().zip(ours) {
+        if o >= 2 {
+            let g = vision::eval::gt_object(g).unwrap_or(0);
+            *m.entry(o).or_default().entry(g).or_default() += 1;
+        }
+    }
+    for (o, parts) in m {
+        let n: usize = parts.values().sum();
+        let p: Vec<String> = parts.iter().map(|(g, k)| format!("{g}:{k}")).collect();
+        println!("    item{} {n} pts  gt {}", o - 1, p.join(" "));
+    }
+    // And per object: where its points went (0 none, 1 plane, itemK).
+    let mut m: std::collections::BTreeMap<u32, std::collections::BTreeMap<u32, usize>> =
+        Default::default();
+    for (&g, &o) in gt.iter().zip(ours) {
+        if let Some(g) = vision::eval::gt_object(g) {
+            *m.entry(g).or_default().entry(o).or_default() += 1;
+        }
+    }
+    for (g, parts) in m {
+        let p: Vec<String> = parts.iter().map(|(o, k)| format!("{o}:{k}")).collect();
+        println!("    object {g}  labels {}", p.join(" "));
+    }
+}
+
 #[derive(Default, Clone, Copy)]
 struct Tally {
     scenes: usize,
@@ -79,7 +133,12 @@ fn main() {
     let keep = |n: &str| filters.is_empty() || filters.iter().any(|f| n == f);
     let verbose = std::env::var("VERBOSE").is_ok();
     let out = std::env::var("OUT").ok().map(PathBuf::from);
-    let params = model_params();
+    let mut params = model_params();
+    if std::env::var("NOMERGE").is_ok() {
+        // The smooth patches before the convexity merging (to see why a segment merged).
+        params.segment.convex_share = 2.0;
+        params.segment.satellite_max = 0;
+    }
     let learn = data.join("real/mosd-learn");
     let pcds = data.join("pointclouds");
     let mut scenes: Vec<(String, bool)> = (0..33)
@@ -121,6 +180,11 @@ fn main() {
         };
         let labels = &p.segmentation.point_labels;
         let s = score(&gt, labels);
+        if let (Some(dir), Some(g)) = (&out, &p.segmentation.grid) {
+            gt_picture(&cloud, g, &gt)
+                .save_png(dir.join(format!("{name}.gt.png")))
+                .unwrap();
+        }
         let iou: f64 = s.best_iou.iter().map(|x| x.1).sum();
         println!(
             "{name:12} {} objects {:2} matched {:2} mean best IoU {:.3} segments {:2}{}",
@@ -140,6 +204,9 @@ fn main() {
                 String::new()
             }
         );
+        if verbose {
+            composition(&gt, labels);
+        }
         for t in [&mut all, if stacked { &mut stacks } else { &mut others }] {
             t.scenes += 1;
             t.objects += s.objects;

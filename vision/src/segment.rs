@@ -86,6 +86,30 @@ pub struct SegmentParams {
     pub satellite_max: usize,
     /// See `satellite_max`.
     pub satellite_ratio: f64,
+    /// Stacks: a support face is a patch whose normal is within this angle of the support
+    /// plane's (degrees). 15: the window normals of a box or book lying flat agree with the
+    /// table's within a few degrees; a box lying on a slightly crooked one tilts a few more.
+    pub stack_face_angle: f64,
+    /// Stacks: a support face lies at least this high above the support plane (metres). 1.5
+    /// cm: the thinnest books and lying boxes are 2 cm or more, while the inner bottom of a
+    /// bowl, cup or tub, and a tub's flange, lie within about 1 cm of the table.
+    pub stack_min_height: f64,
+    /// Stacks: a support face covers at least this much of the plane (square metres, counted
+    /// in 5 mm cells of its projection). 20 cm²: the strip of a lower book or box left visible
+    /// around the one on it is a few cm wide and 10 cm or more long; a rim or a lid's edge
+    /// covers less. `f64::INFINITY` turns the split off.
+    pub stack_min_face: f64,
+    /// Stacks: the height band of a support face (metres): what rises from it starts within
+    /// this of its median height and has its own median more than this above it. 1 cm: Kinect
+    /// depth noise at 1 m is a few millimetres, and a face tilted by a few degrees over 10 cm
+    /// spans about as much.
+    pub stack_tolerance: f64,
+    /// Stacks: when more than this share of a face projects inside the footprint of what rises
+    /// from it, that part encloses the face (the walls of a bowl, cup or tub around its bottom)
+    /// and is not split off. 0.5: a box or book standing or lying on another leaves the
+    /// visible part of the lower one's top outside its own footprint (about 0 here), while
+    /// walls surround the bottom they rise from (about 1).
+    pub stack_enclosed: f64,
 }
 
 impl Default for SegmentParams {
@@ -122,6 +146,11 @@ impl Default for SegmentParams {
             convex_share: 0.5,
             satellite_max: 1500,
             satellite_ratio: 0.2,
+            stack_face_angle: 15.0,
+            stack_min_height: 0.015,
+            stack_min_face: 0.002,
+            stack_tolerance: 0.01,
+            stack_enclosed: 0.5,
         }
     }
 }
@@ -373,7 +402,7 @@ pub fn segment(
     let clusters: Vec<Vec<u32>> = match (&grid, params.method) {
         _ if cand.is_empty() => Vec::new(),
         (Some(g), Method::RegionGrowing) => {
-            let (c, nc) = region_growing(cloud, g, &cand, params);
+            let (c, nc) = region_growing(cloud, g, &cand, Some(&plane.plane), params);
             let mut pn = vec![[f32::NAN; 3]; cloud.len()];
             for (px, &i) in g.index.iter().enumerate() {
                 if i != EMPTY {
@@ -671,11 +700,13 @@ const NONE: u32 = u32::MAX;
 /// Seven stages: the candidate mask and its normals; smooth patches grown from the flattest
 /// seeds; tiny patches joined to a neighbour; tiles (a patch's pixels in one grid cell);
 /// the convexity of every tile seam between two patches; patches merged across convex seams;
-/// satellites joined to the group they touch, and the groups as point lists.
+/// satellites joined to the group they touch; with a `support` plane, stacks split at the
+/// support faces inside a group ([`SegmentParams::stack_min_face`]); the groups as point lists.
 pub fn region_growing(
     cloud: &PointCloud,
     grid: &Grid,
     cand: &[u32],
+    support: Option<&Plane>,
     params: &SegmentParams,
 ) -> (Vec<Vec<u32>>, Vec<NormalCurv>) {
     let (w, h) = (grid.width, grid.height);
@@ -728,7 +759,194 @@ pub fn region_growing(
             && border >= params.min_boundary
             && (own as f64) < params.satellite_ratio * other as f64
     });
-    (groups(&region, &mut dsu, grid, patches), nc)
+    let mut group: Vec<u32> = (0..patches as u32).map(|r| dsu.find(r)).collect();
+    if let Some(support) = support {
+        let pts = Stacks {
+            points: &cloud.points,
+            grid,
+            region: &region,
+            nc: &nc,
+            support,
+            params,
+        };
+        pts.split(&mut group, patches, &connected);
+    }
+    (groups(&region, &group, grid, patches), nc)
+}
+
+/// What the stack split reads: the patches of the grid and the support plane.
+struct Stacks<'a> {
+    points: &'a [[f32; 3]],
+    grid: &'a Grid,
+    /// The patch of every pixel (after the tiny ones joined a neighbour), `NONE` elsewhere.
+    region: &'a [u32],
+    nc: &'a [NormalCurv],
+    support: &'a Plane,
+    params: &'a SegmentParams,
+}
+
+/// One patch, as the stack split sees it.
+#[derive(Default)]
+struct PatchShape {
+    /// Its pixels.
+    pixels: Vec<u32>,
+    /// 10th percentile and median of the heights above the support plane.
+    low: f64,
+    median: f64,
+    /// Whether it is a support face: level, high enough and large enough.
+    face: bool,
+}
+
+impl Stacks<'_> {
+    /// Splits the groups (`group`: the group of every patch, updated in place) where an object
+    /// stands or lies on another: a group that holds a support face (a level patch at least
+    /// `stack_min_height` above the table and `stack_min_face` large) and patches that rise
+    /// from it (they start within `stack_tolerance` of the face's height, their median is
+    /// above it, and they border the face) splits into what rises and the rest, unless what
+    /// rises encloses the face (`stack_enclosed`: the walls of a container around its bottom)
+    /// or is what the satellite rule joins (a cap on a carton).
+    /// The faces of a group are tried from the lowest; both parts are tried again.
+    fn split(
+        &self,
+        group: &mut [u32],
+        patches: usize,
+        connected: &(impl Fn(usize, usize) -> bool + Sync),
+    ) {
+        let p = self.params;
+        if !p.stack_min_face.is_finite() || patches == 0 {
+            return;
+        }
+        let n = self.support.normal;
+        let (u, v) = plane_frame(&n);
+        let pt = |px: u32| v3(&self.points[self.grid.index[px as usize] as usize]);
+        let uv = |px: u32| {
+            let q = pt(px);
+            [q.dot(&u), q.dot(&v)]
+        };
+        let mut shapes: Vec<PatchShape> = (0..patches).map(|_| PatchShape::default()).collect();
+        for (px, &r) in self.region.iter().enumerate() {
+            if r != NONE {
+                shapes[r as usize].pixels.push(px as u32);
+            }
+        }
+        let cos_face = p.stack_face_angle.to_radians().cos();
+        let cell = 0.005;
+        for s in shapes.iter_mut().filter(|s| !s.pixels.is_empty()) {
+            let mut hs: Vec<f64> = s
+                .pixels
+                .iter()
+                .map(|&px| self.support.signed_distance(&pt(px)))
+                .collect();
+            hs.sort_by(f64::total_cmp);
+            s.low = hs[hs.len() / 10];
+            s.median = hs[hs.len() / 2];
+            if s.median < p.stack_min_height {
+                continue;
+            }
+            let mut nsum = V3::zeros();
+            for &px in &s.pixels {
+                let m = self.nc[px as usize].0;
+                if has_normal(&m) {
+                    nsum += v3(&m);
+                }
+            }
+            let level = nsum.norm() > 0.0 && nsum.normalize().dot(&n) >= cos_face;
+            if !level {
+                continue;
+            }
+            let cells: std::collections::HashSet<(i64, i64)> = s
+                .pixels
+                .iter()
+                .map(|&px| {
+                    let [a, b] = uv(px);
+                    ((a / cell).floor() as i64, (b / cell).floor() as i64)
+                })
+                .collect();
+            s.face = cells.len() as f64 * cell * cell >= p.stack_min_face;
+        }
+        if !shapes.iter().any(|s| s.face) {
+            return;
+        }
+        let (w, h) = (self.grid.width, self.grid.height);
+        let adj = patch_adjacency(self.region, w, h, connected, |_, _| false);
+        let mut border: HashMap<(u32, u32), usize> = HashMap::new();
+        for &((a, b), c) in &adj {
+            border.insert((a, b), c);
+            border.insert((b, a), c);
+        }
+        let mut members: HashMap<u32, Vec<u32>> = HashMap::new();
+        for r in 0..patches as u32 {
+            if !shapes[r as usize].pixels.is_empty() {
+                members.entry(group[r as usize]).or_default().push(r);
+            }
+        }
+        let mut next_id = patches as u32;
+        let mut work: Vec<Vec<u32>> = members.into_values().collect();
+        while let Some(ms) = work.pop() {
+            let mut faces: Vec<u32> = ms
+                .iter()
+                .copied()
+                .filter(|&m| shapes[m as usize].face)
+                .collect();
+            faces.sort_by(|&a, &b| {
+                shapes[a as usize]
+                    .median
+                    .total_cmp(&shapes[b as usize].median)
+                    .then(a.cmp(&b))
+            });
+            for f in faces {
+                let fh = shapes[f as usize].median;
+                let upper: Vec<u32> = ms
+                    .iter()
+                    .copied()
+                    .filter(|&m| {
+                        let s = &shapes[m as usize];
+                        m != f
+                            && s.low >= fh - p.stack_tolerance
+                            && s.median > fh + p.stack_tolerance
+                    })
+                    .collect();
+                let size: usize = upper.iter().map(|&m| shapes[m as usize].pixels.len()).sum();
+                if size < p.min_segment.max(1) {
+                    continue;
+                }
+                // A part the satellite rule would join back (a cap or lid on a carton or
+                // bottle, small beside what it sits on) stays.
+                let total: usize = ms.iter().map(|&m| shapes[m as usize].pixels.len()).sum();
+                if size < p.satellite_max
+                    && (size as f64) < p.satellite_ratio * (total - size) as f64
+                {
+                    continue;
+                }
+                let touch: usize = upper
+                    .iter()
+                    .map(|&m| border.get(&(f, m)).copied().unwrap_or(0))
+                    .sum();
+                if touch < p.min_boundary {
+                    continue;
+                }
+                let hull = convex_hull(
+                    upper
+                        .iter()
+                        .flat_map(|&m| shapes[m as usize].pixels.iter().map(|&px| uv(px)))
+                        .collect(),
+                );
+                let fp = &shapes[f as usize].pixels;
+                let inside = fp.iter().filter(|&&px| in_convex(&hull, uv(px))).count();
+                if inside as f64 > p.stack_enclosed * fp.len() as f64 {
+                    continue;
+                }
+                for &m in &upper {
+                    group[m as usize] = next_id;
+                }
+                next_id += 1;
+                let lower: Vec<u32> = ms.iter().copied().filter(|m| !upper.contains(m)).collect();
+                work.push(upper);
+                work.push(lower);
+                break;
+            }
+        }
+    }
 }
 
 /// The grid pixels that hold a candidate point (the point the pixel keeps).
@@ -933,14 +1151,21 @@ fn merge_convex(pairs: &[SeamTally], dsu: &mut Dsu, sizes: &mut [usize], params:
     }
 }
 
-/// The point lists of the merged groups, ordered by their first point.
-fn groups(region: &[u32], dsu: &mut Dsu, grid: &Grid, patches: usize) -> Vec<Vec<u32>> {
-    let mut groups: Vec<Vec<u32>> = vec![Vec::new(); patches];
+/// The point lists of the groups (`group`: the group id of every patch), ordered by their
+/// first point.
+fn groups(region: &[u32], group: &[u32], grid: &Grid, patches: usize) -> Vec<Vec<u32>> {
+    let ids = group
+        .iter()
+        .map(|&g| g as usize + 1)
+        .max()
+        .unwrap_or(0)
+        .max(patches);
+    let mut groups: Vec<Vec<u32>> = vec![Vec::new(); ids];
     for (px, &r) in region.iter().enumerate() {
         if r == NONE {
             continue;
         }
-        groups[dsu.find(r) as usize].push(grid.index[px]);
+        groups[group[r as usize] as usize].push(grid.index[px]);
     }
     let mut out: Vec<Vec<u32>> = groups.into_iter().filter(|g| !g.is_empty()).collect();
     // Projected grids: points that lost the z-buffer follow their pixel later (in `segment`).
