@@ -759,9 +759,12 @@ pub fn region_growing(
             && border >= params.min_boundary
             && (own as f64) < params.satellite_ratio * other as f64
     });
-    let mut group: Vec<u32> = (0..patches as u32).map(|r| dsu.find(r)).collect();
+    let mut pix_group: Vec<u32> = region
+        .iter()
+        .map(|&r| if r == NONE { NONE } else { dsu.find(r) })
+        .collect();
     if let Some(support) = support {
-        let pts = Stacks {
+        let stacks = Stacks {
             points: &cloud.points,
             grid,
             region: &region,
@@ -769,9 +772,9 @@ pub fn region_growing(
             support,
             params,
         };
-        pts.split(&mut group, patches, &connected);
+        stacks.split(&mut pix_group, patches as u32, &connected);
     }
-    (groups(&region, &group, grid, patches), nc)
+    (groups(&pix_group, grid), nc)
 }
 
 /// What the stack split reads: the patches of the grid and the support plane.
@@ -785,37 +788,52 @@ struct Stacks<'a> {
     params: &'a SegmentParams,
 }
 
-/// One patch, as the stack split sees it.
-#[derive(Default)]
+/// One patch (or the part of it in a group), as the stack split sees it.
 struct PatchShape {
-    /// Its pixels.
-    pixels: Vec<u32>,
-    /// 10th percentile and median of the heights above the support plane.
+    /// 10th percentile, median and 90th percentile of the heights above the support plane.
     low: f64,
     median: f64,
+    high: f64,
+    /// Cosine between its mean normal and the support plane's.
+    tilt: f64,
     /// Whether it is a support face: level, high enough and large enough.
     face: bool,
 }
 
+/// The 8 neighbours of a pixel.
+const NB8: [(isize, isize); 8] = [
+    (-1, -1),
+    (0, -1),
+    (1, -1),
+    (-1, 0),
+    (1, 0),
+    (-1, 1),
+    (0, 1),
+    (1, 1),
+];
+
 impl Stacks<'_> {
-    /// Splits the groups (`group`: the group of every patch, updated in place) where an object
-    /// stands or lies on another: a group that holds a support face (a level patch at least
-    /// `stack_min_height` above the table and `stack_min_face` large) and patches that rise
-    /// from it (they start within `stack_tolerance` of the face's height, their median is
-    /// above it, and they border the face) splits into what rises and the rest, unless what
-    /// rises encloses the face (`stack_enclosed`: the walls of a container around its bottom)
-    /// or is what the satellite rule joins (a cap on a carton).
-    /// The faces of a group are tried from the lowest; both parts are tried again.
+    /// Splits the groups (`pix_group`: the group of every pixel, updated in place) where an
+    /// object stands or lies on another. A support face is a level patch at least
+    /// `stack_min_height` above the table and `stack_min_face` large. What rises from it is
+    /// the group's patches that start within `stack_tolerance` of the face's height and end
+    /// above it, and the parts above the face's height of the vertical patches that cross it
+    /// (a side of the upper object flush with the lower one's, which region growing makes one
+    /// patch). It splits off when it holds a whole patch, borders the face, does not enclose
+    /// it (`stack_enclosed`: the walls of a container around its bottom) and is not what the
+    /// satellite rule joins (a cap on a carton). The faces of a group are tried from the
+    /// lowest; both parts are tried again.
     fn split(
         &self,
-        group: &mut [u32],
-        patches: usize,
+        pix_group: &mut [u32],
+        next_id: u32,
         connected: &(impl Fn(usize, usize) -> bool + Sync),
     ) {
         let p = self.params;
-        if !p.stack_min_face.is_finite() || patches == 0 {
+        if !p.stack_min_face.is_finite() {
             return;
         }
+        let (w, h) = (self.grid.width, self.grid.height);
         let n = self.support.normal;
         let (u, v) = plane_frame(&n);
         let pt = |px: u32| v3(&self.points[self.grid.index[px as usize] as usize]);
@@ -823,129 +841,159 @@ impl Stacks<'_> {
             let q = pt(px);
             [q.dot(&u), q.dot(&v)]
         };
-        let mut shapes: Vec<PatchShape> = (0..patches).map(|_| PatchShape::default()).collect();
-        for (px, &r) in self.region.iter().enumerate() {
-            if r != NONE {
-                shapes[r as usize].pixels.push(px as u32);
-            }
-        }
-        let cos_face = p.stack_face_angle.to_radians().cos();
-        let cell = 0.005;
-        for s in shapes.iter_mut().filter(|s| !s.pixels.is_empty()) {
-            let mut hs: Vec<f64> = s
-                .pixels
-                .iter()
-                .map(|&px| self.support.signed_distance(&pt(px)))
-                .collect();
-            hs.sort_by(f64::total_cmp);
-            s.low = hs[hs.len() / 10];
-            s.median = hs[hs.len() / 2];
-            if s.median < p.stack_min_height {
-                continue;
-            }
-            let mut nsum = V3::zeros();
-            for &px in &s.pixels {
-                let m = self.nc[px as usize].0;
-                if has_normal(&m) {
-                    nsum += v3(&m);
+        let height: Vec<f64> = (0..w * h)
+            .map(|px| {
+                if self.region[px] == NONE {
+                    f64::NAN
+                } else {
+                    self.support.signed_distance(&pt(px as u32))
                 }
+            })
+            .collect();
+        let cos_face = p.stack_face_angle.to_radians().cos();
+        let sin_face = p.stack_face_angle.to_radians().sin();
+        let mut items: HashMap<u32, Vec<u32>> = HashMap::new();
+        for (px, &g) in pix_group.iter().enumerate() {
+            if g != NONE {
+                items.entry(g).or_default().push(px as u32);
             }
-            let level = nsum.norm() > 0.0 && nsum.normalize().dot(&n) >= cos_face;
-            if !level {
-                continue;
+        }
+        let mut work: Vec<Vec<u32>> = items.into_values().collect();
+        work.sort();
+        let mut next_id = next_id;
+        let mut mark = vec![false; w * h];
+        while let Some(item) = work.pop() {
+            let mut by_patch: std::collections::BTreeMap<u32, Vec<u32>> = Default::default();
+            for &px in &item {
+                by_patch
+                    .entry(self.region[px as usize])
+                    .or_default()
+                    .push(px);
             }
-            let cells: std::collections::HashSet<(i64, i64)> = s
-                .pixels
+            let shape: HashMap<u32, PatchShape> = by_patch
                 .iter()
-                .map(|&px| {
-                    let [a, b] = uv(px);
-                    ((a / cell).floor() as i64, (b / cell).floor() as i64)
-                })
+                .map(|(&r, px)| (r, self.shape(px, &height, &uv, &n, cos_face)))
                 .collect();
-            s.face = cells.len() as f64 * cell * cell >= p.stack_min_face;
-        }
-        if !shapes.iter().any(|s| s.face) {
-            return;
-        }
-        let (w, h) = (self.grid.width, self.grid.height);
-        let adj = patch_adjacency(self.region, w, h, connected, |_, _| false);
-        let mut border: HashMap<(u32, u32), usize> = HashMap::new();
-        for &((a, b), c) in &adj {
-            border.insert((a, b), c);
-            border.insert((b, a), c);
-        }
-        let mut members: HashMap<u32, Vec<u32>> = HashMap::new();
-        for r in 0..patches as u32 {
-            if !shapes[r as usize].pixels.is_empty() {
-                members.entry(group[r as usize]).or_default().push(r);
-            }
-        }
-        let mut next_id = patches as u32;
-        let mut work: Vec<Vec<u32>> = members.into_values().collect();
-        while let Some(ms) = work.pop() {
-            let mut faces: Vec<u32> = ms
-                .iter()
-                .copied()
-                .filter(|&m| shapes[m as usize].face)
-                .collect();
-            faces.sort_by(|&a, &b| {
-                shapes[a as usize]
-                    .median
-                    .total_cmp(&shapes[b as usize].median)
-                    .then(a.cmp(&b))
-            });
+            let mut faces: Vec<u32> = by_patch.keys().copied().filter(|r| shape[r].face).collect();
+            faces.sort_by(|a, b| shape[a].median.total_cmp(&shape[b].median).then(a.cmp(b)));
             for f in faces {
-                let fh = shapes[f as usize].median;
-                let upper: Vec<u32> = ms
-                    .iter()
-                    .copied()
-                    .filter(|&m| {
-                        let s = &shapes[m as usize];
-                        m != f
-                            && s.low >= fh - p.stack_tolerance
-                            && s.median > fh + p.stack_tolerance
-                    })
-                    .collect();
-                let size: usize = upper.iter().map(|&m| shapes[m as usize].pixels.len()).sum();
-                if size < p.min_segment.max(1) {
+                let fh = shape[&f].median;
+                let mut upper: Vec<u32> = Vec::new();
+                let mut whole = false;
+                for (&r, px) in &by_patch {
+                    let s = &shape[&r];
+                    if r == f {
+                        continue;
+                    }
+                    if s.low >= fh - p.stack_tolerance && s.median > fh + p.stack_tolerance {
+                        upper.extend(px);
+                        whole = true;
+                    } else if s.low < fh - p.stack_tolerance
+                        && s.high > fh + p.stack_tolerance
+                        && s.tilt.abs() < sin_face
+                    {
+                        upper.extend(px.iter().filter(|&&q| height[q as usize] > fh));
+                    }
+                }
+                if !whole || upper.len() < p.min_segment.max(1) {
                     continue;
                 }
+                let size = upper.len();
                 // A part the satellite rule would join back (a cap or lid on a carton or
                 // bottle, small beside what it sits on) stays.
-                let total: usize = ms.iter().map(|&m| shapes[m as usize].pixels.len()).sum();
                 if size < p.satellite_max
-                    && (size as f64) < p.satellite_ratio * (total - size) as f64
+                    && (size as f64) < p.satellite_ratio * (item.len() - size) as f64
                 {
                     continue;
                 }
-                let touch: usize = upper
+                for &q in &upper {
+                    mark[q as usize] = true;
+                }
+                let fp = &by_patch[&f];
+                let touch = fp
                     .iter()
-                    .map(|&m| border.get(&(f, m)).copied().unwrap_or(0))
-                    .sum();
-                if touch < p.min_boundary {
-                    continue;
+                    .filter(|&&a| {
+                        let (x, y) = ((a as usize % w) as isize, (a as usize / w) as isize);
+                        NB8.iter().any(|&(dx, dy)| {
+                            let (xx, yy) = (x + dx, y + dy);
+                            if xx < 0 || yy < 0 || xx >= w as isize || yy >= h as isize {
+                                return false;
+                            }
+                            let b = yy as usize * w + xx as usize;
+                            mark[b] && connected(a as usize, b)
+                        })
+                    })
+                    .count();
+                let hull = convex_hull(upper.iter().map(|&q| uv(q)).collect());
+                let inside = fp.iter().filter(|&&q| in_convex(&hull, uv(q))).count();
+                let split =
+                    touch >= p.min_boundary && inside as f64 <= p.stack_enclosed * fp.len() as f64;
+                for &q in &upper {
+                    mark[q as usize] = false;
+                    if split {
+                        pix_group[q as usize] = next_id;
+                    }
                 }
-                let hull = convex_hull(
-                    upper
-                        .iter()
-                        .flat_map(|&m| shapes[m as usize].pixels.iter().map(|&px| uv(px)))
-                        .collect(),
-                );
-                let fp = &shapes[f as usize].pixels;
-                let inside = fp.iter().filter(|&&px| in_convex(&hull, uv(px))).count();
-                if inside as f64 > p.stack_enclosed * fp.len() as f64 {
+                if !split {
                     continue;
-                }
-                for &m in &upper {
-                    group[m as usize] = next_id;
                 }
                 next_id += 1;
-                let lower: Vec<u32> = ms.iter().copied().filter(|m| !upper.contains(m)).collect();
+                let lower: Vec<u32> = item
+                    .iter()
+                    .copied()
+                    .filter(|&q| pix_group[q as usize] != next_id - 1)
+                    .collect();
                 work.push(upper);
                 work.push(lower);
                 break;
             }
         }
+    }
+
+    /// The heights, tilt and face test of a patch's pixels `px`.
+    fn shape(
+        &self,
+        px: &[u32],
+        height: &[f64],
+        uv: &impl Fn(u32) -> [f64; 2],
+        n: &V3,
+        cos_face: f64,
+    ) -> PatchShape {
+        let p = self.params;
+        let mut hs: Vec<f64> = px.iter().map(|&q| height[q as usize]).collect();
+        hs.sort_by(f64::total_cmp);
+        let k = hs.len();
+        let mut nsum = V3::zeros();
+        for &q in px {
+            let m = self.nc[q as usize].0;
+            if has_normal(&m) {
+                nsum += v3(&m);
+            }
+        }
+        let tilt = if nsum.norm() > 0.0 {
+            nsum.normalize().dot(n)
+        } else {
+            f64::NAN
+        };
+        let mut s = PatchShape {
+            low: hs[k / 10],
+            median: hs[k / 2],
+            high: hs[(k * 9) / 10],
+            tilt,
+            face: false,
+        };
+        if s.median >= p.stack_min_height && tilt >= cos_face {
+            let cell = 0.005;
+            let cells: std::collections::HashSet<(i64, i64)> = px
+                .iter()
+                .map(|&q| {
+                    let [a, b] = uv(q);
+                    ((a / cell).floor() as i64, (b / cell).floor() as i64)
+                })
+                .collect();
+            s.face = cells.len() as f64 * cell * cell >= p.stack_min_face;
+        }
+        s
     }
 }
 
@@ -1151,23 +1199,16 @@ fn merge_convex(pairs: &[SeamTally], dsu: &mut Dsu, sizes: &mut [usize], params:
     }
 }
 
-/// The point lists of the groups (`group`: the group id of every patch), ordered by their
-/// first point.
-fn groups(region: &[u32], group: &[u32], grid: &Grid, patches: usize) -> Vec<Vec<u32>> {
-    let ids = group
-        .iter()
-        .map(|&g| g as usize + 1)
-        .max()
-        .unwrap_or(0)
-        .max(patches);
-    let mut groups: Vec<Vec<u32>> = vec![Vec::new(); ids];
-    for (px, &r) in region.iter().enumerate() {
-        if r == NONE {
-            continue;
+/// The point lists of the groups (`pix_group`: the group id of every pixel, `NONE` outside),
+/// ordered by their first point.
+fn groups(pix_group: &[u32], grid: &Grid) -> Vec<Vec<u32>> {
+    let mut by_id: HashMap<u32, Vec<u32>> = HashMap::new();
+    for (px, &g) in pix_group.iter().enumerate() {
+        if g != NONE {
+            by_id.entry(g).or_default().push(grid.index[px]);
         }
-        groups[group[r as usize] as usize].push(grid.index[px]);
     }
-    let mut out: Vec<Vec<u32>> = groups.into_iter().filter(|g| !g.is_empty()).collect();
+    let mut out: Vec<Vec<u32>> = by_id.into_values().collect();
     // Projected grids: points that lost the z-buffer follow their pixel later (in `segment`).
     out.sort_by_key(|g| g[0]);
     out

@@ -10,3 +10,4 @@ mod pcd_fuzz;
 mod ransac_synthetic;
 mod segmentation_score;
 mod sequence_listing;
+mod stacks;
