@@ -222,7 +222,7 @@ fn main() {
     if keep(mug) || filters.is_empty() {
         let c = vision::read_pcd(pcds.join(format!("{mug}.pcd"))).unwrap();
         let p = run(mug, &c, &params);
-        let sizes = p.as_ref().map_or(Vec::new(), |p| segment_sizes(p));
+        let sizes = p.as_ref().map_or(Vec::new(), segment_sizes);
         println!("{mug:32} segments {} {:?}", sizes.len(), sizes);
     }
     let rs = "robosherlock_1522249987296654516";
@@ -238,7 +238,7 @@ fn main() {
         let mut pr = params.clone();
         pr.intrinsics = intr;
         let p = run(rs, &c, &pr);
-        let sizes = p.as_ref().map_or(Vec::new(), |p| segment_sizes(p));
+        let sizes = p.as_ref().map_or(Vec::new(), segment_sizes);
         println!("{rs:32} segments {} {:?}", sizes.len(), sizes);
     }
 }
