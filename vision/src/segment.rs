@@ -86,6 +86,30 @@ pub struct SegmentParams {
     pub satellite_max: usize,
     /// See `satellite_max`.
     pub satellite_ratio: f64,
+    /// Stacks: a support face is a patch whose normal is within this angle of the support
+    /// plane's (degrees). 15: the window normals of a box or book lying flat agree with the
+    /// table's within a few degrees; a box lying on a slightly crooked one tilts a few more.
+    pub stack_face_angle: f64,
+    /// Stacks: a support face lies at least this high above the support plane (metres). 1.5
+    /// cm: the thinnest books and lying boxes are 2 cm or more, while the inner bottom of a
+    /// bowl, cup or tub, and a tub's flange, lie within about 1 cm of the table.
+    pub stack_min_height: f64,
+    /// Stacks: a support face covers at least this much of the plane (square metres, counted
+    /// in 5 mm cells of its projection). 20 cm²: the strip of a lower book or box left visible
+    /// around the one on it is a few cm wide and 10 cm or more long; a rim or a lid's edge
+    /// covers less. `f64::INFINITY` turns the split off.
+    pub stack_min_face: f64,
+    /// Stacks: the height band of a support face (metres): what rises from it starts within
+    /// this of its median height and has its own median more than this above it. 1 cm: Kinect
+    /// depth noise at 1 m is a few millimetres, and a face tilted by a few degrees over 10 cm
+    /// spans about as much.
+    pub stack_tolerance: f64,
+    /// Stacks: when more than this share of a face projects inside the footprint of what rises
+    /// from it, that part encloses the face (the walls of a bowl, cup or tub around its bottom)
+    /// and is not split off. 0.5: a box or book standing or lying on another leaves the
+    /// visible part of the lower one's top outside its own footprint (about 0 here), while
+    /// walls surround the bottom they rise from (about 1).
+    pub stack_enclosed: f64,
 }
 
 impl Default for SegmentParams {
@@ -122,6 +146,11 @@ impl Default for SegmentParams {
             convex_share: 0.5,
             satellite_max: 1500,
             satellite_ratio: 0.2,
+            stack_face_angle: 15.0,
+            stack_min_height: 0.015,
+            stack_min_face: 0.002,
+            stack_tolerance: 0.01,
+            stack_enclosed: 0.5,
         }
     }
 }
@@ -373,7 +402,7 @@ pub fn segment(
     let clusters: Vec<Vec<u32>> = match (&grid, params.method) {
         _ if cand.is_empty() => Vec::new(),
         (Some(g), Method::RegionGrowing) => {
-            let (c, nc) = region_growing(cloud, g, &cand, params);
+            let (c, nc) = region_growing(cloud, g, &cand, Some(&plane.plane), params);
             let mut pn = vec![[f32::NAN; 3]; cloud.len()];
             for (px, &i) in g.index.iter().enumerate() {
                 if i != EMPTY {
@@ -671,11 +700,13 @@ const NONE: u32 = u32::MAX;
 /// Seven stages: the candidate mask and its normals; smooth patches grown from the flattest
 /// seeds; tiny patches joined to a neighbour; tiles (a patch's pixels in one grid cell);
 /// the convexity of every tile seam between two patches; patches merged across convex seams;
-/// satellites joined to the group they touch, and the groups as point lists.
+/// satellites joined to the group they touch; with a `support` plane, stacks split at the
+/// support faces inside a group ([`SegmentParams::stack_min_face`]); the groups as point lists.
 pub fn region_growing(
     cloud: &PointCloud,
     grid: &Grid,
     cand: &[u32],
+    support: Option<&Plane>,
     params: &SegmentParams,
 ) -> (Vec<Vec<u32>>, Vec<NormalCurv>) {
     let (w, h) = (grid.width, grid.height);
@@ -728,7 +759,242 @@ pub fn region_growing(
             && border >= params.min_boundary
             && (own as f64) < params.satellite_ratio * other as f64
     });
-    (groups(&region, &mut dsu, grid, patches), nc)
+    let mut pix_group: Vec<u32> = region
+        .iter()
+        .map(|&r| if r == NONE { NONE } else { dsu.find(r) })
+        .collect();
+    if let Some(support) = support {
+        let stacks = Stacks {
+            points: &cloud.points,
+            grid,
+            region: &region,
+            nc: &nc,
+            support,
+            params,
+        };
+        stacks.split(&mut pix_group, patches as u32, &connected);
+    }
+    (groups(&pix_group, grid), nc)
+}
+
+/// What the stack split reads: the patches of the grid and the support plane.
+struct Stacks<'a> {
+    points: &'a [[f32; 3]],
+    grid: &'a Grid,
+    /// The patch of every pixel (after the tiny ones joined a neighbour), `NONE` elsewhere.
+    region: &'a [u32],
+    nc: &'a [NormalCurv],
+    support: &'a Plane,
+    params: &'a SegmentParams,
+}
+
+/// One patch (or the part of it in a group), as the stack split sees it.
+struct PatchShape {
+    /// 10th percentile, median and 90th percentile of the heights above the support plane.
+    low: f64,
+    median: f64,
+    high: f64,
+    /// Cosine between its mean normal and the support plane's.
+    tilt: f64,
+    /// Whether it is a support face: level, high enough and large enough.
+    face: bool,
+}
+
+/// The 8 neighbours of a pixel.
+const NB8: [(isize, isize); 8] = [
+    (-1, -1),
+    (0, -1),
+    (1, -1),
+    (-1, 0),
+    (1, 0),
+    (-1, 1),
+    (0, 1),
+    (1, 1),
+];
+
+impl Stacks<'_> {
+    /// Splits the groups (`pix_group`: the group of every pixel, updated in place) where an
+    /// object stands or lies on another. A support face is a level patch at least
+    /// `stack_min_height` above the table and `stack_min_face` large. What rises from it is
+    /// the group's patches that start within `stack_tolerance` of the face's height and end
+    /// above it, and the parts above the face's height of the vertical patches that cross it
+    /// (a side of the upper object flush with the lower one's, which region growing makes one
+    /// patch). It splits off when it holds a whole patch, borders the face, does not enclose
+    /// it (`stack_enclosed`: the walls of a container around its bottom) and is not what the
+    /// satellite rule joins (a cap on a carton). The faces of a group are tried from the
+    /// lowest; both parts are tried again.
+    fn split(
+        &self,
+        pix_group: &mut [u32],
+        next_id: u32,
+        connected: &(impl Fn(usize, usize) -> bool + Sync),
+    ) {
+        let p = self.params;
+        if !p.stack_min_face.is_finite() {
+            return;
+        }
+        let (w, h) = (self.grid.width, self.grid.height);
+        let n = self.support.normal;
+        let (u, v) = plane_frame(&n);
+        let pt = |px: u32| v3(&self.points[self.grid.index[px as usize] as usize]);
+        let uv = |px: u32| {
+            let q = pt(px);
+            [q.dot(&u), q.dot(&v)]
+        };
+        let height: Vec<f64> = (0..w * h)
+            .map(|px| {
+                if self.region[px] == NONE {
+                    f64::NAN
+                } else {
+                    self.support.signed_distance(&pt(px as u32))
+                }
+            })
+            .collect();
+        let cos_face = p.stack_face_angle.to_radians().cos();
+        let sin_face = p.stack_face_angle.to_radians().sin();
+        let mut items: HashMap<u32, Vec<u32>> = HashMap::new();
+        for (px, &g) in pix_group.iter().enumerate() {
+            if g != NONE {
+                items.entry(g).or_default().push(px as u32);
+            }
+        }
+        let mut work: Vec<Vec<u32>> = items.into_values().collect();
+        work.sort();
+        let mut next_id = next_id;
+        let mut mark = vec![false; w * h];
+        while let Some(item) = work.pop() {
+            let mut by_patch: std::collections::BTreeMap<u32, Vec<u32>> = Default::default();
+            for &px in &item {
+                by_patch
+                    .entry(self.region[px as usize])
+                    .or_default()
+                    .push(px);
+            }
+            let shape: HashMap<u32, PatchShape> = by_patch
+                .iter()
+                .map(|(&r, px)| (r, self.shape(px, &height, &uv, &n, cos_face)))
+                .collect();
+            let mut faces: Vec<u32> = by_patch.keys().copied().filter(|r| shape[r].face).collect();
+            faces.sort_by(|a, b| shape[a].median.total_cmp(&shape[b].median).then(a.cmp(b)));
+            for f in faces {
+                let fh = shape[&f].median;
+                let mut upper: Vec<u32> = Vec::new();
+                let mut whole = false;
+                for (&r, px) in &by_patch {
+                    let s = &shape[&r];
+                    if r == f {
+                        continue;
+                    }
+                    if s.low >= fh - p.stack_tolerance && s.median > fh + p.stack_tolerance {
+                        upper.extend(px);
+                        whole = true;
+                    } else if s.low < fh - p.stack_tolerance
+                        && s.high > fh + p.stack_tolerance
+                        && s.tilt.abs() < sin_face
+                    {
+                        upper.extend(px.iter().filter(|&&q| height[q as usize] > fh));
+                    }
+                }
+                if !whole || upper.len() < p.min_segment.max(1) {
+                    continue;
+                }
+                let size = upper.len();
+                // A part the satellite rule would join back (a cap or lid on a carton or
+                // bottle, small beside what it sits on) stays.
+                if size < p.satellite_max
+                    && (size as f64) < p.satellite_ratio * (item.len() - size) as f64
+                {
+                    continue;
+                }
+                for &q in &upper {
+                    mark[q as usize] = true;
+                }
+                let fp = &by_patch[&f];
+                let touch = fp
+                    .iter()
+                    .filter(|&&a| {
+                        let (x, y) = ((a as usize % w) as isize, (a as usize / w) as isize);
+                        NB8.iter().any(|&(dx, dy)| {
+                            let (xx, yy) = (x + dx, y + dy);
+                            if xx < 0 || yy < 0 || xx >= w as isize || yy >= h as isize {
+                                return false;
+                            }
+                            let b = yy as usize * w + xx as usize;
+                            mark[b] && connected(a as usize, b)
+                        })
+                    })
+                    .count();
+                let hull = convex_hull(upper.iter().map(|&q| uv(q)).collect());
+                let inside = fp.iter().filter(|&&q| in_convex(&hull, uv(q))).count();
+                let split =
+                    touch >= p.min_boundary && inside as f64 <= p.stack_enclosed * fp.len() as f64;
+                for &q in &upper {
+                    mark[q as usize] = false;
+                    if split {
+                        pix_group[q as usize] = next_id;
+                    }
+                }
+                if !split {
+                    continue;
+                }
+                next_id += 1;
+                let lower: Vec<u32> = item
+                    .iter()
+                    .copied()
+                    .filter(|&q| pix_group[q as usize] != next_id - 1)
+                    .collect();
+                work.push(upper);
+                work.push(lower);
+                break;
+            }
+        }
+    }
+
+    /// The heights, tilt and face test of a patch's pixels `px`.
+    fn shape(
+        &self,
+        px: &[u32],
+        height: &[f64],
+        uv: &impl Fn(u32) -> [f64; 2],
+        n: &V3,
+        cos_face: f64,
+    ) -> PatchShape {
+        let p = self.params;
+        let mut hs: Vec<f64> = px.iter().map(|&q| height[q as usize]).collect();
+        hs.sort_by(f64::total_cmp);
+        let k = hs.len();
+        let mut nsum = V3::zeros();
+        for &q in px {
+            let m = self.nc[q as usize].0;
+            if has_normal(&m) {
+                nsum += v3(&m);
+            }
+        }
+        let tilt = if nsum.norm() > 0.0 {
+            nsum.normalize().dot(n)
+        } else {
+            f64::NAN
+        };
+        let mut s = PatchShape {
+            low: hs[k / 10],
+            median: hs[k / 2],
+            high: hs[(k * 9) / 10],
+            tilt,
+            face: false,
+        };
+        if s.median >= p.stack_min_height && tilt >= cos_face {
+            let cell = 0.005;
+            let cells: std::collections::HashSet<(i64, i64)> = px
+                .iter()
+                .map(|&q| {
+                    let [a, b] = uv(q);
+                    ((a / cell).floor() as i64, (b / cell).floor() as i64)
+                })
+                .collect();
+            s.face = cells.len() as f64 * cell * cell >= p.stack_min_face;
+        }
+        s
+    }
 }
 
 /// The grid pixels that hold a candidate point (the point the pixel keeps).
@@ -933,16 +1199,16 @@ fn merge_convex(pairs: &[SeamTally], dsu: &mut Dsu, sizes: &mut [usize], params:
     }
 }
 
-/// The point lists of the merged groups, ordered by their first point.
-fn groups(region: &[u32], dsu: &mut Dsu, grid: &Grid, patches: usize) -> Vec<Vec<u32>> {
-    let mut groups: Vec<Vec<u32>> = vec![Vec::new(); patches];
-    for (px, &r) in region.iter().enumerate() {
-        if r == NONE {
-            continue;
+/// The point lists of the groups (`pix_group`: the group id of every pixel, `NONE` outside),
+/// ordered by their first point.
+fn groups(pix_group: &[u32], grid: &Grid) -> Vec<Vec<u32>> {
+    let mut by_id: HashMap<u32, Vec<u32>> = HashMap::new();
+    for (px, &g) in pix_group.iter().enumerate() {
+        if g != NONE {
+            by_id.entry(g).or_default().push(grid.index[px]);
         }
-        groups[dsu.find(r) as usize].push(grid.index[px]);
     }
-    let mut out: Vec<Vec<u32>> = groups.into_iter().filter(|g| !g.is_empty()).collect();
+    let mut out: Vec<Vec<u32>> = by_id.into_values().collect();
     // Projected grids: points that lost the z-buffer follow their pixel later (in `segment`).
     out.sort_by_key(|g| g[0]);
     out
