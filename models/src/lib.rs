@@ -32,6 +32,7 @@
 pub mod classify;
 pub mod objects;
 pub mod real;
+pub mod real_eval;
 pub mod recipe;
 pub mod record;
 pub mod render;

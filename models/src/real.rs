@@ -326,6 +326,59 @@ pub fn read_item_labels(
     Ok(items)
 }
 
+/// One segment of a labels file to fill in ([`write_item_labels`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ItemToLabel {
+    /// The segment's points (written so that the recorder can tell a changed segmentation).
+    pub points: usize,
+    /// A model's most probable class and its probability, as a hint for the labeller.
+    pub guess: Option<(String, f64)>,
+}
+
+/// The labels file `mlnc label` writes for a capture: a comment header (how to fill it in),
+/// then one line per segment, `item3 ?  // 4187 points; the table model says Cup 0.83`, whose
+/// `?` the labeller replaces by a class. [`read_item_labels`] reads it back; `model` names
+/// the model of the guesses.
+pub fn write_item_labels(capture: &str, model: &str, items: &[ItemToLabel]) -> String {
+    let classes: Vec<&str> = Kind::ALL
+        .iter()
+        .filter(|k| **k != Kind::Other)
+        .map(|k| k.name())
+        .collect();
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "// mlnc label: the {} segment(s) of {capture}, as `mlnc perceive --model` sees them.",
+        items.len()
+    );
+    let _ = writeln!(
+        s,
+        "// Replace each `?` by the class of the object the segment shows: {};",
+        classes.join(" ")
+    );
+    let _ = writeln!(
+        s,
+        "// an object of no class as {} (all train as Other); Other for the table, a wall or noise.",
+        NO_CLASS.join(", ")
+    );
+    let _ = writeln!(
+        s,
+        "// A segment left out (its line deleted) is Other. Keep the point counts: they tell the"
+    );
+    let _ = writeln!(
+        s,
+        "// recorder when mlnc's segmentation has changed since the file was written."
+    );
+    for (k, it) in items.iter().enumerate() {
+        let guess = match &it.guess {
+            Some((class, p)) => format!("; the {model} model says {class} {p:.2}"),
+            None => String::new(),
+        };
+        let _ = writeln!(s, "{} ?  // {} points{guess}", item_name(k), it.points);
+    }
+    s
+}
+
 /// Every labelled capture of a folder, in name order: the scenes of its `labels.tsv` (per
 /// pixel) and every capture with a `NAME.labels.txt` (per segment). PNG captures are
 /// back-projected with `intrinsics`.
@@ -608,7 +661,11 @@ pub fn record_capture_with(
     })
 }
 
-fn per_point_truth(
+/// Per-point truth against a segmentation: each segment's truth (the object holding most of
+/// its points when objects hold at least half of them, else background), and per object the
+/// segment with the highest IoU (points in both over points in either; ties go to the first
+/// segment). `ids` is the object id per point (0: none).
+pub fn per_point_truth(
     ids: &[u32],
     objects: &[TruthObject],
     segs: &[vision::segment::Segment],
@@ -729,4 +786,63 @@ fn database(
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(tag: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("models-real-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn a_written_labels_file_reads_back_once_filled_in() {
+        let items = [
+            ItemToLabel {
+                points: 4187,
+                guess: Some(("Cup".into(), 0.834)),
+            },
+            ItemToLabel {
+                points: 60,
+                guess: None,
+            },
+            ItemToLabel {
+                points: 912,
+                guess: Some(("Box".into(), 0.5)),
+            },
+        ];
+        let text = write_item_labels("a/learn0.depth.png", "table", &items);
+        assert!(
+            text.contains("item1 ?  // 4187 points; the table model says Cup 0.83\n"),
+            "{text}"
+        );
+        let dir = scratch("roundtrip");
+        let f = dir.join("x.labels.txt");
+        // As written, every item still lacks its class.
+        std::fs::write(&f, &text).unwrap();
+        let e = read_item_labels(&f).unwrap_err();
+        assert_eq!(e.line, Some(6), "{e}");
+        let filled = text
+            .replacen("item1 ?", "item1 Cup", 1)
+            .replacen("item2 ?", "item2 Tube", 1)
+            .replacen("item3 ?", "item3 Box", 1);
+        std::fs::write(&f, filled).unwrap();
+        let back = read_item_labels(&f).unwrap();
+        let got: Vec<(usize, Kind, &str, Option<usize>)> = back
+            .iter()
+            .map(|(k, o, n)| (*k, o.kind, o.label.as_str(), *n))
+            .collect();
+        assert_eq!(
+            got,
+            [
+                (0, Kind::Cup, "Cup", Some(4187)),
+                (1, Kind::Other, "Tube", Some(60)),
+                (2, Kind::Box, "Box", Some(912)),
+            ]
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }
