@@ -27,8 +27,16 @@ enum Command {
     Learnwts(cmd::learnwts::LearnwtsArgs),
     /// Learn clauses and their weights from training databases, focused on the `-ne` query.
     Learnstruct(Box<cmd::learnstruct::LearnstructArgs>),
-    /// Cross-validate a classifier MLN over scenes, against a Naive Bayes baseline.
+    /// Cross-validate a classifier MLN over scenes, against a Naive Bayes baseline; or, with
+    /// --captures, score perception and a model end to end against labelled real captures.
+    #[command(after_help = cmd::eval_real::AFTER_HELP)]
     Eval(Box<cmd::eval::EvalArgs>),
+    /// Perceive a capture and write a labels file to fill in, one line per numbered segment.
+    #[command(after_help = cmd::label::AFTER_HELP)]
+    Label(Box<cmd::label::LabelArgs>),
+    /// Turn labelled real captures into training scenes (OUTDIR/NAME.db) and a summary.
+    #[command(after_help = cmd::record::AFTER_HELP)]
+    Record(Box<cmd::record::RecordArgs>),
     /// Segment an RGB-D capture and write shape, size and spatial-relation evidence.
     #[command(after_help = cmd::perceive::AFTER_HELP)]
     Perceive(Box<cmd::perceive::PerceiveArgs>),
@@ -75,6 +83,8 @@ fn main() -> ExitCode {
         Command::Learnstruct(args) => cmd::learnstruct::run(&args),
         Command::Eval(args) => cmd::eval::run(&args),
         Command::Perceive(args) => cmd::perceive::run(&args),
+        Command::Label(args) => cmd::label::run(&args),
+        Command::Record(args) => cmd::record::run(&args),
         Command::Infer(args) => cmd::infer::run(&args),
         Command::Help { command: name } => help(&mut command, name.as_deref()),
     }

@@ -52,8 +52,13 @@ pub enum ObjectiveArg {
 #[derive(clap::Args, Debug)]
 pub struct EvalArgs {
     /// The model (formulas to learn weights for) or just the declarations.
-    #[arg(short = 'i', long = "input", value_name = "MLN")]
-    pub input: PathBuf,
+    #[arg(
+        short = 'i',
+        long = "input",
+        value_name = "MLN",
+        required_unless_present = "captures"
+    )]
+    pub input: Option<PathBuf>,
     /// Scenes: `.db` files (each `---`-separated world a scene) or directories of them,
     /// comma-separated.
     #[arg(
@@ -61,12 +66,17 @@ pub struct EvalArgs {
         long = "train",
         value_name = "DB",
         value_delimiter = ',',
-        required = true
+        required_unless_present = "captures"
     )]
     pub train: Vec<PathBuf>,
     /// The query predicate, with a `!` argument (the class).
-    #[arg(short = 'q', long = "query", value_name = "PRED")]
-    pub query: String,
+    #[arg(
+        short = 'q',
+        long = "query",
+        value_name = "PRED",
+        required_unless_present = "captures"
+    )]
+    pub query: Option<String>,
     /// k-fold cross validation (the default, 10).
     #[arg(long = "folds", value_name = "K", conflicts_with = "monte_carlo")]
     pub folds: Option<usize>,
@@ -190,10 +200,50 @@ pub struct EvalArgs {
     /// JSON instead of Markdown on stdout.
     #[arg(long = "json")]
     pub json: bool,
+    /// End to end over labelled real captures instead of `.db` scenes: folders of them (a
+    /// labels.tsv, or NAME.labels.txt files; see `mlnc record --help`), comma-separated.
+    /// Perception and the model against the labels, scored per object; with `--model` (the
+    /// default: table) or `--folds K` (leave-scenes-out cross validation, each fold learned
+    /// with the table model's recipe).
+    #[arg(
+        long = "captures",
+        value_name = "DIR",
+        value_delimiter = ',',
+        conflicts_with_all = ["input", "train", "query", "monte_carlo", "out"],
+        help_heading = CAPTURES
+    )]
+    pub captures: Vec<PathBuf>,
+    /// With --captures: a labels table of captures kept elsewhere (--captures-dir), e.g.
+    /// shared-captures.tsv's `gt` rows.
+    #[arg(long = "table", value_name = "TSV", requires_all = ["captures", "captures_dir"], help_heading = CAPTURES)]
+    pub table: Option<PathBuf>,
+    /// The folder of --table's captures.
+    #[arg(long = "captures-dir", value_name = "DIR", requires = "table", help_heading = CAPTURES)]
+    pub captures_dir: Option<PathBuf>,
+    /// With --captures: classify with this shipped compiled model (a training figure for
+    /// captures it learned from: models/data/real).
+    #[arg(long = "model", value_name = "MODEL", value_parser = super::classify::parse_model, conflicts_with = "folds", requires = "captures", help_heading = CAPTURES)]
+    pub model: Option<models::classify::Which>,
+    /// With --captures: the `scene(..)` evidence of the captures.
+    #[arg(long = "context", value_name = "NAME", default_value = "Table", requires = "captures", help_heading = CAPTURES)]
+    pub context: String,
+    /// With --captures: pinhole intrinsics `fx,fy,cx,cy` of depth PNG captures.
+    #[arg(long = "intrinsics", value_name = "FX,FY,CX,CY", requires = "captures", help_heading = CAPTURES)]
+    pub intrinsics: Option<String>,
+    /// With --captures --folds: the folder of the simulated scenes the recipe learns from
+    /// besides the real ones [default: the models crate's data/scenes].
+    #[arg(long = "scenes", value_name = "DIR", requires = "folds", help_heading = CAPTURES)]
+    pub scenes: Option<PathBuf>,
 }
+
+/// The help heading of the options of `--captures`.
+const CAPTURES: &str = "End to end over labelled captures";
 
 /// Runs `mlnc eval`.
 pub fn run(args: &EvalArgs) -> ExitCode {
+    if !args.captures.is_empty() {
+        return report::finish(super::eval_real::evaluate(args));
+    }
     report::finish(evaluate(args))
 }
 
@@ -288,7 +338,7 @@ fn config(args: &EvalArgs) -> report::Result<EvalConfig> {
         None => Split::KFold(args.folds.unwrap_or(10)),
     };
     let mut cfg = EvalConfig {
-        query: args.query.clone(),
+        query: args.query.clone().unwrap_or_default(),
         split,
         seed: args.seed,
         without: args.without.clone(),
@@ -317,15 +367,19 @@ fn config(args: &EvalArgs) -> report::Result<EvalConfig> {
 
 fn evaluate(args: &EvalArgs) -> report::Result<()> {
     let mut cfg = config(args)?;
+    let input = args
+        .input
+        .as_deref()
+        .ok_or("-i MODEL is needed (or --captures)")?;
     if let Some(out) = &args.out {
-        let inputs: Vec<(&str, &Path)> = std::iter::once(("input file", args.input.as_path()))
+        let inputs: Vec<(&str, &Path)> = std::iter::once(("input file", input))
             .chain(args.train.iter().map(|t| ("scene database", t.as_path())))
             .collect();
         super::output::check_outputs(&inputs, &[("--out", out.as_path())])?;
         std::fs::create_dir_all(out)
             .map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     }
-    let model = mln_syntax::load_model(&args.input, &ParseOptions::default())?;
+    let model = mln_syntax::load_model(input, &ParseOptions::default())?;
     let scenes = load_scenes(&model, &args.train)?;
     // Learning a structure from a model that has formulas: they are the other structure.
     cfg.compare_given = cfg.structure.is_some() && !model.formulas.is_empty();

@@ -344,7 +344,8 @@ fn load(args: &PerceiveArgs, capture: &Path, intr: &Intrinsics) -> Result<PointC
     }
 }
 
-fn parse_intrinsics(s: &str) -> Result<Intrinsics, String> {
+/// Parses `--intrinsics fx,fy,cx,cy`.
+pub fn parse_intrinsics(s: &str) -> Result<Intrinsics, String> {
     let v: Vec<f64> = s
         .split(',')
         .map(|t| t.trim().parse::<f64>())
