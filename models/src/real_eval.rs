@@ -921,6 +921,21 @@ mod tests {
     }
 
     #[test]
+    fn folds_partition_the_scenes_and_follow_the_seed() {
+        let a = scene_folds(7, 3, 1).unwrap();
+        assert_eq!(a, scene_folds(7, 3, 1).unwrap());
+        let mut tested: Vec<usize> = a.iter().flat_map(|f| f.test.clone()).collect();
+        tested.sort();
+        assert_eq!(tested, (0..7).collect::<Vec<_>>());
+        for f in &a {
+            assert!(f.test.iter().all(|t| !f.train.contains(t)));
+            assert_eq!(f.train.len() + f.test.len(), 7);
+        }
+        assert!((2..20).any(|s| scene_folds(7, 3, s).unwrap() != a));
+        assert!(scene_folds(2, 3, 1).is_err());
+    }
+
+    #[test]
     fn item_predicates_come_from_vision() {
         let p = item_predicates();
         assert!(p.contains(&"hasCylinder".to_string()) && p.contains(&"isTall".to_string()));

@@ -160,7 +160,7 @@ fn shipped(
         ),
         notes,
         scenes: recs.len(),
-        systems: named(which.name(), systems),
+        systems: named(&format!("{which} model"), systems),
     })
 }
 
@@ -168,7 +168,7 @@ fn named(model: &str, [mln, freq, nb]: [Score; 3]) -> Vec<System> {
     let freq_name = "Most frequent class".to_string();
     vec![
         System {
-            name: format!("MLN ({model} model)"),
+            name: format!("MLN ({model})"),
             score: mln,
         },
         System {

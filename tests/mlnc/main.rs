@@ -17,4 +17,5 @@ mod mln_examples;
 mod options_cli;
 mod output_atomic;
 mod perceive_cli;
+mod real_cli;
 mod streams_cli;
