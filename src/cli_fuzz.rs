@@ -24,6 +24,8 @@ const SUBCOMMANDS: &[&str] = &[
     "learnstruct",
     "perceive",
     "eval",
+    "label",
+    "record",
     "help",
 ];
 
