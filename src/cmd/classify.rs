@@ -15,6 +15,10 @@ pub const MAIN_JOB_PNG: &str = "out/scene.png";
 /// How many classes the report lists per item.
 const TOP: usize = 3;
 
+/// The class of what the model does not know (a wall, a table edge, a can when there is no
+/// Can class): the report says so in words (text) and as `"known": false` (JSON).
+pub const UNKNOWN: &str = "Other";
+
 /// `mlnc` with no arguments: classify the bundled recorded table scene with the learned table
 /// model, print what was found and write the annotated picture to [`MAIN_JOB_PNG`].
 pub fn main_job() -> ExitCode {
@@ -134,9 +138,14 @@ pub fn text(
                 .collect::<Vec<_>>()
                 .join(" ")
         };
+        let unknown = if best == UNKNOWN {
+            " (none of the model's classes)"
+        } else {
+            ""
+        };
         let _ = writeln!(
             s,
-            "  {:7} {best:8} {p:.2}   then {:28} shapes: {shapes}; sizes: {sizes}; relations: {rels}",
+            "  {:7} {best:8} {p:.2}   then {:28} shapes: {shapes}; sizes: {sizes}; relations: {rels}{unknown}",
             it.classified.item,
             others.join(", ")
         );
@@ -177,12 +186,13 @@ pub fn json(
         let (points, c) = it.segment;
         let _ = write!(
             s,
-            "{}{{\"item\":\"{}\",\"points\":{points},\"centroid\":[{:.4},{:.4},{:.4}],\"class\":\"{best}\",\"probability\":{p:.4},\"classes\":[{}],\"shapes\":[{}],\"sizes\":[{}],\"relations\":[{}]}}",
+            "{}{{\"item\":\"{}\",\"points\":{points},\"centroid\":[{:.4},{:.4},{:.4}],\"class\":\"{best}\",\"probability\":{p:.4},\"known\":{},\"classes\":[{}],\"shapes\":[{}],\"sizes\":[{}],\"relations\":[{}]}}",
             if n == 0 { "" } else { "," },
             it.classified.item,
             c[0],
             c[1],
             c[2],
+            best != UNKNOWN,
             classes.join(","),
             shapes.join(","),
             sizes.join(","),
