@@ -26,13 +26,26 @@ fn main() {
 fn real_scenes() -> Result<Vec<PathBuf>, RelearnError> {
     let mut files = Vec::new();
     let ours = Path::new(recipe::REAL_SCENES);
-    println!("cargo:rerun-if-changed={}", ours.display());
     if ours.is_dir() {
-        files.extend(db_files_in(ours)?);
+        // (A path that does not exist would rerun this script on every build.)
+        println!("cargo:rerun-if-changed={}", ours.display());
+        // A folder without scenes adds none.
+        files.extend(db_files_in(ours).unwrap_or_default());
+    } else {
+        println!("cargo:rerun-if-changed=data");
     }
     println!("cargo:rerun-if-env-changed={}", recipe::USER_SCENES);
     if let Some(dirs) = std::env::var_os(recipe::USER_SCENES) {
         for dir in std::env::split_paths(&dirs).filter(|d| !d.as_os_str().is_empty()) {
+            if dir.is_relative() {
+                return Err(RelearnError {
+                    file: dir.clone(),
+                    message: format!(
+                        "{} takes absolute paths (a build script runs in models/, not where                          cargo was started)",
+                        recipe::USER_SCENES
+                    ),
+                });
+            }
             println!("cargo:rerun-if-changed={}", dir.display());
             let found = db_files_in(&dir).map_err(|e| RelearnError {
                 file: dir.clone(),

@@ -12,7 +12,7 @@ use std::fmt;
 /// One of the learned models.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Which {
-    /// Learned from the table scenes.
+    /// Learned from the table and tabletop scenes and the real recordings.
     Table,
     /// Learned from the kitchen scenes.
     Kitchen,

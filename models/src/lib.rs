@@ -59,7 +59,10 @@ pub use render::{Sensor, render};
 pub use scene::{Camera, Context, Scene, Setting, generate};
 
 mln_runtime::mln!(
-    /// The table model (plates, bowls, cups, glasses, cutlery), learned from the table scenes.
+    /// The table model, for a tabletop robot: learned from the set-table scenes (plates,
+    /// bowls, cups, glasses, cutlery), the tabletop scenes (boxes, books, cups, bowls, tubs,
+    /// and objects of no class as `Other`) and the real recordings (`data/real/`,
+    /// `MLNC_SCENES`).
     pub mod table = out_dir "table.mln", query = [object]
 );
 mln_runtime::mln!(

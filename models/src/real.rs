@@ -407,7 +407,11 @@ pub fn read_folder(dir: &Path, intrinsics: &Intrinsics) -> Result<Vec<LabelledCa
             .and_then(|n| n.strip_suffix(".labels.txt"))
             .unwrap_or_default()
             .to_string();
-        let capture = [format!("{stem}.pcd"), format!("{stem}.depth.png")]
+        let capture = [
+            format!("{stem}.pcd"),
+            format!("{stem}.depth.png"),
+            format!("{stem}.png"),
+        ]
             .into_iter()
             .map(|f| dir.join(f))
             .find(|p| p.is_file())
@@ -553,8 +557,8 @@ pub struct ObjectMatch {
 /// The truth of one segment of a real capture.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RealSegmentTruth {
-    /// The object it overlaps most, when objects hold at least half of its points (else it is
-    /// background: `Other`).
+    /// The object it overlaps most, when that object holds more than half of its points (else
+    /// it is background or several objects: `Other`), as for the simulated scenes.
     pub object: Option<u32>,
     /// The class it trains as.
     pub kind: Kind,
@@ -698,7 +702,9 @@ pub fn per_point_truth(
             let on_objects: usize = c.iter().sum();
             let best = (0..c.len()).max_by_key(|&o| (c[o], std::cmp::Reverse(o)));
             match best {
-                Some(o) if c[o] > 0 && 2 * on_objects >= n => RealSegmentTruth {
+                // The simulated recorder's rule (`record::match_truth`): the object holding
+                // more than half of the segment's points, else `Other`.
+                Some(o) if 2 * c[o] > n => RealSegmentTruth {
                     object: Some(objects[o].id),
                     kind: objects[o].kind,
                     share: c[o] as f64 / n.max(1) as f64,

@@ -917,7 +917,7 @@ mod tests {
         }
         .markdown();
         assert!(md.contains("| Box | 2 | 1 | 0.500 | 0.333 |"), "{md}");
-        assert!(md.contains("| Cup | 1 | 0 | 0 |"), "{md}");
+        assert!(md.contains("| Cup | 1 | 0 | 0.000 | - |"), "{md}");
     }
 
     #[test]

@@ -1,7 +1,9 @@
 //! How the object models are learned: which recorded scenes each model learns from, and the
 //! structure learner's settings. `build.rs` includes this file (`#[path]`), and cross
-//! validation over labelled captures (`mlnc eval --captures`) learns each fold with the same
-//! recipe, so that a cross-validated figure is a figure of the model the build ships.
+//! validation over labelled captures (`mlnc eval --captures --folds`) learns each fold with
+//! the same recipe (the simulated scenes, and the real captures outside the fold in place of
+//! the shipped real scenes), so that a cross-validated figure is one of a model learned as the
+//! shipped one is.
 
 use mln_runtime::structure::StructConfig;
 
@@ -50,13 +52,13 @@ pub const MODELS: [Recipe; 4] = [
 ];
 
 /// The folder (relative to the `models` crate) of the real recordings' training scenes,
-/// derived from `../shared/data/real/` by `cargo run --release -p models --example record --
-/// --real` (see models/README.md). The build works without it.
+/// derived from `../shared/data/real/` by `mlnc record` (README.md, "Your own recordings"). The
+/// build works without it.
 pub const REAL_SCENES: &str = "data/real";
 
 /// The environment variable that adds a user's own recorded scenes (folders of `.db` files
-/// written by `mlnc record`, separated as in `PATH`) to the models that learn from real
-/// recordings.
+/// written by `mlnc record`, absolute paths separated as in `PATH`) to the models that learn
+/// from real recordings.
 pub const USER_SCENES: &str = "MLNC_SCENES";
 
 /// Whether a scene file (by its name) is one of `recipe`'s simulated scenes.

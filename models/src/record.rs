@@ -222,9 +222,9 @@ pub fn declarations(encoding: Encoding) -> String {
     }
     let _ = writeln!(s, "context = {{{}}}", contexts.join(", "));
     s.push_str(
-        "\n// shape predicates (vision::shapes)\nhasCylinder(item)\nhasCircle(item)\nhasSphere(item)\nhasPlane(item)\nhasRightAngle(item)\n\
+        "\n// shape predicates (vision::shapes)\nhasCylinder(item)\nhasCircle(item)\nhasSphere(item)\nhasPlane(item)\nhasRightAngle(item)\nisOpen(item)\n\
          \n// size predicates (vision::size): 3 times longer than wide, 10 cm wide, 8 cm tall, a\n\
-         // fitted circle of 9 cm radius, 13 cm tall, under 3.8 cm thick, a fitted circle under\n\
+         // fitted circle of 9 cm radius, 12 cm tall, under 3.8 cm thick, a fitted circle under\n\
          // 6 cm radius\n\
          isLong(item)\nisLarge(item)\nisTall(item)\nisWide(item)\nisVeryTall(item)\nisThin(item)\nisNarrow(item)\n\
          \n// spatial relations (vision::relations)\nisLeftTo(item, item)\nisRightTo(item, item)\nisAbove(item, item)\n\

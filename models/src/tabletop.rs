@@ -38,7 +38,7 @@ pub enum Item {
     Book,
     /// A cup with a handle: radius 3.5-4.8 cm, 8-11 cm high.
     Cup,
-    /// A bowl: rim radius 6-10 cm, 5-11 cm high, sometimes upside down.
+    /// A bowl: rim radius 6-10 cm, 7-11.5 cm high, sometimes upside down.
     Bowl,
     /// A cream plastic tub (truth `Pot`): radius 8-12 cm, 7-14 cm high.
     Tub,
@@ -150,7 +150,9 @@ pub fn make(item: Item, rng: &mut Rng) -> Object {
                 rng.range(0.05, 0.09),
                 rng.range(0.25, 0.35),
             );
-            let p = pose(rng, 0.5, 0.3);
+            // Calibrated on the real captures: 63% of the real box segments are 13 cm tall
+            // or more (50% in the tabletop scenes at 0.5 upright).
+            let p = pose(rng, 0.6, 0.25);
             (carton(a, b, c, p), print, Material::Matte)
         }
         Item::Muesli => {
@@ -159,7 +161,7 @@ pub fn make(item: Item, rng: &mut Rng) -> Object {
                 rng.range(0.05, 0.07),
                 rng.range(0.2, 0.25),
             );
-            let p = pose(rng, 0.5, 0.3);
+            let p = pose(rng, 0.6, 0.25);
             (carton(a, b, c, p), print, Material::Matte)
         }
         Item::Tea => {
@@ -228,8 +230,9 @@ pub fn make(item: Item, rng: &mut Rng) -> Object {
             let s = Shape::DeepBowl {
                 r,
                 // Real bowls are deep: both labelled real bowls stand 8.8 cm high at a rim
-                // radius of 8-9 cm, so the height is drawn on its own, not from the radius.
-                h: rng.range(0.06, 0.11).min(1.2 * r),
+                // radius of 8-9 cm (isTall on all four of their segments, on 67% of the
+                // simulated ones at 6-11 cm), so the height is drawn on its own.
+                h: rng.range(0.07, 0.115).min(1.2 * r),
                 foot: r * rng.range(0.4, 0.55),
                 upside_down: rng.chance(0.2),
             };

@@ -327,7 +327,7 @@ fn tabletop_objects_have_their_stated_sizes() {
                     _,
                 ) => {
                     upside_down += usize::from(u);
-                    within(r, [0.06, 0.1]) && within(h, [0.05, 0.11])
+                    within(r, [0.06, 0.1]) && within(h, [0.07, 0.115])
                 }
                 (
                     Shape::Tub {

@@ -82,8 +82,13 @@ fn run_inner(args: &LabelArgs) -> report::Result<()> {
     let beside = |suffix: &str| capture.with_file_name(format!("{stem}{suffix}"));
     let labels = args.output.clone().unwrap_or_else(|| beside(".labels.txt"));
     let png = args.png.clone().unwrap_or_else(|| beside(".segments.png"));
+    // The colour image the recorder reads beside a depth PNG is an input too.
+    let sibling_rgb = beside(".rgb.png");
     let mut inputs = vec![("capture", capture)];
     inputs.extend(args.rgb.iter().map(|c| ("colour image", c.as_path())));
+    if sibling_rgb.is_file() {
+        inputs.push(("colour image", sibling_rgb.as_path()));
+    }
     super::output::check_outputs(
         &inputs,
         &[("-o", labels.as_path()), ("--png", png.as_path())],

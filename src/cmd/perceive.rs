@@ -27,6 +27,9 @@ The evidence (`mlnc perceive --print-declarations` prints the declarations):
   prints the rule with the values in force.
   hasRightAngle                    two planar faces meet at a right angle (a box's front and
                                    top; not a can's lid and wall, not a book's single face)
+  isOpen                           the camera sees inside it: part of the cylinder or sphere
+                                   that holds faces its own axis (a cup's far inner wall, a
+                                   bowl's inside; not a closed can, bottle or tin)
   isLong, isLarge, isTall          the segment's footprint on the table is --long-ratio times
                                    longer than wide, --large-width wide, its top --tall-height
                                    above the table (the summary prints the sizes)
@@ -115,7 +118,7 @@ pub struct PerceiveArgs {
     pub wide_radius: Option<f64>,
     /// isVeryTall holds when the segment's top is at least this high above the table, in
     /// metres: packaging standing upright, tall tins and bottles; not a cup or a bowl
-    /// [default: 0.13].
+    /// [default: 0.12].
     #[arg(long, value_name = "METRES", value_parser = size, help_heading = SIZES)]
     pub very_tall_height: Option<f64>,
     /// isThin holds when the segment is thinner than this from its own bottom to its top, in

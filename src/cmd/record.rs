@@ -41,7 +41,8 @@ pub struct RecordArgs {
     /// The folder of the scenes and summary.md.
     #[arg(long, value_name = "OUTDIR")]
     pub out: PathBuf,
-    /// The `scene(..)` evidence of every capture.
+    /// The `scene(..)` evidence of every capture: Table, Kitchen or Study (the table and all
+    /// models learn from recorded real scenes, whatever their context).
     #[arg(long, value_name = "NAME", default_value = "Table")]
     pub context: String,
     /// Pinhole intrinsics `fx,fy,cx,cy` for depth PNGs (default: Kinect at 640x480,
@@ -134,10 +135,14 @@ fn replaceable(path: &Path, first: &str) -> report::Result<()> {
 }
 
 fn run_inner(args: &RecordArgs) -> report::Result<()> {
-    if !vision::evidence::is_constant(&args.context) {
+    // The recorded scenes declare the contexts (a closed domain): another would fail the build
+    // that learns from them.
+    if !models::Context::ALL.iter().any(|c| c.name() == args.context) {
+        let names: Vec<&str> = models::Context::ALL.iter().map(|c| c.name()).collect();
         return Err(format!(
-            "--context `{}` is not a constant (letters, digits, _ and -)",
-            args.context
+            "--context `{}` is none of the recorded scenes' contexts ({})",
+            args.context,
+            names.join(", ")
         )
         .into());
     }

@@ -185,7 +185,8 @@ fn eval_with_the_shipped_model_reports_per_class() {
     // learn0: 2 boxes; learn30: 2 boxes (one the grey cuboid) and a tube.
     assert!(md.contains("\n| Box | 3 | "), "{md}");
     assert!(md.contains("Objects of no class: 1 in all"), "{md}");
-    assert!(md.contains("training figure"), "{md}");
+    // Both captures are among the scenes the shipped model learned from.
+    assert!(md.contains("2 of the 2 captures share a name"), "{md}");
     for system in ["MLN (table model)", "Most frequent class", "Naive Bayes"] {
         assert!(md.contains(&format!("## {system}")), "{md}");
     }

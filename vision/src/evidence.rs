@@ -21,11 +21,13 @@ hasSphere(item)
 hasPlane(item)
 // Two planar faces meet at a right angle (a box's front and top).
 hasRightAngle(item)
+// The camera sees inside it (a cup's far inner wall, a bowl's inside; not a closed can).
+isOpen(item)
 // Size predicates, in the support plane's frame: the footprint is at least 3 times longer
 // than wide (isLong), at least 10 cm wide (isLarge), the top at least 8 cm above the table
 // (isTall), the circle fitted to the outline (hasCircle) at least 9 cm in radius (isWide: a
 // pot's, a pan's or a plate's rim, and a pen's nearly straight outline);
-// the top at least 13 cm above it (isVeryTall: packaging standing upright, tall tins and
+// the top at least 12 cm above it (isVeryTall: packaging standing upright, tall tins and
 // bottles; not a cup or a bowl), the segment under 3.8 cm thick (isThin: a book or a plate
 // lying flat; not a box lying flat), the fitted circle under 6 cm in radius (isNarrow: a cup,
 // a can; not a bowl or a tub); the thresholds are perceive's size options.

@@ -15,7 +15,12 @@
 //!   `faces_share` of the points (within `face_threshold`, tighter than the other fits so that
 //!   a curved wall does not pass as a face) and the second at least `second_face_share`. A
 //!   can's lid and a strip of its wall, or a bowl's rim, leave too much of the segment off
-//!   both faces; a book lying flat shows one face (its edges are a few points).
+//!   both faces; a book lying flat shows one face (its edges are a few points);
+//! - open (`isOpen`): the camera sees inside a vessel. Of the points of the curved fit that
+//!   holds (`hasCylinder` or `hasSphere`, the better one), at least `open_share` face its axis
+//!   or centre (their normal, turned towards the camera, points inwards): a cup's or a tub's
+//!   far inner wall, a bowl's inside. A can, a bottle, a tin or a jar, closed, shows only
+//!   its outside; a box's faces fit no curved shape.
 
 use crate::geom::{V3, v3};
 use crate::normals::{has_normal, knn_normals};
@@ -48,6 +53,8 @@ pub struct ShapeParams {
     pub second_face_share: f64,
     /// The largest |cos| between the two faces' normals (0 = exactly perpendicular).
     pub right_angle_tolerance: f64,
+    /// Minimum share of the curved fit's points that face its axis (or centre) for isOpen.
+    pub open_share: f64,
     /// Segments are subsampled to at most this many points for fitting.
     pub max_points: usize,
     /// RANSAC hypotheses cap and seed.
@@ -72,6 +79,9 @@ impl Default for ShapeParams {
             second_face_share: 0.08,
             // 90 +- 15 degrees: a box face seen at a slant, with normals from a noisy fit.
             right_angle_tolerance: 0.26,
+            // A mug seen from 30-60 degrees above shows a quarter to a half of its far inner
+            // wall; a closed can none (noise turns a few normals: under 5%).
+            open_share: 0.15,
             max_points: 1200,
             ransac: RansacParams {
                 threshold: 0.006,
@@ -90,7 +100,7 @@ impl ShapeParams {
     /// the order of [`Shapes::predicates`]: the condition on the inlier shares under the
     /// abbreviations the summary and the picture print (`cyl`, `circ`, `sph`, `pln`), e.g.
     /// `("cyl", "hasCylinder", "cyl >= 0.50 and cyl >= pln + 0.10")`.
-    pub fn rules(&self) -> [(&'static str, &'static str, String); 5] {
+    pub fn rules(&self) -> [(&'static str, &'static str, String); 6] {
         let beats =
             |k: &str, share: f64| format!("{k} >= {share:.2} and {k} >= pln + {:.2}", self.margin);
         [
@@ -110,6 +120,14 @@ impl ShapeParams {
                     self.faces_share,
                     self.second_face_share,
                     self.face_threshold * 1e3
+                ),
+            ),
+            (
+                "open",
+                "isOpen",
+                format!(
+                    "hasCylinder or hasSphere, and >= {:.2} of its points face its axis",
+                    self.open_share
                 ),
             ),
         ]
@@ -141,8 +159,11 @@ pub struct Shapes {
     /// The two faces of hasRightAngle: the shares of the points on the first and on the
     /// second (perpendicular) face.
     pub faces: Option<(f64, f64)>,
+    /// The shares of the cylinder's and of the sphere's inliers that face the axis or the
+    /// centre (isOpen).
+    pub inside: (f64, f64),
     /// The predicates that hold, in the order hasCylinder, hasCircle, hasSphere, hasPlane,
-    /// hasRightAngle.
+    /// hasRightAngle, isOpen.
     pub predicates: Vec<&'static str>,
 }
 
@@ -217,9 +238,11 @@ pub fn fit_shapes(
     if let Some(f) = ransac_with::<Cylinder>(&ndata, &rp, |c| {
         c.radius >= rmin && c.radius <= rmax && c.point.norm() < 10.0
     }) {
+        out.inside.0 = facing_inwards(&pts, &nrm, &f.inliers, |p| f.model.radial(p));
         out.cylinder = Some((f.model, f.inliers.len() as f64 / n));
     }
     if let Some(f) = ransac_with::<Sphere>(&ndata, &rp, |s| s.radius >= rmin && s.radius <= rmax) {
+        out.inside.1 = facing_inwards(&pts, &nrm, &f.inliers, |p| p - f.model.center);
         out.sphere = Some((f.model, f.inliers.len() as f64 / n));
     }
     // Top view: project onto the support plane, then keep the outline.
@@ -268,7 +291,38 @@ pub fn fit_shapes(
     }) {
         out.predicates.push("hasRightAngle");
     }
+    // The curved fit that holds, the better one if both do.
+    let curved = [("hasCylinder", cy, out.inside.0), ("hasSphere", sp, out.inside.1)]
+        .into_iter()
+        .filter(|(p, _, _)| out.predicates.contains(p))
+        .max_by(|a, b| a.1.total_cmp(&b.1));
+    if curved.is_some_and(|(_, _, inside)| inside >= params.open_share) {
+        out.predicates.push("isOpen");
+    }
     out
+}
+
+/// The share of `inliers` whose normal, turned towards the camera (at the origin of the
+/// capture's frame), points against `radial(p)` (the direction from the fit's axis or centre
+/// out to `p`): surface the camera sees from the inside.
+fn facing_inwards(
+    pts: &[[f32; 3]],
+    nrm: &[[f32; 3]],
+    inliers: &[u32],
+    radial: impl Fn(&V3) -> V3,
+) -> f64 {
+    if inliers.is_empty() {
+        return 0.0;
+    }
+    let inwards = inliers
+        .iter()
+        .filter(|&&i| {
+            let (p, n) = (v3(&pts[i as usize]), v3(&nrm[i as usize]));
+            let towards_camera = if n.dot(&p) > 0.0 { -n } else { n };
+            towards_camera.dot(&radial(&p)) < 0.0
+        })
+        .count();
+    inwards as f64 / inliers.len() as f64
 }
 
 /// The shares of `local`'s points on the best plane and on the best plane at a right angle to
@@ -436,5 +490,83 @@ mod tests {
         let (holds, faces) = right_angle(&top);
         assert!(!holds, "{faces:?}");
         assert!(faces.is_some_and(|(a, b)| a > 0.95 && b < 0.05), "{faces:?}");
+    }
+}
+
+#[cfg(test)]
+mod open_tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_pcg::Pcg64Mcg;
+
+    /// Objects stand 0.8 m ahead of the camera (at the origin) and 0.6 m below it, on a table
+    /// `z = -0.6`, so that the camera looks down at them at about 37 degrees.
+    const AT: [f64; 3] = [0.0, 0.8, -0.6];
+
+    fn point(x: f64, y: f64, z: f64, rng: &mut Pcg64Mcg) -> [f32; 3] {
+        let mut e = || (rng.random::<f64>() - 0.5) * 0.003;
+        [
+            (AT[0] + x + e()) as f32,
+            (AT[1] + y + e()) as f32,
+            (AT[2] + z + e()) as f32,
+        ]
+    }
+
+    /// What the camera sees of a vessel of radius `r` and height `h`: the near half of its
+    /// outside wall, and either its open inside (the far half of the inner wall, its upper
+    /// part) or its lid.
+    fn vessel(r: f64, h: f64, open: bool, rng: &mut Pcg64Mcg) -> Vec<[f32; 3]> {
+        use std::f64::consts::PI;
+        (0..1500)
+            .map(|_| {
+                if rng.random::<f64>() < 0.6 {
+                    // t in (pi, 2 pi): the side facing the camera (towards -y).
+                    let t = PI + PI * rng.random::<f64>();
+                    point(r * t.cos(), r * t.sin(), h * rng.random::<f64>(), rng)
+                } else if open {
+                    let (t, ri) = (PI * rng.random::<f64>(), r - 0.003);
+                    let z = h * (0.4 + 0.6 * rng.random::<f64>());
+                    point(ri * t.cos(), ri * t.sin(), z, rng)
+                } else {
+                    let (rr, t) = (r * rng.random::<f64>().sqrt(), 2.0 * PI * rng.random::<f64>());
+                    point(rr * t.cos(), rr * t.sin(), h, rng)
+                }
+            })
+            .collect()
+    }
+
+    /// The inside of a bowl (a spherical cap of radius `r`) seen from above.
+    fn bowl(r: f64, rng: &mut Pcg64Mcg) -> Vec<[f32; 3]> {
+        (0..1500)
+            .map(|_| {
+                let (t, f) = (rng.random::<f64>() * 6.3, rng.random::<f64>() * 1.2);
+                point(r * f.sin() * t.cos(), r * f.sin() * t.sin(), r - r * f.cos(), rng)
+            })
+            .collect()
+    }
+
+    fn open(pts: &[[f32; 3]]) -> (bool, (f64, f64), Vec<&'static str>) {
+        let idx: Vec<u32> = (0..pts.len() as u32).collect();
+        let table = Plane {
+            normal: V3::z(),
+            d: -AT[2],
+        };
+        let fit = fit_shapes(pts, None, &idx, &table, &ShapeParams::default());
+        (fit.predicates.contains(&"isOpen"), fit.inside, fit.predicates)
+    }
+
+    #[test]
+    fn cups_and_bowls_are_open_and_cans_are_not() {
+        let mut rng = Pcg64Mcg::seed_from_u64(9);
+        for _ in 0..10 {
+            let (r, h) = (rng.random_range(0.035..0.05), rng.random_range(0.08..0.11));
+            let (holds, inside, preds) = open(&vessel(r, h, true, &mut rng));
+            assert!(holds, "cup r {r:.3} h {h:.3}: {inside:?} {preds:?}");
+            let (holds, inside, preds) = open(&vessel(r, h + 0.03, false, &mut rng));
+            assert!(!holds, "can r {r:.3} h {h:.3}: {inside:?} {preds:?}");
+            let r = rng.random_range(0.06..0.1);
+            let (holds, inside, preds) = open(&bowl(r, &mut rng));
+            assert!(holds, "bowl r {r:.3}: {inside:?} {preds:?}");
+        }
     }
 }

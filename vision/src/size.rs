@@ -28,7 +28,7 @@
 //!   them apart;
 //! - `isVeryTall`: its top at least `very_tall_height` above the plane: packaging standing
 //!   upright (a standing cereal, tea or muesli box, a carton), tall tins, bottles and tubes;
-//!   not a cup or a mug (8-12 cm), a bowl or a tub;
+//!   not a cup or a mug (8-11 cm), a bowl or a tub;
 //! - `isThin`: its own thickness (its top above its lowest point, so that a book lying on
 //!   another book measures itself) under `thin_thickness`: a book lying flat (1.5-4 cm), a
 //!   plate, cutlery; not a box lying flat (real packaging lies 5.5 cm high and more);
@@ -83,9 +83,10 @@ impl Default for SizeParams {
             // 18 cm across: a saucepan (18-24 cm), a frying pan or a plate is wider, a bowl
             // (12-18 cm) or a cup narrower.
             wide_radius: 0.09,
-            // Real mugs and cups are 8-12 cm high, real bowls and tubs at most 11 cm; real
-            // packaging standing up is 13.5 cm and more (70 real boxes: 13.5-27 cm).
-            very_tall_height: 0.13,
+            // Real mugs are 8-11 cm high (the real mug: 9.7 cm), real bowls and tubs at most
+            // 11 cm; real packaging standing up is 13.5 cm and more (real boxes: 13.5-27 cm),
+            // a real can 12.7 cm.
+            very_tall_height: 0.12,
             // Real boxes lying flat measure 4.2 cm thick and more (tops 5.5-7.5 cm above the
             // table, the segment starting 7 mm above it; a box on a box hides its own bottom
             // edge), real books lying flat 0.5-3 cm (a book 4 cm thick measures 3.3 cm).

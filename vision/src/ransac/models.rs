@@ -191,7 +191,8 @@ pub struct Cylinder {
 }
 
 impl Cylinder {
-    fn radial(&self, p: &V3) -> V3 {
+    /// The vector from the axis out to `p`, perpendicular to the axis.
+    pub fn radial(&self, p: &V3) -> V3 {
         let w = p - self.point;
         w - self.axis * w.dot(&self.axis)
     }
