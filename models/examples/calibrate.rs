@@ -53,13 +53,20 @@ fn read(dir: &Path, prefix: &str, counts: &mut Counts) -> Result<usize, String> 
             let Some((pred, args)) = line.split_once('(') else {
                 continue;
             };
-            let args: Vec<&str> = args.trim_end_matches(')').split(',').map(str::trim).collect();
+            let args: Vec<&str> = args
+                .trim_end_matches(')')
+                .split(',')
+                .map(str::trim)
+                .collect();
             match (pred, &args[..]) {
                 ("object", [item, class]) => {
                     truth.insert(item.to_string(), class.to_string());
                 }
                 (p, [item]) if item.starts_with("item") => {
-                    preds.entry(item.to_string()).or_default().push(p.to_string());
+                    preds
+                        .entry(item.to_string())
+                        .or_default()
+                        .push(p.to_string());
                 }
                 _ => {}
             }
@@ -96,7 +103,12 @@ fn main() {
         .rules()
         .iter()
         .map(|r| r.1)
-        .chain(vision::size::SizeParams::default().rules().iter().map(|r| r.0))
+        .chain(
+            vision::size::SizeParams::default()
+                .rules()
+                .iter()
+                .map(|r| r.0),
+        )
         .collect();
     println!(
         "Share of each class's segments on which each predicate fires, simulated ({ns} scenes \

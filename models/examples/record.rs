@@ -301,7 +301,9 @@ fn shapes_summary(all: &[&Recording], s: &mut String) {
 /// Per class the median measured size and how often each size predicate fires, and how often
 /// `samePart` joins two segments of one object.
 fn sizes_summary(all: &[&Recording], s: &mut String) {
-    let preds = vision::size::SizeParams::default().rules().map(|(name, _)| name);
+    let preds = vision::size::SizeParams::default()
+        .rules()
+        .map(|(name, _)| name);
     // Per class: each segment's size and the radius of its circle (when hasCircle holds).
     let mut by: BTreeMap<ClassKey, Vec<(&vision::size::Size, Option<f64>)>> = BTreeMap::new();
     let (mut same, mut other, mut pairs) = (0usize, 0usize, 0usize);

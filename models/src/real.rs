@@ -412,16 +412,16 @@ pub fn read_folder(dir: &Path, intrinsics: &Intrinsics) -> Result<Vec<LabelledCa
             format!("{stem}.depth.png"),
             format!("{stem}.png"),
         ]
-            .into_iter()
-            .map(|f| dir.join(f))
-            .find(|p| p.is_file())
-            .ok_or_else(|| {
-                err(
-                    labels,
-                    None,
-                    format!("no capture `{stem}.pcd` or `{stem}.depth.png` beside it"),
-                )
-            })?;
+        .into_iter()
+        .map(|f| dir.join(f))
+        .find(|p| p.is_file())
+        .ok_or_else(|| {
+            err(
+                labels,
+                None,
+                format!("no capture `{stem}.pcd` or `{stem}.depth.png` beside it"),
+            )
+        })?;
         let cloud = read_capture(&capture, intrinsics)?;
         let items = read_item_labels(labels)?;
         captures.push(LabelledCapture {

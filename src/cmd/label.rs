@@ -18,7 +18,7 @@ The labels file has one line per segment, `item3 ?  // 4187 points; the table mo
 0.83`. Replace each `?` by the class of the object the segment shows (the model's guess is
 only a hint), as seen in the picture, whose segments carry the same numbers:
   a model class       Plate Bowl Cup Glass Fork Knife Spoon Pot Pan Spatula Pen Book Box
-  no model class      Can Bottle Jar Tin Tube unknown (all train as Other)
+  no model class      Can Bottle Jar Tin Tube unknown, `not an object` (all train as Other)
   Other               the table, a wall, noise: no object
 A deleted line is Other. Keep the `// N points`: when mlnc's segmentation changes, the
 recorder sees it and asks for the capture to be labelled again. Then

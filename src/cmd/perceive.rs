@@ -154,7 +154,9 @@ pub struct PerceiveArgs {
     /// settings the scenes were recorded with (the segmentation options above still apply).
     #[arg(long, value_name = "MODEL", value_parser = super::classify::parse_model, help_heading = MODELS)]
     pub model: Option<models::classify::Which>,
-    /// With `--model`: print the classification as JSON.
+    /// With `--model`: print the classification as JSON (per item `class`, `probability`,
+    /// `known`: false when the class is Other, what the model does not know, `classes`,
+    /// `shapes`, `sizes`, `relations`).
     #[arg(long, requires = "model", help_heading = MODELS)]
     pub json: bool,
     /// With `--model`: Gibbs samples per chain.

@@ -137,7 +137,10 @@ fn replaceable(path: &Path, first: &str) -> report::Result<()> {
 fn run_inner(args: &RecordArgs) -> report::Result<()> {
     // The recorded scenes declare the contexts (a closed domain): another would fail the build
     // that learns from them.
-    if !models::Context::ALL.iter().any(|c| c.name() == args.context) {
+    if !models::Context::ALL
+        .iter()
+        .any(|c| c.name() == args.context)
+    {
         let names: Vec<&str> = models::Context::ALL.iter().map(|c| c.name()).collect();
         return Err(format!(
             "--context `{}` is none of the recorded scenes' contexts ({})",

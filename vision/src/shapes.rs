@@ -286,16 +286,20 @@ pub fn fit_shapes(
     if share(out.plane.map(|c| c.1)) >= params.plane_share {
         out.predicates.push("hasPlane");
     }
-    if out.faces.is_some_and(|(a, b)| {
-        a + b >= params.faces_share && b >= params.second_face_share
-    }) {
+    if out
+        .faces
+        .is_some_and(|(a, b)| a + b >= params.faces_share && b >= params.second_face_share)
+    {
         out.predicates.push("hasRightAngle");
     }
     // The curved fit that holds, the better one if both do.
-    let curved = [("hasCylinder", cy, out.inside.0), ("hasSphere", sp, out.inside.1)]
-        .into_iter()
-        .filter(|(p, _, _)| out.predicates.contains(p))
-        .max_by(|a, b| a.1.total_cmp(&b.1));
+    let curved = [
+        ("hasCylinder", cy, out.inside.0),
+        ("hasSphere", sp, out.inside.1),
+    ]
+    .into_iter()
+    .filter(|(p, _, _)| out.predicates.contains(p))
+    .max_by(|a, b| a.1.total_cmp(&b.1));
     if curved.is_some_and(|(_, _, inside)| inside >= params.open_share) {
         out.predicates.push("isOpen");
     }
@@ -448,7 +452,11 @@ mod tests {
         (0..1500)
             .map(|_| {
                 let (t, f) = (rng.random::<f64>() * 6.3, rng.random::<f64>() * 1.2);
-                let p = V3::new(r * f.sin() * t.cos(), r * f.sin() * t.sin(), r - r * f.cos());
+                let p = V3::new(
+                    r * f.sin() * t.cos(),
+                    r * f.sin() * t.sin(),
+                    r - r * f.cos(),
+                );
                 noisy(p, rng)
             })
             .collect()
@@ -489,7 +497,10 @@ mod tests {
             .collect();
         let (holds, faces) = right_angle(&top);
         assert!(!holds, "{faces:?}");
-        assert!(faces.is_some_and(|(a, b)| a > 0.95 && b < 0.05), "{faces:?}");
+        assert!(
+            faces.is_some_and(|(a, b)| a > 0.95 && b < 0.05),
+            "{faces:?}"
+        );
     }
 }
 
@@ -528,7 +539,10 @@ mod open_tests {
                     let z = h * (0.4 + 0.6 * rng.random::<f64>());
                     point(ri * t.cos(), ri * t.sin(), z, rng)
                 } else {
-                    let (rr, t) = (r * rng.random::<f64>().sqrt(), 2.0 * PI * rng.random::<f64>());
+                    let (rr, t) = (
+                        r * rng.random::<f64>().sqrt(),
+                        2.0 * PI * rng.random::<f64>(),
+                    );
                     point(rr * t.cos(), rr * t.sin(), h, rng)
                 }
             })
@@ -540,7 +554,12 @@ mod open_tests {
         (0..1500)
             .map(|_| {
                 let (t, f) = (rng.random::<f64>() * 6.3, rng.random::<f64>() * 1.2);
-                point(r * f.sin() * t.cos(), r * f.sin() * t.sin(), r - r * f.cos(), rng)
+                point(
+                    r * f.sin() * t.cos(),
+                    r * f.sin() * t.sin(),
+                    r - r * f.cos(),
+                    rng,
+                )
             })
             .collect()
     }
@@ -552,7 +571,11 @@ mod open_tests {
             d: -AT[2],
         };
         let fit = fit_shapes(pts, None, &idx, &table, &ShapeParams::default());
-        (fit.predicates.contains(&"isOpen"), fit.inside, fit.predicates)
+        (
+            fit.predicates.contains(&"isOpen"),
+            fit.inside,
+            fit.predicates,
+        )
     }
 
     #[test]

@@ -108,9 +108,15 @@ impl SizeParams {
             ("isLarge", format!("width >= {} m", self.large_width)),
             ("isTall", format!("height >= {} m", self.tall_height)),
             ("isWide", format!("circle radius >= {} m", self.wide_radius)),
-            ("isVeryTall", format!("height >= {} m", self.very_tall_height)),
+            (
+                "isVeryTall",
+                format!("height >= {} m", self.very_tall_height),
+            ),
             ("isThin", format!("thickness < {} m", self.thin_thickness)),
-            ("isNarrow", format!("circle radius < {} m", self.narrow_radius)),
+            (
+                "isNarrow",
+                format!("circle radius < {} m", self.narrow_radius),
+            ),
         ]
     }
 }
