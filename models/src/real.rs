@@ -81,6 +81,11 @@ pub fn class_of(label: &str) -> Option<Kind> {
     other.then_some(Kind::Other)
 }
 
+/// Whether a label names no object at all (`Other`, `not an object`): background.
+pub fn is_background(label: &str) -> bool {
+    label.eq_ignore_ascii_case("other") || label.eq_ignore_ascii_case("not an object")
+}
+
 fn parse_class(label: &str, file: &Path, line: usize) -> Result<Kind, RealError> {
     class_of(label).ok_or_else(|| {
         let classes: Vec<&str> = Kind::ALL.iter().map(|k| k.name()).collect();
@@ -644,8 +649,11 @@ pub fn record_capture_with(
                     }
                 })
                 .collect();
+            // A segment labelled as no object at all (the table, a wall) is no object to
+            // score; an object of no class (a can) is one.
             let objects = items
                 .iter()
+                .filter(|(_, o, _)| !is_background(&o.label))
                 .map(|(k, o, _)| ObjectMatch {
                     object: o.clone(),
                     points: segs[*k].points.len(),

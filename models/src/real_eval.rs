@@ -834,7 +834,15 @@ mod tests {
                     }
                 })
                 .collect();
-            let (_, matches) = per_point_truth(&ids, &objects, &segs);
+            let (seg_truth, matches) = per_point_truth(&ids, &objects, &segs);
+            // Each segment: the object holding more than half of its points, else Other (the
+            // simulated recorder's rule).
+            for (s, t) in segs.iter().zip(&seg_truth) {
+                let count = |id: u32| s.points.iter().filter(|&&i| ids[i as usize] == id).count();
+                let major = objects.iter().find(|o| 2 * count(o.id) > s.points.len());
+                assert_eq!(t.kind, major.map_or(Kind::Other, |o| o.kind), "{t:?}");
+                assert_eq!(t.object, major.map(|o| o.id), "{t:?}");
+            }
             let predicted: Vec<Kind> = (0..n_seg).map(|_| kinds[rng.below(3)]).collect();
             let outcomes = score_matches("s", &matches, &predicted);
             for (o, out) in objects.iter().zip(&outcomes) {

@@ -25,11 +25,14 @@ pub struct Recipe {
 
 /// The models, in build order.
 pub const MODELS: [Recipe; 4] = [
+    // A robot's table holds whatever people leave on it: the table model learns from every
+    // simulated scene as well as the real ones (with the set-table and tabletop scenes alone,
+    // it scored 0.700 on held-out simulated set tables, the model over every scene 0.850).
     Recipe {
         name: "table",
-        prefixes: &["table_", "tabletop_"],
+        prefixes: &["table_", "tabletop_", "kitchen_", "study_"],
         real: true,
-        max_clauses: 12,
+        max_clauses: 16,
     },
     Recipe {
         name: "kitchen",

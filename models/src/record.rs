@@ -18,12 +18,7 @@ use vision::{PerceiveParams, Perception, PointCloud, perceive};
 /// noisy surfaces meet the table, which the defaults suppress: candidates therefore keep 2 cm
 /// inside the table's outline, where a wall or a cabinet side rising at its edge cannot reach.
 pub fn perception() -> PerceiveParams {
-    let mut p = PerceiveParams::default();
-    p.segment.plane.threshold = 0.005;
-    p.segment.min_height = 0.007;
-    p.segment.min_segment = 60;
-    p.segment.edge_margin = 0.02;
-    p
+    PerceiveParams::recording()
 }
 
 /// How the truth is written.

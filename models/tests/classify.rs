@@ -117,10 +117,10 @@ fn held_out_scenes_are_classified_at_least_as_well_as_by_naive_bayes() {
             acc(bayes)
         ));
         assert!(total >= 10, "{}: only {total} segments", context.name());
-        // Every context model at least as good as the baseline (measured with isWide:
-        // table 0.717 against 0.717, kitchen 0.909 against 0.761, study 0.939 against
-        // 0.909; the table's misses are mostly other contexts' objects, pots and pens, that
-        // its 60 scenes rarely show). With clauses linking two items' classes, weighted by
+        // Every context model at least as good as the baseline (measured with the real
+        // recordings' evidence: table 0.850 against 0.783, kitchen 0.932 against 0.795,
+        // study 0.939 against 0.909; the table model learned from the set-table and tabletop
+        // scenes alone scored 0.700, under the baseline: it now learns from every scene). With clauses linking two items' classes, weighted by
         // pseudo-likelihood, and before the size predicates, the kitchen model scored 0.375.
         context_beats.push((context, mln, bayes));
         bayes_right += bayes;

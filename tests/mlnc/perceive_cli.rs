@@ -325,6 +325,8 @@ fn shape_thresholds_are_options_whose_defaults_change_nothing() {
         plain.stderr.contains(
             "shape rules: hasCylinder if cyl >= 0.50 and cyl >= pln + 0.10; hasCircle if circ \
              >= 0.70; hasSphere if sph >= 0.60 and sph >= pln + 0.10; hasPlane if pln >= 0.65; \
+             hasRightAngle if two faces at 90 deg hold >= 0.80 (the second >= 0.08) within 4 mm; \
+             isOpen if hasCylinder or hasSphere, and >= 0.15 of its points face its axis; \
              share = fraction of points within 6 mm of the best fit"
         ),
         "{plain}"

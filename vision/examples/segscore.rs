@@ -20,12 +20,7 @@ use vision::pipeline::{PerceiveParams, perceive};
 
 /// `models::record::perception()`.
 fn model_params() -> PerceiveParams {
-    let mut p = PerceiveParams::default();
-    p.segment.plane.threshold = 0.005;
-    p.segment.min_height = 0.007;
-    p.segment.min_segment = 60;
-    p.segment.edge_margin = 0.02;
-    p
+    PerceiveParams::recording()
 }
 
 /// A PNG triple as an organised cloud with mOSD labels (object id x 10).

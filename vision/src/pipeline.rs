@@ -31,6 +31,22 @@ pub struct PerceiveParams {
     pub parts: PartParams,
 }
 
+impl PerceiveParams {
+    /// The settings the models' scenes are recorded with (`models::record::perception()`,
+    /// what `mlnc perceive --model` uses): the defaults with a thinner support-plane band
+    /// (5 mm), candidates from 7 mm above it and segments from 60 points, so that cutlery and
+    /// pens reach the evidence, and candidates 2 cm inside the table's outline, where a wall
+    /// rising at its edge cannot reach.
+    pub fn recording() -> Self {
+        let mut p = PerceiveParams::default();
+        p.segment.plane.threshold = 0.005;
+        p.segment.min_height = 0.007;
+        p.segment.min_segment = 60;
+        p.segment.edge_margin = 0.02;
+        p
+    }
+}
+
 /// Seconds per stage.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Timings {
