@@ -194,7 +194,8 @@ pub struct EvalArgs {
     /// Seed of the split, the learning-curve subsets and Gibbs sampling.
     #[arg(long = "seed", default_value_t = 1)]
     pub seed: u64,
-    /// Directory for the pictures (SVG) and report.md / report.json.
+    /// Directory for the pictures (SVG and PNG: a confusion matrix per system) and report.md
+    /// / report.json (with --captures too).
     #[arg(long = "out", value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// JSON instead of Markdown on stdout.
@@ -209,7 +210,7 @@ pub struct EvalArgs {
         long = "captures",
         value_name = "DIR",
         value_delimiter = ',',
-        conflicts_with_all = ["input", "train", "query", "monte_carlo", "out"],
+        conflicts_with_all = ["input", "train", "query", "monte_carlo"],
         help_heading = CAPTURES
     )]
     pub captures: Vec<PathBuf>,

@@ -87,7 +87,59 @@ pub fn evaluate(args: &EvalArgs) -> report::Result<()> {
     } else {
         report.markdown()
     };
+    if let Some(out) = &args.out {
+        write_out(out, &report, args.json)?;
+    }
     report::stdout(&text)
+}
+
+/// `--out DIR`: the report and, per system, its confusion matrix of objects as a picture
+/// (rows the truth, `Other` for the objects of no class; columns the class of the best
+/// segment, `missed` when no segment reaches IoU 0.5).
+fn write_out(out: &Path, report: &real_eval::Report, json: bool) -> report::Result<()> {
+    std::fs::create_dir_all(out).map_err(|e| format!("--out {}: {e}", out.display()))?;
+    let mut files: Vec<(String, Vec<u8>)> = vec![if json {
+        ("report.json".into(), report.json().into_bytes())
+    } else {
+        ("report.md".into(), report.markdown().into_bytes())
+    }];
+    for s in &report.systems {
+        let counts = s.score.confusion();
+        let mut kinds: Vec<Kind> = counts
+            .keys()
+            .flat_map(|&(t, p)| [Some(t), p])
+            .flatten()
+            .collect();
+        kinds.sort();
+        kinds.dedup();
+        let mut names: Vec<String> = kinds.iter().map(|k| k.name().to_string()).collect();
+        names.push("missed".into());
+        let mut c = mln_runtime::eval::Confusion::new(names);
+        let index = |k: Option<Kind>| {
+            k.and_then(|k| kinds.iter().position(|&x| x == k))
+                .unwrap_or(kinds.len())
+        };
+        for (&(t, p), &n) in &counts {
+            c.counts[index(Some(t))][index(p)] += n as u64;
+        }
+        // `MLN (table model)` -> `confusion-mln-table-model`.
+        let words: Vec<String> = s
+            .name
+            .split(|c: char| !c.is_ascii_alphanumeric())
+            .filter(|w| !w.is_empty())
+            .map(str::to_lowercase)
+            .collect();
+        let stem = format!("confusion-{}", words.join("-"));
+        files.extend(super::eval_plot::confusion(&stem, &s.name, &c)?);
+    }
+    let paths: Vec<PathBuf> = files.iter().map(|(name, _)| out.join(name)).collect();
+    let outputs: Vec<(&str, &Path, Vec<u8>)> = paths
+        .iter()
+        .zip(files)
+        .map(|(p, (_, bytes))| ("--out", p.as_path(), bytes))
+        .collect();
+    super::output::write_outputs(&outputs)?;
+    Ok(())
 }
 
 /// The shipped model's training scenes: its recipe's simulated scenes and `models/data/real`.

@@ -193,4 +193,32 @@ fn eval_with_the_shipped_model_reports_per_class() {
     let r = mlnc(["eval", "--captures", &arg(dir.path("").as_path()), "--json"]);
     assert!(r.ok(), "{r}");
     assert!(r.stdout.contains("\"balanced_accuracy\""), "{}", r.stdout);
+    // --out: the report as printed, and a confusion picture per system.
+    let out = dir.path("report");
+    let r = mlnc([
+        "eval",
+        "--captures",
+        &arg(dir.path("").as_path()),
+        "--out",
+        &arg(&out),
+    ]);
+    assert!(r.ok(), "{r}");
+    assert_eq!(
+        std::fs::read_to_string(out.join("report.md")).unwrap(),
+        r.stdout
+    );
+    for stem in [
+        "confusion-mln-table-model",
+        "confusion-most-frequent-class",
+        "confusion-naive-bayes",
+    ] {
+        let png = std::fs::read(out.join(format!("{stem}.png"))).unwrap();
+        assert!(png.starts_with(b"\x89PNG"), "{stem}");
+        let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
+        // Rows name the truths: the boxes, and the tube as `Other` (no class).
+        assert!(
+            svg.contains("\nBox\n") && svg.contains("\nOther\n"),
+            "{stem}: {svg}"
+        );
+    }
 }
