@@ -166,12 +166,7 @@ fn render(solids: &[Solid]) -> PointCloud {
 
 /// `mlnc perceive --model table`'s segmentation settings.
 fn params() -> SegmentParams {
-    let mut p = SegmentParams::default();
-    p.plane.threshold = 0.005;
-    p.min_height = 0.007;
-    p.min_segment = 60;
-    p.edge_margin = 0.02;
-    p
+    vision::PerceiveParams::recording().segment
 }
 
 /// Segments, and solids matched at IoU >= 0.5 of all solids.
