@@ -129,9 +129,22 @@ pub enum Truth {
     PerSegment {
         /// The labels file.
         file: PathBuf,
-        /// `(item index (0-based), object, expected points)` per line.
-        items: Vec<(usize, TruthObject, Option<usize>)>,
+        /// One per labelled line.
+        items: Vec<LabelledItem>,
     },
+}
+
+/// One line of a per-segment labels file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LabelledItem {
+    /// The item (0-based: `item3` is 2).
+    pub item: usize,
+    /// What it shows.
+    pub object: TruthObject,
+    /// The points it had when it was labelled, when the line says (`// 4187 points`).
+    pub points: Option<usize>,
+    /// The 1-based line.
+    pub line: usize,
 }
 
 /// A real capture with its labels.
@@ -272,9 +285,7 @@ fn read_labels_tsv(path: &Path) -> Result<BTreeMap<String, Vec<TruthObject>>, Re
 
 /// Reads a labels file written by `mlnc label` (and filled in): `itemK CLASS`, optionally
 /// followed by `// N points`; `//` lines are comments.
-pub fn read_item_labels(
-    path: &Path,
-) -> Result<Vec<(usize, TruthObject, Option<usize>)>, RealError> {
+pub fn read_item_labels(path: &Path) -> Result<Vec<LabelledItem>, RealError> {
     let text = std::fs::read_to_string(path).map_err(|e| err(path, None, e.to_string()))?;
     let mut items = Vec::new();
     for (i, raw) in text.lines().enumerate() {
@@ -306,7 +317,7 @@ pub fn read_item_labels(
             ));
         }
         let kind = parse_class(&label, path, n)?;
-        if items.iter().any(|(j, _, _)| *j == k - 1) {
+        if items.iter().any(|it: &LabelledItem| it.item == k - 1) {
             return Err(err(path, Some(n), format!("{item} is labelled twice")));
         }
         let points = comment
@@ -314,16 +325,17 @@ pub fn read_item_labels(
             .zip(comment.split_whitespace().skip(1))
             .find(|(_, w)| w.starts_with("point"))
             .and_then(|(v, _)| v.parse::<usize>().ok());
-        items.push((
-            k - 1,
-            TruthObject {
+        items.push(LabelledItem {
+            item: k - 1,
+            object: TruthObject {
                 id: k as u32,
                 label,
                 kind,
                 note: String::new(),
             },
             points,
-        ));
+            line: n,
+        });
     }
     if items.is_empty() {
         return Err(err(path, None, "labels no item"));
@@ -611,26 +623,26 @@ pub fn record_capture_with(
     let (segments, objects) = match &capture.truth {
         Truth::PerPoint { ids, objects } => per_point_truth(ids, objects, segs),
         Truth::PerSegment { file, items } => {
-            for (k, _, points) in items {
-                let Some(s) = segs.get(*k) else {
+            for it in items {
+                let Some(s) = segs.get(it.item) else {
                     return Err(err(
                         file,
-                        None,
+                        Some(it.line),
                         format!(
                             "labels {} but mlnc now finds {} segment(s) in {}: label the capture again (`mlnc label`)",
-                            item_name(*k),
+                            item_name(it.item),
                             segs.len(),
                             capture.path.display()
                         ),
                     ));
                 };
-                if let Some(n) = points.filter(|&n| n != s.points.len()) {
+                if let Some(n) = it.points.filter(|&n| n != s.points.len()) {
                     return Err(err(
                         file,
-                        None,
+                        Some(it.line),
                         format!(
                             "{} had {n} points when it was labelled and has {} now: the segmentation changed, label the capture again (`mlnc label`)",
-                            item_name(*k),
+                            item_name(it.item),
                             s.points.len()
                         ),
                     ));
@@ -640,10 +652,10 @@ pub fn record_capture_with(
                 .iter()
                 .enumerate()
                 .map(|(k, s)| {
-                    let labelled = items.iter().find(|(j, _, _)| *j == k);
+                    let labelled = items.iter().find(|it| it.item == k);
                     RealSegmentTruth {
-                        object: labelled.map(|(_, o, _)| o.id),
-                        kind: labelled.map_or(Kind::Other, |(_, o, _)| o.kind),
+                        object: labelled.map(|it| it.object.id),
+                        kind: labelled.map_or(Kind::Other, |it| it.object.kind),
                         share: if labelled.is_some() { 1.0 } else { 0.0 },
                         points: s.points.len(),
                     }
@@ -653,11 +665,11 @@ pub fn record_capture_with(
             // score; an object of no class (a can) is one.
             let objects = items
                 .iter()
-                .filter(|(_, o, _)| !is_background(&o.label))
-                .map(|(k, o, _)| ObjectMatch {
-                    object: o.clone(),
-                    points: segs[*k].points.len(),
-                    best: Some((*k, 1.0)),
+                .filter(|it| !is_background(&it.object.label))
+                .map(|it| ObjectMatch {
+                    object: it.object.clone(),
+                    points: segs[it.item].points.len(),
+                    best: Some((it.item, 1.0)),
                 })
                 .collect();
             (segments, objects)
@@ -847,7 +859,7 @@ mod tests {
         let back = read_item_labels(&f).unwrap();
         let got: Vec<(usize, Kind, &str, Option<usize>)> = back
             .iter()
-            .map(|(k, o, n)| (*k, o.kind, o.label.as_str(), *n))
+            .map(|it| (it.item, it.object.kind, it.object.label.as_str(), it.points))
             .collect();
         assert_eq!(
             got,
@@ -856,6 +868,12 @@ mod tests {
                 (1, Kind::Other, "Tube", Some(60)),
                 (2, Kind::Box, "Box", Some(912)),
             ]
+        );
+        // Each item keeps its line, for the errors that find it out of date.
+        let lines: Vec<usize> = back.iter().map(|it| it.line).collect();
+        assert!(
+            lines.windows(2).all(|w| w[0] < w[1]) && lines[0] == 6,
+            "{lines:?}"
         );
         std::fs::remove_dir_all(&dir).ok();
     }

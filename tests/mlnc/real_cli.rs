@@ -82,6 +82,31 @@ fn label_writes_a_file_that_record_reads_back_once_filled_in() {
             .unwrap()
             .contains("| Box | 1 | 1 | 1 |")
     );
+    // A segmentation that no longer matches (item1's point count changed) is refused at
+    // item1's line.
+    let filled = std::fs::read_to_string(&labels).unwrap();
+    let line = 1 + filled
+        .lines()
+        .position(|l| l.starts_with("item1 "))
+        .unwrap();
+    let item1 = filled.lines().nth(line - 1).unwrap();
+    let count: usize = item1
+        .split("// ")
+        .nth(1)
+        .and_then(|c| c.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap();
+    let stale = filled.replacen(
+        &format!("// {count} points"),
+        &format!("// {} points", count + 1),
+        1,
+    );
+    std::fs::write(&labels, stale).unwrap();
+    let r = mlnc(["record", &arg(dir.path("").as_path()), "--out", &arg(&out)]);
+    assert_error(
+        &r,
+        &format!("{}:{line}: item1 had {} points", arg(&labels), count + 1),
+    );
 }
 
 #[test]
