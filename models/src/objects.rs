@@ -63,6 +63,11 @@ impl Kind {
     ];
 
     /// The constant naming the kind in `.db` files (`Fork`).
+    /// The kind named `name` (as [`Kind::name`] spells it).
+    pub fn from_name(name: &str) -> Option<Kind> {
+        Kind::ALL.iter().copied().find(|k| k.name() == name)
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Kind::Plate => "Plate",

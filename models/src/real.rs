@@ -73,8 +73,8 @@ fn err(file: &Path, line: Option<usize>, message: impl Into<String>) -> RealErro
 /// The class a label names: a model class by its name, or `Other` for the names of
 /// [`NO_CLASS`] (and `other`); `None` for anything else (a typo must not train as `Other`).
 pub fn class_of(label: &str) -> Option<Kind> {
-    if let Some(k) = Kind::ALL.iter().find(|k| k.name() == label) {
-        return Some(*k);
+    if let Some(k) = Kind::from_name(label) {
+        return Some(k);
     }
     let other = NO_CLASS.iter().any(|n| n.eq_ignore_ascii_case(label))
         || label.eq_ignore_ascii_case("other");

@@ -625,14 +625,6 @@ pub fn learn(
     Ok(r.model)
 }
 
-fn kind_named(name: &str) -> Kind {
-    Kind::ALL
-        .iter()
-        .copied()
-        .find(|k| k.name() == name)
-        .unwrap_or(Kind::Other)
-}
-
 /// `db` without its `object` atoms: the evidence to classify (its items stay in the domain).
 fn evidence_of(model: &Model, db: &Database) -> Result<(Query, Database), String> {
     let q = Query::new(model, QUERY).map_err(|e| e.to_string())?;
@@ -694,7 +686,7 @@ pub fn classify_interpreted(
         let atom = &g.atoms[a as usize];
         let item: Vec<u32> = q.item(atom).iter().map(|c| c.0).collect();
         let p = probs[a as usize];
-        let kind = kind_named(classes.constant_name(q.class(atom)));
+        let kind = Kind::from_name(classes.constant_name(q.class(atom))).unwrap_or(Kind::Other);
         let e = best.entry(item).or_insert((f64::NEG_INFINITY, kind));
         if p > e.0 {
             *e = (p, kind);
@@ -733,7 +725,8 @@ impl Baselines {
         let mut counts: BTreeMap<Kind, usize> = BTreeMap::new();
         for db in train {
             for (_, class) in q.truth(db) {
-                let k = kind_named(decls.domain(q.classes).constant_name(class));
+                let k = Kind::from_name(decls.domain(q.classes).constant_name(class))
+                    .unwrap_or(Kind::Other);
                 *counts.entry(k).or_insert(0) += 1;
             }
         }
@@ -758,7 +751,8 @@ impl Baselines {
             .map(|it| match it {
                 Some(i) => {
                     let item: Vec<_> = i.into_iter().map(mln_runtime::syntax::ConstantId).collect();
-                    kind_named(classes.constant_name(self.nb.classify(decls, &ev, &item)))
+                    Kind::from_name(classes.constant_name(self.nb.classify(decls, &ev, &item)))
+                        .unwrap_or(Kind::Other)
                 }
                 None => Kind::Other,
             })

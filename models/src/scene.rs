@@ -110,6 +110,34 @@ pub struct Table {
     pub color: [u8; 3],
 }
 
+impl Table {
+    /// A table top reaching `x` (a range) left and right of the origin, 0.32-0.45 m in front
+    /// of it and `far` (a range) behind it, in one of the tables' colours.
+    pub(crate) fn draw(x: [f64; 2], far: [f64; 2], rng: &mut Rng) -> Table {
+        Table {
+            x: [-rng.range(x[0], x[1]), rng.range(x[0], x[1])],
+            y: [-rng.range(0.32, 0.45), rng.range(far[0], far[1])],
+            color: pick(
+                rng,
+                &[
+                    [150, 110, 70],
+                    [205, 170, 120],
+                    [225, 225, 220],
+                    [120, 120, 125],
+                ],
+            ),
+        }
+    }
+}
+
+/// Where the camera looks: the objects' mean position on the table, jittered by 3 cm.
+pub(crate) fn aim(objects: &[Object], rng: &mut Rng) -> V3 {
+    let n = objects.len().max(1) as f64;
+    let mut target = objects.iter().fold(V3::zeros(), |a, o| a + o.pos) / n;
+    target.z = 0.0;
+    target + V3::new(rng.normal() * 0.03, rng.normal() * 0.03, 0.0)
+}
+
 /// A pinhole camera in the table frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Camera {
@@ -467,23 +495,8 @@ pub fn generate(context: Context, seed: u64) -> Scene {
     let mut rng = Rng::new(seed);
     let kinds = choose_kinds(context, &mut rng);
     let objects = place(context, &kinds, &mut rng);
-    let table = Table {
-        x: [-rng.range(0.6, 0.9), rng.range(0.6, 0.9)],
-        y: [-rng.range(0.32, 0.45), rng.range(0.5, 0.7)],
-        color: pick(
-            &mut rng,
-            &[
-                [150, 110, 70],
-                [205, 170, 120],
-                [225, 225, 220],
-                [120, 120, 125],
-            ],
-        ),
-    };
-    let n = objects.len().max(1) as f64;
-    let mut target = objects.iter().fold(V3::zeros(), |a, o| a + o.pos) / n;
-    target.z = 0.0;
-    target += V3::new(rng.normal() * 0.03, rng.normal() * 0.03, 0.0);
+    let table = Table::draw([0.6, 0.9], [0.5, 0.7], &mut rng);
+    let target = aim(&objects, &mut rng);
     let distance = rng.range(0.8, 1.5);
     let pitch = rng.range(30.0, 60.0);
     let camera = Camera::looking_at(

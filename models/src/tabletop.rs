@@ -15,7 +15,7 @@
 
 use crate::objects::{Kind, Material, Object, Shape};
 use crate::rng::Rng;
-use crate::scene::{Camera, Context, Rect, Scene, Setting, Table, overlap, pick};
+use crate::scene::{Camera, Context, Rect, Scene, Setting, Table, aim, overlap, pick};
 use vision::geom::V3;
 
 /// What a tabletop object is, finer than its [`Kind`]: the kind of box, book, vessel or
@@ -423,23 +423,8 @@ pub fn generate(seed: u64) -> Scene {
         std::cmp::Reverse(matches!(i, Item::Book | Item::Tin | Item::Cookies) as u8)
     });
     let objects = place(&items, &mut rng);
-    let table = Table {
-        x: [-rng.range(0.5, 0.8), rng.range(0.5, 0.8)],
-        y: [-rng.range(0.32, 0.45), rng.range(0.45, 0.65)],
-        color: pick(
-            &mut rng,
-            &[
-                [150, 110, 70],
-                [205, 170, 120],
-                [225, 225, 220],
-                [120, 120, 125],
-            ],
-        ),
-    };
-    let count = objects.len().max(1) as f64;
-    let mut target = objects.iter().fold(V3::zeros(), |a, o| a + o.pos) / count;
-    target.z = 0.0;
-    target += V3::new(rng.normal() * 0.03, rng.normal() * 0.03, 0.0);
+    let table = Table::draw([0.5, 0.8], [0.45, 0.65], &mut rng);
+    let target = aim(&objects, &mut rng);
     let handheld = rng.chance(0.4);
     let (distance, pitch, yaw, roll) = if handheld {
         (

@@ -459,23 +459,12 @@ fn write_outputs(out: &Path, r: &Report) -> report::Result<()> {
         ("report.json".into(), eval::render::json(r).into_bytes()),
     ];
     for s in &r.systems {
-        let stem = format!("confusion-{}", slug(&s.name));
+        let stem = format!("confusion-{}", super::eval_plot::slug(&s.name));
         files.extend(super::eval_plot::confusion(&stem, &s.name, &s.total())?);
     }
     if !r.curve.is_empty() {
         files.extend(super::eval_plot::learning_curve("learning-curve", r)?);
     }
-    let paths: Vec<PathBuf> = files.iter().map(|(name, _)| out.join(name)).collect();
-    let outputs: Vec<(&str, &Path, Vec<u8>)> = paths
-        .iter()
-        .zip(files)
-        .map(|(p, (_, bytes))| ("--out", p.as_path(), bytes))
-        .collect();
-    super::output::write_outputs(&outputs)?;
+    super::eval_plot::write_in(out, files)?;
     Ok(())
-}
-
-/// `Naive Bayes` -> `naive-bayes`.
-fn slug(name: &str) -> String {
-    name.to_lowercase().replace(' ', "-")
 }

@@ -17,6 +17,29 @@ fn err(e: impl std::fmt::Display) -> String {
 /// A picture's files: `(file name, bytes)`, written by the caller with the other outputs.
 pub type Files = Vec<(String, Vec<u8>)>;
 
+/// A picture's file stem for a system's name: its words, lower case, joined by `-`
+/// (`MLN (table model)` -> `mln-table-model`, `Naive Bayes` -> `naive-bayes`).
+pub fn slug(name: &str) -> String {
+    let words: Vec<String> = name
+        .split(|c: char| !c.is_ascii_alphanumeric())
+        .filter(|w| !w.is_empty())
+        .map(str::to_lowercase)
+        .collect();
+    words.join("-")
+}
+
+/// Writes `files` into the folder `out` (`--out`), each replaced whole (a kill mid-write leaves
+/// the old file), a failure naming what was and was not written.
+pub fn write_in(out: &std::path::Path, files: Files) -> Result<(), String> {
+    let paths: Vec<std::path::PathBuf> = files.iter().map(|(name, _)| out.join(name)).collect();
+    let outputs: Vec<(&str, &std::path::Path, Vec<u8>)> = paths
+        .iter()
+        .zip(files)
+        .map(|(p, (_, bytes))| ("--out", p.as_path(), bytes))
+        .collect();
+    super::output::write_outputs(&outputs)
+}
+
 /// `<stem>.svg` and `<stem>.png`.
 fn both(stem: &str, svg: String, png: Vec<u8>) -> Files {
     vec![

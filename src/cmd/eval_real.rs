@@ -39,14 +39,6 @@ fn parse_files(decls: &Model, files: &[PathBuf]) -> report::Result<Vec<Database>
     Ok(dbs)
 }
 
-fn kind_named(name: &str) -> Kind {
-    Kind::ALL
-        .iter()
-        .copied()
-        .find(|k| k.name() == name)
-        .unwrap_or(Kind::Other)
-}
-
 /// Runs `mlnc eval --captures`.
 pub fn evaluate(args: &EvalArgs) -> report::Result<()> {
     let start = Instant::now();
@@ -122,23 +114,10 @@ fn write_out(out: &Path, report: &real_eval::Report, json: bool) -> report::Resu
         for (&(t, p), &n) in &counts {
             c.counts[index(Some(t))][index(p)] += n as u64;
         }
-        // `MLN (table model)` -> `confusion-mln-table-model`.
-        let words: Vec<String> = s
-            .name
-            .split(|c: char| !c.is_ascii_alphanumeric())
-            .filter(|w| !w.is_empty())
-            .map(str::to_lowercase)
-            .collect();
-        let stem = format!("confusion-{}", words.join("-"));
+        let stem = format!("confusion-{}", super::eval_plot::slug(&s.name));
         files.extend(super::eval_plot::confusion(&stem, &s.name, &c)?);
     }
-    let paths: Vec<PathBuf> = files.iter().map(|(name, _)| out.join(name)).collect();
-    let outputs: Vec<(&str, &Path, Vec<u8>)> = paths
-        .iter()
-        .zip(files)
-        .map(|(p, (_, bytes))| ("--out", p.as_path(), bytes))
-        .collect();
-    super::output::write_outputs(&outputs)?;
+    super::eval_plot::write_in(out, files)?;
     Ok(())
 }
 
@@ -182,7 +161,7 @@ fn shipped(
         let ev = r.perception.evidence(Some(&args.context)).to_db(&r.name);
         let mln: Vec<Kind> = models::classify::classify(which, &ev, &r.name, &items, &config)?
             .iter()
-            .map(|c| kind_named(c.best().0))
+            .map(|c| Kind::from_name(c.best().0).unwrap_or(Kind::Other))
             .collect();
         systems[0].add(r, &mln);
         systems[1].add(r, &vec![baselines.most_frequent(); n]);

@@ -1025,16 +1025,6 @@ fn grow_patches(
     let mut region = vec![NONE; w * h];
     let mut patches = 0usize;
     let mut stack = Vec::new();
-    let nb8: [(isize, isize); 8] = [
-        (-1, -1),
-        (0, -1),
-        (1, -1),
-        (-1, 0),
-        (1, 0),
-        (-1, 1),
-        (0, 1),
-        (1, 1),
-    ];
     for &seed in &seed_order(mask, nc) {
         let seed = seed as usize;
         if region[seed] != NONE {
@@ -1051,7 +1041,7 @@ fn grow_patches(
             if !has_normal(&ns) {
                 continue;
             }
-            for (dx, dy) in nb8 {
+            for (dx, dy) in NB8 {
                 let (x, y) = (sx + dx, sy + dy);
                 if x < 0 || y < 0 || x >= w as isize || y >= h as isize {
                     continue;
