@@ -65,6 +65,13 @@ impl Default for GroundOptions {
 /// Why grounding failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GroundError {
+    /// The world's domains do not start with the model's constants: it was read against
+    /// another model (see [`mln_syntax::Database::rebase`]). Grounding it would read the
+    /// model's constant ids as other constants.
+    #[error(
+        "the evidence was read against other declarations than the model's (its constants do not start with the model's); rebase it onto the model first"
+    )]
+    ForeignEvidence,
     /// The estimated (or built) number of ground formulas exceeds the limit.
     #[error(
         "the ground network would have about {estimate} ground formulas, more than the limit of {limit}; raise it with --max-ground-clauses"
@@ -497,6 +504,9 @@ pub fn ground(
     db: &Database,
     opts: &GroundOptions,
 ) -> Result<Grounding, GroundError> {
+    if !db.extends(model) {
+        return Err(GroundError::ForeignEvidence);
+    }
     let expanded;
     let model = if model
         .formulas

@@ -53,6 +53,28 @@ pub enum EvidenceError {
     BadAtom,
 }
 
+/// Why a world cannot be moved onto a model's domains ([`Database::rebase`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum RebaseError {
+    /// The world uses a constant that a closed domain of the model does not list.
+    #[error("constant `{constant}` is not one of the constants of the domain `{domain}`")]
+    NotInClosedDomain {
+        /// The domain's name.
+        domain: String,
+        /// The constant.
+        constant: String,
+    },
+    /// The world has another number of domains than the model (it was read against another
+    /// model's declarations).
+    #[error("the evidence has {world} domain(s) and the model {model}")]
+    Domains {
+        /// The world's domains.
+        world: usize,
+        /// The model's.
+        model: usize,
+    },
+}
+
 impl Database {
     /// An empty world over the model's domains (a copy of them, ready to be extended).
     pub fn new(model: &Model) -> Self {
@@ -70,6 +92,63 @@ impl Database {
             domains,
             ..Database::default()
         }
+    }
+
+    /// This world over `model`'s domains: each domain starts with the model's constants under
+    /// the model's ids and goes on with this world's other constants in their order; every
+    /// atom is moved by name. A world read against a model's declarations needs it before a
+    /// model of the same declarations but other constants (a learned one, whose domains hold
+    /// what its formulas mention) grounds it, since constant ids are per domain and per model.
+    pub fn rebase(&self, model: &Model) -> Result<Database, RebaseError> {
+        if self.domains.len() != model.domains().len() {
+            return Err(RebaseError::Domains {
+                world: self.domains.len(),
+                model: model.domains().len(),
+            });
+        }
+        let mut domains = model.domains().to_vec();
+        let mut moved: Vec<Vec<ConstantId>> = Vec::with_capacity(domains.len());
+        for (to, from) in domains.iter_mut().zip(&self.domains) {
+            let ids = from
+                .constants()
+                .iter()
+                .map(|c| match to.constant_id(c) {
+                    Some(id) => Ok(id),
+                    None if to.closed => Err(RebaseError::NotInClosedDomain {
+                        domain: to.name().to_string(),
+                        constant: c.clone(),
+                    }),
+                    None => Ok(to.intern(c.clone())),
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            moved.push(ids);
+        }
+        let mut out = Database {
+            span: self.span,
+            ..Database::from_domains(domains)
+        };
+        for (atoms, value) in [(&self.true_atoms, true), (&self.false_atoms, false)] {
+            for a in atoms {
+                let args = model.predicate(a.predicate).args.iter().zip(&a.args);
+                let atom = GroundAtom {
+                    predicate: a.predicate,
+                    args: args.map(|(d, c)| moved[d.index()][c.index()]).collect(),
+                };
+                // A consistent world moved constant by constant stays consistent.
+                out.add(model, atom, value)
+                    .expect("a consistent world stays consistent under a renaming");
+            }
+        }
+        Ok(out)
+    }
+
+    /// Whether every domain of this world starts with `model`'s constants under the same ids
+    /// (what grounding `model` on it relies on).
+    pub fn extends(&self, model: &Model) -> bool {
+        self.domains.len() == model.domains().len()
+            && self.domains.iter().zip(model.domains()).all(|(w, m)| {
+                w.len() >= m.len() && w.constants()[..m.len()] == *m.constants()
+            })
     }
 
     /// A copy without its span (for comparing worlds read from different texts).

@@ -36,7 +36,7 @@ mod print;
 mod query;
 
 pub use clause::{ClausalForm, Clause, Literal, Semantics};
-pub use database::{Database, EvidenceError, GroundAtom};
+pub use database::{Database, EvidenceError, GroundAtom, RebaseError};
 pub use error::{Diagnostic, Error};
 pub use load::{DEFAULT_MAX_INPUT_BYTES, MAX_INPUT_ENV, max_input_bytes, read_input};
 pub use model::{

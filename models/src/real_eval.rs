@@ -745,13 +745,12 @@ impl Baselines {
     /// Naive Bayes's class of each of the `n` items of `db`.
     pub fn bayes(&self, decls: &Model, db: &Database, n: usize) -> Result<Vec<Kind>, String> {
         let (q, ev) = evidence_of(decls, db)?;
-        let classes = decls.domain(q.classes);
         Ok(items(decls, &q, &ev, n)
             .into_iter()
             .map(|it| match it {
                 Some(i) => {
                     let item: Vec<_> = i.into_iter().map(mln_runtime::syntax::ConstantId).collect();
-                    Kind::from_name(classes.constant_name(self.nb.classify(decls, &ev, &item)))
+                    Kind::from_name(self.nb.classify(decls, &ev, &item))
                         .unwrap_or(Kind::Other)
                 }
                 None => Kind::Other,

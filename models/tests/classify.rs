@@ -104,8 +104,7 @@ fn held_out_scenes_are_classified_at_least_as_well_as_by_naive_bayes() {
                     .find(|(it, _)| query.item_name(&decls, db, it) == items[k])
                     .map(|(it, _)| it.clone())
                     .expect("every segment has its truth");
-                let c = nb.classify(&decls, db, &item);
-                bayes += usize::from(decls.domain(query.classes).constant_name(c) == name);
+                bayes += usize::from(nb.classify(&decls, db, &item) == name);
             }
         }
         let acc = |n: usize| n as f64 / total.max(1) as f64;

@@ -4,8 +4,12 @@
 //! Features of an item `c` (the query's arguments other than the class): for every evidence
 //! predicate `p` and every argument position `i` of `p` over the item's domain, the Bernoulli
 //! feature "some true atom of `p` has `c` at position `i`" (`hasCylinder(c)`, `isLeftTo(c, _)`,
-//! `isLeftTo(_, c)`); for every predicate with no argument over that domain, one categorical
-//! feature: the set of its true atoms in the scene (`scene(Kitchen)`). The design's Gaussian
+//! `isLeftTo(_, c)`), except where every other argument is a value of another domain
+//! (`shape(c, box)`): there the categorical feature "the values of `p` with `c` at position
+//! `i`" (`box`; `box cylinder` when two hold; nothing); for every predicate with no argument
+//! over that domain, one categorical feature: the set of its true atoms in the scene
+//! (`scene(Kitchen)`). Classes and values are compared by name, so worlds whose domains list
+//! their constants in other orders (domains left to the data) train one classifier. The design's Gaussian
 //! form does not fit boolean evidence; this is its categorical/Bernoulli counterpart.
 
 use super::scenes::{Query, Scene};
@@ -19,6 +23,9 @@ const ALPHA: f64 = 1.0;
 enum Feature {
     /// Some true atom of the predicate has the item at this position.
     Has(PredicateId, usize),
+    /// The other arguments of the true atoms of the predicate with the item at this
+    /// position, as text (`box`): the predicate relates the item to values, not to items.
+    Values(PredicateId, usize),
     /// The scene's true atoms of the predicate, as text.
     Scene(PredicateId),
 }
@@ -28,6 +35,8 @@ enum Feature {
 pub struct NaiveBayes {
     query: Query,
     features: Vec<Feature>,
+    /// Class names: the model's, then those the training scenes add.
+    class_names: Vec<String>,
     classes: usize,
     /// Training items per class.
     class_counts: Vec<f64>,
@@ -82,16 +91,35 @@ impl NaiveBayes {
                 names.push(p.name.clone());
             }
             for i in positions {
-                features.push(Feature::Has(id, i));
+                let values = p.args.len() > 1
+                    && (0..p.args.len()).all(|j| j == i || p.args[j] != item);
+                features.push(if values {
+                    Feature::Values(id, i)
+                } else {
+                    Feature::Has(id, i)
+                });
                 let args: Vec<&str> = (0..p.args.len())
-                    .map(|j| if j == i { "c" } else { "_" })
+                    .map(|j| match (j == i, values) {
+                        (true, _) => "c",
+                        (false, true) => "?",
+                        (false, false) => "_",
+                    })
                     .collect();
                 names.push(format!("{}({})", p.name, args.join(",")));
             }
         }
-        let classes = model.domain(query.classes).len();
+        let mut class_names: Vec<String> = model.domain(query.classes).constants().to_vec();
+        for s in scenes {
+            for c in s.db.domain(query.classes).constants() {
+                if !class_names.contains(c) {
+                    class_names.push(c.clone());
+                }
+            }
+        }
+        let classes = class_names.len();
         let mut nb = NaiveBayes {
             query: query.clone(),
+            class_names,
             classes,
             class_counts: vec![0.0; classes],
             counts: vec![BTreeMap::new(); features.len()],
@@ -102,11 +130,12 @@ impl NaiveBayes {
         for s in scenes {
             for (it, class) in query.truth(&s.db) {
                 let x = nb.observe(model, &s.db, &it, true);
-                nb.class_counts[class.index()] += 1.0;
+                let name = s.db.domain(query.classes).constant_name(class);
+                let k = nb.class_names.iter().position(|c| c == name).expect("listed");
+                nb.class_counts[k] += 1.0;
                 for (f, v) in x.into_iter().enumerate() {
                     let v = v.unwrap_or(usize::MAX);
-                    nb.counts[f].entry(v).or_insert_with(|| vec![0.0; classes])[class.index()] +=
-                        1.0;
+                    nb.counts[f].entry(v).or_insert_with(|| vec![0.0; classes])[k] += 1.0;
                 }
             }
         }
@@ -128,6 +157,23 @@ impl NaiveBayes {
                     .iter()
                     .any(|a| a.predicate == p && a.args[i] == item[0])
                     as usize),
+                Feature::Values(p, i) => {
+                    let mut values: Vec<String> = db
+                        .true_atoms
+                        .iter()
+                        .filter(|a| a.predicate == p && a.args[i] == item[0])
+                        .map(|a| {
+                            let decl = model.predicate(p);
+                            let others = (0..a.args.len()).filter(|&j| j != i);
+                            others
+                                .map(|j| db.domain(decl.args[j]).constant_name(a.args[j]))
+                                .collect::<Vec<_>>()
+                                .join(",")
+                        })
+                        .collect();
+                    values.sort();
+                    Err(values.join(" "))
+                }
                 Feature::Scene(p) => {
                     let mut atoms: Vec<String> = db
                         .true_atoms
@@ -171,7 +217,8 @@ impl NaiveBayes {
             .collect()
     }
 
-    /// The log-posterior (up to a constant) of every class for `item` of `db`.
+    /// The log-posterior (up to a constant) of every class of [`NaiveBayes::classes`] for
+    /// `item` of `db`.
     pub fn log_posterior(&self, model: &Model, db: &Database, item: &[ConstantId]) -> Vec<f64> {
         let x: Vec<Option<usize>> = self
             .raw(model, db, item)
@@ -192,7 +239,9 @@ impl NaiveBayes {
                     // one for "unseen".
                     let arity = match self.features[f] {
                         Feature::Has(..) => 2.0,
-                        Feature::Scene(_) => self.values[f].len() as f64 + 1.0,
+                        Feature::Values(..) | Feature::Scene(_) => {
+                            self.values[f].len() as f64 + 1.0
+                        }
                     };
                     let n = v
                         .and_then(|v| self.counts[f].get(&v))
@@ -204,10 +253,16 @@ impl NaiveBayes {
             .collect()
     }
 
-    /// The most probable class of `item` (ties: the first class).
-    pub fn classify(&self, model: &Model, db: &Database, item: &[ConstantId]) -> ConstantId {
+    /// The most probable class of `item` (ties: the first class of [`NaiveBayes::classes`]).
+    pub fn classify(&self, model: &Model, db: &Database, item: &[ConstantId]) -> &str {
         let lp = self.log_posterior(model, db, item);
-        ConstantId(argmax(&lp) as u32)
+        &self.class_names[argmax(&lp)]
+    }
+
+    /// The classes, in the order of [`NaiveBayes::log_posterior`]: the model's, then those
+    /// the training scenes added.
+    pub fn classes(&self) -> &[String] {
+        &self.class_names
     }
 
     /// The query this classifier answers.
@@ -265,7 +320,7 @@ mod tests {
         let b = (2.0 / 5.0) * (2.0 / 3.0) * (1.0 / 4.0);
         assert!((lp[0] - f64::ln(a)).abs() < 1e-12, "{lp:?}");
         assert!((lp[1] - f64::ln(b)).abs() < 1e-12, "{lp:?}");
-        assert_eq!(nb.classify(&m, &test[0], &[j]), ConstantId(0));
+        assert_eq!(nb.classify(&m, &test[0], &[j]), "A");
         // An unseen scene value takes the "unseen" bucket: 1 / (n_c + 3).
         let t2 = mln_syntax::parse_databases(&m, "P(J)\n", "t.db").unwrap();
         let lp2 = nb.log_posterior(&m, &t2[0], &[j]);

@@ -200,10 +200,12 @@ pub fn evaluate_observed(
     mut progress: impl FnMut(Step),
     observe: &(dyn Fn(&Progress) + Sync),
 ) -> Result<Report, String> {
+    let (model, scenes) = &with_data_domains(model, scenes)?;
     let query = Query::new(model, &cfg.query).map_err(|e| e.to_string())?;
     let drop = dropped(model, &query, &cfg.without)?;
     let folds = folds(scenes.len(), cfg.split, cfg.seed).map_err(|e| e.to_string())?;
     let ablated = without_formulas(model, &drop);
+    let classes = model.domain(query.classes).constants().to_vec();
     let mut curve_fracs: Vec<f64> = cfg.curve.iter().copied().filter(|&f| f < 1.0).collect();
     curve_fracs.sort_by(f64::total_cmp);
     curve_fracs.dedup();
@@ -221,6 +223,7 @@ pub fn evaluate_observed(
         scenes,
         cfg,
         observe,
+        classes,
         sampled: 0,
         warnings: Vec::new(),
         learned: Vec::new(),
@@ -318,6 +321,35 @@ fn dropped(model: &Model, query: &Query, names: &[String]) -> Result<Vec<Predica
     Ok(drop)
 }
 
+/// `model` with every domain the `.mln` leaves open holding the constants of all the scenes
+/// (in order of first appearance), and the scenes moved onto it: the data's domains, as
+/// Alchemy and pracmln define them, so that every fold sees the same constants in the same
+/// order whether the `.mln` lists them or the data does (a constant is no label; the
+/// learners still count only their training scenes).
+fn with_data_domains(model: &Model, scenes: &[Scene]) -> Result<(Model, Vec<Scene>), String> {
+    let mut m = model.clone();
+    for s in scenes {
+        for (d, dom) in s.db.domains.iter().enumerate() {
+            let id = mln_syntax::DomainId(d as u32);
+            if !m.domain(id).closed {
+                for c in dom.constants() {
+                    m.domain_mut(id).intern(c.clone());
+                }
+            }
+        }
+    }
+    let moved = scenes
+        .iter()
+        .map(|s| {
+            Ok(Scene {
+                name: s.name.clone(),
+                db: s.db.rebase(&m).map_err(|e| format!("{}: {e}", s.name))?,
+            })
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    Ok((m, moved))
+}
+
 /// Per system, per fold accuracy.
 fn accuracies(per_system: &[Vec<Confusion>]) -> Vec<Vec<Option<f64>>> {
     per_system
@@ -337,6 +369,8 @@ struct Ctx<'a> {
     scenes: &'a [Scene],
     cfg: &'a EvalConfig,
     observe: &'a (dyn Fn(&Progress) + Sync),
+    /// The report's class names (a confusion matrix's index is a position in it).
+    classes: Vec<String>,
     sampled: usize,
     warnings: Vec<String>,
     learned: Vec<LearnedFold>,
@@ -351,7 +385,7 @@ impl Ctx<'_> {
         test: &[usize],
         main: bool,
     ) -> Result<Vec<Confusion>, String> {
-        let classes: Vec<String> = self.model.domain(self.query.classes).constants().to_vec();
+        let classes = self.classes.clone();
         let train_dbs: Vec<Database> = train
             .iter()
             .map(|&i| without(self.model, &self.scenes[i].db, self.drop))
@@ -372,14 +406,26 @@ impl Ctx<'_> {
             drop_q.push(self.query.predicate);
             let mut c = Confusion::new(classes);
             for &i in test {
-                let ev = without(self.model, &self.scenes[i].db, &drop_q);
-                for (item, class) in self.query.truth(&self.scenes[i].db) {
-                    c.add(class.index(), nb.classify(self.model, &ev, &item).index());
+                let db = &self.scenes[i].db;
+                let ev = without(self.model, db, &drop_q);
+                for (item, class) in self.query.truth(db) {
+                    let truth = self.class_index(db.domain(self.query.classes).constant_name(class));
+                    let predicted = self.class_index(nb.classify(self.model, &ev, &item));
+                    c.add(truth, predicted);
                 }
             }
             out.push(c);
         }
         Ok(out)
+    }
+
+    /// The position of class `name` in the report's list (every class a scene or the model
+    /// names is listed; one that neither names cannot be predicted).
+    fn class_index(&self, name: &str) -> usize {
+        self.classes
+            .iter()
+            .position(|c| c == name)
+            .expect("the report lists every class of the model and the scenes")
     }
 
     /// The model's formulas with weights learned discriminatively on the query.
@@ -451,7 +497,13 @@ impl Ctx<'_> {
         drop_q: &[PredicateId],
     ) -> Result<Classified, String> {
         let scene = &self.scenes[i];
-        let ev = without(self.model, &scene.db, drop_q);
+        // The learned model's domains hold the constants its formulas mention, under its own
+        // ids: the scene is moved onto them by name.
+        let db = scene
+            .db
+            .rebase(learned)
+            .map_err(|e| format!("{}: {e}", scene.name))?;
+        let ev = without(learned, &db, drop_q);
         let opts = GroundOptions {
             queries: vec![self.query.name.clone()],
             ..GroundOptions::default()
@@ -472,7 +524,8 @@ impl Ctx<'_> {
                 .probs
         };
         // Each item's block: the class with the largest marginal.
-        let n_classes = learned.domain(self.query.classes).len();
+        let world_classes = db.domain(self.query.classes);
+        let n_classes = world_classes.len();
         let mut blocks: BTreeMap<Vec<ConstantId>, Vec<f64>> = BTreeMap::new();
         for &a in &g.query {
             let atom = &g.atoms[a as usize];
@@ -483,11 +536,16 @@ impl Ctx<'_> {
         }
         let pairs = self
             .query
-            .truth(&scene.db)
+            .truth(&db)
             .into_iter()
             .map(|(item, class)| {
+                // An item with no query atom (no class to choose from) counts as the first.
                 let pred = blocks.get(&item).map_or(0, |p| argmax(p));
-                (class.index(), pred)
+                let name = |c: usize| world_classes.constant_name(ConstantId(c as u32));
+                (
+                    self.class_index(name(class.index())),
+                    self.class_index(name(pred)),
+                )
             })
             .collect();
         Ok((pairs, sampled))

@@ -31,13 +31,14 @@ mod linked;
 mod objective;
 pub mod sampled;
 pub mod synthetic;
+pub mod field_data;
 mod world;
 
 pub use lbfgs::{Iteration, LbfgsConfig, Minimum, Stop};
 pub use sampled::SampledConfig;
 
 use counts::{Entries, count_formula};
-use mln_syntax::{Database, Domain, FormulaDef, Model, Term, Weight};
+use mln_syntax::{ConstantId, Database, Domain, FormulaDef, Model, Term, Weight};
 use objective::{Role, WorldState};
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -539,14 +540,47 @@ impl Learner {
     /// expansions (one pass over its groundings per world, evidence literals first); the
     /// warnings about its expansions are summed up in one per template.
     pub fn add_template(&mut self, def: FormulaDef) -> Result<Vec<FormulaHandle>, LearnError> {
+        self.add_template_over(def, &[])
+    }
+
+    /// [`Learner::add_template`], with the `+` variables of some domains taking only some of
+    /// their constants: `only[d]`, when given, lists the ids (in [`Learner::domains`]) that a
+    /// `+` variable of domain `d` takes, in increasing order; a domain past the end of `only`,
+    /// or `None`, takes all. Expansions keep the order of [`mln_syntax::expand_per_constant`]
+    /// over the restricted domains. (The structure learner's rule for a domain too large to
+    /// expand in full: its frequent constants only.)
+    pub fn add_template_over(
+        &mut self,
+        def: FormulaDef,
+        only: &[Option<Vec<ConstantId>>],
+    ) -> Result<Vec<FormulaHandle>, LearnError> {
         if !def.has_per_constant_variables() {
             return Ok(vec![self.add_formula(def)?]);
         }
+        let union = self.model.domains().to_vec();
+        let restricted: Vec<Domain> = union
+            .iter()
+            .enumerate()
+            .map(|(d, dom)| match only.get(d).and_then(Option::as_ref) {
+                Some(ids) => Domain::with_constants(
+                    dom.name(),
+                    dom.closed,
+                    ids.iter().map(|&c| dom.constant_name(c).to_string()),
+                ),
+                None => dom.clone(),
+            })
+            .collect();
         let mut m = self.model.clone();
         m.formulas = vec![def.clone()];
-        let expanded = mln_syntax::expand_per_constant(&m, self.model.domains())
+        let expanded: Vec<FormulaDef> = mln_syntax::expand_per_constant(&m, &restricted)
             .map_err(|e| LearnError::Syntax(e.to_string()))?
-            .formulas;
+            .formulas
+            .iter()
+            .map(|f| {
+                world::remap_constants(f, &restricted, &union)
+                    .expect("the restricted domains hold constants of the union")
+            })
+            .collect();
         let fast = conjunction::literals(&def, &self.scored).filter(|_| def.unique.is_empty());
         let Some(lits) = fast else {
             return expanded.into_iter().map(|f| self.add_formula(f)).collect();
@@ -554,9 +588,48 @@ impl Learner {
         for (i, f) in expanded.iter().enumerate() {
             self.check_size(f, self.slots.len() + i, self.grounding_size(f))?;
         }
-        let per_world = self.count_template(&def, &lits, expanded.len());
-        let mut per_world: Vec<std::vec::IntoIter<Entries>> =
-            per_world.into_iter().map(Vec::into_iter).collect();
+        // Counted over every expansion of the union, then the restricted ones picked out:
+        // each restricted combination (odometer, last `+` variable fastest) at its place in
+        // the union's odometer.
+        let plus: Vec<usize> = (0..def.variables.len())
+            .filter(|&v| def.variables[v].per_constant)
+            .map(|v| def.variables[v].domain.index())
+            .collect();
+        let full: usize = plus.iter().map(|&d| union[d].len()).product();
+        let mut picked = Vec::with_capacity(expanded.len());
+        let mut choice = vec![0usize; plus.len()];
+        if plus.iter().all(|&d| !restricted[d].is_empty()) {
+            'combinations: loop {
+                let mut index = 0;
+                for (&d, &k) in plus.iter().zip(&choice) {
+                    let id = union[d]
+                        .constant_id(restricted[d].constant_name(ConstantId(k as u32)))
+                        .expect("a constant of the union");
+                    index = index * union[d].len() + id.index();
+                }
+                picked.push(index);
+                for k in (0..choice.len()).rev() {
+                    choice[k] += 1;
+                    if choice[k] < restricted[plus[k]].len() {
+                        continue 'combinations;
+                    }
+                    choice[k] = 0;
+                }
+                break;
+            }
+        }
+        debug_assert_eq!(picked.len(), expanded.len());
+        let per_world = self.count_template(&def, &lits, full);
+        let mut per_world: Vec<std::vec::IntoIter<Entries>> = per_world
+            .into_iter()
+            .map(|mut w| {
+                picked
+                    .iter()
+                    .map(|&i| std::mem::take(&mut w[i]))
+                    .collect::<Vec<_>>()
+                    .into_iter()
+            })
+            .collect();
         let (mut fixed, mut linked) = (0usize, None);
         let mut handles = Vec::with_capacity(expanded.len());
         for f in expanded {

@@ -4,7 +4,7 @@
 //! literal, flip a sign, remove a literal).
 
 use super::clause::{Clause, Lit, Var};
-use mln_syntax::{DomainId, Model, PredicateId};
+use mln_syntax::{ConstantId, DomainId, Model, PredicateId};
 use std::collections::HashSet;
 
 /// What a clause may look like.
@@ -15,8 +15,12 @@ pub(crate) struct Space {
     pub query: Vec<bool>,
     /// Whether the search is focused on query predicates (every clause has a query literal).
     pub focused: bool,
-    /// Per domain: a variable of it may be `+` (a closed domain or a `!` argument's).
+    /// Per domain: a variable of it may be `+` (see [`Space::new`]).
     pub small: Vec<bool>,
+    /// Per domain: the constants a `+` variable takes when not all of them (a domain of more
+    /// than `max_plus` constants: its frequent ones), as for
+    /// [`crate::learn::Learner::add_template_over`].
+    pub only: Vec<Option<Vec<ConstantId>>>,
     pub max_len: usize,
     pub max_vars: usize,
     /// Whether a clause may link two query atoms ([`super::StructConfig::link_query_atoms`]).
@@ -24,35 +28,86 @@ pub(crate) struct Space {
 }
 
 impl Space {
-    /// The search space of `model`: `+` variables allowed on closed domains and `!` argument
-    /// domains with at most `max_plus` constants.
+    /// The search space of `model` (over the training worlds' union domains), whose
+    /// constants occur in `support[d][c]` training worlds.
+    ///
+    /// Which domains get `+` variables: focused, every domain that is not an item of a query
+    /// predicate (an argument of it other than `!`), whether the `.mln` lists its constants or
+    /// leaves them to the data: the `!` domain (`object(c, +o)`) and the values evidence
+    /// relates an item to (`shape(c, +s)`, `scene(+t)`); unfocused, the `!` domains and the
+    /// domains the `.mln` lists. A domain of at most `max_plus` constants expands over all of
+    /// them; a larger one (hundreds of texts read on objects) over its constants that occur in
+    /// at least two training worlds, the `max_plus` most frequent (ties: in domain order): a
+    /// constant seen once says nothing a held-out world can use. A domain with no such
+    /// constant gets no `+`.
     pub fn new(
         model: Model,
         query: Vec<bool>,
+        support: &[Vec<u32>],
         max_len: usize,
         max_vars: usize,
         max_plus: usize,
         links: bool,
     ) -> Self {
-        let mut small: Vec<bool> = model.domains().iter().map(|d| d.closed).collect();
-        for p in model.predicates() {
+        let focused = query.iter().any(|&q| q);
+        let nd = model.domains().len();
+        let mut block = vec![false; nd];
+        let mut item = vec![false; nd];
+        for (k, p) in model.predicates().iter().enumerate() {
             if let Some(b) = p.block {
-                small[p.args[b].index()] = true;
+                block[p.args[b].index()] = true;
+            }
+            if query[k] {
+                for (i, d) in p.args.iter().enumerate() {
+                    item[d.index()] |= Some(i) != p.block;
+                }
             }
         }
-        for (s, d) in small.iter_mut().zip(model.domains()) {
-            *s &= d.len() <= max_plus && !d.is_empty();
+        let mut small = Vec::with_capacity(nd);
+        let mut only = Vec::with_capacity(nd);
+        for (d, dom) in model.domains().iter().enumerate() {
+            let plus = block[d] || if focused { !item[d] } else { dom.closed };
+            if !plus || dom.is_empty() {
+                small.push(false);
+                only.push(None);
+            } else if dom.len() <= max_plus {
+                small.push(true);
+                only.push(None);
+            } else {
+                let seen = |c: usize| support.get(d).and_then(|s| s.get(c)).copied().unwrap_or(0);
+                let mut frequent: Vec<usize> = (0..dom.len()).filter(|&c| seen(c) >= 2).collect();
+                frequent.sort_by(|&a, &b| seen(b).cmp(&seen(a)).then(a.cmp(&b)));
+                frequent.truncate(max_plus);
+                frequent.sort_unstable();
+                small.push(!frequent.is_empty());
+                only.push(
+                    (!frequent.is_empty())
+                        .then(|| frequent.into_iter().map(|c| ConstantId(c as u32)).collect()),
+                );
+            }
         }
-        let focused = query.iter().any(|&q| q);
         Space {
             model,
             query,
             focused,
             small,
+            only,
             max_len,
             max_vars,
             links,
         }
+    }
+
+    /// How many formulas `c` expands to: the product of its `+` variables' constants.
+    pub fn expansions(&self, c: &Clause) -> u128 {
+        c.vars
+            .iter()
+            .filter(|v| v.plus)
+            .map(|v| match &self.only[v.domain.index()] {
+                Some(ids) => ids.len() as u128,
+                None => self.model.domain(v.domain).len() as u128,
+            })
+            .product()
     }
 
     fn new_var(&self, d: DomainId) -> Var {

@@ -99,9 +99,11 @@ pub(super) fn run(
             query[p.index()] = true;
         }
     }
+    let support = support(&base, dbs);
     let space = Space::new(
         base.clone(),
         query,
+        &support,
         cfg.max_len,
         cfg.max_vars,
         cfg.max_plus_domain,
@@ -226,6 +228,29 @@ pub(super) fn run(
     })
 }
 
+/// Per domain of `base` (the union domains), per constant: in how many of `dbs` an atom
+/// mentions it.
+fn support(base: &Model, dbs: &[Database]) -> Vec<Vec<u32>> {
+    let mut out: Vec<Vec<u32>> = base.domains().iter().map(|d| vec![0; d.len()]).collect();
+    for db in dbs {
+        let mut here: Vec<Vec<bool>> = base.domains().iter().map(|d| vec![false; d.len()]).collect();
+        for a in db.true_atoms.iter().chain(&db.false_atoms) {
+            for (d, c) in base.predicate(a.predicate).args.iter().zip(&a.args) {
+                let name = db.domain(*d).constant_name(*c);
+                if let Some(id) = base.domain(*d).constant_id(name) {
+                    here[d.index()][id.index()] = true;
+                }
+            }
+        }
+        for (o, h) in out.iter_mut().zip(here) {
+            for (n, seen) in o.iter_mut().zip(h) {
+                *n += seen as u32;
+            }
+        }
+    }
+    out
+}
+
 /// The least gain that counts (rounding aside).
 fn self_min_gain(cfg: &StructConfig) -> f64 {
     cfg.min_gain.max(1e-6)
@@ -246,9 +271,9 @@ impl Search<'_> {
         let def = c.to_formula(&self.base, &self.space.query, Weight::Unspecified);
         let linked = c.links_query_atoms(&self.base, &self.space.query);
         if let Some(v) = &mut st.valid {
-            v.add_template(def.clone())?;
+            v.add_template_over(def.clone(), &self.space.only)?;
         }
-        let handles = st.learner.add_template(def)?;
+        let handles = st.learner.add_template_over(def, &self.space.only)?;
         for h in &handles {
             if st.linked.len() <= h.0 {
                 st.linked.resize(h.0 + 1, false);
@@ -366,7 +391,7 @@ impl Search<'_> {
             if state.clauses.iter().any(|(m, _)| *m == c) || !seen.insert(c.clone()) {
                 continue;
             }
-            if c.expansions(&self.base) > self.cfg.max_expansions as u128 {
+            if self.space.expansions(&c) > self.cfg.max_expansions as u128 {
                 self.over_cap.insert(c);
                 continue;
             }

@@ -1,0 +1,420 @@
+//! Seeded data sets in the shape of real MLN data sets from the field (pracmln's object
+//! recognition sets): no domain declared in the `.mln` (each is the set of constants the
+//! evidence uses), evidence with constant arguments (`shape(C1, box)`), a text domain of
+//! hundreds of mostly unique constants, scenes separated by `---` in one `.db`, and classes that
+//! co-occur by the kind of scene (cereal with milk and a bowl at breakfast).
+//!
+//! The generator is a known directed model, so the best any learner can do is known too:
+//! [`FieldData::optimal`] is the Bayes-optimal class of each item under the generating
+//! probabilities (summing out the scene kind when it is not observed). With the scene kind
+//! observed, the generating model is exactly an MLN of per-constant unit templates
+//! (`shape(c, +s) ^ object(c, +o)` with weight `ln P(s | o)`, `scene(+t) ^ object(c, +o)` with
+//! `ln P(o | t)`), the structure a learner should find. Generated here, so no third-party
+//! data is shipped.
+
+use crate::rng::Rng;
+use std::fmt::Write;
+
+const CLASS_NAMES: [&str; 21] = [
+    "bowl", "cup", "plate", "fork", "knife", "spoon", "cereal", "milk", "juice", "coffee", "sugar",
+    "salt", "pepper", "ketchup", "mustard", "butter", "bread", "jam", "tea", "water", "yogurt",
+];
+const SHAPES: [&str; 4] = ["box", "cylinder", "flat", "round"];
+const COLORS: [&str; 8] = [
+    "red", "green", "blue", "white", "black", "yellow", "brown", "silver",
+];
+const SIZES: [&str; 3] = ["small", "medium", "large"];
+const SCENE_KINDS: [&str; 5] = ["breakfast", "lunch", "baking", "dinner", "cleanup"];
+
+/// The shape of a generated data set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldSpec {
+    /// Worlds in the `.db`.
+    pub scenes: usize,
+    /// Object classes (the first 21 have kitchen names, the rest `object21`, ...).
+    pub classes: usize,
+    /// Kinds of scene; each favours a few classes.
+    pub scene_kinds: usize,
+    /// Whether `scene(kind)` is evidence. Off: the kind is hidden, and only the other items'
+    /// classes tell it (what a clause linking two query atoms can learn).
+    pub observe_scene: bool,
+    /// Noise constants of the text domain besides each class's two brand texts.
+    pub noise_texts: usize,
+    /// The least and most items per scene.
+    pub items: (usize, usize),
+    /// The seed: the same spec gives the same text.
+    pub seed: u64,
+}
+
+impl Default for FieldSpec {
+    /// The design's second data set's shape: 50 scenes, 21 classes.
+    fn default() -> Self {
+        FieldSpec {
+            scenes: 50,
+            classes: 21,
+            scene_kinds: 5,
+            observe_scene: true,
+            noise_texts: 300,
+            items: (3, 8),
+            seed: 1,
+        }
+    }
+}
+
+/// One item's hidden class and its evidence (indices into the value lists).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Item {
+    /// The class.
+    pub class: usize,
+    /// Shape, colour and size values.
+    pub shape: usize,
+    /// The colour.
+    pub color: usize,
+    /// The size.
+    pub size: usize,
+    /// The class a template matcher reported, if it reported one.
+    pub linemod: Option<usize>,
+    /// The text read on the item, if any (an index into [`FieldData::texts`]).
+    pub text: Option<usize>,
+}
+
+/// One generated scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldScene {
+    /// Its kind.
+    pub kind: usize,
+    /// Its items, named `C1`, `C2`, ... in every scene.
+    pub items: Vec<Item>,
+}
+
+/// A generated data set and the probabilities that generated it.
+#[derive(Debug, Clone)]
+pub struct FieldData {
+    /// The spec it was made from.
+    pub spec: FieldSpec,
+    /// The scenes.
+    pub scenes: Vec<FieldScene>,
+    /// Class names.
+    pub classes: Vec<String>,
+    /// Text constants (brand texts first, two per class, then noise).
+    pub texts: Vec<String>,
+    /// `P(class | kind)`.
+    class_given_kind: Vec<Vec<f64>>,
+    /// Per class: `P(shape)`, `P(color)`, `P(size)`.
+    shape: Vec<Vec<f64>>,
+    color: Vec<Vec<f64>>,
+    size: Vec<Vec<f64>>,
+    /// Probability that the matcher reports a class at all, and that it reports the right one.
+    linemod_seen: f64,
+    linemod_right: f64,
+    /// Probability that an item shows text, and that the text is one of its class's brands.
+    text_seen: f64,
+    text_brand: f64,
+}
+
+/// A distribution over `n` values peaked on `typical` (mass `p`), the rest spread evenly.
+fn peaked(n: usize, typical: usize, p: f64) -> Vec<f64> {
+    let rest = (1.0 - p) / (n - 1) as f64;
+    (0..n).map(|i| if i == typical { p } else { rest }).collect()
+}
+
+fn draw(rng: &mut Rng, dist: &[f64]) -> usize {
+    let mut u = rng.next_f64();
+    for (i, &p) in dist.iter().enumerate() {
+        if u < p {
+            return i;
+        }
+        u -= p;
+    }
+    dist.len() - 1
+}
+
+impl FieldData {
+    /// Generates the data set of `spec`.
+    ///
+    /// Panics if `spec` has no class, no scene kind or an empty item range.
+    pub fn generate(spec: &FieldSpec) -> FieldData {
+        assert!(spec.classes >= 2 && spec.scene_kinds >= 1 && spec.items.0 >= 1);
+        assert!(spec.items.0 <= spec.items.1);
+        let mut profile = Rng::new(spec.seed ^ 0xf1e1_d5e7);
+        let classes: Vec<String> = (0..spec.classes)
+            .map(|k| {
+                CLASS_NAMES
+                    .get(k)
+                    .map_or_else(|| format!("object{k}"), |s| s.to_string())
+            })
+            .collect();
+        let mut texts: Vec<String> = Vec::new();
+        for c in &classes {
+            texts.push(format!("{c}_brand"));
+            texts.push(format!("{}_label", c.to_uppercase()));
+        }
+        for k in 0..spec.noise_texts {
+            texts.push(format!("t{k:03}"));
+        }
+        // Each kind favours four classes (half the mass), the rest share the other half.
+        let class_given_kind = (0..spec.scene_kinds)
+            .map(|_| {
+                let mut w = vec![1.0; spec.classes];
+                for _ in 0..4 {
+                    w[profile.below(spec.classes as u32) as usize] += 0.25 * spec.classes as f64;
+                }
+                let total: f64 = w.iter().sum();
+                w.iter().map(|x| x / total).collect()
+            })
+            .collect();
+        let mut per_class = |n: usize, p: f64| -> Vec<Vec<f64>> {
+            (0..spec.classes)
+                .map(|_| peaked(n, profile.below(n as u32) as usize, p))
+                .collect()
+        };
+        let shape = per_class(SHAPES.len(), 0.85);
+        let color = per_class(COLORS.len(), 0.8);
+        let size = per_class(SIZES.len(), 0.7);
+        let mut data = FieldData {
+            spec: spec.clone(),
+            scenes: Vec::new(),
+            classes,
+            texts,
+            class_given_kind,
+            shape,
+            color,
+            size,
+            linemod_seen: 0.6,
+            linemod_right: 0.5,
+            text_seen: 0.4,
+            text_brand: 0.6,
+        };
+        let mut rng = Rng::new(spec.seed);
+        for _ in 0..spec.scenes {
+            let kind = rng.below(spec.scene_kinds as u32) as usize;
+            let span = (spec.items.1 - spec.items.0 + 1) as u32;
+            let n = spec.items.0 + rng.below(span) as usize;
+            let items = (0..n).map(|_| data.draw_item(&mut rng, kind)).collect();
+            data.scenes.push(FieldScene { kind, items });
+        }
+        data
+    }
+
+    fn draw_item(&self, rng: &mut Rng, kind: usize) -> Item {
+        let class = draw(rng, &self.class_given_kind[kind]);
+        let shape = draw(rng, &self.shape[class]);
+        let color = draw(rng, &self.color[class]);
+        let size = draw(rng, &self.size[class]);
+        let linemod = rng.chance(self.linemod_seen).then(|| {
+            if rng.chance(self.linemod_right) {
+                class
+            } else {
+                rng.below(self.spec.classes as u32) as usize
+            }
+        });
+        let text = rng.chance(self.text_seen).then(|| {
+            if rng.chance(self.text_brand) {
+                2 * class + rng.below(2) as usize
+            } else {
+                2 * self.spec.classes + rng.below(self.spec.noise_texts.max(1) as u32) as usize
+            }
+        });
+        Item {
+            class,
+            shape,
+            color,
+            size,
+            linemod,
+            text: text.filter(|&t| t < self.texts.len()),
+        }
+    }
+
+    /// The predicate declarations (pracmln's data sets' own), with no domain declared unless
+    /// `declared` lists domains to declare (`shape`, `color`, `size`, `text`, `linemod`,
+    /// `scene`, `object`, `cluster`): those are written out with exactly the constants the
+    /// data uses, in the order the `.db` first mentions them, so that declared and undeclared
+    /// domains hold the same constants in the same order.
+    pub fn declarations(&self, declared: &[&str]) -> String {
+        let mut out = String::new();
+        let order = self.first_mentions();
+        for (domain, constants) in &order {
+            if declared.contains(&domain.as_str()) {
+                let _ = writeln!(out, "{domain} = {{{}}}", constants.join(", "));
+            }
+        }
+        out.push_str(
+            "shape(cluster, shape)\ncolor(cluster, color)\nsize(cluster, size)\n\
+             goggles_Text(cluster, text)\nlinemod(cluster, linemod)\n",
+        );
+        if self.spec.observe_scene {
+            out.push_str("scene(scene)\n");
+        }
+        out.push_str("object(cluster, object!)\n");
+        out
+    }
+
+    /// Every domain's constants in the order the `.db` text first mentions them.
+    fn first_mentions(&self) -> Vec<(String, Vec<String>)> {
+        let names = ["cluster", "object", "shape", "color", "size", "linemod", "text", "scene"];
+        let mut seen: Vec<(String, Vec<String>)> =
+            names.iter().map(|n| (n.to_string(), Vec::new())).collect();
+        for line in self.databases().lines() {
+            let Some((pred, rest)) = line.split_once('(') else {
+                continue;
+            };
+            let args: Vec<&str> = rest.trim_end_matches(')').split(", ").collect();
+            let domains: &[&str] = match pred {
+                "object" => &["cluster", "object"],
+                "shape" => &["cluster", "shape"],
+                "color" => &["cluster", "color"],
+                "size" => &["cluster", "size"],
+                "linemod" => &["cluster", "linemod"],
+                "goggles_Text" => &["cluster", "text"],
+                "scene" => &["scene"],
+                _ => continue,
+            };
+            for (d, a) in domains.iter().zip(args) {
+                let list = &mut seen.iter_mut().find(|(n, _)| n == d).expect("known").1;
+                if !list.iter().any(|c| c == a) {
+                    list.push(a.to_string());
+                }
+            }
+        }
+        seen
+    }
+
+    /// The worlds, separated by `---` lines: per scene its kind (if observed), then per item
+    /// its class and evidence.
+    pub fn databases(&self) -> String {
+        let mut out = String::new();
+        for (s, scene) in self.scenes.iter().enumerate() {
+            if s > 0 {
+                out.push_str("---\n");
+            }
+            if self.spec.observe_scene {
+                let _ = writeln!(out, "scene({})", self.kind_name(scene.kind));
+            }
+            for (i, it) in scene.items.iter().enumerate() {
+                let c = format!("C{}", i + 1);
+                let _ = writeln!(out, "object({c}, {})", self.classes[it.class]);
+                let _ = writeln!(out, "shape({c}, {})", SHAPES[it.shape]);
+                let _ = writeln!(out, "color({c}, {})", COLORS[it.color]);
+                let _ = writeln!(out, "size({c}, {})", SIZES[it.size]);
+                if let Some(l) = it.linemod {
+                    let _ = writeln!(out, "linemod({c}, {})", self.classes[l]);
+                }
+                if let Some(t) = it.text {
+                    let _ = writeln!(out, "goggles_Text({c}, {})", self.texts[t]);
+                }
+            }
+        }
+        out
+    }
+
+    fn kind_name(&self, k: usize) -> String {
+        SCENE_KINDS
+            .get(k)
+            .map_or_else(|| format!("kind{k}"), |s| s.to_string())
+    }
+
+    /// `ln P(evidence of item | class)` for every class.
+    fn evidence_log_likelihood(&self, it: &Item) -> Vec<f64> {
+        let n = self.spec.classes;
+        let noise = (1.0 - self.text_brand) / self.spec.noise_texts.max(1) as f64;
+        (0..n)
+            .map(|o| {
+                let mut lp = self.shape[o][it.shape].ln()
+                    + self.color[o][it.color].ln()
+                    + self.size[o][it.size].ln();
+                if let Some(l) = it.linemod {
+                    let right = if l == o { self.linemod_right } else { 0.0 };
+                    lp += (right + (1.0 - self.linemod_right) / n as f64).ln();
+                }
+                if let Some(t) = it.text {
+                    let brand = if t / 2 == o && t < 2 * n {
+                        self.text_brand / 2.0
+                    } else {
+                        0.0
+                    };
+                    let p = brand + if t >= 2 * n { noise } else { 0.0 };
+                    lp += p.max(1e-300).ln();
+                }
+                lp
+            })
+            .collect()
+    }
+
+    /// The Bayes-optimal class of every item of scene `s` given its evidence (the most
+    /// probable class under the generating model; the scene kind summed out when hidden).
+    pub fn optimal(&self, s: usize) -> Vec<usize> {
+        let scene = &self.scenes[s];
+        let lik: Vec<Vec<f64>> = scene
+            .items
+            .iter()
+            .map(|it| self.evidence_log_likelihood(it))
+            .collect();
+        // P(kind | evidence): the observed kind, or the posterior over the hidden one.
+        let kinds = self.spec.scene_kinds;
+        let mut post = vec![0.0; kinds];
+        if self.spec.observe_scene {
+            post[scene.kind] = 1.0;
+        } else {
+            let mut lp: Vec<f64> = (0..kinds)
+                .map(|k| {
+                    lik.iter()
+                        .map(|l| {
+                            let terms: Vec<f64> = l
+                                .iter()
+                                .enumerate()
+                                .map(|(o, x)| x + self.class_given_kind[k][o].ln())
+                                .collect();
+                            log_sum_exp(&terms)
+                        })
+                        .sum()
+                })
+                .collect();
+            let z = log_sum_exp(&lp);
+            for (p, x) in post.iter_mut().zip(lp.iter_mut()) {
+                *p = (*x - z).exp();
+            }
+        }
+        lik.iter()
+            .map(|l| {
+                // Given the kind the items are independent, so P(class | evidence) is
+                // Σ_k P(k | all evidence) P(class | k, the item's own evidence).
+                let score: Vec<f64> = (0..self.spec.classes)
+                    .map(|o| {
+                        (0..kinds)
+                            .map(|k| {
+                                let own: Vec<f64> = l
+                                    .iter()
+                                    .enumerate()
+                                    .map(|(c, x)| x + self.class_given_kind[k][c].ln())
+                                    .collect();
+                                let z = log_sum_exp(&own);
+                                post[k] * (own[o] - z).exp()
+                            })
+                            .sum()
+                    })
+                    .collect();
+                crate::eval::bayes::argmax(&score)
+            })
+            .collect()
+    }
+
+    /// The fraction of the items of `scenes` whose Bayes-optimal class is their true class.
+    pub fn optimal_accuracy(&self, scenes: &[usize]) -> f64 {
+        let (mut right, mut total) = (0usize, 0usize);
+        for &s in scenes {
+            for (it, best) in self.scenes[s].items.iter().zip(self.optimal(s)) {
+                right += (it.class == best) as usize;
+                total += 1;
+            }
+        }
+        right as f64 / total.max(1) as f64
+    }
+}
+
+fn log_sum_exp(v: &[f64]) -> f64 {
+    let m = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if m == f64::NEG_INFINITY {
+        return m;
+    }
+    m + v.iter().map(|x| (x - m).exp()).sum::<f64>().ln()
+}
