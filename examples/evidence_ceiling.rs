@@ -162,7 +162,10 @@ fn run(args: &Args) -> Result<String, String> {
         for db in &tests {
             let ev = without(&model, db, &drop);
             for (item, class) in query.truth(db) {
-                right += usize::from(nb.classify(&model, &ev, &item) == db.domain(query.classes).constant_name(class));
+                right += usize::from(
+                    nb.classify(&model, &ev, &item)
+                        == db.domain(query.classes).constant_name(class),
+                );
                 n += 1;
             }
         }

@@ -7,7 +7,10 @@ use mln_runtime::learn::field_data::{FieldData, FieldSpec};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let out = std::path::PathBuf::from(args.first().expect("usage: field_data OUT_DIR [SCENES] [SEED] [hidden]"));
+    let out = std::path::PathBuf::from(
+        args.first()
+            .expect("usage: field_data OUT_DIR [SCENES] [SEED] [hidden]"),
+    );
     let spec = FieldSpec {
         scenes: args.get(1).map_or(50, |s| s.parse().expect("SCENES")),
         seed: args.get(2).map_or(1, |s| s.parse().expect("SEED")),
@@ -17,9 +20,14 @@ fn main() {
     let data = FieldData::generate(&spec);
     std::fs::create_dir_all(&out).expect("create OUT_DIR");
     std::fs::write(out.join("decls.mln"), data.declarations(&[])).expect("write");
-    let all = ["shape", "color", "size", "text", "linemod", "scene", "object"];
+    let all = [
+        "shape", "color", "size", "text", "linemod", "scene", "object",
+    ];
     std::fs::write(out.join("declared.mln"), data.declarations(&all)).expect("write");
     std::fs::write(out.join("scenes.db"), data.databases()).expect("write");
     let every: Vec<usize> = (0..spec.scenes).collect();
-    println!("Bayes-optimal accuracy: {:.3}", data.optimal_accuracy(&every));
+    println!(
+        "Bayes-optimal accuracy: {:.3}",
+        data.optimal_accuracy(&every)
+    );
 }

@@ -146,9 +146,11 @@ impl Database {
     /// (what grounding `model` on it relies on).
     pub fn extends(&self, model: &Model) -> bool {
         self.domains.len() == model.domains().len()
-            && self.domains.iter().zip(model.domains()).all(|(w, m)| {
-                w.len() >= m.len() && w.constants()[..m.len()] == *m.constants()
-            })
+            && self
+                .domains
+                .iter()
+                .zip(model.domains())
+                .all(|(w, m)| w.len() >= m.len() && w.constants()[..m.len()] == *m.constants())
     }
 
     /// A copy without its span (for comparing worlds read from different texts).

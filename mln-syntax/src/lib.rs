@@ -120,6 +120,34 @@ pub fn parse_databases(model: &Model, text: &str, path: &str) -> Result<Vec<Data
     diags.into_result(worlds)
 }
 
+/// `model` with each domain [`Model::shared_domains`] marks holding the constants of all
+/// `worlds` (the model's first, then in order of first appearance), and the worlds moved onto
+/// it ([`Database::rebase`]): every world then sees the same shapes, colours and classes, in
+/// the same order, whether the `.mln` lists them or leaves them to the data. Individuals stay
+/// each world's own.
+pub fn share_constants(
+    model: &Model,
+    worlds: &[Database],
+) -> Result<(Model, Vec<Database>), RebaseError> {
+    let shared = model.shared_domains();
+    let mut m = model.clone();
+    for w in worlds {
+        for (d, dom) in w.domains.iter().enumerate() {
+            let id = DomainId(d as u32);
+            if shared.get(d) == Some(&true) && !m.domain(id).closed {
+                for c in dom.constants() {
+                    m.domain_mut(id).intern(c.clone());
+                }
+            }
+        }
+    }
+    let moved = worlds
+        .iter()
+        .map(|w| w.rebase(&m))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((m, moved))
+}
+
 /// Parses several `.db` texts, `(path, text)` each, as one world (Alchemy's `-e a.db,b.db`):
 /// the atoms of all of them together, so an atom given true in one and false in another is a
 /// contradiction, located in the file and line that gave it second. A `---` separator is an

@@ -368,6 +368,38 @@ impl Model {
         &mut self.domains[id.index()]
     }
 
+    /// Per domain: whether every world sees all its constants (those of all the worlds read
+    /// together), rather than only the constants it mentions. A closed domain lists its
+    /// constants for every world. An open one is shared when it holds values: the `!`
+    /// argument of a predicate (the classes) and any domain that is not an individual of a
+    /// world. Individuals are the other arguments of a `!` predicate (the `cluster` of
+    /// `object(cluster, object!)`) and any domain two arguments of one predicate relate
+    /// (`Friends(person, person)`): a world's items are its own, and another world's `C7` is
+    /// no item of this one. So `shape(cluster, shape)` with `shape` left to the data knows
+    /// every shape the data uses, in every world, as it would had the `.mln` listed them
+    /// (Alchemy's and pracmln's rule: a domain is the constants the evidence uses).
+    pub fn shared_domains(&self) -> Vec<bool> {
+        let mut block = vec![false; self.domains.len()];
+        let mut individual = vec![false; self.domains.len()];
+        for p in &self.predicates {
+            for (i, d) in p.args.iter().enumerate() {
+                match p.block {
+                    Some(b) if b == i => block[d.index()] = true,
+                    Some(_) => individual[d.index()] = true,
+                    None => {}
+                }
+                if p.args[..i].contains(d) {
+                    individual[d.index()] = true;
+                }
+            }
+        }
+        self.domains
+            .iter()
+            .enumerate()
+            .map(|(d, dom)| dom.closed || block[d] || !individual[d])
+            .collect()
+    }
+
     /// The id of the domain called `name`.
     pub fn domain_id(&self, name: &str) -> Option<DomainId> {
         self.domain_index.get(name).copied()

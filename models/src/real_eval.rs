@@ -750,8 +750,7 @@ impl Baselines {
             .map(|it| match it {
                 Some(i) => {
                     let item: Vec<_> = i.into_iter().map(mln_runtime::syntax::ConstantId).collect();
-                    Kind::from_name(self.nb.classify(decls, &ev, &item))
-                        .unwrap_or(Kind::Other)
+                    Kind::from_name(self.nb.classify(decls, &ev, &item)).unwrap_or(Kind::Other)
                 }
                 None => Kind::Other,
             })

@@ -91,8 +91,8 @@ impl NaiveBayes {
                 names.push(p.name.clone());
             }
             for i in positions {
-                let values = p.args.len() > 1
-                    && (0..p.args.len()).all(|j| j == i || p.args[j] != item);
+                let values =
+                    p.args.len() > 1 && (0..p.args.len()).all(|j| j == i || p.args[j] != item);
                 features.push(if values {
                     Feature::Values(id, i)
                 } else {
@@ -131,7 +131,11 @@ impl NaiveBayes {
             for (it, class) in query.truth(&s.db) {
                 let x = nb.observe(model, &s.db, &it, true);
                 let name = s.db.domain(query.classes).constant_name(class);
-                let k = nb.class_names.iter().position(|c| c == name).expect("listed");
+                let k = nb
+                    .class_names
+                    .iter()
+                    .position(|c| c == name)
+                    .expect("listed");
                 nb.class_counts[k] += 1.0;
                 for (f, v) in x.into_iter().enumerate() {
                     let v = v.unwrap_or(usize::MAX);

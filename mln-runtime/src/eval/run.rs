@@ -321,33 +321,22 @@ fn dropped(model: &Model, query: &Query, names: &[String]) -> Result<Vec<Predica
     Ok(drop)
 }
 
-/// `model` with every domain the `.mln` leaves open holding the constants of all the scenes
-/// (in order of first appearance), and the scenes moved onto it: the data's domains, as
-/// Alchemy and pracmln define them, so that every fold sees the same constants in the same
-/// order whether the `.mln` lists them or the data does (a constant is no label; the
-/// learners still count only their training scenes).
+/// `model` with the shared domains holding the constants of all the scenes, and the scenes
+/// moved onto it ([`mln_syntax::share_constants`]): every fold sees the same shapes and
+/// classes in the same order whether the `.mln` lists them or the data does (a constant is
+/// no label; the learners count only their training scenes).
 fn with_data_domains(model: &Model, scenes: &[Scene]) -> Result<(Model, Vec<Scene>), String> {
-    let mut m = model.clone();
-    for s in scenes {
-        for (d, dom) in s.db.domains.iter().enumerate() {
-            let id = mln_syntax::DomainId(d as u32);
-            if !m.domain(id).closed {
-                for c in dom.constants() {
-                    m.domain_mut(id).intern(c.clone());
-                }
-            }
-        }
-    }
-    let moved = scenes
+    let worlds: Vec<Database> = scenes.iter().map(|s| s.db.clone()).collect();
+    let (m, moved) = mln_syntax::share_constants(model, &worlds).map_err(|e| e.to_string())?;
+    let scenes = scenes
         .iter()
-        .map(|s| {
-            Ok(Scene {
-                name: s.name.clone(),
-                db: s.db.rebase(&m).map_err(|e| format!("{}: {e}", s.name))?,
-            })
+        .zip(moved)
+        .map(|(s, db)| Scene {
+            name: s.name.clone(),
+            db,
         })
-        .collect::<Result<Vec<_>, String>>()?;
-    Ok((m, moved))
+        .collect();
+    Ok((m, scenes))
 }
 
 /// Per system, per fold accuracy.
@@ -409,7 +398,8 @@ impl Ctx<'_> {
                 let db = &self.scenes[i].db;
                 let ev = without(self.model, db, &drop_q);
                 for (item, class) in self.query.truth(db) {
-                    let truth = self.class_index(db.domain(self.query.classes).constant_name(class));
+                    let truth =
+                        self.class_index(db.domain(self.query.classes).constant_name(class));
                     let predicted = self.class_index(nb.classify(self.model, &ev, &item));
                     c.add(truth, predicted);
                 }

@@ -115,7 +115,9 @@ pub struct FieldData {
 /// A distribution over `n` values peaked on `typical` (mass `p`), the rest spread evenly.
 fn peaked(n: usize, typical: usize, p: f64) -> Vec<f64> {
     let rest = (1.0 - p) / (n - 1) as f64;
-    (0..n).map(|i| if i == typical { p } else { rest }).collect()
+    (0..n)
+        .map(|i| if i == typical { p } else { rest })
+        .collect()
 }
 
 fn draw(rng: &mut Rng, dist: &[f64]) -> usize {
@@ -251,7 +253,9 @@ impl FieldData {
 
     /// Every domain's constants in the order the `.db` text first mentions them.
     fn first_mentions(&self) -> Vec<(String, Vec<String>)> {
-        let names = ["cluster", "object", "shape", "color", "size", "linemod", "text", "scene"];
+        let names = [
+            "cluster", "object", "shape", "color", "size", "linemod", "text", "scene",
+        ];
         let mut seen: Vec<(String, Vec<String>)> =
             names.iter().map(|n| (n.to_string(), Vec::new())).collect();
         for line in self.databases().lines() {

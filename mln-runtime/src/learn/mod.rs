@@ -26,12 +26,12 @@
 
 mod conjunction;
 mod counts;
+pub mod field_data;
 pub mod lbfgs;
 mod linked;
 mod objective;
 pub mod sampled;
 pub mod synthetic;
-pub mod field_data;
 mod world;
 
 pub use lbfgs::{Iteration, LbfgsConfig, Minimum, Stop};
@@ -356,6 +356,10 @@ impl Learner {
         if dbs.is_empty() {
             return Err(LearnError::NoDatabases);
         }
+        // Every world sees every shared constant (shapes, classes), in one order.
+        let (_, shared_worlds) = mln_syntax::share_constants(model, dbs)
+            .map_err(|e| LearnError::Syntax(e.to_string()))?;
+        let dbs = &shared_worlds[..];
         let union = world::union_domains(model, dbs);
         let shared = world::block_domains(model);
         let expanded = mln_syntax::expand_per_constant(model, &union)

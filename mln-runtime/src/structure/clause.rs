@@ -41,13 +41,30 @@ pub struct Clause {
 impl Clause {
     /// A clause from literals over `vars`, canonicalised (unused variables dropped): of all
     /// renamings that keep each variable's domain and `+`, the one whose sorted literals are
-    /// least, so that clauses equal up to renaming are equal.
+    /// least, so that clauses equal up to renaming are equal. The groups of variables (one per
+    /// domain and `+`) are ordered by where their variables first occur (predicate, argument),
+    /// not by domain id, so that a model listing its domains in another order (declared in the
+    /// `.mln` or left to the data) names the variables of a clause alike.
     pub fn new(vars: Vec<Var>, lits: Vec<Lit>) -> Clause {
         // Used variables, grouped by kind: renamings only permute within a group.
         let mut used: Vec<usize> = lits.iter().flat_map(|l| l.args.iter().copied()).collect();
         used.sort_unstable();
         used.dedup();
-        used.sort_by_key(|&v| (vars[v], v));
+        let mut first: Vec<(Var, (PredicateId, usize))> = Vec::new();
+        for l in &lits {
+            for (i, &a) in l.args.iter().enumerate() {
+                let at = (l.pred, i);
+                match first.iter_mut().find(|(k, _)| *k == vars[a]) {
+                    Some((_, f)) => *f = (*f).min(at),
+                    None => first.push((vars[a], at)),
+                }
+            }
+        }
+        let group = |v: usize| {
+            let at = first.iter().find(|(k, _)| *k == vars[v]).expect("used").1;
+            (at, vars[v].plus, vars[v], v)
+        };
+        used.sort_by_key(|&v| group(v));
         let new_vars: Vec<Var> = used.iter().map(|&v| vars[v]).collect();
         let mut groups: Vec<(usize, usize)> = Vec::new();
         for (i, v) in new_vars.iter().enumerate() {

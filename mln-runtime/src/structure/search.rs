@@ -233,7 +233,11 @@ pub(super) fn run(
 fn support(base: &Model, dbs: &[Database]) -> Vec<Vec<u32>> {
     let mut out: Vec<Vec<u32>> = base.domains().iter().map(|d| vec![0; d.len()]).collect();
     for db in dbs {
-        let mut here: Vec<Vec<bool>> = base.domains().iter().map(|d| vec![false; d.len()]).collect();
+        let mut here: Vec<Vec<bool>> = base
+            .domains()
+            .iter()
+            .map(|d| vec![false; d.len()])
+            .collect();
         for a in db.true_atoms.iter().chain(&db.false_atoms) {
             for (d, c) in base.predicate(a.predicate).args.iter().zip(&a.args) {
                 let name = db.domain(*d).constant_name(*c);
