@@ -164,3 +164,122 @@ pub fn exact(net: &GroundNetwork, limit: u64) -> Result<ExactResult, InferenceEr
         }
     }
 }
+
+/// Exact marginals by enumerating each connected component of the network on its own (atoms
+/// joined by a factor or a block): a scene whose items are independent given the evidence
+/// (no formula links two of them) costs the sum of its items' states, not their product.
+/// Fails like [`exact`] when one component has more than `limit` states.
+pub fn exact_by_component(net: &GroundNetwork, limit: u64) -> Result<Marginals, InferenceError> {
+    use crate::network::{Lit, NetworkBuilder};
+    let n = net.n_atoms();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn root(parent: &mut [usize], mut a: usize) -> usize {
+        while parent[a] != a {
+            parent[a] = parent[parent[a]];
+            a = parent[a];
+        }
+        a
+    }
+    fn join(parent: &mut [usize], a: usize, b: usize) {
+        let (ra, rb) = (root(parent, a), root(parent, b));
+        if ra != rb {
+            parent[ra.max(rb)] = ra.min(rb);
+        }
+    }
+    for b in 0..net.n_blocks() {
+        let atoms = net.block(b);
+        for w in atoms.windows(2) {
+            join(&mut parent, w[0] as usize, w[1] as usize);
+        }
+    }
+    for f in 0..net.n_factors() {
+        let mut first = None;
+        for c in net.factor_clauses(f) {
+            for l in net.clause(c) {
+                let a = l.atom() as usize;
+                match first {
+                    None => first = Some(a),
+                    Some(x) => join(&mut parent, x, a),
+                }
+            }
+        }
+    }
+    // Components in order of their least atom; each atom's place in its component.
+    let mut component = vec![usize::MAX; n];
+    let mut members: Vec<Vec<usize>> = Vec::new();
+    for a in 0..n {
+        let r = root(&mut parent, a);
+        if component[r] == usize::MAX {
+            component[r] = members.len();
+            members.push(Vec::new());
+        }
+        component[a] = component[r];
+        members[component[a]].push(a);
+    }
+    let mut local = vec![0u32; n];
+    for m in &members {
+        for (i, &a) in m.iter().enumerate() {
+            local[a] = i as u32;
+        }
+    }
+    let mut builders: Vec<NetworkBuilder> = members
+        .iter()
+        .map(|m| {
+            let mut b = NetworkBuilder::new();
+            b.add_atoms(m.len());
+            b
+        })
+        .collect();
+    for a in 0..n {
+        let bias = net.bias(a as u32);
+        if bias != 0.0 {
+            builders[component[a]].add_clause(bias, &[Lit::pos(local[a])], 0);
+        }
+    }
+    for f in 0..net.n_factors() {
+        let clauses: Vec<Vec<Lit>> = net
+            .factor_clauses(f)
+            .map(|c| {
+                net.clause(c)
+                    .iter()
+                    .map(|l| Lit::new(local[l.atom() as usize], l.is_positive()))
+                    .collect()
+            })
+            .collect();
+        // A factor's atoms are all in one component (they were joined).
+        if clauses.iter().all(|c| c.is_empty()) {
+            continue;
+        }
+        let owner = first_atom_of(net, f);
+        builders[component[owner]].add_factor(net.weight(f), clauses, net.origin(f));
+    }
+    for b in 0..net.n_blocks() {
+        let atoms = net.block(b);
+        let c = component[atoms[0] as usize];
+        let ids: Vec<u32> = atoms.iter().map(|&a| local[a as usize]).collect();
+        builders[c].add_block(&ids);
+    }
+    let mut probs = vec![0.0; n];
+    for (m, b) in members.iter().zip(builders) {
+        let sub = b.build()?;
+        let r = exact(&sub, limit)?;
+        for (i, &a) in m.iter().enumerate() {
+            probs[a] = r.marginals.probs[i];
+        }
+    }
+    Ok(Marginals {
+        probs,
+        samples: 0,
+        chains: 0,
+        burn_in: 0,
+        rhat: None,
+    })
+}
+
+/// The first atom of factor `f` (a factor with an atom).
+fn first_atom_of(net: &GroundNetwork, f: usize) -> usize {
+    net.factor_clauses(f)
+        .flat_map(|c| net.clause(c).iter())
+        .next()
+        .map_or(0, |l| l.atom() as usize)
+}

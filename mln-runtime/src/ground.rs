@@ -507,6 +507,16 @@ pub fn ground(
     if !db.extends(model) {
         return Err(GroundError::ForeignEvidence);
     }
+    ground_world_ids(model, db, opts)
+}
+
+/// [`ground`] for a model whose formulas already name constants by `db`'s own ids (the
+/// learner's world-space formulas), so its domains need not be a prefix of the world's.
+pub(crate) fn ground_world_ids(
+    model: &Model,
+    db: &Database,
+    opts: &GroundOptions,
+) -> Result<Grounding, GroundError> {
     let expanded;
     let model = if model
         .formulas

@@ -8,6 +8,7 @@ mod architecture;
 mod classify_cli;
 mod cli_check;
 mod common;
+mod data_domains_cli;
 mod eval_cli;
 mod hostile_cli;
 mod infer_cli;

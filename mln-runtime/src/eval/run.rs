@@ -7,7 +7,8 @@ use super::metrics::Confusion;
 use super::scenes::{Query, Scene, without, without_formulas};
 use super::split::{Fold, Split, folds, subset};
 use crate::chains::GibbsConfig;
-use crate::exact::{exact, state_count};
+use crate::error::InferenceError;
+use crate::exact::exact_by_component;
 use crate::gibbs::gibbs;
 use crate::ground::{GroundOptions, ground};
 use crate::learn::{LearnConfig, Learner, Method, Prior};
@@ -500,18 +501,17 @@ impl Ctx<'_> {
         };
         let g = ground(learned, &ev, &opts).map_err(|e| format!("{}: {e}", scene.name))?;
         let net = &g.network;
-        let sampled = state_count(net) > self.cfg.exact_limit;
-        let probs = if sampled {
-            let mut gc = self.cfg.gibbs.clone();
-            gc.seed = crate::rng::Rng::stream(self.cfg.seed, i as u64).next_u64();
-            gibbs(net, &gc)
-                .map_err(|e| format!("{}: {e}", scene.name))?
-                .probs
-        } else {
-            exact(net, self.cfg.exact_limit)
-                .map_err(|e| format!("{}: {e}", scene.name))?
-                .marginals
-                .probs
+        // Exact per component of linked query atoms (each item alone when no formula links
+        // two); Gibbs when one component is too large to enumerate.
+        let (probs, sampled) = match exact_by_component(net, self.cfg.exact_limit) {
+            Ok(m) => (m.probs, false),
+            Err(InferenceError::TooLargeForExact { .. }) => {
+                let mut gc = self.cfg.gibbs.clone();
+                gc.seed = crate::rng::Rng::stream(self.cfg.seed, i as u64).next_u64();
+                let m = gibbs(net, &gc).map_err(|e| format!("{}: {e}", scene.name))?;
+                (m.probs, true)
+            }
+            Err(e) => return Err(format!("{}: {e}", scene.name)),
         };
         // Each item's block: the class with the largest marginal.
         let world_classes = db.domain(self.query.classes);

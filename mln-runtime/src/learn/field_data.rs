@@ -236,7 +236,7 @@ impl FieldData {
         let mut out = String::new();
         let order = self.first_mentions();
         for (domain, constants) in &order {
-            if declared.contains(&domain.as_str()) {
+            if declared.contains(&domain.as_str()) && !constants.is_empty() {
                 let _ = writeln!(out, "{domain} = {{{}}}", constants.join(", "));
             }
         }

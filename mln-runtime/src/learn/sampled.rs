@@ -9,7 +9,7 @@
 
 use super::world::{Probe, TrainingWorld};
 use crate::chains::Chain;
-use crate::ground::{GroundOptions, ground};
+use crate::ground::{GroundOptions, ground_world_ids};
 use crate::mcsat::{McSatChain, SampleSatConfig};
 use crate::rng::Rng;
 use mln_syntax::eval::{self, Context};
@@ -157,7 +157,7 @@ pub(crate) fn world_moments(
         queries: query_names.to_vec(),
         ..GroundOptions::default()
     };
-    let g = ground(&model, &ev, &opts).map_err(|e| e.to_string())?;
+    let g = ground_world_ids(&model, &ev, &opts).map_err(|e| e.to_string())?;
     let net = &g.network;
     // Start from the data (it satisfies the hard formulas and the blocks).
     let values: Vec<bool> = g

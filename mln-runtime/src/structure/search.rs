@@ -153,6 +153,31 @@ pub(super) fn run(
             }
         }
     }
+    // The unit templates taken one by one can stop short of them all (each alone gains too
+    // little on the held-out worlds while together they pay): all of them together are the
+    // other start, and the search goes on from the better one, so it never ends below them.
+    if cfg.unit_templates && !s.out_of_time() {
+        let units = s.space.unit_templates();
+        let kept = state.clauses.len() - s.space.base().len();
+        if units.len() > kept {
+            let mut all = state.clone();
+            for c in units {
+                if !all.clauses.iter().any(|(m, _)| *m == c) {
+                    s.add(&mut all, c)?;
+                }
+            }
+            all.score = s.optimise(&mut all, cfg.max_iterations);
+            if all.score > state.score {
+                (s.observe)(&Progress::Accepted {
+                    clause: "every unit template".into(),
+                    gain: all.score - state.score,
+                    score: all.score,
+                });
+                state = all;
+                trace.push(state.score);
+            }
+        }
+    }
     let mut accepted = 0;
     while accepted < cfg.max_clauses && !s.out_of_time() {
         let Some(clause) = s.round(&state)? else {
