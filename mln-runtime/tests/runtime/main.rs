@@ -4,6 +4,7 @@
 //! one module per former file. Run one module with `cargo test --test runtime MODULE::`.
 
 mod common;
+mod field_data;
 mod compiled_equivalence;
 mod compiled_meals;
 mod compiled_oracle;
