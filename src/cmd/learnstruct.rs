@@ -92,6 +92,10 @@ pub struct LearnstructArgs {
     /// Candidates expanding to more formulas than this (through `+` variables) are skipped.
     #[arg(long = "max-expansions", value_name = "N", default_value_t = 1000)]
     pub max_expansions: usize,
+    /// A `+` variable's domain of more than N constants expands over its N constants read in
+    /// the most training worlds (and in at least two), not over all of them.
+    #[arg(long = "max-plus-domain", value_name = "N", default_value_t = 64, value_parser = numbers::at_least_one)]
+    pub max_plus_domain: usize,
     /// No prior on the weights [-noPrior].
     #[arg(long = "no-prior")]
     pub no_prior: bool,
@@ -203,6 +207,7 @@ fn config(args: &LearnstructArgs) -> report::Result<StructConfig> {
         max_len: args.max_len,
         max_vars: args.max_vars,
         max_expansions: args.max_expansions,
+        max_plus_domain: args.max_plus_domain,
         min_weight: args.min_weight,
         penalty: args.penalty,
         min_gain: args.min_gain,

@@ -51,7 +51,11 @@ fn learned_structure_recovers_the_generating_templates_and_nears_its_accuracy() 
                     lit.contains('+')
                 }
             });
-            assert!(found, "fold {k}: no `{p}(.., +v) ^ object` in {:?}", fold.clauses);
+            assert!(
+                found,
+                "fold {k}: no `{p}(.., +v) ^ object` in {:?}",
+                fold.clauses
+            );
         }
     }
     let accuracy = learned.systems[0].total().accuracy().unwrap();
@@ -105,12 +109,21 @@ fn a_large_text_domain_is_expanded_over_its_frequent_constants_only() {
     let named: Vec<String> = text
         .lines()
         .filter_map(|l| l.split("goggles_Text(c0, ").nth(1))
-        .map(|rest| rest.split(')').next().unwrap().trim_matches('"').to_string())
+        .map(|rest| {
+            rest.split(')')
+                .next()
+                .unwrap()
+                .trim_matches('"')
+                .to_string()
+        })
         .collect();
     assert!(!named.is_empty(), "no text template learned:\n{text}");
     let distinct: std::collections::BTreeSet<&String> = named.iter().collect();
     assert!(distinct.len() <= cfg.max_plus_domain, "{distinct:?}");
     for t in distinct {
-        assert!(worlds_with(t) >= 2, "`{t}` is read in fewer than two scenes");
+        assert!(
+            worlds_with(t) >= 2,
+            "`{t}` is read in fewer than two scenes"
+        );
     }
 }

@@ -4,10 +4,10 @@
 //! one module per former file. Run one module with `cargo test --test runtime MODULE::`.
 
 mod common;
-mod field_data;
 mod compiled_equivalence;
 mod compiled_meals;
 mod compiled_oracle;
+mod field_data;
 mod grounding;
 mod macro_tutorial;
 mod macro_ui;
