@@ -208,4 +208,29 @@ fn database_summary(out: &mut String, model: &Model, path: &str, worlds: &[Datab
             db.false_atoms.len()
         );
     }
+    // What learning makes of the domains the `.mln` leaves open (Model::shared_domains).
+    let shared = model.shared_domains();
+    let from_data: Vec<String> = model
+        .domains()
+        .iter()
+        .enumerate()
+        .filter(|(_, d)| !d.closed)
+        .map(|(k, d)| {
+            if shared[k] {
+                let mut all = d.clone();
+                for w in worlds {
+                    for c in w.domains[k].constants() {
+                        all.intern(c.clone());
+                    }
+                }
+                format!("{} {} (every world's)", d.name(), all.len())
+            } else {
+                let most = worlds.iter().map(|w| w.domains[k].len()).max().unwrap_or(0);
+                format!("{} up to {most} per world (each world's own)", d.name())
+            }
+        })
+        .collect();
+    if !from_data.is_empty() {
+        let _ = writeln!(out, "  domains from the data: {}", from_data.join(", "));
+    }
 }
