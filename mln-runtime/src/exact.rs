@@ -193,14 +193,9 @@ pub fn exact_by_component(net: &GroundNetwork, limit: u64) -> Result<Marginals, 
         }
     }
     for f in 0..net.n_factors() {
-        let mut first = None;
-        for c in net.factor_clauses(f) {
-            for l in net.clause(c) {
-                let a = l.atom() as usize;
-                match first {
-                    None => first = Some(a),
-                    Some(x) => join(&mut parent, x, a),
-                }
+        if let Some(first) = first_atom_of(net, f) {
+            for l in net.factor_clauses(f).flat_map(|c| net.clause(c)) {
+                join(&mut parent, first, l.atom() as usize);
             }
         }
     }
@@ -237,6 +232,10 @@ pub fn exact_by_component(net: &GroundNetwork, limit: u64) -> Result<Marginals, 
         }
     }
     for f in 0..net.n_factors() {
+        // A factor's atoms are all in one component (they were joined): its first atom's.
+        let Some(owner) = first_atom_of(net, f) else {
+            continue;
+        };
         let clauses: Vec<Vec<Lit>> = net
             .factor_clauses(f)
             .map(|c| {
@@ -246,11 +245,6 @@ pub fn exact_by_component(net: &GroundNetwork, limit: u64) -> Result<Marginals, 
                     .collect()
             })
             .collect();
-        // A factor's atoms are all in one component (they were joined).
-        if clauses.iter().all(|c| c.is_empty()) {
-            continue;
-        }
-        let owner = first_atom_of(net, f);
         builders[component[owner]].add_factor(net.weight(f), clauses, net.origin(f));
     }
     for b in 0..net.n_blocks() {
@@ -276,10 +270,10 @@ pub fn exact_by_component(net: &GroundNetwork, limit: u64) -> Result<Marginals, 
     })
 }
 
-/// The first atom of factor `f` (a factor with an atom).
-fn first_atom_of(net: &GroundNetwork, f: usize) -> usize {
+/// The first atom of factor `f`, if it has one.
+fn first_atom_of(net: &GroundNetwork, f: usize) -> Option<usize> {
     net.factor_clauses(f)
-        .flat_map(|c| net.clause(c).iter())
+        .flat_map(|c| net.clause(c))
         .next()
-        .map_or(0, |l| l.atom() as usize)
+        .map(|l| l.atom() as usize)
 }

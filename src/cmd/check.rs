@@ -210,6 +210,9 @@ fn database_summary(out: &mut String, model: &Model, path: &str, worlds: &[Datab
     }
     // What learning makes of the domains the `.mln` leaves open (Model::shared_domains).
     let shared = model.shared_domains();
+    let Ok((with_data, _)) = mln_syntax::share_constants(model, worlds) else {
+        return;
+    };
     let from_data: Vec<String> = model
         .domains()
         .iter()
@@ -217,13 +220,8 @@ fn database_summary(out: &mut String, model: &Model, path: &str, worlds: &[Datab
         .filter(|(_, d)| !d.closed)
         .map(|(k, d)| {
             if shared[k] {
-                let mut all = d.clone();
-                for w in worlds {
-                    for c in w.domains[k].constants() {
-                        all.intern(c.clone());
-                    }
-                }
-                format!("{} {} (every world's)", d.name(), all.len())
+                let all = with_data.domains()[k].len();
+                format!("{} {all} (every world's)", d.name())
             } else {
                 let most = worlds.iter().map(|w| w.domains[k].len()).max().unwrap_or(0);
                 format!("{} up to {most} per world (each world's own)", d.name())

@@ -37,7 +37,6 @@ pub struct NaiveBayes {
     features: Vec<Feature>,
     /// Class names: the model's, then those the training scenes add.
     class_names: Vec<String>,
-    classes: usize,
     /// Training items per class.
     class_counts: Vec<f64>,
     /// Per feature, per value (0/1 for Bernoulli; an index into `values` for categorical),
@@ -120,7 +119,6 @@ impl NaiveBayes {
         let mut nb = NaiveBayes {
             query: query.clone(),
             class_names,
-            classes,
             class_counts: vec![0.0; classes],
             counts: vec![BTreeMap::new(); features.len()],
             values: vec![Vec::new(); features.len()],
@@ -234,10 +232,11 @@ impl NaiveBayes {
             })
             .collect();
         let total: f64 = self.class_counts.iter().sum();
-        (0..self.classes)
+        let classes = self.class_names.len();
+        (0..classes)
             .map(|c| {
                 let nc = self.class_counts[c];
-                let mut lp = ((nc + ALPHA) / (total + ALPHA * self.classes as f64)).ln();
+                let mut lp = ((nc + ALPHA) / (total + ALPHA * classes as f64)).ln();
                 for (f, v) in x.iter().enumerate() {
                     // Bernoulli features have 2 values; categorical ones the values seen plus
                     // one for "unseen".

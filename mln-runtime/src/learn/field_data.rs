@@ -258,54 +258,62 @@ impl FieldData {
         ];
         let mut seen: Vec<(String, Vec<String>)> =
             names.iter().map(|n| (n.to_string(), Vec::new())).collect();
-        for line in self.databases().lines() {
-            let Some((pred, rest)) = line.split_once('(') else {
-                continue;
-            };
-            let args: Vec<&str> = rest.trim_end_matches(')').split(", ").collect();
-            let domains: &[&str] = match pred {
-                "object" => &["cluster", "object"],
-                "shape" => &["cluster", "shape"],
-                "color" => &["cluster", "color"],
-                "size" => &["cluster", "size"],
-                "linemod" => &["cluster", "linemod"],
-                "goggles_Text" => &["cluster", "text"],
-                "scene" => &["scene"],
-                _ => continue,
-            };
-            for (d, a) in domains.iter().zip(args) {
-                let list = &mut seen.iter_mut().find(|(n, _)| n == d).expect("known").1;
-                if !list.iter().any(|c| c == a) {
-                    list.push(a.to_string());
+        for s in 0..self.scenes.len() {
+            for (pred, args) in self.atoms(s) {
+                let domains: &[&str] = match pred {
+                    "object" => &["cluster", "object"],
+                    "shape" => &["cluster", "shape"],
+                    "color" => &["cluster", "color"],
+                    "size" => &["cluster", "size"],
+                    "linemod" => &["cluster", "linemod"],
+                    "goggles_Text" => &["cluster", "text"],
+                    _ => &["scene"],
+                };
+                for (d, a) in domains.iter().zip(args) {
+                    let list = &mut seen.iter_mut().find(|(n, _)| n == d).expect("known").1;
+                    if !list.contains(&a) {
+                        list.push(a);
+                    }
                 }
             }
         }
         seen
     }
 
-    /// The worlds, separated by `---` lines: per scene its kind (if observed), then per item
-    /// its class and evidence.
+    /// The true atoms of scene `s`, in the order the `.db` writes them: its kind (if
+    /// observed), then per item its class and evidence.
+    fn atoms(&self, s: usize) -> Vec<(&'static str, Vec<String>)> {
+        let scene = &self.scenes[s];
+        let mut out = Vec::new();
+        if self.spec.observe_scene {
+            out.push(("scene", vec![self.kind_name(scene.kind)]));
+        }
+        for (i, it) in scene.items.iter().enumerate() {
+            let c = format!("C{}", i + 1);
+            let mut add = |p: &'static str, v: &str| out.push((p, vec![c.clone(), v.to_string()]));
+            add("object", &self.classes[it.class]);
+            add("shape", SHAPES[it.shape]);
+            add("color", COLORS[it.color]);
+            add("size", SIZES[it.size]);
+            if let Some(l) = it.linemod {
+                add("linemod", &self.classes[l]);
+            }
+            if let Some(t) = it.text {
+                add("goggles_Text", &self.texts[t]);
+            }
+        }
+        out
+    }
+
+    /// The worlds, separated by `---` lines ([`FieldData::atoms`] of each scene).
     pub fn databases(&self) -> String {
         let mut out = String::new();
-        for (s, scene) in self.scenes.iter().enumerate() {
+        for s in 0..self.scenes.len() {
             if s > 0 {
                 out.push_str("---\n");
             }
-            if self.spec.observe_scene {
-                let _ = writeln!(out, "scene({})", self.kind_name(scene.kind));
-            }
-            for (i, it) in scene.items.iter().enumerate() {
-                let c = format!("C{}", i + 1);
-                let _ = writeln!(out, "object({c}, {})", self.classes[it.class]);
-                let _ = writeln!(out, "shape({c}, {})", SHAPES[it.shape]);
-                let _ = writeln!(out, "color({c}, {})", COLORS[it.color]);
-                let _ = writeln!(out, "size({c}, {})", SIZES[it.size]);
-                if let Some(l) = it.linemod {
-                    let _ = writeln!(out, "linemod({c}, {})", self.classes[l]);
-                }
-                if let Some(t) = it.text {
-                    let _ = writeln!(out, "goggles_Text({c}, {})", self.texts[t]);
-                }
+            for (pred, args) in self.atoms(s) {
+                let _ = writeln!(out, "{pred}({})", args.join(", "));
             }
         }
         out

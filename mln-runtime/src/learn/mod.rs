@@ -361,7 +361,6 @@ impl Learner {
             .map_err(|e| LearnError::Syntax(e.to_string()))?;
         let dbs = &shared_worlds[..];
         let union = world::union_domains(model, dbs);
-        let shared = world::block_domains(model);
         let expanded = mln_syntax::expand_per_constant(model, &union)
             .map_err(|e| LearnError::Syntax(e.to_string()))?;
         let np = model.predicates().len();
@@ -389,7 +388,7 @@ impl Learner {
         let use_blocks = !matches!(cfg.method, Method::Pll | Method::Dpll);
         let built: Result<Vec<TrainingWorld>, LearnError> = dbs
             .par_iter()
-            .map(|db| TrainingWorld::new(&expanded, db, &union, &shared, use_blocks))
+            .map(|db| TrainingWorld::new(&expanded, db, use_blocks))
             .collect();
         let built = built?;
         let mut warnings = Vec::new();

@@ -93,25 +93,17 @@ pub(crate) struct TrainingWorld {
 }
 
 impl TrainingWorld {
-    /// Lays out `db` against `model` (whose domains must be the union `union` of all worlds).
+    /// Lays out `db` against `model` (over the union domains of all worlds).
     /// `use_blocks`: blocks are variables; otherwise every atom is its own variable.
     pub fn new(
         model: &Model,
         db: &Database,
-        union: &[Domain],
-        shared: &[bool],
         use_blocks: bool,
     ) -> Result<TrainingWorld, LearnError> {
-        let mut domains = db.domains.clone();
-        // Block-value domains (the labels) are a property of the model: every world sees all
-        // of them, so a block has the same values in every world.
-        for (d, dom) in domains.iter_mut().enumerate() {
-            if shared[d] {
-                for c in union[d].constants() {
-                    dom.intern(c.clone());
-                }
-            }
-        }
+        // The block-value domains (the labels) are shared: `Learner::new` moved every world onto
+        // all of them (`mln_syntax::share_constants`), so a block has the same values in every
+        // world.
+        let domains = db.domains.clone();
         let sizes: Vec<usize> = domains.iter().map(|d| d.len()).collect();
         let mut preds = Vec::with_capacity(model.predicates().len());
         let mut offset = 0u64;
@@ -254,17 +246,6 @@ pub(crate) fn union_domains(model: &Model, dbs: &[Database]) -> Vec<Domain> {
         }
     }
     union
-}
-
-/// Domains that are the `!` argument of some predicate.
-pub(crate) fn block_domains(model: &Model) -> Vec<bool> {
-    let mut shared = vec![false; model.domains().len()];
-    for p in model.predicates() {
-        if let Some(b) = p.block {
-            shared[p.args[b].index()] = true;
-        }
-    }
-    shared
 }
 
 /// `def` with its constants moved from the ids of `from` to those of `to` (by name); `None`

@@ -201,15 +201,6 @@ impl Clause {
         self.lits.iter().any(|l| preds[l.pred.index()])
     }
 
-    /// How many formulas the clause expands to: the product of its `+` domains' sizes.
-    pub fn expansions(&self, model: &Model) -> u128 {
-        self.vars
-            .iter()
-            .filter(|v| v.plus)
-            .map(|v| model.domain(v.domain).len() as u128)
-            .product()
-    }
-
     /// Whether two literals are of query predicates and differ in an argument other than the
     /// `!` one: the clause links two query atoms.
     pub fn links_query_atoms(&self, model: &Model, query: &[bool]) -> bool {
