@@ -305,7 +305,8 @@ impl FieldData {
         out
     }
 
-    /// The worlds, separated by `---` lines ([`FieldData::atoms`] of each scene).
+    /// The worlds, separated by `---` lines: per scene its kind (if observed), then per item
+    /// its class and evidence.
     pub fn databases(&self) -> String {
         let mut out = String::new();
         for s in 0..self.scenes.len() {
