@@ -42,6 +42,9 @@ pub struct FieldSpec {
     pub noise_texts: usize,
     /// The least and most items per scene.
     pub items: (usize, usize),
+    /// The share of a kind's class distribution on its four favoured classes (0.5: a scene's
+    /// items say little about each other; 0.95: cereal comes with milk and a bowl).
+    pub kind_focus: f64,
     /// The seed: the same spec gives the same text.
     pub seed: u64,
 }
@@ -56,6 +59,7 @@ impl Default for FieldSpec {
             observe_scene: true,
             noise_texts: 300,
             items: (3, 8),
+            kind_focus: 0.5,
             seed: 1,
         }
     }
@@ -134,10 +138,11 @@ fn draw(rng: &mut Rng, dist: &[f64]) -> usize {
 impl FieldData {
     /// Generates the data set of `spec`.
     ///
-    /// Panics if `spec` has no class, no scene kind or an empty item range.
+    /// Panics if `spec` has no class, no scene kind, an empty item range or a focus outside (0, 1).
     pub fn generate(spec: &FieldSpec) -> FieldData {
         assert!(spec.classes >= 2 && spec.scene_kinds >= 1 && spec.items.0 >= 1);
         assert!(spec.items.0 <= spec.items.1);
+        assert!(spec.kind_focus > 0.0 && spec.kind_focus < 1.0);
         let mut profile = Rng::new(spec.seed ^ 0xf1e1_d5e7);
         let classes: Vec<String> = (0..spec.classes)
             .map(|k| {
@@ -154,12 +159,13 @@ impl FieldData {
         for k in 0..spec.noise_texts {
             texts.push(format!("t{k:03}"));
         }
-        // Each kind favours four classes (half the mass), the rest share the other half.
+        // Each kind favours four classes (`kind_focus` of the mass), the rest share the rest.
+        let favoured = spec.classes as f64 * spec.kind_focus / ((1.0 - spec.kind_focus) * 4.0);
         let class_given_kind = (0..spec.scene_kinds)
             .map(|_| {
                 let mut w = vec![1.0; spec.classes];
                 for _ in 0..4 {
-                    w[profile.below(spec.classes as u32) as usize] += 0.25 * spec.classes as f64;
+                    w[profile.below(spec.classes as u32) as usize] += favoured;
                 }
                 let total: f64 = w.iter().sum();
                 w.iter().map(|x| x / total).collect()
@@ -356,53 +362,63 @@ impl FieldData {
     /// The Bayes-optimal class of every item of scene `s` given its evidence (the most
     /// probable class under the generating model; the scene kind summed out when hidden).
     pub fn optimal(&self, s: usize) -> Vec<usize> {
+        self.optimal_given(s, true)
+    }
+
+    /// The Bayes-optimal class of every item of scene `s` given its own evidence alone: what
+    /// the best classifier that does not look at the other items (nor at an observed scene
+    /// kind) reaches. Its gap to [`FieldData::optimal`] is what context can be worth.
+    pub fn optimal_alone(&self, s: usize) -> Vec<usize> {
+        self.optimal_given(s, false)
+    }
+
+    fn optimal_given(&self, s: usize, context: bool) -> Vec<usize> {
         let scene = &self.scenes[s];
         let lik: Vec<Vec<f64>> = scene
             .items
             .iter()
             .map(|it| self.evidence_log_likelihood(it))
             .collect();
-        // P(kind | evidence): the observed kind, or the posterior over the hidden one.
         let kinds = self.spec.scene_kinds;
-        let mut post = vec![0.0; kinds];
-        if self.spec.observe_scene {
-            post[scene.kind] = 1.0;
-        } else {
-            let mut lp: Vec<f64> = (0..kinds)
-                .map(|k| {
-                    lik.iter()
-                        .map(|l| {
-                            let terms: Vec<f64> = l
-                                .iter()
-                                .enumerate()
-                                .map(|(o, x)| x + self.class_given_kind[k][o].ln())
-                                .collect();
-                            log_sum_exp(&terms)
-                        })
-                        .sum()
-                })
+        // `ln P(item's evidence | kind)`, the class summed out.
+        let given_kind = |l: &[f64], k: usize| -> Vec<f64> {
+            l.iter()
+                .enumerate()
+                .map(|(o, x)| x + self.class_given_kind[k][o].ln())
+                .collect()
+        };
+        // P(kind | the evidence read): the observed kind, or the posterior over the hidden one.
+        let posterior = |items: &[&Vec<f64>]| -> Vec<f64> {
+            let mut post = vec![0.0; kinds];
+            if context && self.spec.observe_scene {
+                post[scene.kind] = 1.0;
+                return post;
+            }
+            let lp: Vec<f64> = (0..kinds)
+                .map(|k| items.iter().map(|l| log_sum_exp(&given_kind(l, k))).sum())
                 .collect();
             let z = log_sum_exp(&lp);
-            for (p, x) in post.iter_mut().zip(lp.iter_mut()) {
-                *p = (*x - z).exp();
+            for (p, x) in post.iter_mut().zip(&lp) {
+                *p = (x - z).exp();
             }
-        }
+            post
+        };
+        let everyone: Vec<&Vec<f64>> = lik.iter().collect();
+        let scene_post = posterior(&everyone);
         lik.iter()
             .map(|l| {
+                let post = if context {
+                    scene_post.clone()
+                } else {
+                    posterior(&[l])
+                };
                 // Given the kind the items are independent, so P(class | evidence) is
-                // Σ_k P(k | all evidence) P(class | k, the item's own evidence).
+                // Σ_k P(k | evidence) P(class | k, the item's own evidence).
+                let own: Vec<Vec<f64>> = (0..kinds).map(|k| given_kind(l, k)).collect();
                 let score: Vec<f64> = (0..self.spec.classes)
                     .map(|o| {
                         (0..kinds)
-                            .map(|k| {
-                                let own: Vec<f64> = l
-                                    .iter()
-                                    .enumerate()
-                                    .map(|(c, x)| x + self.class_given_kind[k][c].ln())
-                                    .collect();
-                                let z = log_sum_exp(&own);
-                                post[k] * (own[o] - z).exp()
-                            })
+                            .map(|k| post[k] * (own[k][o] - log_sum_exp(&own[k])).exp())
                             .sum()
                     })
                     .collect();
@@ -411,11 +427,21 @@ impl FieldData {
             .collect()
     }
 
-    /// The fraction of the items of `scenes` whose Bayes-optimal class is their true class.
+    /// The share of the items of `scenes` that [`FieldData::optimal`] classifies right.
     pub fn optimal_accuracy(&self, scenes: &[usize]) -> f64 {
+        self.accuracy_of(scenes, true)
+    }
+
+    /// The share of the items of `scenes` that [`FieldData::optimal_alone`] classifies right.
+    pub fn optimal_alone_accuracy(&self, scenes: &[usize]) -> f64 {
+        self.accuracy_of(scenes, false)
+    }
+
+    fn accuracy_of(&self, scenes: &[usize], context: bool) -> f64 {
         let (mut right, mut total) = (0usize, 0usize);
         for &s in scenes {
-            for (it, best) in self.scenes[s].items.iter().zip(self.optimal(s)) {
+            let best = self.optimal_given(s, context);
+            for (it, best) in self.scenes[s].items.iter().zip(best) {
                 right += (it.class == best) as usize;
                 total += 1;
             }
@@ -430,4 +456,104 @@ fn log_sum_exp(v: &[f64]) -> f64 {
         return m;
     }
     m + v.iter().map(|x| (x - m).exp()).sum::<f64>().ln()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The most probable class of each item by brute force: every joint assignment of the
+    /// scene's classes (or the item's own class alone), the hidden kind summed out.
+    fn brute_force(data: &FieldData, s: usize, alone: bool) -> Vec<usize> {
+        let items = &data.scenes[s].items;
+        let lik: Vec<Vec<f64>> = items
+            .iter()
+            .map(|it| data.evidence_log_likelihood(it))
+            .collect();
+        let (n, classes, kinds) = (items.len(), data.spec.classes, data.spec.scene_kinds);
+        let mut marginal = vec![vec![0.0; classes]; n];
+        if alone {
+            for (i, l) in lik.iter().enumerate() {
+                for o in 0..classes {
+                    let prior: f64 = (0..kinds).map(|k| data.class_given_kind[k][o]).sum();
+                    marginal[i][o] = l[o].exp() * prior;
+                }
+            }
+        } else {
+            let mut joint = vec![0usize; n];
+            loop {
+                let p: f64 = (0..kinds)
+                    .map(|k| {
+                        (0..n)
+                            .map(|i| data.class_given_kind[k][joint[i]] * lik[i][joint[i]].exp())
+                            .product::<f64>()
+                    })
+                    .sum();
+                for i in 0..n {
+                    marginal[i][joint[i]] += p;
+                }
+                // The next assignment, as an odometer.
+                let Some(i) = (0..n).find(|&i| joint[i] + 1 < classes) else {
+                    break;
+                };
+                joint[i] += 1;
+                joint[..i].iter_mut().for_each(|o| *o = 0);
+            }
+        }
+        marginal
+            .iter()
+            .map(|m| crate::eval::bayes::argmax(m))
+            .collect()
+    }
+
+    #[test]
+    fn the_optima_match_brute_force_enumeration() {
+        for (seed, focus) in [(1, 0.5), (2, 0.8), (3, 0.95)] {
+            let data = FieldData::generate(&FieldSpec {
+                scenes: 12,
+                classes: 9,
+                scene_kinds: 3,
+                observe_scene: false,
+                items: (1, 4),
+                kind_focus: focus,
+                seed,
+                ..FieldSpec::default()
+            });
+            for s in 0..data.scenes.len() {
+                assert_eq!(
+                    data.optimal(s),
+                    brute_force(&data, s, false),
+                    "seed {seed}, scene {s}"
+                );
+                assert_eq!(
+                    data.optimal_alone(s),
+                    brute_force(&data, s, true),
+                    "seed {seed}, scene {s}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_focus_sets_what_the_hidden_context_is_worth() {
+        let gap = |kind_focus: f64| {
+            let data = FieldData::generate(&FieldSpec {
+                scenes: 400,
+                observe_scene: false,
+                kind_focus,
+                seed: 7,
+                ..FieldSpec::default()
+            });
+            let all: Vec<usize> = (0..data.scenes.len()).collect();
+            data.optimal_accuracy(&all) - data.optimal_alone_accuracy(&all)
+        };
+        let (weak, strong) = (gap(0.5), gap(0.9));
+        // The scene-wide optimum never loses to the item-wise one by more than chance, and a
+        // focused kind makes the other items worth several points.
+        assert!(weak > -0.01, "weak context: {weak}");
+        assert!(
+            strong > weak + 0.04,
+            "focus 0.9: {strong}, focus 0.5: {weak}"
+        );
+    }
 }
