@@ -42,6 +42,7 @@ fn declared_and_data_domains_give_the_same_bytes() {
             observe_scene: rng.chance(0.5),
             noise_texts: rng.below(12) as usize,
             items: (1 + rng.below(2) as usize, 3 + rng.below(3) as usize),
+            kind_focus: 0.3 + 0.6 * rng.next_f64(),
             seed: rng.next_u64(),
         };
         let declared: Vec<&str> = DOMAINS

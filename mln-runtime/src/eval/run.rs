@@ -4,18 +4,13 @@
 
 use super::bayes::{NaiveBayes, argmax};
 use super::metrics::Confusion;
-use super::scenes::{Query, Scene, without, without_formulas};
+use super::scenes::{Inference, Query, Scene, item_marginals, without, without_formulas};
 use super::split::{Fold, Split, folds, subset};
 use crate::chains::GibbsConfig;
-use crate::error::InferenceError;
-use crate::exact::exact_by_component;
-use crate::gibbs::gibbs;
-use crate::ground::{GroundOptions, ground};
 use crate::learn::{LearnConfig, Learner, Method, Prior};
 use crate::structure::{Progress, StructConfig, learn_structure};
 use mln_syntax::{ConstantId, Database, Model, PredicateId};
 use rayon::prelude::*;
-use std::collections::BTreeMap;
 
 /// What to evaluate and how.
 #[derive(Debug, Clone)]
@@ -67,13 +62,8 @@ impl Default for EvalConfig {
                 prior: Some(Prior::DISCRIMINATIVE),
                 ..LearnConfig::default()
             },
-            exact_limit: 1 << 12,
-            gibbs: GibbsConfig {
-                samples: 500,
-                burn_in: 100,
-                chains: 1,
-                ..GibbsConfig::default()
-            },
+            exact_limit: Inference::default().exact_limit,
+            gibbs: Inference::default().gibbs,
             curve: Vec::new(),
             structure: None,
             compare_given: false,
@@ -488,52 +478,28 @@ impl Ctx<'_> {
         drop_q: &[PredicateId],
     ) -> Result<Classified, String> {
         let scene = &self.scenes[i];
-        // The learned model's domains hold the constants its formulas mention, under its own
-        // ids: the scene is moved onto them by name.
-        let db = scene
-            .db
-            .rebase(learned)
-            .map_err(|e| format!("{}: {e}", scene.name))?;
-        let ev = without(learned, &db, drop_q);
-        let opts = GroundOptions {
-            queries: vec![self.query.name.clone()],
-            ..GroundOptions::default()
+        let mut inference = Inference {
+            exact_limit: self.cfg.exact_limit,
+            gibbs: self.cfg.gibbs.clone(),
         };
-        let g = ground(learned, &ev, &opts).map_err(|e| format!("{}: {e}", scene.name))?;
-        let net = &g.network;
-        // Exact per component of linked query atoms (each item alone when no formula links
-        // two); Gibbs when one component is too large to enumerate.
-        let (probs, sampled) = match exact_by_component(net, self.cfg.exact_limit) {
-            Ok(m) => (m.probs, false),
-            Err(InferenceError::TooLargeForExact { .. }) => {
-                let mut gc = self.cfg.gibbs.clone();
-                gc.seed = crate::rng::Rng::stream(self.cfg.seed, i as u64).next_u64();
-                let m = gibbs(net, &gc).map_err(|e| format!("{}: {e}", scene.name))?;
-                (m.probs, true)
-            }
-            Err(e) => return Err(format!("{}: {e}", scene.name)),
-        };
-        // Each item's block: the class with the largest marginal.
+        inference.gibbs.seed = crate::rng::Rng::stream(self.cfg.seed, i as u64).next_u64();
+        let (db, items, sampled) =
+            item_marginals(learned, &scene.db, self.query, drop_q, &inference)
+                .map_err(|e| format!("{}: {e}", scene.name))?;
+        // Each item: the class with the largest marginal, mapped by name.
         let world_classes = db.domain(self.query.classes);
-        let n_classes = world_classes.len();
-        let mut blocks: BTreeMap<Vec<ConstantId>, Vec<f64>> = BTreeMap::new();
-        for &a in &g.query {
-            let atom = &g.atoms[a as usize];
-            blocks
-                .entry(self.query.item(atom))
-                .or_insert_with(|| vec![f64::NEG_INFINITY; n_classes])
-                [self.query.class(atom).index()] = probs[a as usize];
-        }
-        let pairs = self
-            .query
-            .truth(&db)
-            .into_iter()
-            .map(|(item, class)| {
+        let name = |c: usize| world_classes.constant_name(ConstantId(c as u32));
+        let pairs = items
+            .iter()
+            .map(|it| {
                 // An item with no query atom (no class to choose from) counts as the first.
-                let pred = blocks.get(&item).map_or(0, |p| argmax(p));
-                let name = |c: usize| world_classes.constant_name(ConstantId(c as u32));
+                let pred = if it.probs.is_empty() {
+                    0
+                } else {
+                    argmax(&it.probs)
+                };
                 (
-                    self.class_index(name(class.index())),
+                    self.class_index(name(it.truth.index())),
                     self.class_index(name(pred)),
                 )
             })

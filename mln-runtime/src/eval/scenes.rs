@@ -150,3 +150,91 @@ mod tests {
         assert!(Query::new(&m, "Q").is_err());
     }
 }
+
+/// One item of a scene: its class in the data and the model's marginal of every class, both
+/// as constants of the world's class domain.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ItemMarginals {
+    /// The class the data gives it.
+    pub truth: ConstantId,
+    /// `P(class | evidence)` per class constant; `-inf` for a class it has no query atom of.
+    /// Empty when the item has no query atom at all.
+    pub probs: Vec<f64>,
+}
+
+/// How [`item_marginals`] infers.
+#[derive(Debug, Clone)]
+pub struct Inference {
+    /// Exact per component when every component has at most this many states.
+    pub exact_limit: u64,
+    /// Gibbs otherwise (its seed is used as given).
+    pub gibbs: crate::chains::GibbsConfig,
+}
+
+impl Default for Inference {
+    /// Evaluation's defaults: exact up to 4096 states, else 500 Gibbs samples after 100.
+    fn default() -> Self {
+        Inference {
+            exact_limit: 1 << 12,
+            gibbs: crate::chains::GibbsConfig {
+                samples: 500,
+                burn_in: 100,
+                chains: 1,
+                ..crate::chains::GibbsConfig::default()
+            },
+        }
+    }
+}
+
+/// Every labelled item of `db` with its class marginals under `learned`, given the evidence
+/// without the atoms of `drop` (which should hold the query): `db` is moved onto `learned`'s
+/// constants by name first, so the classes are `db.rebase(learned)`'s. Also whether Gibbs
+/// sampling was needed. Evaluation and the structure learner's check of linked clauses
+/// classify alike through this.
+pub fn item_marginals(
+    learned: &Model,
+    db: &Database,
+    query: &Query,
+    drop: &[PredicateId],
+    inference: &Inference,
+) -> Result<(Database, Vec<ItemMarginals>, bool), String> {
+    use crate::error::InferenceError;
+    use crate::ground::{GroundOptions, ground};
+    use std::collections::BTreeMap;
+    let db = db.rebase(learned).map_err(|e| e.to_string())?;
+    let ev = without(learned, &db, drop);
+    let opts = GroundOptions {
+        queries: vec![query.name.clone()],
+        ..GroundOptions::default()
+    };
+    let g = ground(learned, &ev, &opts).map_err(|e| e.to_string())?;
+    let net = &g.network;
+    // Exact per component of linked query atoms (each item alone when no formula links two);
+    // Gibbs when one component is too large to enumerate.
+    let (probs, sampled) = match crate::exact::exact_by_component(net, inference.exact_limit) {
+        Ok(m) => (m.probs, false),
+        Err(InferenceError::TooLargeForExact { .. }) => {
+            let m = crate::gibbs::gibbs(net, &inference.gibbs).map_err(|e| e.to_string())?;
+            (m.probs, true)
+        }
+        Err(e) => return Err(e.to_string()),
+    };
+    let n_classes = db.domain(query.classes).len();
+    let mut blocks: BTreeMap<Vec<ConstantId>, Vec<f64>> = BTreeMap::new();
+    for &a in &g.query {
+        let atom = &g.atoms[a as usize];
+        blocks
+            .entry(query.item(atom))
+            .or_insert_with(|| vec![f64::NEG_INFINITY; n_classes])[query.class(atom).index()] =
+            probs[a as usize];
+    }
+    let items = query
+        .truth(&db)
+        .into_iter()
+        .map(|(item, truth)| ItemMarginals {
+            truth,
+            probs: blocks.remove(&item).unwrap_or_default(),
+        })
+        .collect();
+    Ok((db, items, sampled))
+}

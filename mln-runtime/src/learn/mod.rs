@@ -116,6 +116,12 @@ pub struct LearnConfig {
     pub query: Vec<String>,
     /// The prior; `None` for none.
     pub prior: Option<Prior>,
+    /// The prior's standard deviation on the weights of formulas that link two query atoms,
+    /// as a share of [`LearnConfig::prior`]'s (1: the same prior). A pseudo-likelihood fits
+    /// each item's class given its neighbours' true classes, so it overrates links that
+    /// inference will read from guessed neighbours; a tighter prior on them is the remedy
+    /// the structure learner chooses on held-out worlds.
+    pub link_prior_scale: f64,
     /// The optimiser.
     pub lbfgs: LbfgsConfig,
     /// MC-SAT learning, used for [`Method::Cll`] when formulas link query atoms into a
@@ -140,6 +146,7 @@ impl Default for LearnConfig {
             method: Method::Wpll,
             query: Vec::new(),
             prior: Some(Prior::GENERATIVE),
+            link_prior_scale: 1.0,
             lbfgs: LbfgsConfig::default(),
             sampled: SampledConfig::default(),
             max_component_states: MAX_COMPONENT_STATES,
@@ -880,6 +887,11 @@ impl Learner {
         })
     }
 
+    /// Sets [`LearnConfig::link_prior_scale`] for the next optimisations.
+    pub fn set_link_prior_scale(&mut self, scale: f64) {
+        self.cfg.link_prior_scale = scale;
+    }
+
     /// Sets a soft formula's weight (e.g. a start point).
     pub fn set_weight(&mut self, h: FormulaHandle, w: f64) {
         if let Some(Some(s)) = self.slots.get_mut(h.0) {
@@ -1048,13 +1060,30 @@ impl Learner {
         }
         grad.copy_from_slice(&g);
         if let Some(p) = self.cfg.prior {
-            let var = p.stdev * p.stdev;
-            for (w, g) in weights.iter().zip(grad.iter_mut()) {
+            let stdevs = self.prior_stdevs(&params, p);
+            for ((w, g), sd) in weights.iter().zip(grad.iter_mut()).zip(stdevs) {
+                let var = sd * sd;
                 obj -= (w - p.mean).powi(2) / (2.0 * var);
                 *g -= (w - p.mean) / var;
             }
         }
         obj
+    }
+
+    /// The prior's standard deviation on each of `params`: [`LearnConfig::link_prior_scale`]
+    /// times `prior`'s on formulas linking query atoms, `prior`'s on the others.
+    fn prior_stdevs(&self, params: &[FormulaHandle], prior: Prior) -> Vec<f64> {
+        params
+            .iter()
+            .map(|h| {
+                let linked = self.slots[h.0].as_ref().is_some_and(|s| s.linked);
+                if linked {
+                    prior.stdev * self.cfg.link_prior_scale
+                } else {
+                    prior.stdev
+                }
+            })
+            .collect()
     }
 
     /// Whether the objective is the conditional likelihood enumerated per component (making
@@ -1338,13 +1367,14 @@ impl Learner {
                     break;
                 }
             };
-            let curvature_floor = match self.cfg.prior {
-                Some(p) => 1.0 / (p.stdev * p.stdev),
+            let stdevs = self.cfg.prior.map(|p| self.prior_stdevs(&params, p));
+            let curvature_floor = |i: usize| match &stdevs {
+                Some(sd) => 1.0 / (sd[i] * sd[i]),
                 None => 1e-2,
             };
-            if let Some(p) = self.cfg.prior {
-                for (gi, wi) in g.iter_mut().zip(&w) {
-                    *gi -= (wi - p.mean) / (p.stdev * p.stdev);
+            if let (Some(p), Some(sd)) = (self.cfg.prior, &stdevs) {
+                for ((gi, wi), s) in g.iter_mut().zip(&w).zip(sd) {
+                    *gi -= (wi - p.mean) / (s * s);
                 }
             }
             // Half the new gradient, half the running average: the noise falls by about
@@ -1352,8 +1382,8 @@ impl Learner {
             for (a, gi) in avg.iter_mut().zip(&g) {
                 *a = if it == 0 { *gi } else { 0.5 * *a + 0.5 * gi };
             }
-            for ((wi, ai), vi) in w.iter_mut().zip(&avg).zip(&var) {
-                let step = ai / (vi + curvature_floor);
+            for (i, ((wi, ai), vi)) in w.iter_mut().zip(&avg).zip(&var).enumerate() {
+                let step = ai / (vi + curvature_floor(i));
                 *wi += step.clamp(-sc.max_step, sc.max_step);
             }
             if it >= sc.iterations / 2 {

@@ -140,6 +140,9 @@ pub enum StructError {
     /// A bad setting.
     #[error("{0}")]
     Config(String),
+    /// Inference on a held-out world failed while checking the linked clauses.
+    #[error("checking the linked clauses on a held-out world: {0}")]
+    Inference(String),
 }
 
 /// A report while learning.

@@ -72,9 +72,17 @@ pub(super) fn run(
     let base = all.base_model().clone();
     let (learner, valid) = if dbs.len() >= 2 * HOLD_OUT {
         // Built over the union domains, so that both parts expand `+` formulas alike (and
-        // hand out the same formula handles).
+        // hand out the same formula handles); but a world's individuals stay its own, as
+        // declared: a model that listed every world's `C1..C8` would give a held-out world
+        // of four items four more, unobserved, items linked to its own.
         let mut decls_all = base.clone();
         decls_all.formulas = decls.formulas.clone();
+        for (d, shared) in base.shared_domains().into_iter().enumerate() {
+            if !shared {
+                let id = mln_syntax::DomainId(d as u32);
+                *decls_all.domain_mut(id) = decls.domain(id).clone();
+            }
+        }
         let (train, held): (Vec<_>, Vec<_>) = dbs
             .iter()
             .enumerate()
@@ -85,13 +93,16 @@ pub(super) fn run(
             prior: None,
             ..lcfg.clone()
         };
+        let held = strip(held);
+        let valid = Learner::new(&decls_all, &held, &vcfg)?;
         (
             Learner::new(&decls_all, &strip(train), &lcfg)?,
-            Some(Learner::new(&decls_all, &strip(held), &vcfg)?),
+            Some((valid, held)),
         )
     } else {
         (all.clone(), None)
     };
+    let (valid, held) = valid.unzip();
     let mut query = vec![false; base.predicates().len()];
     for q in &cfg.query {
         // Learner::new checked the names.
@@ -210,6 +221,13 @@ pub(super) fn run(
     }
     let mut notes = Vec::new();
     s.prune(&mut state, &mut notes);
+    let mut link_prior_scale = 1.0;
+    if let Some(held) = &held
+        && cfg.link_query_atoms
+        && !s.out_of_time()
+    {
+        (state, link_prior_scale) = s.check_links(state, held, &mut notes)?;
+    }
     // The final weights: every world, the kept clauses.
     let mut fin = State {
         learner: all,
@@ -218,6 +236,7 @@ pub(super) fn run(
         linked: Vec::new(),
         score: 0.0,
     };
+    fin.learner.set_link_prior_scale(link_prior_scale);
     for (c, _) in &state.clauses {
         s.add(&mut fin, c.clone())?;
     }
@@ -525,6 +544,122 @@ impl Search<'_> {
         }
     }
 
+    /// The structure's clauses that link two query atoms, checked the way the model will be
+    /// used: every item's class unknown at once. The pseudo-likelihood that scores the search
+    /// reads each item's neighbours at their true classes, so it overrates links. Each variant
+    /// (the structure without its linked clauses, as it is, and without them but with one
+    /// co-occurrence seed `q(a, +x) ^ q(b, +y)` it lacks; the linked ones with the prior on
+    /// their links 1, 1/2, 1/4 and 1/8 as wide) is trained on the training part and scored on the held-out worlds by
+    /// the mean log-probability that inference (exact per component, else Gibbs, as `eval`)
+    /// gives each item's true class. The best is kept; the structure without links wins ties.
+    /// Returns it with its prior scale.
+    fn check_links(
+        &mut self,
+        state: State,
+        held: &[Database],
+        notes: &mut Vec<String>,
+    ) -> Result<(State, f64), StructError> {
+        let [name] = self.cfg.query.as_slice() else {
+            return Ok((state, 1.0));
+        };
+        let Ok(query) = crate::eval::Query::new(&self.base, name) else {
+            return Ok((state, 1.0));
+        };
+        let links = |c: &Clause| c.links_query_atoms(&self.base, &self.space.query);
+        let mut unlinked = state.clone();
+        unlinked.valid = None;
+        for (c, hs) in &state.clauses {
+            if links(c) {
+                for &h in hs {
+                    unlinked.learner.remove_formula(h);
+                }
+            }
+        }
+        unlinked.clauses.retain(|(c, _)| !links(c));
+        let mut variants = vec![unlinked.clone()];
+        if unlinked.clauses.len() < state.clauses.len() {
+            let mut as_is = state.clone();
+            as_is.valid = None;
+            variants.push(as_is);
+        }
+        for seed in self.space.seeds() {
+            let absent = !state.clauses.iter().any(|(m, _)| *m == seed);
+            if seed.len() == 2
+                && links(&seed)
+                && absent
+                && self.space.expansions(&seed) <= self.cfg.max_expansions as u128
+            {
+                let mut with = variants[0].clone();
+                with.valid = None;
+                self.add(&mut with, seed)?;
+                variants.push(with);
+            }
+        }
+        if variants.len() == 1 {
+            return Ok((state, 1.0));
+        }
+        let scales: &[f64] = if self.cfg.prior.is_some() {
+            &[1.0, 0.5, 0.25, 0.125]
+        } else {
+            &[1.0]
+        };
+        let mut tried: Vec<(usize, f64)> = vec![(0, 1.0)];
+        for v in 1..variants.len() {
+            tried.extend(scales.iter().map(|&sc| (v, sc)));
+        }
+        let items: usize = held.iter().map(|db| query.truth(db).len()).sum();
+        let scored: Vec<Result<(State, f64), StructError>> = tried
+            .par_iter()
+            .map(|&(v, scale)| {
+                let mut st = variants[v].clone();
+                st.learner.set_link_prior_scale(scale);
+                self.optimise(&mut st, self.cfg.max_iterations);
+                let model = st.learner.model(false);
+                let (total, _) = held_out_log_marginal(&model, held, &query, self.cfg.seed)?;
+                Ok((st, total))
+            })
+            .collect();
+        // Totals over the held-out items. A linked variant must beat the unlinked one by the
+        // search's own least gain (sampling noise alone must not buy links); among the linked
+        // ones, ties go to the earlier (fewer links, wider prior).
+        let mut best: Option<(usize, State, f64)> = None;
+        for (i, r) in scored.into_iter().enumerate() {
+            let (st, total) = r?;
+            let bar = match &best {
+                None => f64::NEG_INFINITY,
+                Some((0, _, b)) => b + self_min_gain(self.cfg),
+                Some((_, _, b)) => *b,
+            };
+            if total > bar {
+                best = Some((i, st, total));
+            }
+        }
+        let (i, mut chosen, total) = best.expect("the unlinked variant was scored");
+        let fit = total / items.max(1) as f64;
+        // The search's score stays the one reported (the held-out pseudo-likelihood).
+        chosen.score = state.score;
+        let (_, scale) = tried[i];
+        let linked: Vec<String> = chosen
+            .clauses
+            .iter()
+            .filter(|(c, _)| links(c))
+            .map(|(c, _)| format!("`{}`", c.display(&self.base)))
+            .collect();
+        notes.push(if linked.is_empty() {
+            format!(
+                "links checked by inference on the held-out worlds: none kept (without them: \
+                 {fit:.4} log-probability per item)"
+            )
+        } else {
+            format!(
+                "links checked by inference on the held-out worlds: kept {} with the prior on \
+                 them {scale} as wide ({fit:.4} log-probability per item)",
+                linked.join(", ")
+            )
+        });
+        Ok((chosen, scale))
+    }
+
     /// Drops the expanded formulas whose weight is below `min_weight` and relearns.
     fn drop_small(&self, state: &mut State, notes: &mut Vec<String>) {
         if self.cfg.min_weight <= 0.0 {
@@ -551,4 +686,42 @@ impl Search<'_> {
             ));
         }
     }
+}
+
+/// The sum over the labelled items of `held` of the log-probability that `model` gives each
+/// item's true class, every class unknown at once (floored at 1e-4: a Gibbs marginal can be
+/// 0), and the number of items. Worlds are inferred in parallel, each with its own stream of
+/// `seed`, and summed in order.
+fn held_out_log_marginal(
+    model: &Model,
+    held: &[Database],
+    query: &crate::eval::Query,
+    seed: u64,
+) -> Result<(f64, usize), StructError> {
+    use crate::eval::scenes::{Inference, item_marginals};
+    let per_world: Vec<Result<(f64, usize), String>> = held
+        .par_iter()
+        .enumerate()
+        .map(|(i, db)| {
+            let mut inference = Inference::default();
+            inference.gibbs.seed = Rng::stream(seed, i as u64).next_u64();
+            let (_, items, _) = item_marginals(model, db, query, &[query.predicate], &inference)?;
+            let sum = items
+                .iter()
+                .map(|it| {
+                    let p = it.probs.get(it.truth.index()).copied().unwrap_or(0.0);
+                    p.max(1e-4).ln()
+                })
+                .sum::<f64>();
+
+            Ok((sum, items.len()))
+        })
+        .collect();
+    let (mut sum, mut n) = (0.0, 0usize);
+    for r in per_world {
+        let (s, k) = r.map_err(StructError::Inference)?;
+        sum += s;
+        n += k;
+    }
+    Ok((sum, n))
 }

@@ -21,13 +21,27 @@ fn scenes(model: &Model, data: &FieldData) -> Vec<Scene> {
 }
 
 fn cross_validate(model: &Model, scenes: &[Scene], structure: bool) -> Report {
+    cross_validate_with(model, scenes, 5, structure.then(StructConfig::default))
+}
+
+fn cross_validate_with(
+    model: &Model,
+    scenes: &[Scene],
+    folds: usize,
+    structure: Option<StructConfig>,
+) -> Report {
     let cfg = EvalConfig {
         query: "object".into(),
-        split: Split::KFold(5),
-        structure: structure.then(StructConfig::default),
+        split: Split::KFold(folds),
+        structure,
         ..EvalConfig::default()
     };
     evaluate(model, scenes, &cfg, |_| {}).unwrap()
+}
+
+/// Whether a learned clause links two items' classes.
+fn links(clause: &str) -> bool {
+    clause.matches("object(").count() >= 2
 }
 
 #[test]
@@ -126,4 +140,73 @@ fn a_large_text_domain_is_expanded_over_its_frequent_constants_only() {
             "`{t}` is read in fewer than two scenes"
         );
     }
+}
+
+#[test]
+fn linked_clauses_pay_where_the_other_items_tell_the_scene() {
+    // The scene kind is hidden and picks its classes strongly: only the other items' classes
+    // tell it, and they are worth several points to the Bayes-optimal classifier.
+    let spec = FieldSpec {
+        scenes: 100,
+        observe_scene: false,
+        kind_focus: 0.9,
+        seed: 11,
+        ..FieldSpec::default()
+    };
+    let data = FieldData::generate(&spec);
+    let all: Vec<usize> = (0..spec.scenes).collect();
+    let (optimal, alone) = (
+        data.optimal_accuracy(&all),
+        data.optimal_alone_accuracy(&all),
+    );
+    assert!(
+        optimal > alone + 0.04,
+        "context worth {optimal:.3} - {alone:.3}"
+    );
+    let decls = parse_model(&data.declarations(&[]), "decls.mln", &Default::default()).unwrap();
+    let scenes = scenes(&decls, &data);
+    let run = |link_query_atoms: bool| {
+        let cfg = StructConfig {
+            link_query_atoms,
+            ..StructConfig::default()
+        };
+        cross_validate_with(&decls, &scenes, 4, Some(cfg))
+    };
+    let (linked, unlinked) = (run(true), run(false));
+    let accuracy = |r: &Report| r.systems[0].total().accuracy().unwrap();
+    let kept = linked
+        .learned
+        .iter()
+        .filter(|f| f.clauses.iter().any(|c| links(c)))
+        .count();
+    assert!(kept >= 3, "a linked clause in {kept} of 4 folds");
+    assert!(
+        accuracy(&linked) > accuracy(&unlinked) + 0.02,
+        "linked {:.3}, unlinked {:.3} (Bayes-optimal {optimal:.3}, each item alone {alone:.3})",
+        accuracy(&linked),
+        accuracy(&unlinked)
+    );
+}
+
+#[test]
+fn no_linked_clause_is_kept_where_the_items_are_independent() {
+    // One kind of scene: the items are drawn independently (the other items are worth
+    // exactly nothing, see `FieldData::optimal_alone`), so a link can only fit noise.
+    let spec = FieldSpec {
+        scenes: 90,
+        scene_kinds: 1,
+        observe_scene: false,
+        seed: 12,
+        ..FieldSpec::default()
+    };
+    let data = FieldData::generate(&spec);
+    let decls = parse_model(&data.declarations(&[]), "decls.mln", &Default::default()).unwrap();
+    let dbs = parse_databases(&decls, &data.databases(), "scenes.db").unwrap();
+    let cfg = StructConfig {
+        query: vec!["object".into()],
+        ..StructConfig::default()
+    };
+    let r = learn_structure(&decls, &dbs, &cfg, &|_| {}).unwrap();
+    let linked: Vec<&String> = r.clauses.iter().filter(|c| links(c)).collect();
+    assert!(linked.is_empty(), "kept {linked:?}; notes {:?}", r.notes);
 }
