@@ -95,7 +95,10 @@ pub struct StructConfig {
     /// by its own evidence and its neighbours' (`isLeftTo(a, b) ^ hasCircle(b) ^
     /// object(a, +x)`), the items are independent given the evidence, and the score and the
     /// weights are the exact conditional likelihood rather than the pseudo-likelihood that
-    /// overstates the coupling of linked items once all their classes are unknown.
+    /// overstates the coupling of linked items once all their classes are unknown. On: with
+    /// a query of one `!` predicate and enough worlds to hold some out, the linked clauses
+    /// found are kept only when inference on the held-out worlds, every class unknown, says
+    /// they pay (and with the prior on their weights that it prefers).
     pub link_query_atoms: bool,
     /// The weight learner's grounding bound ([`crate::learn::LearnConfig::max_ground_clauses`]):
     /// a clause whose groundings over the training worlds pass it is refused, naming it.
