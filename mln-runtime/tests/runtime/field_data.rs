@@ -5,7 +5,7 @@
 
 use mln_runtime::eval::{EvalConfig, Report, Scene, Split, evaluate};
 use mln_runtime::learn::field_data::{FieldData, FieldSpec};
-use mln_runtime::structure::{StructConfig, learn_structure};
+use mln_runtime::structure::{StructConfig, StructResult, learn_structure};
 use mln_syntax::{Model, parse_databases, parse_model};
 
 fn scenes(model: &Model, data: &FieldData) -> Vec<Scene> {
@@ -37,6 +37,19 @@ fn cross_validate_with(
         ..EvalConfig::default()
     };
     evaluate(model, scenes, &cfg, |_| {}).unwrap()
+}
+
+/// The structure learned from all the scenes of `data` (its domains left to the data), with
+/// the settings used.
+fn learn_on_all(data: &FieldData) -> (StructConfig, StructResult) {
+    let decls = parse_model(&data.declarations(&[]), "decls.mln", &Default::default()).unwrap();
+    let dbs = parse_databases(&decls, &data.databases(), "scenes.db").unwrap();
+    let cfg = StructConfig {
+        query: vec!["object".into()],
+        ..StructConfig::default()
+    };
+    let r = learn_structure(&decls, &dbs, &cfg, &|_| {}).unwrap();
+    (cfg, r)
 }
 
 /// Whether a learned clause links two items' classes.
@@ -105,13 +118,7 @@ fn a_large_text_domain_is_expanded_over_its_frequent_constants_only() {
         ..FieldSpec::default()
     };
     let data = FieldData::generate(&spec);
-    let decls = parse_model(&data.declarations(&[]), "decls.mln", &Default::default()).unwrap();
-    let dbs = parse_databases(&decls, &data.databases(), "scenes.db").unwrap();
-    let cfg = StructConfig {
-        query: vec!["object".into()],
-        ..StructConfig::default()
-    };
-    let r = learn_structure(&decls, &dbs, &cfg, &|_| {}).unwrap();
+    let (cfg, r) = learn_on_all(&data);
     let text = mln_syntax::print_model(&r.model);
     // The texts the learned formulas name, and in how many scenes each was read.
     let worlds_with = |t: &str| {
@@ -200,13 +207,7 @@ fn no_linked_clause_is_kept_where_the_items_are_independent() {
         ..FieldSpec::default()
     };
     let data = FieldData::generate(&spec);
-    let decls = parse_model(&data.declarations(&[]), "decls.mln", &Default::default()).unwrap();
-    let dbs = parse_databases(&decls, &data.databases(), "scenes.db").unwrap();
-    let cfg = StructConfig {
-        query: vec!["object".into()],
-        ..StructConfig::default()
-    };
-    let r = learn_structure(&decls, &dbs, &cfg, &|_| {}).unwrap();
+    let (_, r) = learn_on_all(&data);
     let linked: Vec<&String> = r.clauses.iter().filter(|c| links(c)).collect();
     assert!(linked.is_empty(), "kept {linked:?}; notes {:?}", r.notes);
 }
