@@ -170,9 +170,8 @@ impl Space {
     /// The first beam. Focused: `evidence ^ query` unit templates for every evidence predicate
     /// and every way of sharing the query's variables, and unless links are off, the query's
     /// co-occurrence template `q(a, +x) ^ q(b, +y)` and `e(a, b) ^ q(a, +x) ^ q(b, +y)` for
-    /// every evidence predicate relating two of the query's arguments; and the
-    /// neighbour-evidence seeds (the only ones that relate items with links off). Unfocused:
-    /// the unit clause of every predicate.
+    /// every evidence predicate relating two of the query's arguments; with links off, the
+    /// neighbour-evidence seeds instead. Unfocused: the unit clause of every predicate.
     pub fn seeds(&self) -> Vec<Clause> {
         let mut out = Vec::new();
         if !self.focused {
@@ -207,9 +206,9 @@ impl Space {
                     }
                 }
             }
-            // The neighbour-evidence seeds in both modes: with links on, the space holds the
-            // unlinked one's, so the held-out check of the links compares like with like.
-            out.extend(self.neighbour_seeds(&unit));
+            if !self.links {
+                out.extend(self.neighbour_seeds(&unit));
+            }
             // Two query atoms: co-occurrence (any two values, or the same value), then
             // through each relation.
             let mut vars = unit.vars.clone();
