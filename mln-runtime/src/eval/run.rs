@@ -51,6 +51,7 @@ pub const NAIVE_BAYES: &str = "Naive Bayes";
 
 impl Default for EvalConfig {
     fn default() -> Self {
+        let inference = Inference::default();
         EvalConfig {
             query: String::new(),
             split: Split::KFold(10),
@@ -62,8 +63,8 @@ impl Default for EvalConfig {
                 prior: Some(Prior::DISCRIMINATIVE),
                 ..LearnConfig::default()
             },
-            exact_limit: Inference::default().exact_limit,
-            gibbs: Inference::default().gibbs,
+            exact_limit: inference.exact_limit,
+            gibbs: inference.gibbs,
             curve: Vec::new(),
             structure: None,
             compare_given: false,

@@ -546,15 +546,15 @@ impl Search<'_> {
 
     /// The structure's clauses that link two query atoms, checked the way the model will be
     /// used: every item's class unknown at once. The pseudo-likelihood that scores the search
-    /// reads each item's neighbours at their true classes, so it overrates links. Each variant
-    /// (the structure without its linked clauses, as it is, and without them but with one
-    /// co-occurrence seed `q(a, +x) ^ q(b, +y)` it lacks; the linked ones with the prior on
-    /// their links 1, 1/2, 1/4 and 1/8 as wide) is trained on the training part and scored on the held-out worlds by
-    /// the mean log-probability that inference (exact per component, else Gibbs, as `eval`)
-    /// gives each item's true class. The best is kept; the structure without links wins ties.
-    /// Returns it with its prior scale.
+    /// reads each item's neighbours at their true classes, so it overrates links. Variants:
+    /// the structure without its linked clauses, as it is, and without them but with one
+    /// co-occurrence seed `q(a, +x) ^ q(b, +y)` it lacks; the linked ones each with the prior
+    /// on their links 1, 1/2, 1/4 and 1/8 as wide. Each is trained on the training part and
+    /// scored by the total log-probability that inference (exact per component, else Gibbs,
+    /// as `eval`) gives the held-out items' true classes. A linked variant must beat the
+    /// unlinked one by `min_gain`. Returns the chosen structure with its prior scale.
     fn check_links(
-        &mut self,
+        &self,
         state: State,
         held: &[Database],
         notes: &mut Vec<String>,
@@ -590,7 +590,6 @@ impl Search<'_> {
                 && self.space.expansions(&seed) <= self.cfg.max_expansions as u128
             {
                 let mut with = variants[0].clone();
-                with.valid = None;
                 self.add(&mut with, seed)?;
                 variants.push(with);
             }
@@ -607,24 +606,25 @@ impl Search<'_> {
         for v in 1..variants.len() {
             tried.extend(scales.iter().map(|&sc| (v, sc)));
         }
-        let items: usize = held.iter().map(|db| query.truth(db).len()).sum();
-        let scored: Vec<Result<(State, f64), StructError>> = tried
+        let scored: Vec<Result<(State, f64, usize), StructError>> = tried
             .par_iter()
             .map(|&(v, scale)| {
                 let mut st = variants[v].clone();
                 st.learner.set_link_prior_scale(scale);
                 self.optimise(&mut st, self.cfg.max_iterations);
                 let model = st.learner.model(false);
-                let (total, _) = held_out_log_marginal(&model, held, &query, self.cfg.seed)?;
-                Ok((st, total))
+                let (total, items) = held_out_log_marginal(&model, held, &query, self.cfg.seed)?;
+                Ok((st, total, items))
             })
             .collect();
         // Totals over the held-out items. A linked variant must beat the unlinked one by the
         // search's own least gain (sampling noise alone must not buy links); among the linked
         // ones, ties go to the earlier (fewer links, wider prior).
         let mut best: Option<(usize, State, f64)> = None;
+        let mut items = 0;
         for (i, r) in scored.into_iter().enumerate() {
-            let (st, total) = r?;
+            let (st, total, n) = r?;
+            items = n;
             let bar = match &best {
                 None => f64::NEG_INFINITY,
                 Some((0, _, b)) => b + self_min_gain(self.cfg),
